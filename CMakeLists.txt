@@ -1,0 +1,55 @@
+# SCoE: scenario co-evolution for reinforcement learning. One build for
+# everything: the libraries, the three binaries, tests and benchmarks.
+cmake_minimum_required(VERSION 3.20)
+project(scoe CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SCOE_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(SCOE_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+# native: the build machine's instruction set (fastest here); portable: x86-64-v3
+# (AVX2 + FMA), for images that run on other machines.
+set(SCOE_ARCH "native" CACHE STRING "Instruction set: native or portable")
+set_property(CACHE SCOE_ARCH PROPERTY STRINGS native portable)
+
+if(SCOE_ARCH STREQUAL "native")
+  add_compile_options(-march=native)
+elseif(SCOE_ARCH STREQUAL "portable")
+  add_compile_options(-march=x86-64-v3)
+else()
+  message(FATAL_ERROR "SCOE_ARCH must be 'native' or 'portable', got '${SCOE_ARCH}'")
+endif()
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+
+find_package(Threads REQUIRED)
+find_package(absl REQUIRED)
+find_package(Protobuf REQUIRED)
+find_package(gRPC CONFIG REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(CLI11 CONFIG REQUIRED)
+
+include_directories(${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+
+# Where the shipped data (the default layout) lives; binaries fall back to it.
+add_compile_definitions(SCOE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+add_subdirectory(proto)
+add_subdirectory(common)
+add_subdirectory(client)
+
+if(SCOE_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
+if(SCOE_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,6 @@
+add_executable(domain_bench domain_bench.cc)
+target_link_libraries(domain_bench PRIVATE scoe_domain benchmark::benchmark)
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt)
+  add_subdirectory(nn)
+endif()

@@ -1,0 +1,218 @@
+// Local domain commands: scenario sample/check/count, solve, replay, render.
+#include <cstdint>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_split.h"
+#include "absl/strings/strip.h"
+#include "client/cli_common.h"
+#include "common/render.h"
+#include "common/scenario.h"
+#include "common/smart_factory.h"
+#include "common/solver.h"
+
+namespace scoe::cli {
+namespace {
+
+absl::StatusOr<std::vector<int>> ParseActions(absl::string_view text) {
+  std::vector<int> actions;
+  if (absl::StripAsciiWhitespace(text).empty()) return actions;
+  for (absl::string_view part : absl::StrSplit(text, ',')) {
+    part = absl::StripAsciiWhitespace(part);
+    const char* pos = part.size() == 1
+                          ? std::strchr(kActionLetters, part[0])
+                          : nullptr;
+    if (pos == nullptr || part[0] == '\0') {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "unknown action \"", part,
+          "\" (allowed: N, E, S, W moves, P pick-up, D place; comma-separated)"));
+    }
+    actions.push_back(static_cast<int>(pos - kActionLetters));
+  }
+  return actions;
+}
+
+struct ScenarioArgs {
+  LayoutOptions layout;
+  std::string scenario;
+};
+
+// Loads the layout and parses --scenario; on failure prints and sets `code`.
+bool Prepare(const ScenarioArgs& a, FactoryLayout* layout, Scenario* s,
+             int* code) {
+  auto l = a.layout.Load();
+  if (!l.ok()) {
+    *code = Fail(l.status());
+    return false;
+  }
+  *layout = *l;
+  auto parsed = ParseScenario(*layout, a.scenario);
+  if (!parsed.ok()) {
+    *code = Fail(parsed.status());
+    return false;
+  }
+  *s = *parsed;
+  return true;
+}
+
+}  // namespace
+
+void AddDomainCommands(CLI::App& app) {
+  CLI::App* scenario = app.add_subcommand("scenario", "Sample, check and count scenarios");
+  scenario->require_subcommand(1);
+
+  {
+    auto* cmd = scenario->add_subcommand("sample", "Print valid scenarios, one per line, canonical form");
+    auto opts = std::make_shared<std::pair<LayoutOptions, std::pair<uint64_t, int64_t>>>();
+    opts->second = {0, 1};
+    opts->first.Add(cmd, false);
+    cmd->add_option("--seed", opts->second.first, "Random seed")->required();
+    cmd->add_option("--count", opts->second.second, "How many, 1..10000000")->required();
+    SetRunner(cmd, [opts]() {
+      auto layout = opts->first.Load();
+      if (!layout.ok()) return Fail(layout.status());
+      const int64_t count = opts->second.second;
+      if (count < 1 || count > 10000000) {
+        return Fail(absl::InvalidArgumentError(absl::StrCat(
+            "--count: ", count, " is not allowed (1 to 10000000)")));
+      }
+      ScenarioSpace space(*layout);
+      Rng rng = Rng::Derive(opts->second.first, "scenario-sample");
+      std::string out;
+      for (int64_t i = 0; i < count; ++i) {
+        absl::StrAppend(&out, FormatScenario(*layout, space.Sample(rng)), "\n");
+        if (out.size() > (1 << 16)) {
+          std::fputs(out.c_str(), stdout);
+          out.clear();
+        }
+      }
+      std::fputs(out.c_str(), stdout);
+      return 0;
+    });
+  }
+  {
+    auto* cmd = scenario->add_subcommand("check", "Print 'valid' (exit 0) or 'invalid: <reason>' (exit 1)");
+    auto a = std::make_shared<ScenarioArgs>();
+    a->layout.Add(cmd, false);
+    cmd->add_option("--scenario", a->scenario, "\"x,y;x,y;x,y;x,y\"")->required();
+    SetRunner(cmd, [a]() {
+      FactoryLayout layout;
+      Scenario s;
+      int code;
+      if (!Prepare(*a, &layout, &s, &code)) return code;
+      const absl::Status st = ScenarioSpace(layout).Check(s);
+      if (st.ok()) {
+        std::printf("valid\n");
+        return 0;
+      }
+      std::printf("invalid: %s\n", std::string(st.message()).c_str());
+      return kExitNo;
+    });
+  }
+  {
+    auto* cmd = scenario->add_subcommand("count", "Print the number of valid scenarios of the layout");
+    auto opts = std::make_shared<LayoutOptions>();
+    opts->Add(cmd, false);
+    SetRunner(cmd, [opts]() {
+      auto layout = opts->Load();
+      if (!layout.ok()) return Fail(layout.status());
+      std::printf("%lld\n", static_cast<long long>(ScenarioSpace(*layout).CountValid()));
+      return 0;
+    });
+  }
+  {
+    auto* cmd = app.add_subcommand("solve", "Optimal score, moves and plan of a scenario, as JSON");
+    auto a = std::make_shared<ScenarioArgs>();
+    a->layout.Add(cmd);
+    cmd->add_option("--scenario", a->scenario, "\"x,y;x,y;x,y;x,y\"")->required();
+    SetRunner(cmd, [a]() {
+      FactoryLayout layout;
+      Scenario s;
+      int code;
+      if (!Prepare(*a, &layout, &s, &code)) return code;
+      Solver solver(layout);
+      auto sol = solver.Solve(s);
+      if (!sol.ok()) {
+        std::fprintf(stderr, "scoe: %s: %s\n",
+                     absl::IsInvalidArgument(sol.status()) ? "invalid scenario"
+                                                           : "unsolvable",
+                     std::string(sol.status().message()).c_str());
+        return kExitNo;
+      }
+      std::printf("{\"score\": %d, \"moves\": %d, \"plan\": \"%s\"}\n", sol->score,
+                  sol->moves, FormatPlan(sol->plan).c_str());
+      return 0;
+    });
+  }
+  {
+    auto* cmd = app.add_subcommand("replay", "Step a scenario through a list of actions, one JSON object per step");
+    auto a = std::make_shared<ScenarioArgs>();
+    auto actions_text = std::make_shared<std::string>();
+    a->layout.Add(cmd);
+    cmd->add_option("--scenario", a->scenario, "\"x,y;x,y;x,y;x,y\"")->required();
+    cmd->add_option("--actions", *actions_text, "Comma-separated N,E,S,W,P,D")->required();
+    SetRunner(cmd, [a, actions_text]() {
+      FactoryLayout layout;
+      Scenario s;
+      int code;
+      if (!Prepare(*a, &layout, &s, &code)) return code;
+      auto actions = ParseActions(*actions_text);
+      if (!actions.ok()) return Fail(actions.status());
+      if (auto st = ScenarioSpace(layout).Check(s); !st.ok()) {
+        std::fprintf(stderr, "scoe: invalid scenario: %s\n",
+                     std::string(st.message()).c_str());
+        return kExitNo;
+      }
+      const Factory factory(layout, s);
+      FactoryState state = factory.Initial();
+      int score = 0;
+      bool done = false, success = false;
+      for (size_t i = 0; i < actions->size(); ++i) {
+        if (done) {
+          std::fflush(stdout);
+          return Fail(absl::InvalidArgumentError(absl::StrCat(
+              "action ", i + 1, " (", std::string(1, kActionLetters[(*actions)[i]]),
+              ") comes after the episode ended at step ", state.t)));
+        }
+        const StepResult r = factory.Step(state, (*actions)[i]);
+        score += static_cast<int>(r.reward);
+        done = r.done;
+        success = r.success;
+        std::printf(
+            "{\"t\": %d, \"action\": \"%c\", \"reward\": %d, \"agent\": [%d, %d], "
+            "\"carrying\": %d, \"done\": %s}\n",
+            state.t, kActionLetters[(*actions)[i]], static_cast<int>(r.reward),
+            layout.CellX(state.agent), layout.CellY(state.agent), state.carried,
+            done ? "true" : "false");
+      }
+      std::printf("{\"score\": %d, \"success\": %s, \"steps\": %d}\n", score,
+                  success ? "true" : "false", state.t);
+      return 0;
+    });
+  }
+  {
+    auto* cmd = app.add_subcommand("render", "ASCII picture of a scenario's grid");
+    auto a = std::make_shared<ScenarioArgs>();
+    a->layout.Add(cmd, false);
+    cmd->add_option("--scenario", a->scenario, "\"x,y;x,y;x,y;x,y\"")->required();
+    SetRunner(cmd, [a]() {
+      FactoryLayout layout;
+      Scenario s;
+      int code;
+      if (!Prepare(*a, &layout, &s, &code)) return code;
+      const Factory factory(layout, s);
+      std::fputs(Render(factory, factory.Initial()).c_str(), stdout);
+      if (auto st = ScenarioSpace(layout).Check(s); !st.ok()) {
+        std::printf("invalid: %s\n", std::string(st.message()).c_str());
+        return kExitNo;
+      }
+      return 0;
+    });
+  }
+}
+
+}  // namespace scoe::cli

@@ -1,0 +1,16 @@
+# scoe_test(NAME SOURCES... LIBS ...): one GoogleTest binary, discovered by ctest.
+function(scoe_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES ENVIRONMENT "SCOE_BIN_DIR=${CMAKE_BINARY_DIR}")
+endfunction()
+
+scoe_test(domain_test SOURCES
+  smart_factory_test.cc scenario_test.cc solver_test.cc layout_test.cc
+  LIBS scoe_domain)
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt)
+  add_subdirectory(nn)
+endif()
