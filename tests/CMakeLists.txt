@@ -10,6 +10,9 @@ endfunction()
 scoe_test(domain_test SOURCES
   smart_factory_test.cc scenario_test.cc solver_test.cc layout_test.cc
   LIBS scoe_domain)
+# Runs the built `scoe` binary end to end ($SCOE_BIN_DIR/client/scoe).
+scoe_test(cli_domain_test SOURCES cli_domain_test.cc LIBS scoe_domain)
+add_dependencies(cli_domain_test scoe)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt)
   add_subdirectory(nn)
