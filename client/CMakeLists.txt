@@ -1,2 +1,2 @@
 add_executable(scoe scoe_main.cc cli_common.cc domain_commands.cc learn_commands.cc)
-target_link_libraries(scoe PRIVATE scoe_domain CLI11::CLI11)
+target_link_libraries(scoe PRIVATE scoe_learn CLI11::CLI11)

@@ -20,11 +20,9 @@ absl::StatusOr<FactoryLayout> LayoutOptions::Load() const {
   auto layout = LoadLayout(layout_path);
   if (!layout.ok()) return layout.status();
   if (max_steps != 0) {
-    if (max_steps < 1 || max_steps > 10000) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "--max-steps: ", max_steps, " is not allowed (1 to 10000)"));
+    if (auto s = SetMaxSteps(max_steps, &*layout); !s.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat("--max-steps ", max_steps, ": allowed 1 to 10000"));
     }
-    layout->max_steps = max_steps;
   }
   return layout;
 }

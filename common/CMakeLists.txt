@@ -18,3 +18,11 @@ add_library(scoe_domain
   ${CMAKE_BINARY_DIR}/common/default_layout.cc)
 target_link_libraries(scoe_domain PUBLIC scoe_proto absl::status absl::statusor
   absl::strings absl::str_format absl::span absl::flat_hash_map absl::raw_logging_internal)
+
+add_library(scoe_learn
+  dqn.cc
+  dqn_config.cc
+  evaluation.cc
+  evaluator.cc
+  replay_buffer.cc)
+target_link_libraries(scoe_learn PUBLIC scoe_domain scoe_nn)

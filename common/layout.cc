@@ -160,7 +160,24 @@ absl::StatusOr<FactoryLayout> LayoutFromProto(const Layout& p) {
                       "move, collision and invalid_action must be <= 0 and "
                       "valid_action >= 0 (the exact planner relies on it)");
   }
+  l.source = p;
+  l.source.set_num_obstacles(l.num_obstacles);
+  l.source.set_max_steps(l.max_steps);
+  l.source.mutable_rewards()->set_move(l.reward_move);
+  l.source.mutable_rewards()->set_collision(l.reward_collision);
+  l.source.mutable_rewards()->set_valid_action(l.reward_valid);
+  l.source.mutable_rewards()->set_invalid_action(l.reward_invalid);
   return l;
+}
+
+absl::Status SetMaxSteps(int max_steps, FactoryLayout* layout) {
+  if (max_steps < 1 || max_steps > 10000) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "max_steps: %d is not allowed (1 to 10000)", max_steps));
+  }
+  layout->max_steps = max_steps;
+  layout->source.set_max_steps(max_steps);
+  return absl::OkStatus();
 }
 
 absl::StatusOr<FactoryLayout> ParseLayout(absl::string_view textproto,

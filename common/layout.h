@@ -65,6 +65,10 @@ struct FactoryLayout {
   // Neighbour of each cell in direction N, E, S, W, or -1 off the grid.
   std::array<std::array<int8_t, 4>, kMaxCells> neighbour{};
 
+  // The message this was built from, with every default filled in (and any
+  // override, e.g. --max-steps, applied): what persisted states carry.
+  Layout source;
+
   int CellIndex(int x, int y) const { return x * cols + y; }
   int CellX(int cell) const { return cell / cols; }
   int CellY(int cell) const { return cell % cols; }
@@ -79,6 +83,8 @@ absl::StatusOr<FactoryLayout> LayoutFromProto(const Layout& proto);
 // Parses textproto text, then LayoutFromProto.
 absl::StatusOr<FactoryLayout> ParseLayout(absl::string_view textproto,
                                           absl::string_view source_name);
+// Sets max_steps in both the table and `source`.
+absl::Status SetMaxSteps(int max_steps, FactoryLayout* layout);
 // Reads a textproto file; an empty path gives the default layout.
 absl::StatusOr<FactoryLayout> LoadLayout(const std::string& path);
 const FactoryLayout& DefaultLayout();

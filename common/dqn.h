@@ -1,0 +1,104 @@
+// The DQN learner of SPEC section 3: online and target networks, Adam,
+// epsilon-greedy exploration, a replay buffer of compact states. Its whole
+// state saves to and restores from a `LearnerState` message; a restored learner
+// continues bit-identically to one that never stopped. Not thread-safe.
+#ifndef SCOE_COMMON_DQN_H_
+#define SCOE_COMMON_DQN_H_
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "common/dqn_config.h"
+#include "common/layout.h"
+#include "common/nn/network.h"
+#include "common/replay_buffer.h"
+#include "common/rng.h"
+#include "common/scenario.h"
+#include "proto/dqn.pb.h"
+
+namespace scoe {
+
+struct TrainEpisodeResult {
+  int score = 0;
+  bool success = false;
+  int steps = 0;
+  int gradient_steps = 0;  // done during the episode
+  double td_loss = 0;      // mean over those gradient steps, 0 if none
+};
+
+class DqnLearner {
+ public:
+  // A fresh learner; `seed` seeds the weights, exploration and replay draws.
+  static absl::StatusOr<std::unique_ptr<DqnLearner>> Create(
+      const DqnConfig& config, const FactoryLayout& layout, uint64_t seed);
+  // Restores a saved learner (validated: sizes, config, layout).
+  static absl::StatusOr<std::unique_ptr<DqnLearner>> FromState(
+      const LearnerState& state);
+
+  DqnLearner(const DqnLearner&) = delete;
+  DqnLearner& operator=(const DqnLearner&) = delete;
+
+  // One epsilon-greedy training episode on `scenario` (must be valid).
+  TrainEpisodeResult TrainEpisode(const Scenario& scenario);
+
+  void SaveState(LearnerState* out) const;
+  // The online weights as a model; `version` is stamped into it.
+  Model ExportModel() const;
+
+  const DqnConfig& config() const { return config_; }
+  const FactoryLayout& layout() const { return layout_; }
+  nn::Network& online() { return online_; }
+  double epsilon() const { return Epsilon(config_, actions_); }
+  int64_t actions() const { return actions_; }
+  int64_t gradient_steps() const { return gradient_steps_; }
+  int64_t episodes() const { return episodes_; }
+  int64_t model_version() const { return model_version_; }
+  void set_model_version(int64_t v) { model_version_ = v; }
+  const ReplayBuffer& replay() const { return replay_; }
+
+ private:
+  DqnLearner(const DqnConfig& config, const FactoryLayout& layout);
+  int Act(const Factory& factory, const FactoryState& s);
+  float TrainStep();
+
+  const DqnConfig config_;
+  const FactoryLayout layout_;
+  nn::Network online_;
+  nn::Network target_;
+  nn::Adam adam_;
+  ReplayBuffer replay_;
+  Rng rng_;
+  int64_t actions_ = 0;
+  int64_t gradient_steps_ = 0;
+  int64_t episodes_ = 0;
+  int64_t model_version_ = 0;
+
+  // Workspaces, allocated once.
+  std::vector<float> obs_;       // one observation
+  std::vector<float> q1_;        // its Q-values
+  std::vector<float> batch_obs_;
+  std::vector<float> batch_next_;
+  std::vector<float> q_;
+  std::vector<float> q_next_;
+  std::vector<float> grad_;
+  std::vector<float> targets_;
+  std::vector<int> batch_actions_;
+};
+
+// Rebuilds the network of a model (checks the parameter count).
+absl::StatusOr<nn::Network> NetworkFromModel(const Model& model,
+                                             const FactoryLayout& layout);
+// Index of the largest of `n` values; ties go to the lowest index.
+inline int ArgMax(const float* q, int n) {
+  int best = 0;
+  for (int a = 1; a < n; ++a) {
+    if (q[a] > q[best]) best = a;
+  }
+  return best;
+}
+
+}  // namespace scoe
+
+#endif  // SCOE_COMMON_DQN_H_
