@@ -54,10 +54,10 @@ void GemmWorkspace::Gemm(Op op_a, Op op_b, int m, int n, int k, const float* a,
   if (n == 1) {
     // Matrix-vector: Eigen's GEMV needs no packing and is faster here.
     using ColMat = Eigen::Map<const Eigen::MatrixXf, 0, Eigen::OuterStride<>>;
-    using RowMat = Eigen::Map<
-        const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic,
-                            Eigen::RowMajor>,
-        0, Eigen::OuterStride<>>;
+    using RowMat =
+        Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic,
+                                       Eigen::RowMajor>,
+                   0, Eigen::OuterStride<>>;
     Eigen::Map<Eigen::VectorXf> y(c, m);
     const Index b_stride = op_b == Op::kNormal ? 1 : ldb;
     Eigen::Map<const Eigen::VectorXf, 0, Eigen::InnerStride<>> x(
@@ -71,7 +71,8 @@ void GemmWorkspace::Gemm(Op op_a, Op op_b, int m, int n, int k, const float* a,
   }
 
   Index kc = k, mc = m, nc = n;
-  Eigen::internal::computeProductBlockingSizes<float, float, 1>(kc, mc, nc, 1);
+  Eigen::internal::computeProductBlockingSizes<float, float, 1, Eigen::Index>(
+      kc, mc, nc, 1);
   ExternalBlocking blocking(mc, nc, kc, Buffer(block_a_, kc * mc),
                             Buffer(block_b_, kc * nc));
   constexpr int kCol = Eigen::ColMajor;

@@ -1,10 +1,9 @@
 // See layers.h.
 #include "common/nn/layers.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cstring>
-
-#include <Eigen/Dense>
 
 #include "absl/base/internal/raw_logging.h"
 
@@ -28,8 +27,8 @@ void AddBias(const float* bias, int rows, int cols, bool relu, float* out) {
 
 }  // namespace
 
-Conv2D::Conv2D(int in_channels, int height, int width, int filters,
-               int kernel, Padding padding)
+Conv2D::Conv2D(int in_channels, int height, int width, int filters, int kernel,
+               Padding padding)
     : in_channels_(in_channels),
       height_(height),
       width_(width),
@@ -106,9 +105,8 @@ void Conv2D::Col2Im(const float* dcol, int batch, float* din) const {
   }
 }
 
-void Conv2D::Forward(const float* params, const float* in, int batch,
-                     bool relu, float* col, float* out,
-                     GemmWorkspace& ws) const {
+void Conv2D::Forward(const float* params, const float* in, int batch, bool relu,
+                     float* col, float* out, GemmWorkspace& ws) const {
   const int n = batch * out_height_ * out_width_;
   const int k = patch_size();
   Im2Col(in, batch, col);
@@ -157,8 +155,8 @@ void ReluForward(const float* in, int n, float* out) {
 }
 
 void ReluBackward(const float* out, const float* dout, int n, float* din) {
-  VecMap(din, n) = (ConstVecMap(out, n).array() > 0.0f)
-                       .select(ConstVecMap(dout, n), 0.0f);
+  VecMap(din, n) =
+      (ConstVecMap(out, n).array() > 0.0f).select(ConstVecMap(dout, n), 0.0f);
 }
 
 }  // namespace scoe::nn

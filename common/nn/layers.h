@@ -75,8 +75,7 @@ class Dense {
                float* out, GemmWorkspace& ws) const;
   // As Conv2D::Backward; `din` may be null.
   void Backward(const float* params, const float* in, const float* dout,
-                int batch, float* dparams, float* din,
-                GemmWorkspace& ws) const;
+                int batch, float* dparams, float* din, GemmWorkspace& ws) const;
 
  private:
   int inputs_, units_;

@@ -12,10 +12,9 @@
 #ifndef SCOE_COMMON_NN_NETWORK_H_
 #define SCOE_COMMON_NN_NETWORK_H_
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "absl/status/status.h"
 #include "absl/types/span.h"
