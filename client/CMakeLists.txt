@@ -1,2 +1,2 @@
-add_executable(scoe scoe_main.cc cli_common.cc domain_commands.cc learn_commands.cc)
+add_executable(scoe scoe_main.cc cli_common.cc domain_commands.cc learn_commands.cc run_commands.cc job_options.cc)
 target_link_libraries(scoe PRIVATE scoe_learn CLI11::CLI11)

@@ -35,6 +35,7 @@ int RunSelected();
 
 void AddDomainCommands(CLI::App& app);
 void AddLearnCommands(CLI::App& app);
+void AddRunCommands(CLI::App& app);
 
 }  // namespace scoe::cli
 

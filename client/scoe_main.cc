@@ -10,6 +10,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   scoe::cli::AddDomainCommands(app);
   scoe::cli::AddLearnCommands(app);
+  scoe::cli::AddRunCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -20,9 +20,13 @@ target_link_libraries(scoe_domain PUBLIC scoe_proto absl::status absl::statusor
   absl::strings absl::str_format absl::span absl::flat_hash_map absl::raw_logging_internal)
 
 add_library(scoe_learn
+  coordinator.cc
+  ga.cc
+  job_spec.cc
+  local_runner.cc
   dqn.cc
   dqn_config.cc
   evaluation.cc
   evaluator.cc
   replay_buffer.cc)
-target_link_libraries(scoe_learn PUBLIC scoe_domain scoe_nn)
+target_link_libraries(scoe_learn PUBLIC scoe_domain scoe_nn absl::time absl::flat_hash_set)

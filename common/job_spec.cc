@@ -1,0 +1,121 @@
+#include "common/job_spec.h"
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "common/dqn_config.h"
+#include "common/layout.h"
+#include "common/text_proto.h"
+
+namespace scoe {
+namespace {
+
+absl::Status Range(absl::string_view field, double v, double lo, double hi) {
+  if (!(v >= lo && v <= hi)) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "%s: %g is out of range (allowed %g to %g)", field, v, lo, hi));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+std::vector<std::string> JobPresetNames() { return {"quick", "standard", "paper"}; }
+
+absl::StatusOr<JobSpec> JobPreset(absl::string_view name) {
+  JobSpec s;
+  s.set_preset(std::string(name));
+  if (name == "paper" || name == "standard") {
+    auto dqn = DqnPreset(name);
+    if (!dqn.ok()) return dqn.status();
+    *s.mutable_dqn() = *dqn;
+    s.set_episodes(10000);
+    s.mutable_ga()->set_mu(500);
+    s.mutable_ga()->set_generations(500);
+    s.mutable_ga()->set_tournament(250);
+    s.mutable_eval()->set_test_count(1000);
+    s.mutable_eval()->set_snapshot_every(250);
+  } else if (name == "quick") {
+    // About two minutes for a SCoE job and its random baseline side by side
+    // on 2 cores: the standard learner, a tenth of the budget, a small GA.
+    auto dqn = DqnPreset("standard");
+    if (!dqn.ok()) return dqn.status();
+    *s.mutable_dqn() = *dqn;
+    s.set_episodes(1000);
+    s.mutable_ga()->set_mu(50);
+    s.mutable_ga()->set_generations(20);
+    s.mutable_ga()->set_tournament(25);
+    s.mutable_eval()->set_test_count(300);
+    s.mutable_eval()->set_snapshot_every(100);
+    s.mutable_eval()->set_hardest_count(20);
+  } else {
+    return absl::InvalidArgumentError(
+        absl::StrCat("unknown preset '", name, "' (allowed: ",
+                     absl::StrJoin(JobPresetNames(), ", "), ")"));
+  }
+  return s;
+}
+
+absl::StatusOr<JobSpec> ResolveJobSpec(const JobSpec& overrides) {
+  auto base = JobPreset(overrides.preset().empty() ? "standard" : overrides.preset());
+  if (!base.ok()) return base.status();
+  JobSpec s = *base;
+  s.MergeFrom(overrides);
+  if (!s.has_mode()) s.set_mode("scoe");
+  if (!s.has_seed()) s.set_seed(1);
+  if (!s.has_episodes()) s.set_episodes(10000);
+  if (!s.has_eval_unit_size()) s.set_eval_unit_size(500);
+  GaConfig* ga = s.mutable_ga();
+  if (!ga->has_mu()) ga->set_mu(500);
+  if (!ga->has_lambda()) ga->set_lambda(ga->mu());
+  if (!ga->has_generations()) ga->set_generations(500);
+  if (!ga->has_tournament()) ga->set_tournament(250);
+  if (!ga->has_mutation_rate()) ga->set_mutation_rate(0.01);
+  if (!ga->has_migration_rate()) ga->set_migration_rate(0.03);
+  EvalProtocol* ev = s.mutable_eval();
+  if (!ev->has_test_seed()) ev->set_test_seed(12345);
+  if (!ev->has_test_count()) ev->set_test_count(1000);
+  if (!ev->has_snapshot_every()) ev->set_snapshot_every(250);
+  if (!ev->has_hardest_count()) ev->set_hardest_count(100);
+
+  if (s.mode() != "scoe" && s.mode() != "random") {
+    return absl::InvalidArgumentError(
+        absl::StrCat("mode: '", s.mode(), "' (allowed: scoe, random)"));
+  }
+  absl::Status st;
+  auto check = [&](absl::Status x) {
+    if (st.ok() && !x.ok()) st = x;
+  };
+  check(Range("episodes", s.episodes(), 1, 1e7));
+  check(Range("eval_unit_size", s.eval_unit_size(), 1, 10000));
+  check(Range("ga.mu", ga->mu(), 2, 100000));
+  check(Range("ga.lambda", ga->lambda(), 1, 100000));
+  check(Range("ga.generations", ga->generations(), 0, 100000));
+  check(Range("ga.tournament", ga->tournament(), 1, ga->mu()));
+  check(Range("ga.mutation_rate", ga->mutation_rate(), 0, 1));
+  check(Range("ga.migration_rate", ga->migration_rate(), 0, 1));
+  check(Range("eval.test_count", ev->test_count(), 1, 100000));
+  check(Range("eval.snapshot_every", ev->snapshot_every(), 1, 1e7));
+  check(Range("eval.hardest_count", ev->hardest_count(), 0, 100000));
+  if (!st.ok()) return st;
+
+  if (!s.has_layout()) *s.mutable_layout() = DefaultLayout().source;
+  auto layout = LayoutFromProto(s.layout());
+  if (!layout.ok()) return layout.status();
+  *s.mutable_layout() = layout->source;
+
+  auto dqn = ResolveDqnConfig(s.dqn());
+  if (!dqn.ok()) return dqn.status();
+  *s.mutable_dqn() = *dqn;
+  return s;
+}
+
+absl::StatusOr<JobSpec> ReadJobSpec(const std::string& path) {
+  auto text = ReadFile(path);
+  if (!text.ok()) return text.status();
+  JobSpec spec;
+  if (auto s = ParseTextProto(*text, path, &spec); !s.ok()) return s;
+  return spec;
+}
+
+}  // namespace scoe
