@@ -11,13 +11,16 @@ namespace scoe {
 namespace {
 
 absl::Status FieldError(absl::string_view field, absl::string_view problem) {
-  return absl::InvalidArgumentError(absl::StrCat("layout: ", field, ": ", problem));
+  return absl::InvalidArgumentError(
+      absl::StrCat("layout: ", field, ": ", problem));
 }
 
-absl::StatusOr<int> ParseType(const std::string& type, absl::string_view field) {
+absl::StatusOr<int> ParseType(const std::string& type,
+                              absl::string_view field) {
   if (type.size() != 1 || type[0] < 'A' || type[0] > 'Z') {
-    return FieldError(field, absl::StrCat("unknown workstation type '", type,
-                                          "' (allowed: one capital letter A-Z)"));
+    return FieldError(field,
+                      absl::StrCat("unknown workstation type '", type,
+                                   "' (allowed: one capital letter A-Z)"));
   }
   return type[0] - 'A';
 }
@@ -26,7 +29,9 @@ absl::StatusOr<int> ParseType(const std::string& type, absl::string_view field) 
 
 absl::StatusOr<FactoryLayout> LayoutFromProto(const Layout& p) {
   FactoryLayout l;
-  if (p.rows() < 1 || p.cols() < 1 || p.rows() * p.cols() > kMaxCells) {
+  // Each side is bounded first so the product cannot overflow.
+  if (p.rows() < 1 || p.cols() < 1 || p.rows() > kMaxCells ||
+      p.cols() > kMaxCells || p.rows() * p.cols() > kMaxCells) {
     return FieldError("rows/cols",
                       absl::StrFormat("%d x %d grid is not allowed (need rows, "
                                       "cols >= 1 and rows * cols <= %d)",
@@ -37,11 +42,11 @@ absl::StatusOr<FactoryLayout> LayoutFromProto(const Layout& p) {
   l.num_cells = l.rows * l.cols;
   auto in_grid = [&](const Cell& c, absl::string_view field) -> absl::Status {
     if (c.x() < 0 || c.x() >= l.rows || c.y() < 0 || c.y() >= l.cols) {
-      return FieldError(field, absl::StrFormat(
-                                   "(%d, %d) is outside the %dx%d grid "
-                                   "(x in 0..%d, y in 0..%d)",
-                                   c.x(), c.y(), l.rows, l.cols, l.rows - 1,
-                                   l.cols - 1));
+      return FieldError(
+          field, absl::StrFormat("(%d, %d) is outside the %dx%d grid "
+                                 "(x in 0..%d, y in 0..%d)",
+                                 c.x(), c.y(), l.rows, l.cols, l.rows - 1,
+                                 l.cols - 1));
     }
     return absl::OkStatus();
   };
@@ -61,7 +66,8 @@ absl::StatusOr<FactoryLayout> LayoutFromProto(const Layout& p) {
     const Workstation& ws = p.workstations(w);
     auto type = ParseType(ws.type(), absl::StrCat(field, ".type"));
     if (!type.ok()) return type.status();
-    if (!ws.has_cell()) return FieldError(absl::StrCat(field, ".cell"), "missing");
+    if (!ws.has_cell())
+      return FieldError(absl::StrCat(field, ".cell"), "missing");
     if (auto s = in_grid(ws.cell(), absl::StrCat(field, ".cell")); !s.ok()) {
       return s;
     }
@@ -114,10 +120,9 @@ absl::StatusOr<FactoryLayout> LayoutFromProto(const Layout& p) {
     }
     l.item_start[i] = item.start_workstation();
     if (item.sequence_size() < 1 || item.sequence_size() > kMaxSequence) {
-      return FieldError(
-          absl::StrCat(field, ".sequence"),
-          absl::StrFormat("%d steps given, allowed 1 to %d",
-                          item.sequence_size(), kMaxSequence));
+      return FieldError(absl::StrCat(field, ".sequence"),
+                        absl::StrFormat("%d steps given, allowed 1 to %d",
+                                        item.sequence_size(), kMaxSequence));
     }
     l.item_length[i] = item.sequence_size();
     for (int k = 0; k < item.sequence_size(); ++k) {
@@ -125,7 +130,8 @@ absl::StatusOr<FactoryLayout> LayoutFromProto(const Layout& p) {
       auto type = ParseType(item.sequence(k), sfield);
       if (!type.ok()) return type.status();
       bool exists = false;
-      for (int w = 0; w < l.num_workstations; ++w) exists |= l.ws_type[w] == *type;
+      for (int w = 0; w < l.num_workstations; ++w)
+        exists |= l.ws_type[w] == *type;
       if (!exists) {
         return FieldError(sfield, absl::StrCat("no workstation has type '",
                                                item.sequence(k), "'"));
@@ -139,15 +145,17 @@ absl::StatusOr<FactoryLayout> LayoutFromProto(const Layout& p) {
   const int free_cells = l.num_cells - l.num_workstations - 1;
   if (l.num_obstacles < 0 || l.num_obstacles > kMaxObstacles ||
       l.num_obstacles > free_cells) {
-    return FieldError("num_obstacles",
-                      absl::StrFormat("%d is not allowed (0 to %d, and at most "
-                                      "the %d free cells)",
-                                      l.num_obstacles, kMaxObstacles, free_cells));
+    return FieldError(
+        "num_obstacles",
+        absl::StrFormat("%d is not allowed (0 to %d, and at most "
+                        "the %d free cells)",
+                        l.num_obstacles, kMaxObstacles, free_cells));
   }
   l.max_steps = p.has_max_steps() ? p.max_steps() : 150;
   if (l.max_steps < 1 || l.max_steps > 10000) {
-    return FieldError("max_steps", absl::StrFormat("%d is not allowed (1 to 10000)",
-                                                   l.max_steps));
+    return FieldError(
+        "max_steps",
+        absl::StrFormat("%d is not allowed (1 to 10000)", l.max_steps));
   }
   const Rewards& r = p.rewards();
   if (r.has_move()) l.reward_move = r.move();
@@ -183,7 +191,8 @@ absl::Status SetMaxSteps(int max_steps, FactoryLayout* layout) {
 absl::StatusOr<FactoryLayout> ParseLayout(absl::string_view textproto,
                                           absl::string_view source_name) {
   Layout proto;
-  if (auto s = ParseTextProto(textproto, source_name, &proto); !s.ok()) return s;
+  if (auto s = ParseTextProto(textproto, source_name, &proto); !s.ok())
+    return s;
   auto layout = LayoutFromProto(proto);
   if (!layout.ok()) {
     return absl::InvalidArgumentError(

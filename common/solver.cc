@@ -12,6 +12,8 @@ namespace scoe {
 namespace {
 
 constexpr int kUnreached = std::numeric_limits<int16_t>::max();
+// Above this many states the per-layer index is a hash map (memory).
+constexpr int64_t kMaxDenseStates = int64_t{1} << 21;
 
 // Packs the item state (carried item, item bytes) and the agent cell.
 uint64_t Key(const FactoryState& s, int num_items) {
@@ -22,13 +24,6 @@ uint64_t Key(const FactoryState& s, int num_items) {
   }
   return k;
 }
-
-struct Node {
-  FactoryState state;
-  int cost;    // moves so far
-  int parent;  // index into the node list, -1 for the root
-  int action;  // the pick-up or place done at state.agent
-};
 
 }  // namespace
 
@@ -41,7 +36,34 @@ std::string FormatPlan(const std::vector<int>& plan) {
   return out;
 }
 
-Solver::Solver(const FactoryLayout& layout) : layout_(&layout), space_(layout) {}
+Solver::Solver(const FactoryLayout& layout) : layout_(&layout), space_(layout) {
+  // Number the (progress, location) pairs each item can be in: progress 0 at
+  // its start, progress p at any workstation of the type of step p.
+  const FactoryLayout& l = layout;
+  int64_t size = 1;
+  for (int i = 0; i < l.num_items; ++i) {
+    sub_index_[i].fill(-1);
+    int digits = 0;
+    sub_index_[i][FactoryState::Item(0, l.item_start[i])] = digits++;
+    for (int p = 1; p <= l.item_length[i]; ++p) {
+      for (int w = 0; w < l.num_workstations; ++w) {
+        if (l.ws_type[w] == l.item_sequence[i][p - 1]) {
+          sub_index_[i][FactoryState::Item(p, w)] = digits++;
+        }
+      }
+    }
+    stride_[i] = size;
+    size *= digits;
+    if (size > kMaxDenseStates) break;
+  }
+  // Times the carried item (or none) and the agent's cell.
+  size *= (l.num_items + 1) * l.num_cells;
+  if (size <= kMaxDenseStates) {
+    dense_size_ = size;
+    stamp_.assign(size, 0);
+    slot_.assign(size, 0);
+  }
+}
 
 absl::StatusOr<Solution> Solver::Solve(const Scenario& scenario) {
   return Run(scenario, /*want_plan=*/true);
@@ -59,24 +81,36 @@ absl::StatusOr<Solution> Solver::Run(const Scenario& scenario, bool want_plan) {
   const Factory factory(l, scenario);
   const uint64_t free = l.AllCells() & ~factory.blocked();
 
-  // Service cells: free, reachable cells next to a workstation.
+  // Service cells: free, reachable cells next to a workstation. Only there can
+  // a pick-up or place be valid, so the plan stops the agent only there.
   const uint64_t reach = space_.Reachable(factory.obstacles());
   uint64_t adjacent = 0;
   for (int w = 0; w < l.num_workstations; ++w) adjacent |= l.ws_adjacent[w];
-  std::vector<int> service;
+  service_.clear();
+  service_index_.fill(-1);
   for (uint64_t m = reach & adjacent; m != 0; m &= m - 1) {
-    service.push_back(__builtin_ctzll(m));
+    const int c = __builtin_ctzll(m);
+    service_index_[c] = static_cast<int8_t>(service_.size());
+    service_.push_back(c);
   }
-  const int ns = static_cast<int>(service.size());
-  // dist[j][c]: grid distance from cell c to service cell j (BFS from j).
-  std::vector<std::array<int16_t, kMaxCells>> dist(ns);
+  const int ns = static_cast<int>(service_.size());
+  // Service cells next to a workstation of each type, and next to each
+  // workstation: the only cells where a place / pick-up there can be valid.
+  std::array<uint64_t, 26> type_cells{};
+  std::array<uint64_t, kMaxWorkstations> ws_cells{};
+  for (int w = 0; w < l.num_workstations; ++w) {
+    ws_cells[w] = reach & l.ws_adjacent[w];
+    type_cells[l.ws_type[w]] |= ws_cells[w];
+  }
+  // dist_[j][c]: grid distance from cell c to service cell j (BFS from j).
+  dist_.resize(ns);
   for (int j = 0; j < ns; ++j) {
-    auto& d = dist[j];
+    auto& d = dist_[j];
     d.fill(kUnreached);
     int queue[kMaxCells];
     int head = 0, tail = 0;
-    d[service[j]] = 0;
-    queue[tail++] = service[j];
+    d[service_[j]] = 0;
+    queue[tail++] = service_[j];
     while (head < tail) {
       const int c = queue[head++];
       for (int k = 0; k < 4; ++k) {
@@ -90,40 +124,80 @@ absl::StatusOr<Solution> Solver::Run(const Scenario& scenario, bool want_plan) {
   }
 
   // Layer k holds the states right after the k-th valid pick-up or place.
-  std::vector<Node> nodes;
-  nodes.push_back({factory.Initial(), 0, -1, -1});
-  std::vector<int> layer = {0}, next;
-  absl::flat_hash_map<uint64_t, int> index;
+  nodes_.clear();
+  nodes_.push_back({factory.Initial(), 0, -1, -1});
+  layer_.assign(1, 0);
+  const int nc = l.num_cells;
+  const int carried_radix = l.num_items + 1;
   for (int k = 0; k < l.total_valid_actions; ++k) {
-    next.clear();
-    index.clear();
-    for (int id : layer) {
-      const Node node = nodes[id];
-      for (int j = 0; j < ns; ++j) {
-        const int d = dist[j][node.state.agent];
+    next_.clear();
+    index_.clear();
+    if (++generation_ == 0) {  // wrapped: forget every stamp
+      std::fill(stamp_.begin(), stamp_.end(), 0);
+      generation_ = 1;
+    }
+    for (int id : layer_) {
+      const Node node = nodes_[id];
+      const bool picking = node.state.carried < 0;
+      uint64_t targets;
+      if (picking) {
+        targets = 0;
+        for (int i = 0; i < l.num_items; ++i) {
+          const uint8_t item = node.state.items[i];
+          if (FactoryState::Progress(item) < l.item_length[i]) {
+            targets |= ws_cells[FactoryState::Location(item)];
+          }
+        }
+      } else {
+        const int i = node.state.carried;
+        targets = type_cells[l.item_sequence[i][FactoryState::Progress(
+            node.state.items[i])]];
+      }
+      // Increasing cell order is increasing service index order.
+      for (; targets != 0; targets &= targets - 1) {
+        const int cell = __builtin_ctzll(targets);
+        const int d = dist_[service_index_[cell]][node.state.agent];
         if (d == kUnreached) continue;
         FactoryState s = node.state;
-        s.agent = static_cast<uint8_t>(service[j]);
-        const bool picking = s.carried < 0;
+        s.agent = static_cast<uint8_t>(cell);
         if (!(picking ? factory.TryPickUp(s) : factory.TryPlace(s))) continue;
         const int cost = node.cost + d;
-        auto [it, inserted] = index.try_emplace(Key(s, l.num_items),
-                                                static_cast<int>(nodes.size()));
+        int* slot;
+        bool inserted;
+        if (dense_size_ > 0) {
+          int64_t items = 0;
+          for (int i = 0; i < l.num_items; ++i) {
+            items += sub_index_[i][s.items[i]] * stride_[i];
+          }
+          const int64_t state =
+              (items * carried_radix + (s.carried + 1)) * nc + s.agent;
+          slot = &slot_[state];
+          inserted = stamp_[state] != generation_;
+          if (inserted) {
+            stamp_[state] = generation_;
+            *slot = static_cast<int>(nodes_.size());
+          }
+        } else {
+          auto [it, fresh] = index_.try_emplace(
+              Key(s, l.num_items), static_cast<int>(nodes_.size()));
+          slot = &it->second;
+          inserted = fresh;
+        }
         if (inserted) {
-          nodes.push_back({s, cost, id, picking ? kPickUp : kPlace});
-          next.push_back(it->second);
-        } else if (cost < nodes[it->second].cost) {
-          nodes[it->second] = {s, cost, id, picking ? kPickUp : kPlace};
+          nodes_.push_back({s, cost, id, picking ? kPickUp : kPlace});
+          next_.push_back(*slot);
+        } else if (cost < nodes_[*slot].cost) {
+          nodes_[*slot] = {s, cost, id, picking ? kPickUp : kPlace};
         }
       }
     }
-    layer.swap(next);
-    if (layer.empty()) break;
+    layer_.swap(next_);
+    if (layer_.empty()) break;
   }
   int best = -1;
-  for (int id : layer) {
-    if (factory.AllFinished(nodes[id].state) &&
-        (best < 0 || nodes[id].cost < nodes[best].cost)) {
+  for (int id : layer_) {
+    if (factory.AllFinished(nodes_[id].state) &&
+        (best < 0 || nodes_[id].cost < nodes_[best].cost)) {
       best = id;
     }
   }
@@ -131,37 +205,37 @@ absl::StatusOr<Solution> Solver::Run(const Scenario& scenario, bool want_plan) {
     return absl::NotFoundError("no plan finishes every item");
   }
   Solution sol;
-  sol.moves = nodes[best].cost;
+  sol.moves = nodes_[best].cost;
   const int actions = sol.moves + l.total_valid_actions;
   if (actions > l.max_steps) {
     return absl::NotFoundError(absl::StrCat("the shortest plan takes ", actions,
                                             " actions, more than max_steps ",
                                             l.max_steps));
   }
-  sol.score = l.total_valid_actions * l.reward_valid + sol.moves * l.reward_move;
+  sol.score =
+      l.total_valid_actions * l.reward_valid + sol.moves * l.reward_move;
   if (!want_plan) return sol;
 
   std::vector<int> chain;
-  for (int id = best; nodes[id].parent >= 0; id = nodes[id].parent) {
+  for (int id = best; nodes_[id].parent >= 0; id = nodes_[id].parent) {
     chain.push_back(id);
   }
   std::reverse(chain.begin(), chain.end());
   int cell = l.start;
   for (int id : chain) {
-    const int target = nodes[id].state.agent;
-    const int j = static_cast<int>(
-        std::find(service.begin(), service.end(), target) - service.begin());
+    const int target = nodes_[id].state.agent;
+    const auto& d = dist_[service_index_[target]];
     while (cell != target) {  // descend the BFS distances, ties N, E, S, W
       for (int k = 0; k < 4; ++k) {
         const int n = l.neighbour[cell][k];
-        if (n >= 0 && ((free >> n) & 1) && dist[j][n] == dist[j][cell] - 1) {
+        if (n >= 0 && ((free >> n) & 1) && d[n] == d[cell] - 1) {
           sol.plan.push_back(k);
           cell = n;
           break;
         }
       }
     }
-    sol.plan.push_back(nodes[id].action);
+    sol.plan.push_back(nodes_[id].action);
   }
   return sol;
 }

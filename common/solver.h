@@ -8,18 +8,22 @@
 #ifndef SCOE_COMMON_SOLVER_H_
 #define SCOE_COMMON_SOLVER_H_
 
+#include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
+#include "absl/container/flat_hash_map.h"
 #include "absl/status/statusor.h"
 #include "common/layout.h"
 #include "common/scenario.h"
+#include "common/smart_factory.h"
 
 namespace scoe {
 
 struct Solution {
-  int score = 0;        // undiscounted return of the plan
-  int moves = 0;        // move actions in it
+  int score = 0;          // undiscounted return of the plan
+  int moves = 0;          // move actions in it
   std::vector<int> plan;  // actions, see Action
 };
 
@@ -39,8 +43,33 @@ class Solver {
  private:
   absl::StatusOr<Solution> Run(const Scenario& scenario, bool want_plan);
 
+  // One state right after a valid pick-up or place.
+  struct Node {
+    FactoryState state;
+    int cost;    // moves so far
+    int parent;  // index into nodes_, -1 for the root
+    int action;  // the pick-up or place done at the agent's cell
+  };
+
   const FactoryLayout* layout_;
   ScenarioSpace space_;
+  // Buffers reused between calls.
+  std::vector<Node> nodes_;
+  std::vector<int> layer_, next_;
+  std::vector<int> service_;
+  std::array<int8_t, kMaxCells> service_index_{};
+  std::vector<std::array<int16_t, kMaxCells>> dist_;
+  // Per layer, the node of each state. Dense (array indexed by a mixed-radix
+  // state number, entries stamped with the layer) when the layout's state
+  // space is small, as the default one is; a hash map otherwise.
+  std::array<std::array<int, 64>, kMaxItems>
+      sub_index_{};  // item byte -> digit
+  std::array<int64_t, kMaxItems> stride_{};
+  int64_t dense_size_ = 0;  // 0: use index_
+  std::vector<uint32_t> stamp_;
+  std::vector<int> slot_;
+  uint32_t generation_ = 0;
+  absl::flat_hash_map<uint64_t, int> index_;
 };
 
 }  // namespace scoe
