@@ -1,6 +1,7 @@
 // See network.h.
 #include "common/nn/network.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -172,8 +173,9 @@ void Network::InitParams(Rng& rng, WeightInit init) {
 void Network::GrowForward(int batch) {
   if (batch <= forward_capacity_) return;
   Grow(input_nhwc_, int64_t{batch} * input_size_);
+  const int64_t col_batch = std::min(batch, kForwardChunk);
   for (size_t i = 0; i < convs_.size(); ++i) {
-    Grow(cols_[i], int64_t{batch} * convs_[i].col_size());
+    Grow(cols_[i], col_batch * convs_[i].col_size());
     Grow(acts_[i], int64_t{batch} * convs_[i].out_size());
   }
   Grow(hidden_, int64_t{batch} * dense_.units());
@@ -189,6 +191,8 @@ void Network::GrowBackward(int batch, bool input_grad) {
       max_col = std::max<int64_t>(max_col, convs_[i].col_size());
     }
     Grow(dcol_, int64_t{batch} * max_col);
+    // Forward keeps im2col only for one chunk; larger batches recompute it.
+    if (batch > kForwardChunk) Grow(bcol_, int64_t{batch} * max_col);
     backward_capacity_ = batch;
     has_input_grad_space_ = false;
   }
@@ -218,16 +222,24 @@ void Network::Forward(absl::Span<const float> input, int batch,
   GrowForward(batch);
   NchwToNhwc(input.data(), batch, config_.in_channels,
              config_.height * config_.width, input_nhwc_.data());
-  const float* in = input_nhwc_.data();
-  for (size_t i = 0; i < convs_.size(); ++i) {
-    convs_[i].Forward(params_.data() + conv_offsets_[i], in, batch,
-                      /*relu=*/true, cols_[i].data(), acts_[i].data(), gemm_);
-    in = acts_[i].data();
+  // Chunks of samples keep each layer's im2col matrix and output in L2
+  // between the gather and the GEMM; a whole batch of 500 would not fit.
+  for (int start = 0; start < batch; start += kForwardChunk) {
+    const int n = std::min(kForwardChunk, batch - start);
+    const float* in = input_nhwc_.data() + int64_t{start} * input_size_;
+    for (size_t i = 0; i < convs_.size(); ++i) {
+      float* out = acts_[i].data() + int64_t{start} * convs_[i].out_size();
+      convs_[i].Forward(params_.data() + conv_offsets_[i], in, n,
+                        /*relu=*/true, cols_[i].data(), out, gemm_);
+      in = out;
+    }
+    float* hidden = hidden_.data() + int64_t{start} * dense_.units();
+    dense_.Forward(params_.data() + dense_offset_, in, n, /*relu=*/true, hidden,
+                   gemm_);
+    output_.Forward(params_.data() + output_offset_, hidden, n,
+                    /*relu=*/false,
+                    output.data() + int64_t{start} * config_.outputs, gemm_);
   }
-  dense_.Forward(params_.data() + dense_offset_, in, batch, /*relu=*/true,
-                 hidden_.data(), gemm_);
-  output_.Forward(params_.data() + output_offset_, hidden_.data(), batch,
-                  /*relu=*/false, output.data(), gemm_);
   last_batch_ = batch;
 }
 
@@ -269,9 +281,14 @@ void Network::BackwardImpl(absl::Span<const float> output_grad, int batch,
     float* din = i > 0
                      ? dacts_[i - 1].data()
                      : (input_grad != nullptr ? dinput_nhwc_.data() : nullptr);
-    conv.Backward(params_.data() + conv_offsets_[i], cols_[i].data(),
-                  dacts_[i].data(), batch, grads + conv_offsets_[i],
-                  dcol_.data(), din, gemm_);
+    const float* col = cols_[i].data();
+    if (batch > kForwardChunk) {
+      conv.Im2Col(i > 0 ? acts_[i - 1].data() : input_nhwc_.data(), batch,
+                  bcol_.data());
+      col = bcol_.data();
+    }
+    conv.Backward(params_.data() + conv_offsets_[i], col, dacts_[i].data(),
+                  batch, grads + conv_offsets_[i], dcol_.data(), din, gemm_);
   }
   if (input_grad != nullptr) {
     NhwcToNchw(dinput_nhwc_.data(), batch, config_.in_channels,

@@ -130,7 +130,10 @@ class Network {
   int forward_capacity_ = 0;
   int last_batch_ = 0;  // batch of the last Forward; 0 before any
   Eigen::VectorXf input_nhwc_;
-  std::vector<Eigen::VectorXf> cols_;  // im2col of each conv layer's input
+  // Samples per pass through the layers in Forward (see network.cc).
+  static constexpr int kForwardChunk = 32;
+  // im2col of each conv layer's input, for one chunk.
+  std::vector<Eigen::VectorXf> cols_;
   std::vector<Eigen::VectorXf> acts_;  // each conv layer's output
   Eigen::VectorXf hidden_;             // the dense layer's output
   // Backward workspaces, sized for backward_capacity_ samples.
@@ -139,6 +142,7 @@ class Network {
   Eigen::VectorXf dhidden_;
   std::vector<Eigen::VectorXf> dacts_;
   Eigen::VectorXf dcol_;
+  Eigen::VectorXf bcol_;  // im2col recomputed for batches over one chunk
   Eigen::VectorXf dinput_nhwc_;
   GemmWorkspace gemm_;
 };

@@ -194,6 +194,48 @@ TEST(NetworkTest, BatchEqualsSeparateForwards) {
   }
 }
 
+// Backward of a batch is the sum of the samples' gradients. 40 samples take
+// more than one of Forward's chunks, so im2col is recomputed in Backward.
+TEST(NetworkTest, LargeBatchGradientIsSumOfSampleGradients) {
+  for (Padding padding : {Padding::kValid, Padding::kSame}) {
+    NetworkConfig config;
+    config.padding = padding;
+    Network net(config);
+    Rng rng(6);
+    net.InitParams(rng);
+    const int batch = 40;
+    const std::vector<float> obs = RandomObservations(rng, config, batch);
+    const std::vector<float> r = RandomVector(rng, batch * config.outputs);
+    std::vector<float> q(batch * config.outputs);
+    std::vector<float> input_grad(obs.size());
+    net.Forward(obs, batch, absl::MakeSpan(q));
+    net.Backward(r, batch, absl::MakeSpan(input_grad));
+    const std::vector<float> whole(net.grads().begin(), net.grads().end());
+    std::vector<double> sum(whole.size(), 0.0);
+    std::vector<float> one(config.outputs), one_input_grad(net.input_size());
+    for (int b = 0; b < batch; ++b) {
+      net.Forward(absl::MakeConstSpan(obs).subspan(b * net.input_size(),
+                                                   net.input_size()),
+                  1, absl::MakeSpan(one));
+      net.Backward(
+          absl::MakeConstSpan(r).subspan(b * config.outputs, config.outputs), 1,
+          absl::MakeSpan(one_input_grad));
+      for (size_t i = 0; i < sum.size(); ++i) sum[i] += net.grads()[i];
+      for (int i = 0; i < net.input_size(); ++i) {
+        ASSERT_NEAR(input_grad[b * net.input_size() + i], one_input_grad[i],
+                    1e-5 + 1e-4 * std::abs(one_input_grad[i]));
+      }
+    }
+    double max_abs = 0;
+    for (size_t i = 0; i < sum.size(); ++i) {
+      max_abs = std::max(max_abs, std::abs(sum[i]));
+      ASSERT_NEAR(whole[i], sum[i], 1e-4 + 1e-4 * std::abs(sum[i]))
+          << "param " << i;
+    }
+    EXPECT_GT(max_abs, 0.1);
+  }
+}
+
 TEST(NetworkTest, SameSeedGivesIdenticalParams) {
   Network a(NetworkConfig{}), b(NetworkConfig{}), c(NetworkConfig{});
   Rng ra(123), rb(123), rc(124);
