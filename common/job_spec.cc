@@ -70,6 +70,11 @@ absl::StatusOr<JobSpec> ResolveJobSpec(const JobSpec& overrides) {
   if (!ga->has_lambda()) ga->set_lambda(ga->mu());
   if (!ga->has_generations()) ga->set_generations(500);
   if (!ga->has_tournament()) ga->set_tournament(250);
+  // A preset's or the default tournament is capped at mu (job.proto); an
+  // explicit one is validated as given.
+  if (!overrides.ga().has_tournament() && ga->tournament() > ga->mu()) {
+    ga->set_tournament(ga->mu());
+  }
   if (!ga->has_mutation_rate()) ga->set_mutation_rate(0.01);
   if (!ga->has_migration_rate()) ga->set_migration_rate(0.03);
   EvalProtocol* ev = s.mutable_eval();

@@ -41,6 +41,7 @@ absl::Status ReplayBuffer::Load(const scoe::ReplayData& in) {
   }
   if (in.size() < 0 || in.size() > capacity_ || in.next() < 0 ||
       in.next() >= capacity_ ||
+      (in.size() < capacity_ && in.next() != in.size()) ||
       in.records().size() != static_cast<size_t>(in.size()) * sizeof(Transition)) {
     return absl::InvalidArgumentError(absl::StrCat(
         "replay: size ", in.size(), ", next ", in.next(), " and ",

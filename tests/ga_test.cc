@@ -1,1 +1,195 @@
-#include <gtest/gtest.h>
+// The genetic operators (common/ga.h) on the default layout.
+#include "common/ga.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <set>
+#include <vector>
+
+#include "common/layout.h"
+#include "common/rng.h"
+#include "common/scenario.h"
+#include "gtest/gtest.h"
+
+namespace scoe {
+namespace {
+
+GaConfig Config(int mu, int lambda, int tournament, double mutation = 0.01,
+                double migration = 0.03) {
+  GaConfig c;
+  c.set_mu(mu);
+  c.set_lambda(lambda);
+  c.set_generations(1);
+  c.set_tournament(tournament);
+  c.set_mutation_rate(mutation);
+  c.set_migration_rate(migration);
+  return c;
+}
+
+class GaTest : public ::testing::Test {
+ protected:
+  GaTest() : layout_(DefaultLayout()), space_(layout_) {}
+  std::vector<uint64_t> Population(int n, uint64_t seed) {
+    Rng rng(seed);
+    std::vector<uint64_t> out;
+    for (int i = 0; i < n; ++i) out.push_back(space_.Sample(rng).Mask());
+    return out;
+  }
+  const FactoryLayout& layout_;
+  ScenarioSpace space_;
+};
+
+TEST_F(GaTest, CrossoverTakesEachSlotFromAParent) {
+  GeneticOps ops(space_, Config(10, 10, 2));
+  Rng rng(1);
+  int from_a = 0, from_b = 0;
+  for (int draw = 0; draw < 500; ++draw) {
+    const Scenario a = space_.Sample(rng);
+    const Scenario b = space_.Sample(rng);
+    const Scenario c = ops.Crossover(a, b, rng);
+    ASSERT_EQ(c.size, a.size);
+    for (int i = 0; i < c.size; ++i) {
+      ASSERT_TRUE(c.cells[i] == a.cells[i] || c.cells[i] == b.cells[i]);
+      if (a.cells[i] != b.cells[i]) {
+        (c.cells[i] == a.cells[i] ? from_a : from_b)++;
+      }
+    }
+  }
+  // Each slot is a fair coin: both parents contribute about half.
+  const int n = from_a + from_b;
+  ASSERT_GT(n, 1000);
+  EXPECT_NEAR(static_cast<double>(from_a) / n, 0.5, 0.05);
+}
+
+TEST_F(GaTest, MutationMovesOneObstacleOneCellAndStaysValid) {
+  GeneticOps ops(space_, Config(10, 10, 2));
+  Rng rng(2);
+  int moved = 0, refused = 0;
+  for (int draw = 0; draw < 3000; ++draw) {
+    const Scenario before = space_.Sample(rng);
+    Scenario s = before;
+    if (ops.Mutate(s, rng)) {
+      ++moved;
+      ASSERT_TRUE(space_.IsValid(s));
+      ASSERT_EQ(s, s.Canonical());
+      const uint64_t gone = before.Mask() & ~s.Mask();
+      const uint64_t added = s.Mask() & ~before.Mask();
+      ASSERT_EQ(__builtin_popcountll(gone), 1);
+      ASSERT_EQ(__builtin_popcountll(added), 1);
+      const int from = __builtin_ctzll(gone), to = __builtin_ctzll(added);
+      ASSERT_EQ(std::abs(layout_.CellX(from) - layout_.CellX(to)) +
+                    std::abs(layout_.CellY(from) - layout_.CellY(to)),
+                1);
+    } else {
+      ++refused;
+      ASSERT_EQ(s, before)
+          << "a refused move must leave the scenario as it was";
+    }
+  }
+  EXPECT_GT(moved, 1000);
+  EXPECT_GT(refused, 50);  // edges, workstations, the start, other obstacles
+}
+
+TEST_F(GaTest, TournamentReturnsTheFittestOfItsDraws) {
+  std::vector<int> fitness(50);
+  for (int i = 0; i < 50; ++i) fitness[i] = (i * 37) % 101;  // distinct
+  const int global_best = static_cast<int>(
+      std::min_element(fitness.begin(), fitness.end()) - fitness.begin());
+  // Replaying the draws with the same stream: the result is the min of them.
+  for (int size : {1, 3, 10}) {
+    GeneticOps ops(space_, Config(50, 50, size));
+    Rng rng(3), replay(3);
+    for (int k = 0; k < 200; ++k) {
+      const int got = ops.Tournament(fitness, rng);
+      int best = static_cast<int>(replay.Uniform(50));
+      for (int j = 1; j < size; ++j) {
+        const int c = static_cast<int>(replay.Uniform(50));
+        if (fitness[c] < fitness[best]) best = c;
+      }
+      ASSERT_EQ(got, best);
+    }
+  }
+  // size = population: the global best with probability 1 - (49/50)^50 ~ 0.64
+  // per draw... so over many draws it dominates and nothing worse than the
+  // best few is ever common.
+  {
+    GeneticOps ops(space_, Config(50, 50, 50));
+    Rng rng(4);
+    int best_hits = 0;
+    for (int k = 0; k < 2000; ++k)
+      best_hits += ops.Tournament(fitness, rng) == global_best;
+    EXPECT_NEAR(best_hits / 2000.0, 1 - std::pow(49.0 / 50, 50), 0.05);
+  }
+  // size 1: uniform.
+  {
+    GeneticOps ops(space_, Config(50, 50, 1));
+    Rng rng(5);
+    std::vector<int> hits(50);
+    for (int k = 0; k < 50000; ++k) ++hits[ops.Tournament(fitness, rng)];
+    for (int h : hits) EXPECT_NEAR(h, 1000, 150);
+  }
+}
+
+TEST_F(GaTest, TournamentTiesGoToTheEarliestDraw) {
+  const std::vector<int> fitness(20, 7);
+  GeneticOps ops(space_, Config(20, 20, 5));
+  Rng rng(6), replay(6);
+  for (int k = 0; k < 100; ++k) {
+    const int got = ops.Tournament(fitness, rng);
+    const int first = static_cast<int>(replay.Uniform(20));
+    for (int j = 1; j < 5; ++j) replay.Uniform(20);
+    ASSERT_EQ(got, first);
+  }
+}
+
+TEST_F(GaTest, BreedGivesLambdaValidCanonicalChildren) {
+  const std::vector<uint64_t> pop = Population(30, 7);
+  std::vector<int> fitness(30);
+  for (int i = 0; i < 30; ++i) fitness[i] = i;
+  GeneticOps ops(space_, Config(30, 45, 5, /*mutation=*/0.5));
+  Rng rng(8);
+  const std::vector<uint64_t> children = ops.Breed(pop, fitness, rng);
+  ASSERT_EQ(children.size(), 45u);
+  const std::set<uint64_t> parents(pop.begin(), pop.end());
+  int novel = 0;
+  for (uint64_t c : children) {
+    const Scenario s = ScenarioFromMask(c);
+    EXPECT_EQ(s.size, layout_.num_obstacles);
+    EXPECT_TRUE(space_.IsValid(s)) << FormatScenario(layout_, s);
+    EXPECT_EQ(s.Mask(), c);
+    novel += !parents.count(c);
+  }
+  EXPECT_GT(novel, 0);
+  // Deterministic in the stream.
+  Rng again(8);
+  EXPECT_EQ(ops.Breed(pop, fitness, again), children);
+}
+
+TEST_F(GaTest, MigrantsCountAndValidity) {
+  for (const auto& [rate, mu, expected] :
+       std::vector<std::tuple<double, int, int>>{{0.03, 500, 15},
+                                                 {0.03, 50, 2},
+                                                 {0.03, 10, 0},
+                                                 {0.05, 10, 1},
+                                                 {0.0, 100, 0},
+                                                 {1.0, 7, 7}}) {
+    GeneticOps ops(space_, Config(mu, mu, 1, 0.01, rate));
+    EXPECT_EQ(ops.num_migrants(), expected) << rate << " x " << mu;
+    Rng rng(9);
+    const std::vector<uint64_t> m = ops.Migrants(rng);
+    ASSERT_EQ(static_cast<int>(m.size()), expected);
+    for (uint64_t x : m) EXPECT_TRUE(space_.IsValid(ScenarioFromMask(x)));
+  }
+}
+
+TEST_F(GaTest, SelectBestKeepsTheFittestStably) {
+  GeneticOps ops(space_, Config(4, 4, 1));
+  const std::vector<int> fitness = {5, -3, 5, 0, -3, 9, 5};
+  EXPECT_EQ(ops.SelectBest(fitness, 4), (std::vector<int>{1, 4, 3, 0}));
+  EXPECT_EQ(ops.SelectBest(fitness, 5), (std::vector<int>{1, 4, 3, 0, 2}));
+  EXPECT_EQ(ops.SelectBest(fitness, 10).size(), fitness.size());
+}
+
+}  // namespace
+}  // namespace scoe

@@ -1,1 +1,154 @@
-#include <gtest/gtest.h>
+// Job descriptions: presets, resolution and validation (common/job_spec.h).
+#include "common/job_spec.h"
+
+#include <string>
+
+#include "common/layout.h"
+#include "gmock/gmock.h"
+#include "google/protobuf/text_format.h"
+#include "gtest/gtest.h"
+
+namespace scoe {
+namespace {
+
+using ::testing::HasSubstr;
+
+JobSpec Spec(const std::string& text) {
+  JobSpec s;
+  EXPECT_TRUE(google::protobuf::TextFormat::ParseFromString(text, &s)) << text;
+  return s;
+}
+
+std::string ResolveError(const std::string& text) {
+  auto r = ResolveJobSpec(Spec(text));
+  EXPECT_FALSE(r.ok()) << "accepted: " << text;
+  return r.ok() ? "" : std::string(r.status().message());
+}
+
+TEST(JobSpecTest, EveryPresetResolvesCompletely) {
+  for (const std::string& name : JobPresetNames()) {
+    SCOPED_TRACE(name);
+    auto s = ResolveJobSpec(Spec("preset: '" + name + "'"));
+    ASSERT_TRUE(s.ok()) << s.status();
+    EXPECT_EQ(s->preset(), name);
+    EXPECT_TRUE(s->has_mode() && s->has_seed() && s->has_episodes() &&
+                s->has_eval_unit_size());
+    EXPECT_TRUE(s->ga().has_mu() && s->ga().has_lambda() &&
+                s->ga().has_generations() && s->ga().has_tournament() &&
+                s->ga().has_mutation_rate() && s->ga().has_migration_rate());
+    EXPECT_TRUE(s->eval().has_test_seed() && s->eval().has_test_count() &&
+                s->eval().has_snapshot_every() &&
+                s->eval().has_hardest_count());
+    EXPECT_TRUE(s->dqn().has_learning_rate() && s->dqn().has_gamma() &&
+                s->dqn().network().has_filters());
+    EXPECT_EQ(s->layout().rows(), 7);
+    EXPECT_EQ(s->layout().max_steps(), 150);
+  }
+}
+
+TEST(JobSpecTest, PresetValues) {
+  auto paper = ResolveJobSpec(Spec("preset: 'paper'"));
+  ASSERT_TRUE(paper.ok());
+  EXPECT_FLOAT_EQ(paper->dqn().learning_rate(), 0.01f);
+  EXPECT_EQ(paper->ga().mu(), 500);
+  EXPECT_EQ(paper->ga().lambda(), 500);
+  EXPECT_EQ(paper->ga().generations(), 500);
+  EXPECT_EQ(paper->ga().tournament(), 250);
+  EXPECT_DOUBLE_EQ(paper->ga().mutation_rate(), 0.01);
+  EXPECT_DOUBLE_EQ(paper->ga().migration_rate(), 0.03);
+  EXPECT_EQ(paper->episodes(), 10000);
+  EXPECT_EQ(paper->eval().test_count(), 1000);
+  EXPECT_EQ(paper->eval().snapshot_every(), 250);
+  EXPECT_EQ(paper->mode(), "scoe");
+
+  auto standard = ResolveJobSpec(JobSpec());  // no preset: standard
+  ASSERT_TRUE(standard.ok());
+  EXPECT_EQ(standard->preset(), "standard");
+  EXPECT_FLOAT_EQ(standard->dqn().learning_rate(), 0.0005f);
+
+  auto quick = ResolveJobSpec(Spec("preset: 'quick'"));
+  ASSERT_TRUE(quick.ok());
+  EXPECT_EQ(quick->episodes(), 1000);
+  EXPECT_EQ(quick->ga().mu(), 50);
+  EXPECT_EQ(quick->ga().lambda(), 50);
+  EXPECT_EQ(quick->eval().hardest_count(), 20);
+}
+
+TEST(JobSpecTest, OverridesWinOverPresets) {
+  auto s = ResolveJobSpec(
+      Spec("preset: 'paper' episodes: 77 mode: 'random' seed: 9 "
+           "ga { mu: 300 generations: 3 tournament: 7 } "
+           "dqn { learning_rate: 0.002 network { filters: 16 } } "
+           "eval { snapshot_every: 11 test_count: 5 } layout { rows: 7 cols: 8 "
+           "start { x: 1 y: 1 } workstations { type: 'A' cell { x: 0 y: 5 } } "
+           "workstations { type: 'B' cell { x: 3 y: 0 } } "
+           "items { start_workstation: 0 sequence: 'B' } max_steps: 40 }"));
+  ASSERT_TRUE(s.ok()) << s.status();
+  EXPECT_EQ(s->episodes(), 77);
+  EXPECT_EQ(s->mode(), "random");
+  EXPECT_EQ(s->seed(), 9u);
+  EXPECT_EQ(s->ga().mu(), 300);
+  EXPECT_EQ(s->ga().lambda(), 300);  // follows the overridden mu
+  EXPECT_EQ(s->ga().generations(), 3);
+  EXPECT_EQ(s->ga().tournament(), 7);
+  EXPECT_FLOAT_EQ(s->dqn().learning_rate(), 0.002f);
+  EXPECT_EQ(s->dqn().network().filters(), 16);
+  EXPECT_EQ(s->dqn().network().dense_units(), 128);  // preset / default kept
+  EXPECT_EQ(s->eval().snapshot_every(), 11);
+  EXPECT_EQ(s->eval().test_count(), 5);
+  EXPECT_EQ(s->eval().test_seed(), 12345u);
+  EXPECT_EQ(s->layout().max_steps(), 40);
+  EXPECT_EQ(s->layout().items_size(), 1);
+}
+
+TEST(JobSpecTest, SmallPopulationCapsTheDefaultTournament) {
+  // The proto documents the tournament default as "250 (capped at mu)".
+  auto s = ResolveJobSpec(Spec("ga { mu: 10 }"));
+  ASSERT_TRUE(s.ok()) << s.status();
+  EXPECT_EQ(s->ga().tournament(), 10);
+  // An explicit tournament larger than mu is still an error.
+  EXPECT_THAT(ResolveError("ga { mu: 10 tournament: 11 }"),
+              HasSubstr("ga.tournament"));
+}
+
+TEST(JobSpecTest, EveryValidatedFieldErrorsWithItsName) {
+  const struct {
+    const char* text;
+    const char* field;
+  } kCases[] = {
+      {"preset: 'nope'", "unknown preset 'nope'"},
+      {"mode: 'x'", "mode: 'x'"},
+      {"episodes: 0", "episodes"},
+      {"eval_unit_size: 0", "eval_unit_size"},
+      {"ga { mu: 1 tournament: 1 }", "ga.mu"},
+      {"ga { lambda: 0 }", "ga.lambda"},
+      {"ga { generations: -1 }", "ga.generations"},
+      {"ga { tournament: 0 }", "ga.tournament"},
+      {"ga { tournament: 501 }", "ga.tournament"},
+      {"ga { mutation_rate: 1.5 }", "ga.mutation_rate"},
+      {"ga { migration_rate: -0.1 }", "ga.migration_rate"},
+      {"eval { test_count: 0 }", "eval.test_count"},
+      {"eval { snapshot_every: 0 }", "eval.snapshot_every"},
+      {"eval { hardest_count: -1 }", "eval.hardest_count"},
+      {"dqn { gamma: 2 }", "dqn.gamma"},
+      {"dqn { learning_rate: 0 }", "dqn.learning_rate"},
+      {"dqn { batch_size: 0 }", "dqn.batch_size"},
+      {"dqn { replay_capacity: 0 }", "dqn.replay_capacity"},
+      {"dqn { target_sync: 0 }", "dqn.target_sync"},
+      {"dqn { train_every: 0 }", "dqn.train_every"},
+      {"dqn { network { kernel: 4 } }", "dqn.network.kernel"},
+      {"dqn { network { padding: 'full' } }", "dqn.network.padding"},
+      {"dqn { network { filters: 0 } }", "dqn.network.filters"},
+      {"layout { rows: 0 }", ""},
+  };
+  for (const auto& c : kCases) {
+    SCOPED_TRACE(c.text);
+    EXPECT_THAT(ResolveError(c.text), HasSubstr(c.field));
+  }
+  // The range is named too.
+  EXPECT_THAT(ResolveError("ga { mu: 1 tournament: 1 }"),
+              HasSubstr("allowed 2 to 100000"));
+}
+
+}  // namespace
+}  // namespace scoe
