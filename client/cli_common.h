@@ -36,6 +36,7 @@ int RunSelected();
 void AddDomainCommands(CLI::App& app);
 void AddLearnCommands(CLI::App& app);
 void AddRunCommands(CLI::App& app);
+void AddSuiteCommands(CLI::App& app);
 
 }  // namespace scoe::cli
 

@@ -179,6 +179,7 @@ void AddLearnCommands(CLI::App& app) {
     cmd->add_option("--batch", a->batch, "Episodes stepped in lockstep (default 500)");
     SetRunner(cmd, [a]() { return RunEval(*a); });
   }
+  AddSuiteCommands(app);
 }
 
 }  // namespace scoe::cli

@@ -28,5 +28,6 @@ add_library(scoe_learn
   dqn_config.cc
   evaluation.cc
   evaluator.cc
-  replay_buffer.cc)
+  replay_buffer.cc
+  suite.cc)
 target_link_libraries(scoe_learn PUBLIC scoe_domain scoe_nn absl::time absl::flat_hash_set)

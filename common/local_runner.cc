@@ -9,6 +9,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "common/dqn.h"
+#include "common/suite.h"
 #include "common/text_proto.h"
 
 namespace scoe {
@@ -174,6 +175,13 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
   }
   if (auto s = WriteFileAtomic(dir + "/hardest.csv", hardest_csv); !s.ok()) return s;
   if (auto s = WriteFileAtomic(dir + "/hardest.txt", hardest_txt); !s.ok()) return s;
+  if (job.spec().mode() == "scoe") {
+    auto suite = SuiteFromJob(job);
+    if (!suite.ok()) return suite.status();
+    if (auto s = WriteFileAtomic(dir + "/suite.textproto", ToTextProto(*suite)); !s.ok()) {
+      return s;
+    }
+  }
   if (auto s = WriteBinaryProto(dir + "/model.pb", job.model()); !s.ok()) return s;
   if (auto s = WriteBinaryProto(dir + "/learner.pb", job.learner()); !s.ok()) return s;
   const TimeBreakdown& t = job.time();
