@@ -116,7 +116,8 @@ BENCHMARK(BM_TrainStep)
     ->ArgsProduct({{0, 1}, {32}});
 
 // Eigen's own product C = A * B (m x k times k x n), the single-core
-// roofline. 64 x 576 x 6000 is conv1's GEMM at batch 500 ('valid').
+// roofline. 64 x 576 x 6000 is the second conv layer's GEMM at batch 500
+// ('valid').
 void BM_EigenGemm(benchmark::State& state) {
   const int m = state.range(0), k = state.range(1), n = state.range(2);
   const Eigen::MatrixXf a = Eigen::MatrixXf::Random(m, k);
