@@ -23,13 +23,13 @@ absl::StatusOr<std::vector<int>> ParseActions(absl::string_view text) {
   if (absl::StripAsciiWhitespace(text).empty()) return actions;
   for (absl::string_view part : absl::StrSplit(text, ',')) {
     part = absl::StripAsciiWhitespace(part);
-    const char* pos = part.size() == 1
-                          ? std::strchr(kActionLetters, part[0])
-                          : nullptr;
+    const char* pos =
+        part.size() == 1 ? std::strchr(kActionLetters, part[0]) : nullptr;
     if (pos == nullptr || part[0] == '\0') {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "unknown action \"", part,
-          "\" (allowed: N, E, S, W moves, P pick-up, D place; comma-separated)"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("unknown action \"", part,
+                       "\" (allowed: N, E, S, W moves, P pick-up, D place; "
+                       "comma-separated)"));
     }
     actions.push_back(static_cast<int>(pos - kActionLetters));
   }
@@ -59,19 +59,36 @@ bool Prepare(const ScenarioArgs& a, FactoryLayout* layout, Scenario* s,
   return true;
 }
 
+// LayoutOptions reads --max-steps 0 as "the layout's own"; an explicit 0 is a
+// malformed value, not a request for the default.
+void RejectZeroMaxSteps(CLI::App* cmd) {
+  cmd->get_option("--max-steps")->check(CLI::Range(1, 10000));
+}
+
 }  // namespace
 
 void AddDomainCommands(CLI::App& app) {
-  CLI::App* scenario = app.add_subcommand("scenario", "Sample, check and count scenarios");
+  CLI::App* scenario =
+      app.add_subcommand("scenario", "Sample, check and count scenarios");
   scenario->require_subcommand(1);
 
   {
-    auto* cmd = scenario->add_subcommand("sample", "Print valid scenarios, one per line, canonical form");
-    auto opts = std::make_shared<std::pair<LayoutOptions, std::pair<uint64_t, int64_t>>>();
+    auto* cmd = scenario->add_subcommand(
+        "sample", "Print valid scenarios, one per line, canonical form");
+    auto opts = std::make_shared<
+        std::pair<LayoutOptions, std::pair<uint64_t, int64_t>>>();
     opts->second = {0, 1};
     opts->first.Add(cmd, false);
-    cmd->add_option("--seed", opts->second.first, "Random seed")->required();
-    cmd->add_option("--count", opts->second.second, "How many, 1..10000000")->required();
+    cmd->add_option("--seed", opts->second.first, "Random seed, >= 0")
+        ->required()
+        ->check(CLI::Validator(
+            [](std::string& v) -> std::string {
+              // CLI11 would wrap "-1" to 2^64 - 1 silently.
+              return !v.empty() && v[0] == '-' ? "must be >= 0" : "";
+            },
+            "UINT64"));
+    cmd->add_option("--count", opts->second.second, "How many, 1..10000000")
+        ->required();
     SetRunner(cmd, [opts]() {
       auto layout = opts->first.Load();
       if (!layout.ok()) return Fail(layout.status());
@@ -95,10 +112,12 @@ void AddDomainCommands(CLI::App& app) {
     });
   }
   {
-    auto* cmd = scenario->add_subcommand("check", "Print 'valid' (exit 0) or 'invalid: <reason>' (exit 1)");
+    auto* cmd = scenario->add_subcommand(
+        "check", "Print 'valid' (exit 0) or 'invalid: <reason>' (exit 1)");
     auto a = std::make_shared<ScenarioArgs>();
     a->layout.Add(cmd, false);
-    cmd->add_option("--scenario", a->scenario, "\"x,y;x,y;x,y;x,y\"")->required();
+    cmd->add_option("--scenario", a->scenario, "\"x,y;x,y;x,y;x,y\"")
+        ->required();
     SetRunner(cmd, [a]() {
       FactoryLayout layout;
       Scenario s;
@@ -114,21 +133,26 @@ void AddDomainCommands(CLI::App& app) {
     });
   }
   {
-    auto* cmd = scenario->add_subcommand("count", "Print the number of valid scenarios of the layout");
+    auto* cmd = scenario->add_subcommand(
+        "count", "Print the number of valid scenarios of the layout");
     auto opts = std::make_shared<LayoutOptions>();
     opts->Add(cmd, false);
     SetRunner(cmd, [opts]() {
       auto layout = opts->Load();
       if (!layout.ok()) return Fail(layout.status());
-      std::printf("%lld\n", static_cast<long long>(ScenarioSpace(*layout).CountValid()));
+      std::printf("%lld\n",
+                  static_cast<long long>(ScenarioSpace(*layout).CountValid()));
       return 0;
     });
   }
   {
-    auto* cmd = app.add_subcommand("solve", "Optimal score, moves and plan of a scenario, as JSON");
+    auto* cmd = app.add_subcommand(
+        "solve", "Optimal score, moves and plan of a scenario, as JSON");
     auto a = std::make_shared<ScenarioArgs>();
     a->layout.Add(cmd);
-    cmd->add_option("--scenario", a->scenario, "\"x,y;x,y;x,y;x,y\"")->required();
+    RejectZeroMaxSteps(cmd);
+    cmd->add_option("--scenario", a->scenario, "\"x,y;x,y;x,y;x,y\"")
+        ->required();
     SetRunner(cmd, [a]() {
       FactoryLayout layout;
       Scenario s;
@@ -143,18 +167,23 @@ void AddDomainCommands(CLI::App& app) {
                      std::string(sol.status().message()).c_str());
         return kExitNo;
       }
-      std::printf("{\"score\": %d, \"moves\": %d, \"plan\": \"%s\"}\n", sol->score,
-                  sol->moves, FormatPlan(sol->plan).c_str());
+      std::printf("{\"score\": %d, \"moves\": %d, \"plan\": \"%s\"}\n",
+                  sol->score, sol->moves, FormatPlan(sol->plan).c_str());
       return 0;
     });
   }
   {
-    auto* cmd = app.add_subcommand("replay", "Step a scenario through a list of actions, one JSON object per step");
+    auto* cmd = app.add_subcommand(
+        "replay",
+        "Step a scenario through a list of actions, one JSON object per step");
     auto a = std::make_shared<ScenarioArgs>();
     auto actions_text = std::make_shared<std::string>();
     a->layout.Add(cmd);
-    cmd->add_option("--scenario", a->scenario, "\"x,y;x,y;x,y;x,y\"")->required();
-    cmd->add_option("--actions", *actions_text, "Comma-separated N,E,S,W,P,D")->required();
+    RejectZeroMaxSteps(cmd);
+    cmd->add_option("--scenario", a->scenario, "\"x,y;x,y;x,y;x,y\"")
+        ->required();
+    cmd->add_option("--actions", *actions_text, "Comma-separated N,E,S,W,P,D")
+        ->required();
     SetRunner(cmd, [a, actions_text]() {
       FactoryLayout layout;
       Scenario s;
@@ -175,7 +204,8 @@ void AddDomainCommands(CLI::App& app) {
         if (done) {
           std::fflush(stdout);
           return Fail(absl::InvalidArgumentError(absl::StrCat(
-              "action ", i + 1, " (", std::string(1, kActionLetters[(*actions)[i]]),
+              "action ", i + 1, " (",
+              std::string(1, kActionLetters[(*actions)[i]]),
               ") comes after the episode ended at step ", state.t)));
         }
         const StepResult r = factory.Step(state, (*actions)[i]);
@@ -183,7 +213,8 @@ void AddDomainCommands(CLI::App& app) {
         done = r.done;
         success = r.success;
         std::printf(
-            "{\"t\": %d, \"action\": \"%c\", \"reward\": %d, \"agent\": [%d, %d], "
+            "{\"t\": %d, \"action\": \"%c\", \"reward\": %d, \"agent\": [%d, "
+            "%d], "
             "\"carrying\": %d, \"done\": %s}\n",
             state.t, kActionLetters[(*actions)[i]], static_cast<int>(r.reward),
             layout.CellX(state.agent), layout.CellY(state.agent), state.carried,
@@ -195,10 +226,12 @@ void AddDomainCommands(CLI::App& app) {
     });
   }
   {
-    auto* cmd = app.add_subcommand("render", "ASCII picture of a scenario's grid");
+    auto* cmd =
+        app.add_subcommand("render", "ASCII picture of a scenario's grid");
     auto a = std::make_shared<ScenarioArgs>();
     a->layout.Add(cmd, false);
-    cmd->add_option("--scenario", a->scenario, "\"x,y;x,y;x,y;x,y\"")->required();
+    cmd->add_option("--scenario", a->scenario, "\"x,y;x,y;x,y;x,y\"")
+        ->required();
     SetRunner(cmd, [a]() {
       FactoryLayout layout;
       Scenario s;
