@@ -1,1 +1,461 @@
-#include <gtest/gtest.h>
+// The co-evolution coordinator (common/coordinator.h) driven by hand with a
+// UnitRunner, and the in-process runner (common/local_runner.h): the order of
+// phases, the snapshot cadence, the fitness cache, result checking,
+// checkpoints and determinism. Tiny networks and jobs throughout.
+#include "common/coordinator.h"
+
+#include <stdlib.h>
+
+#include <algorithm>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
+#include "common/local_runner.h"
+#include "gmock/gmock.h"
+#include "google/protobuf/text_format.h"
+#include "google/protobuf/util/message_differencer.h"
+#include "gtest/gtest.h"
+
+namespace scoe {
+namespace {
+
+using ::google::protobuf::util::MessageDifferencer;
+using ::testing::ElementsAre;
+using ::testing::ElementsAreArray;
+using ::testing::HasSubstr;
+
+// mu 4, G 2, a snapshot every 4 of 12 episodes, on the default layout with a
+// tiny network. Two migrants per generation (fresh random scenarios) make
+// sure that every generation has something to evaluate.
+JobSpec Tiny(const std::string& mode = "scoe", const std::string& extra = "") {
+  JobSpec s;
+  const std::string text = absl::StrCat(
+      "mode: '", mode,
+      "' seed: 3 episodes: 12 eval_unit_size: 500 "
+      "ga { mu: 4 generations: 2 tournament: 2 migration_rate: 0.5 } "
+      "eval { snapshot_every: 4 test_count: 20 hardest_count: 3 } "
+      "dqn { network { conv_layers: 2 filters: 8 dense_units: 16 } "
+      "replay_capacity: 2000 warmup: 100 batch_size: 8 target_sync: 50 } ");
+  EXPECT_TRUE(google::protobuf::TextFormat::ParseFromString(text, &s)) << text;
+  JobSpec more;
+  EXPECT_TRUE(google::protobuf::TextFormat::ParseFromString(extra, &more))
+      << extra;
+  s.MergeFrom(more);
+  return s;
+}
+
+std::unique_ptr<Coordinator> MustCreate(const JobSpec& spec) {
+  auto c = Coordinator::Create(spec);
+  EXPECT_TRUE(c.ok()) << c.status();
+  return c.ok() ? std::move(*c) : nullptr;
+}
+
+UnitResult RunUnit(UnitRunner& runner, const WorkUnit& u, const Model& model) {
+  UnitResult r;
+  r.set_unit_id(u.unit_id());
+  if (u.has_train()) {
+    auto t = runner.RunTrain(u.train());
+    EXPECT_TRUE(t.ok()) << t.status();
+    *r.mutable_train() = std::move(*t);
+  } else {
+    auto e = runner.RunEval(u.eval(), model);
+    EXPECT_TRUE(e.ok()) << e.status();
+    *r.mutable_eval() = std::move(*e);
+  }
+  return r;
+}
+
+// Drives `c` to the end, recording one event per batch of units: the phase
+// and the sizes of its units ("train 4", "generation 6+6"), checking on the way
+// that no scenario is evaluated twice for one model version.
+struct Trace {
+  std::vector<std::string> events;
+  std::set<std::pair<int64_t, uint64_t>> evaluated;  // (model version, mask)
+  std::vector<int64_t> eval_versions;                // one per eval batch
+  int duplicate_evaluations = 0;
+};
+
+void Drive(Coordinator& c, Trace* trace, int max_batches = 1 << 30) {
+  UnitRunner runner;
+  for (int batch = 0; batch < max_batches && !c.done(); ++batch) {
+    std::vector<WorkUnit> units = c.TakeUnits();
+    ASSERT_FALSE(units.empty()) << "no work but not done";
+    std::string event = Coordinator::PhaseName(c.phase());
+    std::vector<std::string> sizes;
+    for (const WorkUnit& u : units) {
+      if (u.has_train()) {
+        sizes.push_back(absl::StrCat(u.train().scenarios_size()));
+        EXPECT_EQ(u.train().new_model_version(), c.model_version() + 1);
+      } else {
+        sizes.push_back(absl::StrCat(u.eval().scenarios_size()));
+        EXPECT_EQ(u.eval().model_version(), c.model_version());
+        for (uint64_t m : u.eval().scenarios()) {
+          if (!trace->evaluated.insert({u.eval().model_version(), m}).second) {
+            ++trace->duplicate_evaluations;
+          }
+        }
+      }
+    }
+    if (!units[0].has_train())
+      trace->eval_versions.push_back(c.model_version());
+    trace->events.push_back(
+        absl::StrCat(event, " ", absl::StrJoin(sizes, "+")));
+    const Model model = c.model();
+    for (const WorkUnit& u : units) {
+      ASSERT_TRUE(c.Complete(RunUnit(runner, u, model)).ok());
+    }
+  }
+}
+
+std::vector<std::string> Phases(const Trace& t) {
+  std::vector<std::string> out;
+  for (const std::string& e : t.events) {
+    const std::vector<std::string> words = absl::StrSplit(e, ' ');
+    out.push_back(words[0] == "train" ? e : words[0]);
+  }
+  return out;
+}
+
+std::vector<int64_t> CurveEpisodes(const Coordinator& c) {
+  std::vector<int64_t> out;
+  for (const CurvePoint& p : c.curve()) out.push_back(p.episodes());
+  return out;
+}
+
+// Everything of a finished job that must not depend on how it was run
+// (wall-clock times aside).
+std::string Outcome(const Coordinator& c) {
+  std::string out;
+  for (const CurvePoint& p : c.curve()) {
+    absl::StrAppend(&out, p.episodes(), " ", p.mean_score(), " ",
+                    p.success_rate(), " ", p.mean_gap(), " ", p.model_version(),
+                    "\n");
+  }
+  for (const ScoredScenario& h : c.hardest()) {
+    absl::StrAppend(&out, "hard ", h.scenario(), " ", h.fitness(), " ",
+                    h.success(), "\n");
+  }
+  for (const EpisodeSummary& e : c.train_episodes()) {
+    absl::StrAppend(&out, "ep ", e.score(), " ", e.steps(), "\n");
+  }
+  absl::StrAppend(&out, c.model().SerializeAsString());
+  absl::StrAppend(&out, c.learner().SerializeAsString());
+  return out;
+}
+
+TEST(CoordinatorTest, ScoePhaseOrder) {
+  auto c = MustCreate(Tiny("scoe"));
+  Trace t;
+  Drive(*c, &t);
+  ASSERT_TRUE(c->done());
+  EXPECT_THAT(
+      Phases(t),
+      ElementsAre("snapshot", "train 4", "snapshot", "reevaluate", "generation",
+                  "generation", "train 4", "snapshot", "reevaluate",
+                  "generation", "generation", "train 4", "snapshot", "final"));
+  EXPECT_THAT(CurveEpisodes(*c), ElementsAre(0, 4, 8, 12));
+  EXPECT_EQ(c->episodes(), 12);
+  EXPECT_EQ(c->model_version(), 3);
+  EXPECT_EQ(c->time().generations(), 4);
+  EXPECT_EQ(c->train_episodes().size(), 12u);
+  EXPECT_EQ(c->hardest().size(), 3u);
+  EXPECT_EQ(t.duplicate_evaluations, 0);
+  // The test set in full at each snapshot (20 distinct scenarios, or fewer if
+  // the draw repeated one).
+  EXPECT_THAT(t.events[0], HasSubstr("snapshot "));
+  // The hardest list is sorted by fitness, distinct.
+  for (size_t i = 1; i < c->hardest().size(); ++i) {
+    EXPECT_LE(c->hardest()[i - 1].fitness(), c->hardest()[i].fitness());
+    EXPECT_NE(c->hardest()[i - 1].scenario(), c->hardest()[i].scenario());
+  }
+}
+
+TEST(CoordinatorTest, RandomPhaseOrder) {
+  auto c = MustCreate(Tiny("random"));
+  Trace t;
+  Drive(*c, &t);
+  ASSERT_TRUE(c->done());
+  // The final phase has nothing to evaluate in random mode.
+  EXPECT_THAT(Phases(t),
+              ElementsAre("snapshot", "train 4", "snapshot", "train 4",
+                          "snapshot", "train 4", "snapshot"));
+  EXPECT_THAT(CurveEpisodes(*c), ElementsAre(0, 4, 8, 12));
+  EXPECT_EQ(c->time().generations(), 0);
+  EXPECT_TRUE(c->hardest().empty());
+}
+
+TEST(CoordinatorTest, SnapshotCadenceWhenRoundsAndSnapshotsDisagree) {
+  // mu 4, a snapshot every 3 of 10 episodes: training chunks stop at both
+  // snapshot points and round ends.
+  auto c = MustCreate(Tiny("scoe", "episodes: 10 eval { snapshot_every: 3 }"));
+  Trace t;
+  Drive(*c, &t);
+  EXPECT_THAT(
+      Phases(t),
+      ElementsAre("snapshot", "train 3", "snapshot", "train 1", "reevaluate",
+                  "generation", "generation", "train 2", "snapshot", "train 2",
+                  "reevaluate", "generation", "generation", "train 1",
+                  "snapshot", "train 1", "snapshot", "final"));
+  EXPECT_THAT(CurveEpisodes(*c), ElementsAre(0, 3, 6, 9, 10));
+
+  auto r =
+      MustCreate(Tiny("random", "episodes: 10 eval { snapshot_every: 3 }"));
+  Trace tr;
+  Drive(*r, &tr);
+  EXPECT_THAT(Phases(tr), ElementsAre("snapshot", "train 3", "snapshot",
+                                      "train 3", "snapshot", "train 3",
+                                      "snapshot", "train 1", "snapshot"));
+  EXPECT_THAT(CurveEpisodes(*r), ElementsAre(0, 3, 6, 9, 10));
+}
+
+TEST(CoordinatorTest, CachedCandidatesEmitNoUnits) {
+  // A 3x4 layout with one obstacle has only a handful of valid scenarios; a
+  // test set of 100 draws holds them all. Without migration or mutation
+  // every candidate is a copy of a member, so once the snapshot has run,
+  // re-evaluation and generations at that model version find everything
+  // cached and emit nothing: one evaluation batch per model version.
+  JobSpec spec =
+      Tiny("scoe",
+           "ga { migration_rate: 0 mutation_rate: 0 } eval { test_count: 100 } "
+           "layout { rows: 3 cols: 4 start { x: 1 y: 0 } num_obstacles: 1 "
+           "max_steps: 30 workstations { type: 'A' cell { x: 0 y: 0 } } "
+           "workstations { type: 'B' cell { x: 2 y: 3 } } "
+           "items { start_workstation: 0 sequence: 'B' } } "
+           "dqn { network { conv_layers: 1 padding: 'same' } }");
+  auto c = MustCreate(spec);
+  std::set<uint64_t> distinct(c->test_set().begin(), c->test_set().end());
+  ScenarioSpace space(c->layout());
+  ASSERT_EQ(static_cast<int64_t>(distinct.size()), space.CountValid());
+  Trace t;
+  Drive(*c, &t);
+  ASSERT_TRUE(c->done());
+  EXPECT_THAT(Phases(t),
+              ElementsAre("snapshot", "train 4", "snapshot", "train 4",
+                          "snapshot", "train 4", "snapshot"));
+  EXPECT_THAT(t.eval_versions, ElementsAre(0, 1, 2, 3));
+  EXPECT_EQ(t.duplicate_evaluations, 0);
+  // Each snapshot's unit held each distinct scenario once.
+  EXPECT_EQ(t.events[0], absl::StrCat("snapshot ", distinct.size()));
+  EXPECT_EQ(c->time().evaluations(), 4 * static_cast<int64_t>(distinct.size()));
+  EXPECT_GT(c->time().cache_hits(),
+            4 * (100 - static_cast<int64_t>(distinct.size())));
+  EXPECT_EQ(c->time().generations(), 4);  // the generations did run
+  EXPECT_FALSE(c->hardest().empty());
+}
+
+TEST(CoordinatorTest, CompleteRejectsBadResultsAndChangesNothing) {
+  auto c = MustCreate(Tiny("scoe", "eval_unit_size: 8"));
+  std::vector<WorkUnit> units = c->TakeUnits();
+  ASSERT_GE(units.size(), 2u);
+  ASSERT_TRUE(units[0].has_eval());
+  UnitRunner runner;
+  const UnitResult good = RunUnit(runner, units[0], c->model());
+  auto state = [&] {
+    JobCheckpoint cp;
+    c->Save(&cp);
+    return absl::StrCat(cp.SerializeAsString(), " ", c->outstanding(), " ",
+                        static_cast<int>(c->phase()));
+  };
+  const std::string before = state();
+  auto reject = [&](const UnitResult& r, absl::StatusCode code,
+                    const std::string& text) {
+    const absl::Status s = c->Complete(r);
+    EXPECT_EQ(s.code(), code) << s;
+    EXPECT_THAT(std::string(s.message()), HasSubstr(text));
+    EXPECT_EQ(state(), before);
+  };
+  UnitResult r = good;
+  r.set_unit_id(12345);
+  reject(r, absl::StatusCode::kNotFound, "not outstanding");
+  r = good;
+  r.clear_eval();
+  r.mutable_train();
+  reject(r, absl::StatusCode::kInvalidArgument, "evaluation unit");
+  r = good;
+  r.mutable_eval()->mutable_outcomes()->RemoveLast();
+  reject(r, absl::StatusCode::kInvalidArgument, "outcomes for");
+  r = good;
+  r.mutable_eval()->mutable_outcomes(0)->set_steps(0);
+  reject(r, absl::StatusCode::kInvalidArgument, "impossible");
+  r = good;
+  r.mutable_eval()->mutable_outcomes(1)->set_score(1000000);
+  reject(r, absl::StatusCode::kInvalidArgument, "impossible");
+  r = good;
+  r.mutable_eval()->mutable_outcomes(1)->set_success(false);
+  r.mutable_eval()->mutable_outcomes(1)->set_steps(3);
+  reject(r, absl::StatusCode::kInvalidArgument, "impossible");
+
+  ASSERT_TRUE(c->Complete(good).ok());
+  const std::string after = state();
+  EXPECT_NE(after, before);
+  const absl::Status dup = c->Complete(good);
+  EXPECT_EQ(dup.code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(state(), after);
+
+  // Finish the snapshot; then a training unit and a bad train result.
+  for (size_t i = 1; i < units.size(); ++i) {
+    ASSERT_TRUE(c->Complete(RunUnit(runner, units[i], c->model())).ok());
+  }
+  ASSERT_EQ(c->phase(), Coordinator::Phase::kTrain);
+  units = c->TakeUnits();
+  ASSERT_EQ(units.size(), 1u);
+  const UnitResult train = RunUnit(runner, units[0], c->model());
+  const std::string in_train = state();
+  UnitResult bad = train;
+  bad.mutable_train()->mutable_episodes()->RemoveLast();
+  const absl::Status s1 = c->Complete(bad);
+  EXPECT_THAT(std::string(s1.message()), HasSubstr("does not match the unit"));
+  bad = train;
+  bad.mutable_train()->mutable_learner()->mutable_online()->RemoveLast();
+  EXPECT_FALSE(c->Complete(bad).ok());
+  bad = train;
+  bad.clear_train();
+  bad.mutable_eval();
+  EXPECT_THAT(std::string(c->Complete(bad).message()),
+              HasSubstr("training unit"));
+  EXPECT_EQ(state(), in_train);
+  EXPECT_TRUE(c->Complete(train).ok());
+  EXPECT_EQ(c->episodes(), 4);
+}
+
+TEST(CoordinatorTest, RestoreMidPhaseFinishesLikeAnUninterruptedRun) {
+  const JobSpec spec = Tiny("scoe", "eval_unit_size: 6");
+  auto ref = MustCreate(spec);
+  Trace rt;
+  Drive(*ref, &rt);
+  const std::string expected = Outcome(*ref);
+  const int batches = static_cast<int>(rt.events.size());
+  ASSERT_GT(batches, 10);
+  for (int stop : {0, 1, 3, 4, 6, batches - 2, batches - 1}) {
+    for (int completed_before_save : {0, 1}) {
+      SCOPED_TRACE(absl::StrCat("stop at batch ", stop, ", ",
+                                completed_before_save, " unit completed"));
+      auto c = MustCreate(spec);
+      Trace t;
+      Drive(*c, &t, stop);
+      ASSERT_FALSE(c->done());
+      // Mid-phase: units handed out, maybe some completed, then a crash.
+      std::vector<WorkUnit> units = c->TakeUnits();
+      ASSERT_FALSE(units.empty());
+      UnitRunner runner;
+      if (completed_before_save && units.size() > 1) {
+        ASSERT_TRUE(c->Complete(RunUnit(runner, units[0], c->model())).ok());
+      }
+      JobCheckpoint cp;
+      c->Save(&cp);
+      c.reset();
+      JobCheckpoint wire;
+      ASSERT_TRUE(wire.ParseFromString(cp.SerializeAsString()));
+      auto restored = Coordinator::Restore(wire);
+      ASSERT_TRUE(restored.ok()) << restored.status();
+      Drive(**restored, &t);
+      ASSERT_TRUE((*restored)->done());
+      EXPECT_EQ(Outcome(**restored), expected);
+    }
+  }
+}
+
+TEST(CoordinatorTest, RestoreRejectsABadCheckpoint) {
+  auto c = MustCreate(Tiny());
+  JobCheckpoint cp;
+  c->Save(&cp);
+  JobCheckpoint bad = cp;
+  bad.set_phase(17);
+  EXPECT_FALSE(Coordinator::Restore(bad).ok());
+  bad = cp;
+  bad.clear_learner();
+  EXPECT_FALSE(Coordinator::Restore(bad).ok());
+  EXPECT_TRUE(Coordinator::Restore(cp).ok());
+}
+
+TEST(LocalRunnerTest, SameDescriptionSameResultOnOneOrTwoThreads) {
+  const JobSpec spec = Tiny("scoe", "eval_unit_size: 5");
+  int progress_calls = 0;
+  auto one = RunJob(spec, 1, [&](const Coordinator&) { ++progress_calls; });
+  ASSERT_TRUE(one.ok()) << one.status();
+  auto two = RunJob(spec, 2, nullptr);
+  ASSERT_TRUE(two.ok()) << two.status();
+  auto again = RunJob(spec, 1, nullptr);
+  ASSERT_TRUE(again.ok());
+  EXPECT_TRUE((*one)->done());
+  EXPECT_GT(progress_calls, 10);
+  EXPECT_EQ(Outcome(**one), Outcome(**two));
+  EXPECT_EQ(Outcome(**one), Outcome(**again));
+  // And the same as driving it by hand with the default unit size: units
+  // are a transport detail.
+  auto by_hand = MustCreate(Tiny("scoe"));
+  Trace t;
+  Drive(*by_hand, &t);
+  EXPECT_EQ(Outcome(*by_hand), Outcome(**one));
+  // A different seed gives a different job.
+  JobSpec other = spec;
+  other.set_seed(4);
+  auto different = RunJob(other, 2, nullptr);
+  ASSERT_TRUE(different.ok());
+  EXPECT_NE(Outcome(**different), Outcome(**one));
+}
+
+std::string ReadAll(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int Lines(const std::string& text) {
+  return static_cast<int>(std::count(text.begin(), text.end(), '\n'));
+}
+
+TEST(LocalRunnerTest, WriteResultsWritesTheResultsDirectory) {
+  auto job = RunJob(Tiny("scoe"), 2, nullptr);
+  ASSERT_TRUE(job.ok()) << job.status();
+  const Coordinator& c = **job;
+  char tmpl[] = "/tmp/coordinator_test_XXXXXX";
+  ASSERT_NE(mkdtemp(tmpl), nullptr);
+  const std::string dir = std::string(tmpl) + "/results";
+  ASSERT_TRUE(WriteResults(c, dir).ok());
+
+  const std::string curve = ReadAll(dir + "/curve.csv");
+  EXPECT_EQ(
+      curve.substr(0, curve.find('\n')),
+      "episodes,train_seconds,mean_score,success_rate,mean_gap,model_version");
+  EXPECT_EQ(Lines(curve), 1 + static_cast<int>(c.curve().size()));
+  EXPECT_THAT(curve, HasSubstr("\n12,"));
+  const std::string train = ReadAll(dir + "/train.csv");
+  EXPECT_EQ(Lines(train), 1 + 12);
+  EXPECT_EQ(Lines(ReadAll(dir + "/hardest.csv")), 1 + 3);
+  const std::string hardest = ReadAll(dir + "/hardest.txt");
+  EXPECT_EQ(Lines(hardest), 3);
+  EXPECT_EQ(
+      hardest.substr(0, hardest.find('\n')),
+      FormatScenario(c.layout(), ScenarioFromMask(c.hardest()[0].scenario())));
+  Model model;
+  ASSERT_TRUE(model.ParseFromString(ReadAll(dir + "/model.pb")));
+  EXPECT_TRUE(MessageDifferencer::Equals(model, c.model()));
+  LearnerState learner;
+  ASSERT_TRUE(learner.ParseFromString(ReadAll(dir + "/learner.pb")));
+  EXPECT_EQ(learner.episodes(), 12);
+  JobSpec spec;
+  ASSERT_TRUE(google::protobuf::TextFormat::ParseFromString(
+      ReadAll(dir + "/spec.textproto"), &spec));
+  EXPECT_TRUE(MessageDifferencer::Equals(spec, c.spec()));
+  const std::string summary = ReadAll(dir + "/summary.txt");
+  EXPECT_THAT(summary, HasSubstr("mode scoe\n"));
+  EXPECT_THAT(summary, HasSubstr("episodes 12\n"));
+  EXPECT_THAT(summary, HasSubstr("generations 4\n"));
+  EXPECT_FALSE(ReadAll(dir + "/suite.textproto").empty());  // SCoE mode
+  // A file where the directory should be is an error, not a crash.
+  const std::string file = std::string(tmpl) + "/file";
+  std::ofstream(file) << "x";
+  EXPECT_FALSE(WriteResults(c, file + "/sub").ok());
+}
+
+}  // namespace
+}  // namespace scoe
