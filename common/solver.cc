@@ -1,6 +1,7 @@
 #include "common/solver.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cstring>
 #include <limits>
 
@@ -56,12 +57,19 @@ Solver::Solver(const FactoryLayout& layout) : layout_(&layout), space_(layout) {
     size *= digits;
     if (size > kMaxDenseStates) break;
   }
+  for (int c = 0; c < l.num_cells; ++c) {
+    int k = 0;
+    adjacent_ws_[c].fill(-1);
+    for (int d = 0; d < 4; ++d) {
+      const int n = l.neighbour[c][d];
+      if (n >= 0 && l.ws_at[n] >= 0) adjacent_ws_[c][k++] = l.ws_at[n];
+    }
+  }
   // Times the carried item (or none) and the agent's cell.
   size *= (l.num_items + 1) * l.num_cells;
   if (size <= kMaxDenseStates) {
     dense_size_ = size;
-    stamp_.assign(size, 0);
-    slot_.assign(size, 0);
+    slots_.assign(size, Slot{});
   }
 }
 
@@ -102,15 +110,17 @@ absl::StatusOr<Solution> Solver::Run(const Scenario& scenario, bool want_plan) {
     ws_cells[w] = reach & l.ws_adjacent[w];
     type_cells[l.ws_type[w]] |= ws_cells[w];
   }
-  // dist_[j][c]: grid distance from cell c to service cell j (BFS from j).
-  dist_.resize(ns);
-  for (int j = 0; j < ns; ++j) {
+  // dist_[j][c]: grid distance between service cell j and cell c (BFS from
+  // j; the grid is undirected, so it is symmetric). Row ns is the start's.
+  dist_.resize(ns + 1);
+  for (int j = 0; j <= ns; ++j) {
     auto& d = dist_[j];
     d.fill(kUnreached);
     int queue[kMaxCells];
     int head = 0, tail = 0;
-    d[service_[j]] = 0;
-    queue[tail++] = service_[j];
+    const int source = j < ns ? service_[j] : l.start;
+    d[source] = 0;
+    queue[tail++] = source;
     while (head < tail) {
       const int c = queue[head++];
       for (int k = 0; k < 4; ++k) {
@@ -133,49 +143,94 @@ absl::StatusOr<Solution> Solver::Run(const Scenario& scenario, bool want_plan) {
     next_.clear();
     index_.clear();
     if (++generation_ == 0) {  // wrapped: forget every stamp
-      std::fill(stamp_.begin(), stamp_.end(), 0);
+      std::fill(slots_.begin(), slots_.end(), Slot{});
       generation_ = 1;
     }
     for (int id : layer_) {
       const Node node = nodes_[id];
       const bool picking = node.state.carried < 0;
-      uint64_t targets;
-      if (picking) {
-        targets = 0;
+      const int row = service_index_[node.state.agent];
+      const auto& dist_from_agent = dist_[row >= 0 ? row : ns];
+      // The node's item digits; one pick-up or place changes at most one.
+      int64_t node_items = 0;
+      if (dense_size_ > 0) {
         for (int i = 0; i < l.num_items; ++i) {
+          node_items += sub_index_[i][node.state.items[i]] * stride_[i];
+        }
+      }
+      // Factory::TryPickUp / TryPlace, unrolled for this node: the item a
+      // pick-up at each workstation takes (lowest index with steps left), or
+      // the type the carried item needs. Debug builds check the two agree.
+      std::array<int, kMaxWorkstations> first_item;
+      int carried_type = -1;
+      uint64_t targets = 0;
+      if (picking) {
+        first_item.fill(-1);
+        for (int i = l.num_items - 1; i >= 0; --i) {
           const uint8_t item = node.state.items[i];
           if (FactoryState::Progress(item) < l.item_length[i]) {
+            first_item[FactoryState::Location(item)] = i;
             targets |= ws_cells[FactoryState::Location(item)];
           }
         }
       } else {
         const int i = node.state.carried;
-        targets = type_cells[l.item_sequence[i][FactoryState::Progress(
-            node.state.items[i])]];
+        carried_type =
+            l.item_sequence[i][FactoryState::Progress(node.state.items[i])];
+        targets = type_cells[carried_type];
       }
       // Increasing cell order is increasing service index order.
       for (; targets != 0; targets &= targets - 1) {
         const int cell = __builtin_ctzll(targets);
-        const int d = dist_[service_index_[cell]][node.state.agent];
+        const int d = dist_from_agent[cell];
         if (d == kUnreached) continue;
         FactoryState s = node.state;
         s.agent = static_cast<uint8_t>(cell);
-        if (!(picking ? factory.TryPickUp(s) : factory.TryPlace(s))) continue;
+        bool valid = false;
+        for (int w : adjacent_ws_[cell]) {
+          if (w < 0) break;
+          if (picking ? first_item[w] >= 0 : l.ws_type[w] == carried_type) {
+            if (picking) {
+              s.carried = static_cast<int8_t>(first_item[w]);
+            } else {
+              const int i = s.carried;
+              s.items[i] =
+                  FactoryState::Item(FactoryState::Progress(s.items[i]) + 1, w);
+              s.carried = -1;
+            }
+            valid = true;
+            break;
+          }
+        }
+#ifndef NDEBUG
+        {
+          FactoryState check = node.state;
+          check.agent = static_cast<uint8_t>(cell);
+          const bool ok =
+              picking ? factory.TryPickUp(check) : factory.TryPlace(check);
+          assert(ok == valid && (!ok || check == s));
+        }
+#endif
+        if (!valid) continue;
         const int cost = node.cost + d;
         int* slot;
         bool inserted;
         if (dense_size_ > 0) {
-          int64_t items = 0;
-          for (int i = 0; i < l.num_items; ++i) {
-            items += sub_index_[i][s.items[i]] * stride_[i];
+          int64_t items = node_items;
+          if (!picking) {
+            const int i = node.state.carried;
+            items += (sub_index_[i][s.items[i]] -
+                      sub_index_[i][node.state.items[i]]) *
+                     stride_[i];
           }
           const int64_t state =
               (items * carried_radix + (s.carried + 1)) * nc + s.agent;
-          slot = &slot_[state];
-          inserted = stamp_[state] != generation_;
+          Slot& entry = slots_[state];
+          slot = &entry.node;
+          inserted = entry.stamp != generation_;
           if (inserted) {
-            stamp_[state] = generation_;
-            *slot = static_cast<int>(nodes_.size());
+            entry.stamp = generation_;
+            entry.node = static_cast<int>(nodes_.size());
           }
         } else {
           auto [it, fresh] = index_.try_emplace(

@@ -3,8 +3,10 @@
 // invalid actions only cost, so the best score is the plan with the fewest
 // moves. The planner searches over (agent cell x item states) but only stops
 // the agent at cells where it performs a valid pick-up or place: a layered
-// dynamic programme over those actions, joined by grid shortest paths. Plans
-// use the environment's own pick-up/place rules (Factory::TryPickUp/TryPlace).
+// dynamic programme over those actions, joined by grid shortest paths. The
+// pick-up/place rules are those of Factory::TryPickUp/TryPlace, unrolled per
+// search node for speed (debug builds assert they agree; the tests compare the
+// planner with an exhaustive search that uses only Factory::Step).
 #ifndef SCOE_COMMON_SOLVER_H_
 #define SCOE_COMMON_SOLVER_H_
 
@@ -58,6 +60,9 @@ class Solver {
   std::vector<int> layer_, next_;
   std::vector<int> service_;
   std::array<int8_t, kMaxCells> service_index_{};
+  // Per cell, the adjacent workstations in the tie order N, E, S, W; -1 ends.
+  std::array<std::array<int8_t, 4>, kMaxCells> adjacent_ws_{};
+  // dist_[j][c]: moves between service cell j (j == ns: the start) and cell c.
   std::vector<std::array<int16_t, kMaxCells>> dist_;
   // Per layer, the node of each state. Dense (array indexed by a mixed-radix
   // state number, entries stamped with the layer) when the layout's state
@@ -66,8 +71,11 @@ class Solver {
       sub_index_{};  // item byte -> digit
   std::array<int64_t, kMaxItems> stride_{};
   int64_t dense_size_ = 0;  // 0: use index_
-  std::vector<uint32_t> stamp_;
-  std::vector<int> slot_;
+  struct Slot {
+    uint32_t stamp = 0;  // the generation that wrote `node`
+    int node = 0;
+  };
+  std::vector<Slot> slots_;
   uint32_t generation_ = 0;
   absl::flat_hash_map<uint64_t, int> index_;
 };

@@ -540,7 +540,9 @@ void CheckTransition(const Factory& f, const FactoryState& before, int action,
       const int w = FactoryState::Location(after.items[i]);
       ASSERT_TRUE((l.ws_adjacent[w] >> after.agent) & 1);
       for (int j = 0; j < l.num_items; ++j) {
-        if (j != i) ASSERT_EQ(after.items[j], before.items[j]);
+        if (j != i) {
+          ASSERT_EQ(after.items[j], before.items[j]);
+        }
       }
     }
   }
@@ -563,7 +565,9 @@ void CheckState(const Factory& f, const FactoryState& s) {
     } else {
       ASSERT_EQ(l.ws_type[w], l.item_sequence[i][p - 1]) << "item " << i;
     }
-    if (i == s.carried) ASSERT_LT(p, l.item_length[i]);
+    if (i == s.carried) {
+      ASSERT_LT(p, l.item_length[i]);
+    }
   }
 }
 
