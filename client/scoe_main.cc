@@ -4,6 +4,7 @@
 
 #include "CLI/CLI.hpp"
 #include "client/cli_common.h"
+#include "client/remote_commands.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"scoe: scenario co-evolution for reinforcement learning"};
@@ -11,6 +12,7 @@ int main(int argc, char** argv) {
   scoe::cli::AddDomainCommands(app);
   scoe::cli::AddLearnCommands(app);
   scoe::cli::AddRunCommands(app);
+  scoe::cli::AddRemoteCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,327 @@
+// `scoe submit|list|status|watch|cancel|results`: the remote side of the CLI.
+// Every call gets a fresh context with a deadline; `watch` follows the
+// server's progress stream and reconnects if the server restarts.
+#include "client/remote_commands.h"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/time/clock.h"
+#include "client/cli_common.h"
+#include "client/job_options.h"
+#include "common/text_proto.h"
+#include "proto/rpc_common.h"
+#include "proto/scoe_service.grpc.pb.h"
+
+namespace scoe::cli {
+namespace {
+
+struct Remote {
+  rpc::ClientOptions client;
+  void Add(CLI::App* cmd) {
+    cmd->add_option("--server", client.server,
+                    "scoe-server address (default 127.0.0.1:50051)");
+    cmd->add_option("--tls-ca", client.tls_ca,
+                    "PEM CA of the server's certificate (enables TLS)");
+    cmd->add_option("--token", client.token,
+                    "Bearer token the server requires");
+    cmd->add_option("--token-file", client.token_file,
+                    "Read the token from this file");
+  }
+  // Connects lazily; errors name the server.
+  absl::StatusOr<std::unique_ptr<v1::JobService::Stub>> Stub(
+      std::string* token) const {
+    auto t = rpc::LoadToken(client.token, client.token_file);
+    if (!t.ok()) return t.status();
+    *token = *t;
+    auto ch = rpc::MakeChannel(client);
+    if (!ch.ok()) return ch.status();
+    return v1::JobService::NewStub(*ch);
+  }
+};
+
+int RpcFail(const Remote& r, const grpc::Status& s) {
+  return Fail(
+      absl::Status(static_cast<absl::StatusCode>(s.error_code()),
+                   absl::StrCat(r.client.server, ": ", s.error_message())));
+}
+
+const char* StateName(v1::JobState s) {
+  switch (s) {
+    case v1::JOB_STATE_RUNNING:
+      return "running";
+    case v1::JOB_STATE_SUCCEEDED:
+      return "succeeded";
+    case v1::JOB_STATE_FAILED:
+      return "failed";
+    case v1::JOB_STATE_CANCELLED:
+      return "cancelled";
+    default:
+      return "unknown";
+  }
+}
+
+std::string LastTest(const v1::JobStatus& st) {
+  if (!st.has_last_test()) return "-";
+  return absl::StrFormat(
+      "score %.1f success %.1f%% gap %.1f", st.last_test().mean_score(),
+      100 * st.last_test().success_rate(), st.last_test().mean_gap());
+}
+
+void PrintStatus(const v1::JobStatus& st) {
+  std::printf(
+      "job %s (%s, seed %llu%s%s): %s%s%s\n"
+      "  phase %s, episodes %lld/%lld, generation %d, model version %lld\n"
+      "  last test: %s\n"
+      "  units: %d queued, %d leased, %lld completed, %lld duplicates ignored, "
+      "%lld leases "
+      "expired\n  evaluations %lld, cache hits %lld; wall %.1fs; restarts %d\n",
+      st.job_id().c_str(), st.mode().c_str(),
+      static_cast<unsigned long long>(st.seed()), st.name().empty() ? "" : ", ",
+      st.name().c_str(), StateName(st.state()), st.error().empty() ? "" : ": ",
+      st.error().c_str(), st.phase().c_str(),
+      static_cast<long long>(st.episodes()),
+      static_cast<long long>(st.total_episodes()), st.generation(),
+      static_cast<long long>(st.model_version()), LastTest(st).c_str(),
+      st.units_queued(), st.units_leased(),
+      static_cast<long long>(st.units_completed()),
+      static_cast<long long>(st.duplicate_completions()),
+      static_cast<long long>(st.leases_expired()),
+      static_cast<long long>(st.time().evaluations()),
+      static_cast<long long>(st.time().cache_hits()), st.wall_seconds(),
+      st.restarts());
+}
+
+struct SubmitArgs {
+  Remote remote;
+  JobOptions job;
+};
+
+int RunSubmit(const SubmitArgs& a) {
+  auto spec = a.job.Build();
+  if (!spec.ok()) return Fail(spec.status());
+  std::string token;
+  auto stub = a.remote.Stub(&token);
+  if (!stub.ok()) return Fail(stub.status());
+  v1::SubmitRequest req;
+  *req.mutable_spec() = *spec;
+  v1::SubmitResponse resp;
+  // Submission solves the test set on the server: allow a minute.
+  auto ctx = rpc::MakeContext(token, absl::Seconds(60));
+  grpc::Status s = (*stub)->Submit(ctx.get(), req, &resp);
+  if (!s.ok()) return RpcFail(a.remote, s);
+  std::fprintf(stderr, "submitted %s job (seed %llu, %lld episodes)\n",
+               resp.spec().mode().c_str(),
+               static_cast<unsigned long long>(resp.spec().seed()),
+               static_cast<long long>(resp.spec().episodes()));
+  std::printf("%s\n", resp.job_id().c_str());
+  return 0;
+}
+
+struct JobArgs {
+  Remote remote;
+  std::string job_id;
+  std::string out;
+  double reconnect_seconds = 120;
+};
+
+int RunList(const JobArgs& a) {
+  std::string token;
+  auto stub = a.remote.Stub(&token);
+  if (!stub.ok()) return Fail(stub.status());
+  v1::ListResponse resp;
+  auto ctx = rpc::MakeContext(token, absl::Seconds(10));
+  grpc::Status s = (*stub)->List(ctx.get(), v1::ListRequest(), &resp);
+  if (!s.ok()) return RpcFail(a.remote, s);
+  std::printf("%-6s %-10s %-7s %-6s %-11s %-17s %-9s %s\n", "job", "state",
+              "mode", "seed", "phase", "episodes", "wall s", "name");
+  for (const v1::JobStatus& j : resp.jobs()) {
+    std::printf("%-6s %-10s %-7s %-6llu %-11s %7lld/%-9lld %-9.1f %s\n",
+                j.job_id().c_str(), StateName(j.state()), j.mode().c_str(),
+                static_cast<unsigned long long>(j.seed()), j.phase().c_str(),
+                static_cast<long long>(j.episodes()),
+                static_cast<long long>(j.total_episodes()), j.wall_seconds(),
+                j.name().c_str());
+  }
+  return 0;
+}
+
+int RunStatus(const JobArgs& a) {
+  std::string token;
+  auto stub = a.remote.Stub(&token);
+  if (!stub.ok()) return Fail(stub.status());
+  v1::GetJobRequest req;
+  req.set_job_id(a.job_id);
+  v1::JobStatus st;
+  auto ctx = rpc::MakeContext(token, absl::Seconds(10));
+  grpc::Status s = (*stub)->Get(ctx.get(), req, &st);
+  if (!s.ok()) return RpcFail(a.remote, s);
+  PrintStatus(st);
+  return 0;
+}
+
+int RunCancel(const JobArgs& a) {
+  std::string token;
+  auto stub = a.remote.Stub(&token);
+  if (!stub.ok()) return Fail(stub.status());
+  v1::CancelRequest req;
+  req.set_job_id(a.job_id);
+  v1::JobStatus st;
+  auto ctx = rpc::MakeContext(token, absl::Seconds(10));
+  grpc::Status s = (*stub)->Cancel(ctx.get(), req, &st);
+  if (!s.ok()) return RpcFail(a.remote, s);
+  PrintStatus(st);
+  return 0;
+}
+
+// Exit 0 when the job succeeds, kExitNo when it fails or is cancelled.
+int RunWatch(const JobArgs& a) {
+  std::string token;
+  auto stub = a.remote.Stub(&token);
+  if (!stub.ok()) return Fail(stub.status());
+  const bool tty = isatty(fileno(stderr));
+  absl::Time last_print = absl::InfinitePast();
+  absl::Time lost_since = absl::InfinitePast();
+  absl::Duration backoff = absl::Milliseconds(200);
+  while (true) {
+    v1::WatchRequest req;
+    req.set_job_id(a.job_id);
+    // A stream lives as long as the job; the deadline only bounds a silent
+    // server (events come at least every 2 s), and the loop reconnects.
+    auto ctx = rpc::MakeContext(token, absl::Hours(24 * 7));
+    auto reader = (*stub)->Watch(ctx.get(), req);
+    v1::JobStatus st;
+    while (reader->Read(&st)) {
+      lost_since = absl::InfinitePast();
+      backoff = absl::Milliseconds(200);
+      const absl::Time now = absl::Now();
+      const bool end = st.state() != v1::JOB_STATE_RUNNING;
+      if (end || now - last_print >=
+                     (tty ? absl::Milliseconds(200) : absl::Seconds(5))) {
+        last_print = now;
+        const double frac = st.total_episodes() > 0
+                                ? 1.0 * st.episodes() / st.total_episodes()
+                                : 0;
+        std::string eta = "?";
+        if (frac > 0.02 && !end) {
+          eta = absl::StrFormat("%.0fs", st.wall_seconds() * (1 - frac) / frac);
+        }
+        std::fprintf(stderr,
+                     "%s%s %s episodes %lld/%lld  phase %s  generation %d  "
+                     "last test: %s  "
+                     "units q%d/l%d  elapsed %.0fs  eta %s%s",
+                     tty ? "\r\033[K" : "", st.job_id().c_str(),
+                     st.mode().c_str(), static_cast<long long>(st.episodes()),
+                     static_cast<long long>(st.total_episodes()),
+                     st.phase().c_str(), st.generation(), LastTest(st).c_str(),
+                     st.units_queued(), st.units_leased(), st.wall_seconds(),
+                     eta.c_str(), tty && !end ? "" : "\n");
+      }
+      if (end) {
+        reader->Finish().IgnoreError();
+        std::printf("job %s %s%s%s (wall %.1fs)\n", st.job_id().c_str(),
+                    StateName(st.state()), st.error().empty() ? "" : ": ",
+                    st.error().c_str(), st.wall_seconds());
+        return st.state() == v1::JOB_STATE_SUCCEEDED ? 0 : kExitNo;
+      }
+    }
+    grpc::Status s = reader->Finish();
+    if (s.error_code() != grpc::StatusCode::UNAVAILABLE &&
+        s.error_code() != grpc::StatusCode::DEADLINE_EXCEEDED && !s.ok()) {
+      return RpcFail(a.remote, s);
+    }
+    const absl::Time now = absl::Now();
+    if (lost_since == absl::InfinitePast()) {
+      lost_since = now;
+      std::fprintf(stderr, "%sscoe: lost %s (%s); reconnecting\n",
+                   tty ? "\n" : "", a.remote.client.server.c_str(),
+                   s.error_message().c_str());
+    } else if (now - lost_since > absl::Seconds(a.reconnect_seconds)) {
+      return RpcFail(a.remote, s);
+    }
+    absl::SleepFor(backoff);
+    backoff = std::min(backoff * 2, absl::Seconds(5));
+  }
+}
+
+int RunResults(const JobArgs& a) {
+  std::string token;
+  auto stub = a.remote.Stub(&token);
+  if (!stub.ok()) return Fail(stub.status());
+  v1::FetchResultsRequest req;
+  req.set_job_id(a.job_id);
+  v1::FetchResultsResponse resp;
+  auto ctx = rpc::MakeContext(token, absl::Seconds(60));
+  grpc::Status s = (*stub)->FetchResults(ctx.get(), req, &resp);
+  if (!s.ok()) return RpcFail(a.remote, s);
+  if (auto m = MakeDirs(a.out); !m.ok()) return Fail(m);
+  for (const v1::ResultFile& f : resp.files()) {
+    if (f.name().empty() || f.name().find('/') != std::string::npos ||
+        f.name()[0] == '.') {
+      return Fail(absl::InvalidArgumentError(
+          absl::StrCat("server sent a file named '", f.name(), "'")));
+    }
+    if (auto w = WriteFileAtomic(a.out + "/" + f.name(), f.content()); !w.ok())
+      return Fail(w);
+  }
+  std::printf("%d files of job %s in %s\n", resp.files_size(), a.job_id.c_str(),
+              a.out.c_str());
+  return 0;
+}
+
+}  // namespace
+
+void AddRemoteCommands(CLI::App& app) {
+  {
+    auto a = std::make_shared<SubmitArgs>();
+    auto* cmd = app.add_subcommand(
+        "submit", "Submit a job to scoe-server (prints its id)");
+    a->remote.Add(cmd);
+    a->job.Add(cmd);
+    SetRunner(cmd, [a]() { return RunSubmit(*a); });
+  }
+  {
+    auto a = std::make_shared<JobArgs>();
+    auto* cmd = app.add_subcommand("list", "List the server's jobs");
+    a->remote.Add(cmd);
+    SetRunner(cmd, [a]() { return RunList(*a); });
+  }
+  struct Spec {
+    const char* name;
+    const char* help;
+    int (*run)(const JobArgs&);
+  };
+  const Spec specs[] = {
+      {"status", "Show a job's status", RunStatus},
+      {"watch",
+       "Follow a job's progress; exit 0 if it succeeds, 1 if it fails or is "
+       "cancelled",
+       RunWatch},
+      {"cancel", "Cancel a running job", RunCancel},
+      {"results", "Fetch a finished job's results directory", RunResults},
+  };
+  for (const Spec& sp : specs) {
+    auto a = std::make_shared<JobArgs>();
+    auto* cmd = app.add_subcommand(sp.name, sp.help);
+    a->remote.Add(cmd);
+    cmd->add_option("job", a->job_id, "Job id (from scoe submit / scoe list)")
+        ->required();
+    if (std::string(sp.name) == "results") {
+      cmd->add_option("--out", a->out, "Results directory")->required();
+    }
+    if (std::string(sp.name) == "watch") {
+      cmd->add_option("--reconnect-seconds", a->reconnect_seconds,
+                      "Give up after the server has been unreachable this long "
+                      "(default 120)");
+    }
+    auto run = sp.run;
+    SetRunner(cmd, [a, run]() { return run(*a); });
+  }
+}
+
+}  // namespace scoe::cli

@@ -1,0 +1,50 @@
+// Transport settings of the SCoE protocol shared by scoe-server, scoe-worker
+// and the scoe CLI: message size limits, deadlines, TLS credentials, the
+// bearer token, and the one place where absl::Status becomes grpc::Status
+// (and back).
+#ifndef SCOE_PROTO_RPC_COMMON_H_
+#define SCOE_PROTO_RPC_COMMON_H_
+
+#include <memory>
+#include <string>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/time/time.h"
+#include "grpcpp/grpcpp.h"
+
+namespace scoe::rpc {
+
+// Both ends: a TrainUnit/TrainResult carries a ~3.3 MB LearnerState and
+// FetchResults ships model + learner; 64 MiB leaves 10x headroom and still
+// refuses absurd messages (RESOURCE_EXHAUSTED).
+inline constexpr int kMaxMessageBytes = 64 << 20;
+
+absl::Status FromGrpc(const grpc::Status& s);
+grpc::Status ToGrpc(const absl::Status& s);
+
+// How a client reaches the server.
+struct ClientOptions {
+  std::string server = "127.0.0.1:50051";
+  std::string tls_ca;  // PEM file of the CA that signed the server's cert;
+                       // empty: plaintext
+  std::string token;   // bearer token; empty: none
+  std::string
+      token_file;  // read the token from this file (trailing newline dropped)
+};
+
+// A channel with the message limits and credentials of `o`.
+absl::StatusOr<std::shared_ptr<grpc::Channel>> MakeChannel(
+    const ClientOptions& o);
+// Resolves token/token_file into the token itself.
+absl::StatusOr<std::string> LoadToken(const std::string& token,
+                                      const std::string& token_file);
+// A fresh context with a deadline `timeout` from now and the token (if any).
+std::unique_ptr<grpc::ClientContext> MakeContext(const std::string& token,
+                                                 absl::Duration timeout);
+
+absl::StatusOr<std::string> ReadPem(const std::string& path);
+
+}  // namespace scoe::rpc
+
+#endif  // SCOE_PROTO_RPC_COMMON_H_

@@ -1,0 +1,732 @@
+// scoe-server's state: jobs, queue, leases, model store, data directory.
+#include "server/hub.h"
+
+#include <dirent.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/time/clock.h"
+#include "common/local_runner.h"
+#include "common/text_proto.h"
+
+namespace scoe {
+namespace {
+
+// One log line on stderr with a UTC timestamp.
+template <typename... Args>
+void Log(const absl::FormatSpec<Args...>& format, const Args&... args) {
+  std::string line = absl::StrFormat(format, args...);
+  std::fprintf(
+      stderr, "%s scoe-server: %s\n",
+      absl::FormatTime("%Y-%m-%dT%H:%M:%E3SZ", absl::Now(), absl::UTCTimeZone())
+          .c_str(),
+      line.c_str());
+}
+
+absl::Status MakeDir(const std::string& path) {
+  if (::mkdir(path.c_str(), 0755) != 0 && errno != EEXIST) {
+    return absl::PermissionDeniedError(
+        absl::StrCat("cannot create '", path, "': ", std::strerror(errno)));
+  }
+  return absl::OkStatus();
+}
+
+std::vector<std::string> ListDir(const std::string& path) {
+  std::vector<std::string> names;
+  DIR* d = ::opendir(path.c_str());
+  if (d == nullptr) return names;
+  while (dirent* e = ::readdir(d)) {
+    std::string n = e->d_name;
+    if (n != "." && n != "..") names.push_back(n);
+  }
+  ::closedir(d);
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::string LearnerPath(const std::string& dir, int64_t version) {
+  return absl::StrCat(dir, "/learner-", version, ".pb");
+}
+
+const char* StateName(v1::JobState s) {
+  switch (s) {
+    case v1::JOB_STATE_RUNNING:
+      return "running";
+    case v1::JOB_STATE_SUCCEEDED:
+      return "succeeded";
+    case v1::JOB_STATE_FAILED:
+      return "failed";
+    case v1::JOB_STATE_CANCELLED:
+      return "cancelled";
+    default:
+      return "unknown";
+  }
+}
+
+bool RoleMatches(v1::Role role, const WorkUnit& u) {
+  return role == v1::ROLE_LEARNER ? u.has_train() : u.has_eval();
+}
+
+constexpr int kMaxWaitMs = 30000;
+
+}  // namespace
+
+Hub::Hub(HubOptions options)
+    : options_(std::move(options)), started_(absl::Now()) {}
+
+Hub::~Hub() {
+  Shutdown();
+  if (reaper_.joinable()) reaper_.join();
+}
+
+absl::Status Hub::Start() {
+  if (options_.data_dir.empty())
+    return absl::InvalidArgumentError("--data-dir is required");
+  if (auto s = MakeDir(options_.data_dir); !s.ok()) return s;
+  if (auto s = MakeDir(options_.data_dir + "/jobs"); !s.ok()) return s;
+  {
+    absl::MutexLock lock(&mu_);
+    for (const std::string& id : ListDir(options_.data_dir + "/jobs")) {
+      int64_t n;
+      if (id.size() > 1 && id[0] == 'j' && absl::SimpleAtoi(id.substr(1), &n)) {
+        next_job_ = std::max(next_job_, n + 1);
+      }
+      if (auto s = LoadJob(id); !s.ok())
+        Log("job %s: cannot load: %s", id, s.ToString());
+    }
+    std::sort(job_order_.begin(), job_order_.end(),
+              [](const std::string& a, const std::string& b) {
+                return a.size() != b.size() ? a.size() < b.size() : a < b;
+              });
+  }
+  reaper_ = std::thread([this]() { ReapLoop(); });
+  return absl::OkStatus();
+}
+
+absl::Status Hub::LoadJob(const std::string& id) {
+  auto job = std::make_unique<Job>();
+  job->id = id;
+  job->dir = absl::StrCat(options_.data_dir, "/jobs/", id);
+  if (auto s = ReadBinaryProto(job->dir + "/meta.pb", &job->meta); !s.ok())
+    return s;
+  job->run_start = absl::Now();
+  if (job->meta.state() == v1::JOB_STATE_RUNNING) {
+    JobCheckpoint cp;
+    absl::Status s = ReadBinaryProto(job->dir + "/checkpoint.pb", &cp);
+    if (s.ok())
+      s = ReadBinaryProto(LearnerPath(job->dir, cp.model_version()),
+                          cp.mutable_learner());
+    absl::StatusOr<std::unique_ptr<Coordinator>> c = s;
+    if (s.ok()) c = Coordinator::Restore(cp);
+    if (!c.ok()) {
+      job->meta.set_state(v1::JOB_STATE_FAILED);
+      job->meta.set_error(
+          absl::StrCat("cannot resume: ", c.status().ToString()));
+      Log("job %s: %s", id, job->meta.error());
+      SaveMeta(*job).IgnoreError();
+    } else {
+      job->coord = std::move(*c);
+      job->boundary_saved = job->coord->boundaries();
+      job->learner_saved = cp.model_version();
+      job->meta.set_restarts(job->meta.restarts() + 1);
+      job->episodes_at_start = job->coord->episodes();
+      job->evals_at_start = job->coord->time().evaluations();
+      job->model = std::make_shared<const Model>(job->coord->model());
+      Log("job %s: resumed from checkpoint (phase %s, episodes %d, model "
+          "version %d, "
+          "restart %d)",
+          id, Coordinator::PhaseName(job->coord->phase()),
+          job->coord->episodes(), job->coord->model_version(),
+          job->meta.restarts());
+    }
+  }
+  Job& ref = *job;
+  jobs_[id] = std::move(job);
+  job_order_.push_back(id);
+  if (ref.coord) {
+    SaveMeta(ref).IgnoreError();
+    Pump(ref);
+  }
+  return absl::OkStatus();
+}
+
+void Hub::Shutdown() {
+  absl::MutexLock lock(&mu_);
+  shutdown_ = true;
+  work_cv_.SignalAll();
+  progress_cv_.SignalAll();
+}
+
+Hub::Job* Hub::FindJob(const std::string& id) {
+  auto it = jobs_.find(id);
+  return it == jobs_.end() ? nullptr : it->second.get();
+}
+
+absl::StatusOr<Hub::Job*> Hub::FindJobOrError(const std::string& id) {
+  if (id.empty()) return absl::InvalidArgumentError("job_id is empty");
+  Job* j = FindJob(id);
+  if (j == nullptr)
+    return absl::NotFoundError(absl::StrCat("job '", id, "' not found"));
+  return j;
+}
+
+void Hub::Touch(Job& job) {
+  ++job.seq;
+  progress_cv_.SignalAll();
+}
+
+absl::Status Hub::SaveMeta(Job& job) {
+  v1::JobMeta m = job.meta;
+  if (m.state() == v1::JOB_STATE_RUNNING) {
+    m.set_wall_seconds(m.wall_seconds() +
+                       absl::ToDoubleSeconds(absl::Now() - job.run_start));
+  }
+  return WriteBinaryProto(job.dir + "/meta.pb", m);
+}
+
+absl::Status Hub::SaveCheckpoint(Job& job) {
+  JobCheckpoint cp;
+  job.coord->Save(&cp);
+  // The learner state is ~3.3 MB: write it only when its version changes.
+  if (cp.model_version() != job.learner_saved) {
+    if (auto s = WriteBinaryProto(LearnerPath(job.dir, cp.model_version()),
+                                  cp.learner());
+        !s.ok()) {
+      return s;
+    }
+  }
+  cp.clear_learner();
+  if (auto s = WriteBinaryProto(job.dir + "/checkpoint.pb", cp); !s.ok())
+    return s;
+  if (job.learner_saved >= 0 && cp.model_version() != job.learner_saved) {
+    ::unlink(LearnerPath(job.dir, job.learner_saved).c_str());
+  }
+  job.learner_saved = cp.model_version();
+  job.boundary_saved = job.coord->boundaries();
+  return SaveMeta(job);
+}
+
+void Hub::Pump(Job& job) {
+  if (!job.coord || job.meta.state() != v1::JOB_STATE_RUNNING) return;
+  Coordinator& c = *job.coord;
+  if (job.model == nullptr || job.model->version() != c.model_version()) {
+    job.model = std::make_shared<const Model>(c.model());
+  }
+  if (c.boundaries() != job.boundary_saved) {
+    if (auto s = SaveCheckpoint(job); !s.ok()) {
+      Log("job %s: checkpoint failed: %s", job.id, s.ToString());
+    }
+  }
+  if (c.done()) {
+    const std::string results = job.dir + "/results";
+    absl::Status s = WriteResults(c, results);
+    if (!s.ok()) {
+      Finish(job, v1::JOB_STATE_FAILED,
+             absl::StrCat("writing results: ", s.ToString()));
+    } else {
+      Finish(job, v1::JOB_STATE_SUCCEEDED, "");
+    }
+    return;
+  }
+  std::vector<WorkUnit> units = c.TakeUnits();
+  for (WorkUnit& u : units) {
+    u.set_job_id(job.id);  // the coordinator does not know its id
+    const int64_t id = u.unit_id();
+    job.issued.insert(id);
+    job.queue.push_back(id);
+    job.out[id] = Outstanding{std::move(u), 0};
+  }
+  if (!units.empty()) work_cv_.SignalAll();
+  if (job.out.empty()) {
+    Finish(job, v1::JOB_STATE_FAILED,
+           "coordinator has no work but is not done");
+  }
+}
+
+void Hub::DropWork(Job& job) {
+  for (auto it = leases_.begin(); it != leases_.end();) {
+    if (it->second.job_id == job.id) {
+      it = leases_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  job.queue.clear();
+  job.out.clear();
+}
+
+void Hub::Finish(Job& job, v1::JobState state, const std::string& error) {
+  DropWork(job);
+  job.meta.set_state(state);
+  job.meta.set_error(error);
+  job.meta.set_wall_seconds(job.meta.wall_seconds() +
+                            absl::ToDoubleSeconds(absl::Now() - job.run_start));
+  *job.meta.mutable_final_status() = StatusOf(job);
+  if (auto s = SaveMeta(job); !s.ok())
+    Log("job %s: cannot save meta: %s", job.id, s.ToString());
+  Log("job %s: %s%s%s (%.1f s wall)", job.id, StateName(state),
+      error.empty() ? "" : ": ", error, job.meta.wall_seconds());
+  Touch(job);
+}
+
+v1::JobStatus Hub::StatusOf(const Job& job) const {
+  if (!job.coord) return job.meta.final_status();
+  const Coordinator& c = *job.coord;
+  v1::JobStatus st;
+  st.set_job_id(job.id);
+  st.set_name(c.spec().name());
+  st.set_mode(c.spec().mode());
+  st.set_seed(c.spec().seed());
+  st.set_state(job.meta.state());
+  st.set_error(job.meta.error());
+  st.set_phase(Coordinator::PhaseName(c.phase()));
+  st.set_episodes(c.episodes());
+  st.set_total_episodes(c.spec().episodes());
+  st.set_generation(c.generation());
+  st.set_model_version(c.model_version());
+  if (!c.curve().empty()) *st.mutable_last_test() = c.curve().back();
+  st.set_units_queued(static_cast<int>(job.queue.size()));
+  int leased = 0;
+  for (const auto& [id, o] : job.out) leased += o.lease_id != 0;
+  st.set_units_leased(leased);
+  st.set_units_completed(job.completed);
+  st.set_duplicate_completions(job.duplicates);
+  st.set_leases_expired(job.expired);
+  double wall = job.meta.wall_seconds();
+  if (job.meta.state() == v1::JOB_STATE_RUNNING) {
+    wall += absl::ToDoubleSeconds(absl::Now() - job.run_start);
+  }
+  st.set_wall_seconds(wall);
+  st.set_submitted_unix(job.meta.submitted_unix());
+  *st.mutable_time() = c.time();
+  st.set_restarts(job.meta.restarts());
+  return st;
+}
+
+// ---- workers ----
+
+absl::StatusOr<v1::RegisterResponse> Hub::Register(
+    const v1::RegisterRequest& req, const std::string& peer) {
+  if (req.role() != v1::ROLE_LEARNER && req.role() != v1::ROLE_EVALUATOR) {
+    return absl::InvalidArgumentError(
+        "role must be ROLE_LEARNER or ROLE_EVALUATOR");
+  }
+  if (req.name().size() > 256) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("name is ", req.name().size(), " bytes (at most 256)"));
+  }
+  absl::MutexLock lock(&mu_);
+  const std::string id = absl::StrCat("w", next_worker_++);
+  workers_[id] = Worker{req.role(), req.name(), absl::Now()};
+  Log("worker %s registered: %s %s from %s", id,
+      req.role() == v1::ROLE_LEARNER ? "learner" : "evaluator", req.name(),
+      peer);
+  v1::RegisterResponse resp;
+  resp.set_worker_id(id);
+  resp.set_lease_ms(absl::ToInt64Milliseconds(options_.lease));
+  return resp;
+}
+
+absl::StatusOr<v1::LeaseUnitResponse> Hub::LeaseUnit(
+    const v1::LeaseUnitRequest& req) {
+  if (req.wait_ms() < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("wait_ms is ", req.wait_ms(), " (0..30000)"));
+  }
+  const absl::Time give_up =
+      absl::Now() + absl::Milliseconds(std::min(req.wait_ms(), kMaxWaitMs));
+  absl::MutexLock lock(&mu_);
+  auto w = workers_.find(req.worker_id());
+  if (w == workers_.end()) {
+    return absl::NotFoundError(absl::StrCat(
+        "worker '", req.worker_id(), "' is not registered (register again)"));
+  }
+  const v1::Role role = w->second.role;
+  v1::LeaseUnitResponse resp;
+  while (true) {
+    workers_[req.worker_id()].last_seen = absl::Now();
+    const size_t n = job_order_.size();
+    for (size_t k = 0; k < n; ++k) {
+      Job& job = *jobs_[job_order_[(round_robin_ + k) % n]];
+      if (job.meta.state() != v1::JOB_STATE_RUNNING) continue;
+      for (auto it = job.queue.begin(); it != job.queue.end(); ++it) {
+        Outstanding& o = job.out[*it];
+        if (!RoleMatches(role, o.unit)) continue;
+        const int64_t lease_id = next_lease_++;
+        o.lease_id = lease_id;
+        leases_[lease_id] =
+            Lease{job.id, *it, req.worker_id(), absl::Now() + options_.lease};
+        job.queue.erase(it);
+        ++job.leased;
+        ++leases_issued_;
+        round_robin_ = (round_robin_ + k + 1) % n;
+        *resp.mutable_unit() = o.unit;
+        resp.set_lease_id(lease_id);
+        resp.set_lease_ms(absl::ToInt64Milliseconds(options_.lease));
+        Touch(job);
+        return resp;
+      }
+    }
+    if (shutdown_ || absl::Now() >= give_up) break;
+    work_cv_.WaitWithDeadline(&mu_, give_up);
+  }
+  return resp;
+}
+
+absl::StatusOr<v1::ExtendLeaseResponse> Hub::ExtendLease(
+    const v1::ExtendLeaseRequest& req) {
+  absl::MutexLock lock(&mu_);
+  if (auto w = workers_.find(req.worker_id()); w != workers_.end()) {
+    w->second.last_seen = absl::Now();
+  }
+  auto it = leases_.find(req.lease_id());
+  if (it == leases_.end()) {
+    if (req.lease_id() > 0 && req.lease_id() < next_lease_) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "lease ", req.lease_id(), " has expired or its unit is done"));
+    }
+    return absl::NotFoundError(
+        absl::StrCat("lease ", req.lease_id(), " was never issued"));
+  }
+  it->second.deadline = absl::Now() + options_.lease;
+  v1::ExtendLeaseResponse resp;
+  resp.set_lease_ms(absl::ToInt64Milliseconds(options_.lease));
+  return resp;
+}
+
+absl::StatusOr<v1::CompleteUnitResponse> Hub::CompleteUnit(
+    const v1::CompleteUnitRequest& req) {
+  const UnitResult& r = req.result();
+  if (!r.has_train() && !r.has_eval()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "unit ", r.unit_id(), ": the result has neither train nor eval"));
+  }
+  absl::MutexLock lock(&mu_);
+  if (auto w = workers_.find(req.worker_id()); w != workers_.end()) {
+    w->second.last_seen = absl::Now();
+  }
+  auto found = FindJobOrError(r.job_id());
+  if (!found.ok()) return found.status();
+  Job& job = **found;
+  v1::CompleteUnitResponse resp;
+  auto it = job.out.find(r.unit_id());
+  if (it == job.out.end() || job.meta.state() != v1::JOB_STATE_RUNNING) {
+    if (job.meta.state() != v1::JOB_STATE_RUNNING ||
+        job.issued.contains(r.unit_id())) {
+      ++job.duplicates;
+      resp.set_accepted(false);
+      return resp;
+    }
+    return absl::NotFoundError(absl::StrCat("job ", job.id, ": unit ",
+                                            r.unit_id(), " was never issued"));
+  }
+  if (absl::Status s = job.coord->Complete(r); !s.ok()) {
+    ++rejected_;
+    Log("job %s: rejected result of unit %d from %s: %s", job.id, r.unit_id(),
+        req.worker_id(), s.ToString());
+    return s;
+  }
+  if (it->second.lease_id != 0) {
+    leases_.erase(it->second.lease_id);
+  } else {
+    job.queue.erase(
+        std::remove(job.queue.begin(), job.queue.end(), r.unit_id()),
+        job.queue.end());
+  }
+  job.out.erase(it);
+  ++job.completed;
+  resp.set_accepted(true);
+  Pump(job);
+  Touch(job);
+  return resp;
+}
+
+absl::StatusOr<v1::GetModelResponse> Hub::GetModel(
+    const v1::GetModelRequest& req) {
+  std::shared_ptr<const Model> model;
+  {
+    absl::MutexLock lock(&mu_);
+    auto found = FindJobOrError(req.job_id());
+    if (!found.ok()) return found.status();
+    Job& job = **found;
+    if (job.model == nullptr || job.model->version() != req.version()) {
+      return absl::FailedPreconditionError(
+          absl::StrCat("job ", job.id, ": model version ", req.version(),
+                       " is not the current one (",
+                       job.model ? job.model->version() : -1, ")"));
+    }
+    model = job.model;
+    ++model_fetches_;
+  }
+  v1::GetModelResponse resp;
+  *resp.mutable_model() = *model;
+  return resp;
+}
+
+void Hub::ReapLoop() {
+  absl::MutexLock lock(&mu_);
+  while (!shutdown_) {
+    progress_cv_.WaitWithTimeout(&mu_, absl::Milliseconds(100));
+    ExpireLeases(absl::Now());
+  }
+}
+
+void Hub::ExpireLeases(absl::Time now) {
+  bool any = false;
+  for (auto it = leases_.begin(); it != leases_.end();) {
+    if (it->second.deadline > now) {
+      ++it;
+      continue;
+    }
+    const Lease& l = it->second;
+    Job* job = FindJob(l.job_id);
+    if (job != nullptr) {
+      auto o = job->out.find(l.unit_id);
+      if (o != job->out.end() && o->second.lease_id == it->first) {
+        o->second.lease_id = 0;
+        job->queue.push_front(l.unit_id);
+        ++job->expired;
+        Touch(*job);
+      }
+    }
+    ++leases_expired_;
+    Log("lease %d expired: job %s unit %d (worker %s); unit queued again",
+        it->first, l.job_id, l.unit_id, l.worker_id);
+    it = leases_.erase(it);
+    any = true;
+  }
+  if (any) work_cv_.SignalAll();
+}
+
+// ---- jobs ----
+
+absl::StatusOr<v1::SubmitResponse> Hub::Submit(const v1::SubmitRequest& req) {
+  // Creating a coordinator solves the test set: outside the lock.
+  auto c = Coordinator::Create(req.spec());
+  if (!c.ok()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("invalid job spec: ", c.status().message()));
+  }
+  absl::MutexLock lock(&mu_);
+  auto job = std::make_unique<Job>();
+  job->id = absl::StrCat("j", next_job_++);
+  job->dir = absl::StrCat(options_.data_dir, "/jobs/", job->id);
+  if (auto s = MakeDir(job->dir); !s.ok()) return s;
+  job->coord = std::move(*c);
+  job->meta.set_job_id(job->id);
+  job->meta.set_state(v1::JOB_STATE_RUNNING);
+  job->meta.set_submitted_unix(absl::ToUnixSeconds(absl::Now()));
+  job->run_start = absl::Now();
+  if (auto s = WriteFileAtomic(job->dir + "/spec.textproto",
+                               ToTextProto(job->coord->spec()));
+      !s.ok()) {
+    return s;
+  }
+  if (auto s = SaveCheckpoint(*job); !s.ok()) return s;
+  v1::SubmitResponse resp;
+  resp.set_job_id(job->id);
+  *resp.mutable_spec() = job->coord->spec();
+  Log("job %s: submitted (%s, seed %d, %d episodes, name '%s')", job->id,
+      job->coord->spec().mode(), job->coord->spec().seed(),
+      job->coord->spec().episodes(), job->coord->spec().name());
+  Job& ref = *job;
+  jobs_[job->id] = std::move(job);
+  job_order_.push_back(ref.id);
+  Pump(ref);
+  Touch(ref);
+  return resp;
+}
+
+absl::StatusOr<v1::JobStatus> Hub::Get(const std::string& job_id) {
+  absl::MutexLock lock(&mu_);
+  auto found = FindJobOrError(job_id);
+  if (!found.ok()) return found.status();
+  return StatusOf(**found);
+}
+
+absl::StatusOr<v1::JobStatus> Hub::WaitForChange(const std::string& job_id,
+                                                 int64_t* seq,
+                                                 absl::Duration timeout) {
+  const absl::Time deadline = absl::Now() + timeout;
+  absl::MutexLock lock(&mu_);
+  auto found = FindJobOrError(job_id);
+  if (!found.ok()) return found.status();
+  Job& job = **found;
+  while (job.seq <= *seq && !shutdown_ && absl::Now() < deadline) {
+    progress_cv_.WaitWithDeadline(&mu_, deadline);
+  }
+  *seq = job.seq;
+  return StatusOf(job);
+}
+
+v1::ListResponse Hub::List() {
+  absl::MutexLock lock(&mu_);
+  v1::ListResponse resp;
+  for (const std::string& id : job_order_)
+    *resp.add_jobs() = StatusOf(*jobs_[id]);
+  return resp;
+}
+
+absl::StatusOr<v1::JobStatus> Hub::Cancel(const std::string& job_id) {
+  absl::MutexLock lock(&mu_);
+  auto found = FindJobOrError(job_id);
+  if (!found.ok()) return found.status();
+  Job& job = **found;
+  if (job.meta.state() == v1::JOB_STATE_RUNNING) {
+    Finish(job, v1::JOB_STATE_CANCELLED, "cancelled by request");
+  }
+  return StatusOf(job);
+}
+
+absl::StatusOr<v1::FetchResultsResponse> Hub::FetchResults(
+    const std::string& job_id) {
+  std::string dir;
+  {
+    absl::MutexLock lock(&mu_);
+    auto found = FindJobOrError(job_id);
+    if (!found.ok()) return found.status();
+    Job& job = **found;
+    if (job.meta.state() != v1::JOB_STATE_SUCCEEDED) {
+      return absl::FailedPreconditionError(
+          absl::StrCat("job ", job.id, " is ", StateName(job.meta.state()),
+                       ": results exist once it has succeeded"));
+    }
+    dir = job.dir + "/results";
+  }
+  // Results are written once, before the job is marked succeeded: no lock
+  // needed.
+  v1::FetchResultsResponse resp;
+  for (const std::string& name : ListDir(dir)) {
+    if (name.size() > 4 && name.substr(name.size() - 4) == ".tmp") continue;
+    auto content = ReadFile(dir + "/" + name);
+    if (!content.ok()) return content.status();
+    v1::ResultFile* f = resp.add_files();
+    f->set_name(name);
+    f->set_content(std::move(*content));
+  }
+  return resp;
+}
+
+std::string Hub::Metrics() {
+  absl::MutexLock lock(&mu_);
+  const absl::Time now = absl::Now();
+  std::string out;
+  auto metric = [&](const char* name, const char* type, const char* help) {
+    absl::StrAppend(&out, "# HELP ", name, " ", help, "\n# TYPE ", name, " ",
+                    type, "\n");
+  };
+  metric("scoe_leases_issued_total", "counter", "Leases handed to workers.");
+  absl::StrAppend(&out, "scoe_leases_issued_total ", leases_issued_, "\n");
+  metric("scoe_leases_expired_total", "counter",
+         "Leases that ran out; their units were re-issued.");
+  absl::StrAppend(&out, "scoe_leases_expired_total ", leases_expired_, "\n");
+  metric("scoe_model_fetches_total", "counter", "GetModel calls served.");
+  absl::StrAppend(&out, "scoe_model_fetches_total ", model_fetches_, "\n");
+  metric("scoe_rejected_results_total", "counter",
+         "Results refused as invalid.");
+  absl::StrAppend(&out, "scoe_rejected_results_total ", rejected_, "\n");
+  metric("scoe_connected_workers", "gauge",
+         "Workers seen within the last lease period + 10 s.");
+  int learners = 0, evaluators = 0;
+  for (const auto& [id, w] : workers_) {
+    if (now - w.last_seen > options_.lease + absl::Seconds(10)) continue;
+    (w.role == v1::ROLE_LEARNER ? learners : evaluators)++;
+  }
+  absl::StrAppend(&out, "scoe_connected_workers{role=\"learner\"} ", learners,
+                  "\n");
+  absl::StrAppend(&out, "scoe_connected_workers{role=\"evaluator\"} ",
+                  evaluators, "\n");
+  metric("scoe_jobs", "gauge", "Jobs by state.");
+  std::map<std::string, int> by_state;
+  for (const auto& [id, j] : jobs_) by_state[StateName(j->meta.state())]++;
+  for (const char* s : {"running", "succeeded", "failed", "cancelled"}) {
+    absl::StrAppend(&out, "scoe_jobs{state=\"", s, "\"} ", by_state[s], "\n");
+  }
+  struct PerJob {
+    const char* name;
+    const char* type;
+    const char* help;
+  };
+  const PerJob per_job[] = {
+      {"scoe_queue_depth", "gauge", "Units waiting for a worker."},
+      {"scoe_units_leased", "gauge", "Units leased out now."},
+      {"scoe_job_leases_issued_total", "counter", "Leases issued for the job."},
+      {"scoe_job_leases_expired_total", "counter",
+       "Leases of the job that expired."},
+      {"scoe_units_completed_total", "counter", "Results accepted."},
+      {"scoe_duplicate_completions_total", "counter",
+       "Late or duplicate results ignored."},
+      {"scoe_episodes_total", "counter", "Training episodes done."},
+      {"scoe_evaluations_total", "counter", "Greedy evaluation episodes run."},
+      {"scoe_episodes_per_second", "gauge",
+       "Training episodes per second in this server run."},
+      {"scoe_evaluations_per_second", "gauge",
+       "Evaluations per second in this server run."},
+      {"scoe_fitness_cache_hit_ratio", "gauge",
+       "Fitness cache hits / (hits + evaluations)."},
+  };
+  for (int m = 0; m < 11; ++m) {
+    metric(per_job[m].name, per_job[m].type, per_job[m].help);
+    for (const std::string& id : job_order_) {
+      const Job& j = *jobs_[id];
+      if (!j.coord) continue;
+      const TimeBreakdown& t = j.coord->time();
+      const double secs =
+          std::max(1e-3, j.meta.state() == v1::JOB_STATE_RUNNING
+                             ? absl::ToDoubleSeconds(now - j.run_start)
+                             : j.meta.wall_seconds());
+      int leased = 0;
+      for (const auto& [uid, o] : j.out) leased += o.lease_id != 0;
+      double v = 0;
+      switch (m) {
+        case 0:
+          v = j.queue.size();
+          break;
+        case 1:
+          v = leased;
+          break;
+        case 2:
+          v = j.leased;
+          break;
+        case 3:
+          v = j.expired;
+          break;
+        case 4:
+          v = j.completed;
+          break;
+        case 5:
+          v = j.duplicates;
+          break;
+        case 6:
+          v = j.coord->episodes();
+          break;
+        case 7:
+          v = t.evaluations();
+          break;
+        case 8:
+          v = (j.coord->episodes() - j.episodes_at_start) / secs;
+          break;
+        case 9:
+          v = (t.evaluations() - j.evals_at_start) / secs;
+          break;
+        case 10:
+          v = t.cache_hits() /
+              std::max(1.0, 1.0 * t.cache_hits() + t.evaluations());
+          break;
+      }
+      absl::StrAppendFormat(&out, "%s{job=\"%s\",mode=\"%s\"} %g\n",
+                            per_job[m].name, id, j.coord->spec().mode(), v);
+    }
+  }
+  return out;
+}
+
+}  // namespace scoe

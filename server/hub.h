@@ -1,0 +1,159 @@
+// The state of scoe-server: every job (its Coordinator, its work queue and
+// outstanding units), the leases, the model store, the registered workers and
+// the data directory. One `final` class with all shared state behind one
+// mutex; the gRPC services (services.h) are thin wrappers that check the
+// token and convert statuses. Thread-safe.
+//
+// Data directory layout (<data-dir>/jobs/<job id>/):
+//   meta.pb            JobMeta: state, error, submission time, wall seconds
+//   checkpoint.pb      JobCheckpoint at the last phase boundary, learner
+//   removed learner-<v>.pb     the LearnerState of model version v (written
+//   only when
+//                      the version changes; the checkpoint names v)
+//   results/           WriteResults output once the job has succeeded
+#ifndef SCOE_SERVER_HUB_H_
+#define SCOE_SERVER_HUB_H_
+
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "absl/base/thread_annotations.h"
+#include "absl/container/flat_hash_set.h"
+#include "absl/status/statusor.h"
+#include "absl/synchronization/mutex.h"
+#include "absl/time/time.h"
+#include "common/coordinator.h"
+#include "proto/scoe_service.pb.h"
+
+namespace scoe {
+
+struct HubOptions {
+  // Where jobs are persisted. Required.
+  std::string data_dir;
+  // How long a lease lasts without ExtendLease. Default 30 s.
+  absl::Duration lease = absl::Seconds(30);
+};
+
+class Hub final {
+ public:
+  explicit Hub(HubOptions options);
+  ~Hub();
+  Hub(const Hub&) = delete;
+  Hub& operator=(const Hub&) = delete;
+
+  // Loads the data directory (resuming every unfinished job) and starts the
+  // lease reaper.
+  absl::Status Start();
+  // Wakes every waiting LeaseUnit / Watch and stops the reaper.
+  void Shutdown();
+
+  // WorkerService.
+  absl::StatusOr<v1::RegisterResponse> Register(const v1::RegisterRequest& req,
+                                                const std::string& peer);
+  absl::StatusOr<v1::LeaseUnitResponse> LeaseUnit(
+      const v1::LeaseUnitRequest& req);
+  absl::StatusOr<v1::ExtendLeaseResponse> ExtendLease(
+      const v1::ExtendLeaseRequest& req);
+  absl::StatusOr<v1::CompleteUnitResponse> CompleteUnit(
+      const v1::CompleteUnitRequest& req);
+  absl::StatusOr<v1::GetModelResponse> GetModel(const v1::GetModelRequest& req);
+
+  // JobService.
+  absl::StatusOr<v1::SubmitResponse> Submit(const v1::SubmitRequest& req);
+  absl::StatusOr<v1::JobStatus> Get(const std::string& job_id);
+  // Waits until the job has moved past `*seq` (or `timeout`), then returns
+  // its status and stores the new sequence number in `*seq`.
+  absl::StatusOr<v1::JobStatus> WaitForChange(const std::string& job_id,
+                                              int64_t* seq,
+                                              absl::Duration timeout);
+  v1::ListResponse List();
+  absl::StatusOr<v1::JobStatus> Cancel(const std::string& job_id);
+  absl::StatusOr<v1::FetchResultsResponse> FetchResults(
+      const std::string& job_id);
+
+  // Prometheus text exposition of the counters.
+  std::string Metrics();
+
+ private:
+  struct Outstanding {
+    WorkUnit unit;
+    int64_t lease_id = 0;  // 0: in the queue
+  };
+  struct Job {
+    std::string id;
+    std::string dir;
+    v1::JobMeta meta;
+    std::unique_ptr<Coordinator>
+        coord;                  // null for jobs finished before this run
+    std::deque<int64_t> queue;  // unit ids waiting for a worker
+    std::map<int64_t, Outstanding> out;   // taken from coord, not yet completed
+    absl::flat_hash_set<int64_t> issued;  // every unit id seen in this run
+    int64_t boundary_saved = -1;
+    int64_t learner_saved = -1;
+    int64_t seq = 0;  // bumped on every change, for Watch
+    absl::Time run_start;
+    int64_t completed = 0, duplicates = 0, expired = 0, leased = 0;
+    int64_t episodes_at_start = 0, evals_at_start = 0;
+    std::shared_ptr<const Model> model;  // the current model version
+  };
+  struct Lease {
+    std::string job_id;
+    int64_t unit_id = 0;
+    std::string worker_id;
+    absl::Time deadline;
+  };
+  struct Worker {
+    v1::Role role = v1::ROLE_UNSPECIFIED;
+    std::string name;
+    absl::Time last_seen;
+  };
+
+  Job* FindJob(const std::string& id) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  absl::StatusOr<Job*> FindJobOrError(const std::string& id)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // Moves new units from the coordinator into the queue, checkpoints at a
+  // phase boundary, finishes the job when it is done.
+  void Pump(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  absl::Status SaveCheckpoint(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  absl::Status SaveMeta(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void Finish(Job& job, v1::JobState state, const std::string& error)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void DropWork(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  v1::JobStatus StatusOf(const Job& job) const
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void Touch(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  absl::Status LoadJob(const std::string& id)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void ReapLoop();
+  void ExpireLeases(absl::Time now) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+
+  const HubOptions options_;
+  absl::Mutex mu_;
+  absl::CondVar work_cv_;      // a unit entered some queue
+  absl::CondVar progress_cv_;  // some job changed
+  bool shutdown_ ABSL_GUARDED_BY(mu_) = false;
+  std::map<std::string, std::unique_ptr<Job>> jobs_ ABSL_GUARDED_BY(mu_);
+  std::vector<std::string> job_order_ ABSL_GUARDED_BY(mu_);
+  size_t round_robin_ ABSL_GUARDED_BY(mu_) = 0;
+  int64_t next_job_ ABSL_GUARDED_BY(mu_) = 1;
+  std::map<int64_t, Lease> leases_ ABSL_GUARDED_BY(mu_);
+  int64_t next_lease_ ABSL_GUARDED_BY(mu_) = 1;
+  std::map<std::string, Worker> workers_ ABSL_GUARDED_BY(mu_);
+  int64_t next_worker_ ABSL_GUARDED_BY(mu_) = 1;
+  // Server-wide counters since start.
+  int64_t leases_issued_ ABSL_GUARDED_BY(mu_) = 0;
+  int64_t leases_expired_ ABSL_GUARDED_BY(mu_) = 0;
+  int64_t model_fetches_ ABSL_GUARDED_BY(mu_) = 0;
+  int64_t rejected_ ABSL_GUARDED_BY(mu_) = 0;
+  absl::Time started_;
+  std::thread reaper_;
+};
+
+}  // namespace scoe
+
+#endif  // SCOE_SERVER_HUB_H_

@@ -1,0 +1,146 @@
+// scoe-server: runs SCoE jobs for a pool of pull-based workers. Serves
+// scoe.v1.WorkerService and scoe.v1.JobService on --listen, persists every
+// job under --data-dir and resumes unfinished ones on start. SIGINT/SIGTERM
+// shut it down (in-flight work is simply issued again after a restart).
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "CLI/CLI.hpp"
+#include "absl/strings/str_cat.h"
+#include "absl/time/clock.h"
+#include "grpcpp/grpcpp.h"
+#include "proto/rpc_common.h"
+#include "server/hub.h"
+#include "server/metrics_http.h"
+#include "server/services.h"
+
+namespace {
+
+int Fail(const std::string& msg) {
+  std::fprintf(stderr, "scoe-server: %s\n", msg.c_str());
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"scoe-server: the SCoE job server"};
+  std::string listen = "127.0.0.1:50051";
+  std::string data_dir;
+  double lease_seconds = 30;
+  std::string tls_cert, tls_key, tls_client_ca, token, token_file,
+      metrics_listen, port_file;
+  app.add_option("--listen", listen,
+                 "gRPC listen address HOST:PORT (port 0: any free port)");
+  app.add_option("--data-dir", data_dir, "Where jobs are persisted")
+      ->required();
+  app.add_option("--lease-seconds", lease_seconds,
+                 "Lease duration without ExtendLease (default 30)")
+      ->check(CLI::Range(0.1, 86400.0));
+  app.add_option("--tls-cert", tls_cert,
+                 "PEM server certificate (enables TLS)");
+  app.add_option("--tls-key", tls_key, "PEM private key of --tls-cert");
+  app.add_option("--tls-client-ca", tls_client_ca,
+                 "PEM CA: require and verify client certificates (mutual TLS)");
+  app.add_option("--token", token, "Shared bearer token every call must carry");
+  app.add_option("--token-file", token_file, "Read the token from this file");
+  app.add_option("--metrics-listen", metrics_listen,
+                 "HOST:PORT of the Prometheus text endpoint (off by default)");
+  app.add_option("--port-file", port_file,
+                 "Write the bound gRPC port here (for scripts)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  auto tok = scoe::rpc::LoadToken(token, token_file);
+  if (!tok.ok()) return Fail(tok.status().ToString());
+
+  // Signals go to a dedicated thread (blocked everywhere else).
+  sigset_t sigs;
+  sigemptyset(&sigs);
+  sigaddset(&sigs, SIGINT);
+  sigaddset(&sigs, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+
+  scoe::HubOptions opts;
+  opts.data_dir = data_dir;
+  opts.lease = absl::Seconds(lease_seconds);
+  scoe::Hub hub(opts);
+  if (auto s = hub.Start(); !s.ok()) return Fail(s.ToString());
+
+  std::shared_ptr<grpc::ServerCredentials> creds;
+  if (tls_cert.empty() != tls_key.empty())
+    return Fail("--tls-cert and --tls-key go together");
+  if (!tls_cert.empty()) {
+    auto cert = scoe::rpc::ReadPem(tls_cert);
+    auto key = scoe::rpc::ReadPem(tls_key);
+    if (!cert.ok()) return Fail(cert.status().ToString());
+    if (!key.ok()) return Fail(key.status().ToString());
+    grpc::SslServerCredentialsOptions ssl(
+        tls_client_ca.empty()
+            ? GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE
+            : GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY);
+    ssl.pem_key_cert_pairs.push_back({*key, *cert});
+    if (!tls_client_ca.empty()) {
+      auto ca = scoe::rpc::ReadPem(tls_client_ca);
+      if (!ca.ok()) return Fail(ca.status().ToString());
+      ssl.pem_root_certs = *ca;
+    }
+    creds = grpc::SslServerCredentials(ssl);
+  } else {
+    creds = grpc::InsecureServerCredentials();
+  }
+
+  scoe::WorkerServiceImpl workers(&hub, *tok);
+  scoe::JobServiceImpl jobs(&hub, *tok);
+  grpc::ServerBuilder builder;
+  int port = 0;
+  builder.AddListeningPort(listen, creds, &port);
+  builder.SetMaxReceiveMessageSize(scoe::rpc::kMaxMessageBytes);
+  builder.SetMaxSendMessageSize(scoe::rpc::kMaxMessageBytes);
+  builder.RegisterService(&workers);
+  builder.RegisterService(&jobs);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (server == nullptr || port == 0)
+    return Fail(absl::StrCat("cannot listen on ", listen));
+
+  std::unique_ptr<scoe::MetricsHttp> metrics;
+  if (!metrics_listen.empty()) {
+    metrics =
+        std::make_unique<scoe::MetricsHttp>([&hub]() { return hub.Metrics(); });
+    if (auto s = metrics->Start(metrics_listen); !s.ok())
+      return Fail(s.ToString());
+    std::fprintf(stderr, "scoe-server: metrics on port %d\n", metrics->port());
+  }
+  const std::string host = listen.substr(0, listen.rfind(':'));
+  std::fprintf(
+      stderr,
+      "scoe-server: listening on %s:%d (%s%s), data in %s, leases %.1fs\n",
+      host.c_str(), port, tls_cert.empty() ? "plaintext" : "TLS",
+      tok->empty() ? "" : ", token required", data_dir.c_str(), lease_seconds);
+  if (!port_file.empty()) {
+    std::ofstream(port_file + ".tmp") << port << "\n";
+    std::rename((port_file + ".tmp").c_str(), port_file.c_str());
+  }
+
+  std::thread waiter([&]() {
+    int sig = 0;
+    sigwait(&sigs, &sig);
+    std::fprintf(stderr, "scoe-server: signal %d, shutting down\n", sig);
+    hub.Shutdown();
+    server->Shutdown(std::chrono::system_clock::now() +
+                     std::chrono::seconds(2));
+  });
+  server->Wait();
+  waiter.join();
+  if (metrics) metrics->Stop();
+  std::fprintf(stderr, "scoe-server: stopped\n");
+  return 0;
+}
