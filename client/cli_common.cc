@@ -12,7 +12,8 @@ void LayoutOptions::Add(CLI::App* cmd, bool with_max_steps) {
   if (with_max_steps) {
     cmd->add_option("--max-steps", max_steps,
                     "Episode length limit in actions, 1..10000 (default: the "
-                    "layout's, 150)");
+                    "layout's, 150)")
+        ->check(CLI::Range(1, 10000));
   }
 }
 
@@ -21,7 +22,8 @@ absl::StatusOr<FactoryLayout> LayoutOptions::Load() const {
   if (!layout.ok()) return layout.status();
   if (max_steps != 0) {
     if (auto s = SetMaxSteps(max_steps, &*layout); !s.ok()) {
-      return absl::InvalidArgumentError(absl::StrCat("--max-steps ", max_steps, ": allowed 1 to 10000"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("--max-steps ", max_steps, ": allowed 1 to 10000"));
     }
   }
   return layout;

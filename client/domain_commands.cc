@@ -59,12 +59,6 @@ bool Prepare(const ScenarioArgs& a, FactoryLayout* layout, Scenario* s,
   return true;
 }
 
-// LayoutOptions reads --max-steps 0 as "the layout's own"; an explicit 0 is a
-// malformed value, not a request for the default.
-void RejectZeroMaxSteps(CLI::App* cmd) {
-  cmd->get_option("--max-steps")->check(CLI::Range(1, 10000));
-}
-
 }  // namespace
 
 void AddDomainCommands(CLI::App& app) {
@@ -150,7 +144,6 @@ void AddDomainCommands(CLI::App& app) {
         "solve", "Optimal score, moves and plan of a scenario, as JSON");
     auto a = std::make_shared<ScenarioArgs>();
     a->layout.Add(cmd);
-    RejectZeroMaxSteps(cmd);
     cmd->add_option("--scenario", a->scenario, "\"x,y;x,y;x,y;x,y\"")
         ->required();
     SetRunner(cmd, [a]() {
@@ -179,7 +172,6 @@ void AddDomainCommands(CLI::App& app) {
     auto a = std::make_shared<ScenarioArgs>();
     auto actions_text = std::make_shared<std::string>();
     a->layout.Add(cmd);
-    RejectZeroMaxSteps(cmd);
     cmd->add_option("--scenario", a->scenario, "\"x,y;x,y;x,y;x,y\"")
         ->required();
     cmd->add_option("--actions", *actions_text, "Comma-separated N,E,S,W,P,D")

@@ -13,20 +13,23 @@ namespace scoe::cli {
 
 void JobOptions::Add(CLI::App* cmd, bool with_mode_and_seed) {
   cmd->add_option("--preset", preset, "quick, standard (default) or paper");
-  cmd->add_option("--config", config, "JobSpec textproto; its fields override the preset");
+  cmd->add_option("--config", config,
+                  "JobSpec textproto; its fields override the preset");
   if (with_mode_and_seed) {
     cmd->add_option("--mode", mode, "scoe (default) or random");
-    cmd->add_option("--seed", seed, "The job's seed")->each([this](const std::string&) {
-      seed_set = true;
-    });
+    cmd->add_option("--seed", seed, "The job's seed")
+        ->each([this](const std::string&) { seed_set = true; });
   }
   cmd->add_option("--episodes", episodes, "Training episodes in all");
-  cmd->add_option("--mu", mu, "Population size (lambda follows unless the config sets it)");
+  cmd->add_option("--mu", mu,
+                  "Population size (lambda follows unless the config sets it)");
   cmd->add_option("--generations", generations, "Generations per resume")
       ->each([this](const std::string&) { generations_set = true; });
   cmd->add_option("--learning-rate", learning_rate, "Adam learning rate");
-  cmd->add_option("--layout", layout, "Layout textproto (default: the shipped layout)");
-  cmd->add_option("--max-steps", max_steps, "Episode length limit, 1..10000");
+  cmd->add_option("--layout", layout,
+                  "Layout textproto (default: the shipped layout)");
+  cmd->add_option("--max-steps", max_steps, "Episode length limit, 1..10000")
+      ->check(CLI::Range(1, 10000));
   cmd->add_option("--name", name, "A name for the job");
 }
 
@@ -44,10 +47,12 @@ absl::StatusOr<JobSpec> JobOptions::Build() const {
   if (mu != 0) {
     spec.mutable_ga()->set_mu(mu);
     if (!spec.ga().has_lambda()) spec.mutable_ga()->set_lambda(mu);
-    if (!spec.ga().has_tournament()) spec.mutable_ga()->set_tournament(std::max(1, mu / 2));
+    if (!spec.ga().has_tournament())
+      spec.mutable_ga()->set_tournament(std::max(1, mu / 2));
   }
   if (generations_set) spec.mutable_ga()->set_generations(generations);
-  if (learning_rate != 0) spec.mutable_dqn()->set_learning_rate(static_cast<float>(learning_rate));
+  if (learning_rate != 0)
+    spec.mutable_dqn()->set_learning_rate(static_cast<float>(learning_rate));
   if (!name.empty()) spec.set_name(name);
   if (!layout.empty() || max_steps != 0) {
     auto l = LoadLayout(layout);

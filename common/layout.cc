@@ -162,11 +162,12 @@ absl::StatusOr<FactoryLayout> LayoutFromProto(const Layout& p) {
   if (r.has_collision()) l.reward_collision = r.collision();
   if (r.has_valid_action()) l.reward_valid = r.valid_action();
   if (r.has_invalid_action()) l.reward_invalid = r.invalid_action();
-  if (l.reward_move > 0 || l.reward_collision > 0 || l.reward_invalid > 0 ||
-      l.reward_valid < 0) {
+  if (l.reward_move > 0 || l.reward_collision > l.reward_move ||
+      l.reward_invalid > l.reward_move || l.reward_valid < 0) {
     return FieldError("rewards",
-                      "move, collision and invalid_action must be <= 0 and "
-                      "valid_action >= 0 (the exact planner relies on it)");
+                      "need collision <= move <= 0, invalid_action <= move and "
+                      "valid_action >= 0 (the exact planner relies on it: a "
+                      "wasted action never pays more than a move)");
   }
   l.source = p;
   l.source.set_num_obstacles(l.num_obstacles);

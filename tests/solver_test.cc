@@ -196,7 +196,7 @@ TEST(SolverTest, HandComputedDetour) {
 TEST(SolverTest, HandComputedCustomRewards) {
   const FactoryLayout l = MustParse(absl::StrCat(
       kTwoRows,
-      "rewards { move: -3 collision: -9 valid_action: 7 invalid_action: -1 }"));
+      "rewards { move: -3 collision: -9 valid_action: 7 invalid_action: -4 }"));
   Solver solver(l);
   auto sol = solver.Solve(MustParseScenario(l, "0,1"));
   ASSERT_TRUE(sol.ok());
@@ -366,19 +366,24 @@ TEST(SolverTest, ValidPerCheckIsExactlyPlannerFindsAPlan) {
   }
 }
 
-// Every valid scenario of the default layout fits in max_steps 150 (about a
-// minute; run with --gtest_also_run_disabled_tests).
-TEST(SolverTest, DISABLED_EveryValidDefaultScenarioHasAPlan) {
+// Every valid scenario of the default layout fits in max_steps 150: checked
+// on every 16th of the enumeration (all of them take about a minute; a run
+// over all found 30 to 46 moves).
+TEST(SolverTest, ValidDefaultScenariosHaveAPlan) {
   const FactoryLayout& l = DefaultLayout();
   Solver solver(l);
   int worst = 0, best = 1 << 30;
-  for (uint64_t m : ScenarioSpace(l).EnumerateMasks()) {
+  const std::vector<uint64_t> all = ScenarioSpace(l).EnumerateMasks();
+  for (size_t i = 0; i < all.size(); i += 16) {
+    const uint64_t m = all[i];
     auto sol = solver.Solve(ScenarioFromMask(m));
     ASSERT_TRUE(sol.ok()) << sol.status();
     worst = std::max(worst, sol->moves);
     best = std::min(best, sol->moves);
   }
   std::printf("moves: fewest %d, most %d\n", best, worst);
+  EXPECT_GE(best, 30);
+  EXPECT_LE(worst + l.total_valid_actions, l.max_steps);
 }
 
 }  // namespace
