@@ -46,9 +46,10 @@ struct Remote {
 };
 
 int RpcFail(const Remote& r, const grpc::Status& s) {
-  return Fail(
-      absl::Status(static_cast<absl::StatusCode>(s.error_code()),
-                   absl::StrCat(r.client.server, ": ", s.error_message())));
+  const auto code = static_cast<absl::StatusCode>(s.error_code());
+  return Fail(absl::Status(
+      code, absl::StrCat(r.client.server, ": ", absl::StatusCodeToString(code),
+                         ": ", s.error_message())));
 }
 
 const char* StateName(v1::JobState s) {

@@ -124,8 +124,9 @@ absl::Status Hub::LoadJob(const std::string& id) {
     if (s.ok())
       s = ReadBinaryProto(LearnerPath(job->dir, cp.model_version()),
                           cp.mutable_learner());
-    absl::StatusOr<std::unique_ptr<Coordinator>> c = s;
-    if (s.ok()) c = Coordinator::Restore(cp);
+    absl::StatusOr<std::unique_ptr<Coordinator>> c =
+        s.ok() ? Coordinator::Restore(cp)
+               : absl::StatusOr<std::unique_ptr<Coordinator>>(s);
     if (!c.ok()) {
       job->meta.set_state(v1::JOB_STATE_FAILED);
       job->meta.set_error(

@@ -1,0 +1,8 @@
+# Multi-process tests of the distributed system: real scoe-server,
+# scoe-worker and scoe processes on loopback ($SCOE_BIN_DIR), each test bounded
+# in time. `ctest -R integration` runs them.
+add_executable(integration_test distributed_test.cc)
+target_link_libraries(integration_test PRIVATE scoe_grpc scoe_domain GTest::gtest GTest::gtest_main)
+add_dependencies(integration_test scoe scoe-server scoe-worker)
+gtest_discover_tests(integration_test TEST_PREFIX "integration." DISCOVERY_TIMEOUT 60
+  PROPERTIES ENVIRONMENT "SCOE_BIN_DIR=${CMAKE_BINARY_DIR}" TIMEOUT 120)

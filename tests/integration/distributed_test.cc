@@ -1,0 +1,448 @@
+// Multi-process tests of scoe-server + scoe-worker + the scoe CLI: real
+// processes and sockets on loopback, a tiny job (seconds). The in-process
+// `scoe run` of the same spec is the reference every distributed run must
+// reproduce exactly (curve scores, hardest scenarios, model parameters),
+// whatever the number of evaluators and whatever dies on the way.
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <functional>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
+#include "gtest/gtest.h"
+#include "proto/rpc_common.h"
+#include "proto/scoe_service.grpc.pb.h"
+
+namespace scoe {
+namespace {
+
+using std::chrono::milliseconds;
+using std::chrono::steady_clock;
+
+constexpr char kTinySpec[] = R"(preset: "quick"
+episodes: 40
+ga { mu: 10 generations: 3 tournament: 5 }
+eval { test_count: 50 snapshot_every: 20 hardest_count: 5 }
+eval_unit_size: 10
+)";
+
+std::string Bin(const std::string& rel) {
+  const char* dir = std::getenv("SCOE_BIN_DIR");
+  return absl::StrCat(dir ? dir : ".", "/", rel);
+}
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int FreePort() {
+  int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a));
+  socklen_t len = sizeof(a);
+  getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+  close(fd);
+  return ntohs(a.sin_port);
+}
+
+// curve.csv without the wall-clock column (train_seconds).
+std::string CurveScores(const std::string& dir) {
+  std::string out;
+  for (absl::string_view line :
+       absl::StrSplit(Slurp(dir + "/curve.csv"), '\n')) {
+    std::vector<std::string> f = absl::StrSplit(line, ',');
+    if (f.size() < 2) continue;
+    f.erase(f.begin() + 1);
+    absl::StrAppend(&out, absl::StrJoin(f, ","), "\n");
+  }
+  return out;
+}
+
+class Distributed : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    char tmpl[] = "/tmp/scoe-it-XXXXXX";
+    ASSERT_NE(mkdtemp(tmpl), nullptr);
+    dir_ = tmpl;
+    spec_ = dir_ + "/tiny.textproto";
+    std::ofstream(spec_) << kTinySpec;
+    // The reference: the same spec run in-process.
+    ASSERT_EQ(Cli({"run", "--config", spec_, "--seed", "7", "--threads", "1",
+                   "--out", dir_ + "/reference"}),
+              0);
+  }
+  void TearDown() override {
+    for (pid_t p : procs_) kill(p, SIGKILL);
+    for (pid_t p : procs_) waitpid(p, nullptr, 0);
+    if (!HasFailure())
+      std::system(absl::StrCat("rm -rf ", dir_).c_str());
+    else
+      std::fprintf(stderr, "logs kept in %s\n", dir_.c_str());
+  }
+
+  pid_t Spawn(const std::vector<std::string>& args, const std::string& log) {
+    pid_t pid = fork();
+    if (pid == 0) {
+      int fd =
+          open((dir_ + "/" + log).c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+      dup2(fd, 1);
+      dup2(fd, 2);
+      std::vector<char*> argv;
+      for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+      argv.push_back(nullptr);
+      execv(argv[0], argv.data());
+      _exit(127);
+    }
+    procs_.push_back(pid);
+    return pid;
+  }
+  // Waits for `pid` up to `timeout`; SIGKILLs it after. Returns the exit code
+  // (-1 if killed).
+  int WaitFor(pid_t pid, milliseconds timeout) {
+    const auto end = steady_clock::now() + timeout;
+    int status = 0;
+    while (waitpid(pid, &status, WNOHANG) == 0) {
+      if (steady_clock::now() > end) {
+        kill(pid, SIGKILL);
+        waitpid(pid, &status, 0);
+        ADD_FAILURE() << "process " << pid << " timed out";
+        break;
+      }
+      std::this_thread::sleep_for(milliseconds(20));
+    }
+    procs_.erase(std::remove(procs_.begin(), procs_.end(), pid), procs_.end());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  void Kill(pid_t pid, int sig = SIGKILL) {
+    kill(pid, sig);
+    WaitFor(pid, milliseconds(10000));
+  }
+  // Runs the scoe CLI; its stdout goes to `out` (if given).
+  int Cli(std::vector<std::string> args, std::string* out = nullptr,
+          milliseconds timeout = milliseconds(90000)) {
+    args.insert(args.begin(), Bin("client/scoe"));
+    const std::string log = absl::StrCat("cli-", ++cli_calls_, ".log");
+    const int rc = WaitFor(Spawn(args, log), timeout);
+    if (out) *out = Slurp(dir_ + "/" + log);
+    return rc;
+  }
+
+  // Starts a server on `port` (0: any) and waits until it listens.
+  pid_t StartServer(int port, std::vector<std::string> extra = {}) {
+    const std::string port_file = dir_ + "/port";
+    unlink(port_file.c_str());
+    std::vector<std::string> args = {Bin("server/scoe-server"),
+                                     "--listen",
+                                     absl::StrCat("127.0.0.1:", port),
+                                     "--data-dir",
+                                     dir_ + "/data",
+                                     "--lease-seconds",
+                                     "2",
+                                     "--port-file",
+                                     port_file};
+    args.insert(args.end(), extra.begin(), extra.end());
+    pid_t pid = Spawn(args, "server.log");
+    const auto end = steady_clock::now() + milliseconds(20000);
+    while (Slurp(port_file).empty() && steady_clock::now() < end) {
+      std::this_thread::sleep_for(milliseconds(20));
+    }
+    port_ = std::atoi(Slurp(port_file).c_str());
+    EXPECT_GT(port_, 0) << "server did not start";
+    addr_ = absl::StrCat("127.0.0.1:", port_);
+    rpc::ClientOptions o;
+    o.server = addr_;
+    channel_ = *rpc::MakeChannel(o);
+    jobs_ = v1::JobService::NewStub(channel_);
+    workers_ = v1::WorkerService::NewStub(channel_);
+    return pid;
+  }
+  pid_t StartWorker(const std::string& role, const std::string& addr = "") {
+    return Spawn({Bin("worker/scoe-worker"), "--server",
+                  addr.empty() ? addr_ : addr, "--role", role},
+                 absl::StrCat(role, "-", ++workers_started_, ".log"));
+  }
+  std::string Submit() {
+    std::string out;
+    EXPECT_EQ(
+        Cli({"submit", "--server", addr_, "--config", spec_, "--seed", "7"},
+            &out),
+        0)
+        << out;
+    std::vector<std::string> lines =
+        absl::StrSplit(out, '\n', absl::SkipEmpty());
+    return lines.empty() ? "" : lines.back();
+  }
+  v1::JobStatus Status(const std::string& job, const std::string& token = "") {
+    v1::GetJobRequest req;
+    req.set_job_id(job);
+    v1::JobStatus st;
+    auto ctx = rpc::MakeContext(token, absl::Seconds(5));
+    jobs_->Get(ctx.get(), req, &st);
+    return st;
+  }
+  // Polls until `pred` holds (or fails the test after `timeout`).
+  bool WaitUntil(const std::string& job,
+                 const std::function<bool(const v1::JobStatus&)>& pred,
+                 milliseconds timeout = milliseconds(60000)) {
+    const auto end = steady_clock::now() + timeout;
+    while (steady_clock::now() < end) {
+      if (pred(Status(job))) return true;
+      std::this_thread::sleep_for(milliseconds(5));
+    }
+    ADD_FAILURE() << "condition not reached for job " << job;
+    return false;
+  }
+  // Watches to the end, fetches the results and compares with the reference.
+  void ExpectSameAsReference(const std::string& job) {
+    std::string out;
+    ASSERT_EQ(Cli({"watch", job, "--server", addr_}, &out), 0) << out;
+    const std::string res =
+        absl::StrCat(dir_, "/results-", job, "-", ++fetches_);
+    ASSERT_EQ(Cli({"results", job, "--server", addr_, "--out", res}, &out), 0)
+        << out;
+    const std::string ref = dir_ + "/reference";
+    EXPECT_EQ(CurveScores(res), CurveScores(ref));
+    EXPECT_FALSE(CurveScores(res).empty());
+    EXPECT_EQ(Slurp(res + "/hardest.csv"), Slurp(ref + "/hardest.csv"));
+    EXPECT_EQ(Slurp(res + "/model.pb"), Slurp(ref + "/model.pb"));
+    EXPECT_GT(Slurp(res + "/model.pb").size(), 1000u);
+  }
+
+  std::string dir_, spec_, addr_;
+  int port_ = 0;
+  std::vector<pid_t> procs_;
+  int cli_calls_ = 0, workers_started_ = 0, fetches_ = 0;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<v1::JobService::Stub> jobs_;
+  std::unique_ptr<v1::WorkerService::Stub> workers_;
+};
+
+TEST_F(Distributed, OneAndThreeEvaluatorsGiveTheReferenceResult) {
+  StartServer(0);
+  StartWorker("learner");
+  pid_t e1 = StartWorker("evaluator");
+  ExpectSameAsReference(Submit());
+  StartWorker("evaluator");
+  StartWorker("evaluator");
+  const std::string job = Submit();
+  ExpectSameAsReference(job);
+  (void)e1;
+}
+
+TEST_F(Distributed, KilledWorkersLoseNothing) {
+  StartServer(0);
+  pid_t learner = StartWorker("learner");
+  pid_t evaluator = StartWorker("evaluator");
+  const std::string job = Submit();
+  // The learner is mid-unit once the training unit is leased.
+  WaitUntil(job, [](const v1::JobStatus& s) {
+    return s.phase() == "train" && s.units_leased() > 0;
+  });
+  Kill(learner);
+  Kill(evaluator);
+  StartWorker("learner");
+  // Evaluation units in flight when the evaluator dies: kill the next one
+  // mid-job too.
+  pid_t e2 = StartWorker("evaluator");
+  WaitUntil(job, [](const v1::JobStatus& s) {
+    return s.episodes() >= 20 || s.state() != 1;
+  });
+  Kill(e2);
+  StartWorker("evaluator");
+  ExpectSameAsReference(job);
+  EXPECT_GE(Status(job).leases_expired(), 1);
+}
+
+TEST_F(Distributed, ServerRestartResumesTheJob) {
+  pid_t server = StartServer(FreePort());
+  StartWorker("learner");
+  StartWorker("evaluator");
+  const std::string job = Submit();
+  WaitUntil(job, [](const v1::JobStatus& s) {
+    return s.episodes() >= 20 || s.state() != 1;
+  });
+  ASSERT_EQ(Status(job).state(), v1::JOB_STATE_RUNNING)
+      << "job finished before the kill";
+  Kill(server);
+  server = StartServer(port_);
+  ExpectSameAsReference(job);
+  EXPECT_EQ(Status(job).restarts(), 1);
+  // Finished jobs keep their results across a further restart.
+  Kill(server);
+  StartServer(port_);
+  EXPECT_EQ(Status(job).state(), v1::JOB_STATE_SUCCEEDED);
+  std::string out;
+  EXPECT_EQ(
+      Cli({"results", job, "--server", addr_, "--out", dir_ + "/again"}, &out),
+      0)
+      << out;
+  EXPECT_EQ(Slurp(dir_ + "/again/model.pb"),
+            Slurp(dir_ + "/reference/model.pb"));
+}
+
+TEST_F(Distributed, WorkerStartedBeforeTheServerConnects) {
+  const int port = FreePort();
+  const std::string addr = absl::StrCat("127.0.0.1:", port);
+  StartWorker("learner", addr);
+  StartWorker("evaluator", addr);
+  std::this_thread::sleep_for(milliseconds(1500));
+  StartServer(port);
+  ExpectSameAsReference(Submit());
+}
+
+TEST_F(Distributed, TokenIsRequired) {
+  StartServer(0, {"--token", "s3cret"});
+  v1::ListResponse list;
+  {
+    auto ctx = rpc::MakeContext("", absl::Seconds(5));
+    EXPECT_EQ(jobs_->List(ctx.get(), v1::ListRequest(), &list).error_code(),
+              grpc::StatusCode::UNAUTHENTICATED);
+  }
+  {
+    auto ctx = rpc::MakeContext("wrong", absl::Seconds(5));
+    v1::RegisterRequest req;
+    req.set_role(v1::ROLE_EVALUATOR);
+    v1::RegisterResponse resp;
+    EXPECT_EQ(workers_->Register(ctx.get(), req, &resp).error_code(),
+              grpc::StatusCode::UNAUTHENTICATED);
+  }
+  {
+    auto ctx = rpc::MakeContext("s3cret", absl::Seconds(5));
+    EXPECT_TRUE(jobs_->List(ctx.get(), v1::ListRequest(), &list).ok());
+  }
+  std::string out;
+  EXPECT_NE(Cli({"list", "--server", addr_}, &out), 0);
+  EXPECT_NE(out.find("UNAUTHENTICATED"), std::string::npos) << out;
+  EXPECT_EQ(Cli({"list", "--server", addr_, "--token", "s3cret"}, &out), 0)
+      << out;
+}
+
+TEST_F(Distributed, MalformedRequestsGetTheRightCodes) {
+  StartServer(0);
+  auto call = [&](auto method, const auto& req, auto* resp) {
+    auto ctx = rpc::MakeContext("", absl::Seconds(10));
+    return ((*workers_).*method)(ctx.get(), req, resp).error_code();
+  };
+  // An invalid spec.
+  {
+    v1::SubmitRequest req;
+    req.mutable_spec()->set_episodes(-5);
+    v1::SubmitResponse resp;
+    auto ctx = rpc::MakeContext("", absl::Seconds(10));
+    grpc::Status s = jobs_->Submit(ctx.get(), req, &resp);
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT)
+        << s.error_message();
+    EXPECT_NE(s.error_message().find("episodes"), std::string::npos)
+        << s.error_message();
+  }
+  // Unknown job.
+  {
+    v1::GetModelRequest req;
+    req.set_job_id("j999");
+    v1::GetModelResponse resp;
+    EXPECT_EQ(call(&v1::WorkerService::Stub::GetModel, req, &resp),
+              grpc::StatusCode::NOT_FOUND);
+    v1::GetJobRequest g;
+    g.set_job_id("nope");
+    v1::JobStatus st;
+    auto ctx = rpc::MakeContext("", absl::Seconds(5));
+    EXPECT_EQ(jobs_->Get(ctx.get(), g, &st).error_code(),
+              grpc::StatusCode::NOT_FOUND);
+  }
+  // Unknown worker.
+  {
+    v1::LeaseUnitRequest req;
+    req.set_worker_id("w404");
+    v1::LeaseUnitResponse resp;
+    EXPECT_EQ(call(&v1::WorkerService::Stub::LeaseUnit, req, &resp),
+              grpc::StatusCode::NOT_FOUND);
+  }
+  // A real job and a hand-driven evaluator.
+  const std::string job = Submit();
+  v1::RegisterRequest reg;
+  reg.set_role(v1::ROLE_EVALUATOR);
+  v1::RegisterResponse me;
+  ASSERT_EQ(call(&v1::WorkerService::Stub::Register, reg, &me),
+            grpc::StatusCode::OK);
+  v1::LeaseUnitRequest lreq;
+  lreq.set_worker_id(me.worker_id());
+  lreq.set_wait_ms(5000);
+  v1::LeaseUnitResponse lease;
+  ASSERT_EQ(call(&v1::WorkerService::Stub::LeaseUnit, lreq, &lease),
+            grpc::StatusCode::OK);
+  ASSERT_TRUE(lease.has_unit());
+  ASSERT_TRUE(lease.unit().has_eval());
+  // Stale (future) model version.
+  {
+    v1::GetModelRequest req;
+    req.set_job_id(job);
+    req.set_version(lease.unit().eval().model_version() + 7);
+    v1::GetModelResponse resp;
+    EXPECT_EQ(call(&v1::WorkerService::Stub::GetModel, req, &resp),
+              grpc::StatusCode::FAILED_PRECONDITION);
+    req.set_version(lease.unit().eval().model_version());
+    EXPECT_EQ(call(&v1::WorkerService::Stub::GetModel, req, &resp),
+              grpc::StatusCode::OK);
+  }
+  v1::CompleteUnitRequest creq;
+  creq.set_worker_id(me.worker_id());
+  creq.set_lease_id(lease.lease_id());
+  creq.mutable_result()->set_job_id(job);
+  creq.mutable_result()->set_unit_id(lease.unit().unit_id());
+  v1::CompleteUnitResponse cresp;
+  // Too few outcomes for the unit.
+  creq.mutable_result()->mutable_eval()->add_outcomes()->set_steps(1);
+  EXPECT_EQ(call(&v1::WorkerService::Stub::CompleteUnit, creq, &cresp),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  // A training result for an evaluation unit.
+  creq.mutable_result()->mutable_train();
+  EXPECT_EQ(call(&v1::WorkerService::Stub::CompleteUnit, creq, &cresp),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  // A unit never issued.
+  creq.mutable_result()->set_unit_id(987654);
+  EXPECT_EQ(call(&v1::WorkerService::Stub::CompleteUnit, creq, &cresp),
+            grpc::StatusCode::NOT_FOUND);
+  // Absurd wait.
+  lreq.set_wait_ms(-1);
+  EXPECT_EQ(call(&v1::WorkerService::Stub::LeaseUnit, lreq, &lease),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  // An oversized message is refused by the transport.
+  {
+    v1::RegisterRequest big;
+    big.set_role(v1::ROLE_EVALUATOR);
+    big.set_name(std::string(rpc::kMaxMessageBytes + 16, 'x'));
+    v1::RegisterResponse resp;
+    EXPECT_EQ(call(&v1::WorkerService::Stub::Register, big, &resp),
+              grpc::StatusCode::RESOURCE_EXHAUSTED);
+    big.set_name(std::string(1000, 'x'));
+    EXPECT_EQ(call(&v1::WorkerService::Stub::Register, big, &resp),
+              grpc::StatusCode::INVALID_ARGUMENT);
+  }
+  // The job is unchanged by all this: real workers finish it with the reference
+  // result.
+  StartWorker("learner");
+  StartWorker("evaluator");
+  ExpectSameAsReference(job);
+}
+
+}  // namespace
+}  // namespace scoe
