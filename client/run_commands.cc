@@ -143,6 +143,7 @@ int RunCompare(const CompareArgs& a) {
       JobOptions opts = a.job;
       opts.mode = modes[m];
       opts.seed = seed;
+      opts.seed_set = true;
       auto spec = opts.Build();
       if (!spec.ok()) return Fail(spec.status());
       ProgressLine line(absl::StrCat(modes[m], " seed ", seed));
