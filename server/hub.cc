@@ -85,6 +85,7 @@ Hub::Hub(HubOptions options)
 Hub::~Hub() {
   Shutdown();
   if (reaper_.joinable()) reaper_.join();
+  if (writer_.joinable()) writer_.join();
 }
 
 absl::Status Hub::Start() {
@@ -108,6 +109,7 @@ absl::Status Hub::Start() {
               });
   }
   reaper_ = std::thread([this]() { ReapLoop(); });
+  writer_ = std::thread([this]() { WriteLoop(); });
   return absl::OkStatus();
 }
 
@@ -184,32 +186,61 @@ void Hub::Touch(Job& job) {
   progress_cv_.SignalAll();
 }
 
+void Hub::QueueWrite(std::string path, std::string data,
+                     std::string unlink_after) {
+  writes_.push_back(
+      Write{std::move(path), std::move(data), std::move(unlink_after)});
+  ++writes_queued_;
+  write_cv_.SignalAll();
+}
+
+void Hub::WriteLoop() {
+  absl::MutexLock lock(&mu_);
+  while (true) {
+    while (writes_.empty() && !shutdown_) write_cv_.Wait(&mu_);
+    if (writes_.empty()) return;  // shut down and drained
+    Write w = std::move(writes_.front());
+    writes_.pop_front();
+    mu_.Unlock();
+    absl::Status s = WriteFileAtomic(w.path, w.data);
+    if (!s.ok()) Log("write failed: %s", s.ToString());
+    if (s.ok() && !w.unlink_after.empty()) ::unlink(w.unlink_after.c_str());
+    mu_.Lock();
+    ++writes_done_;
+    write_cv_.SignalAll();
+  }
+}
+
+void Hub::WaitForWrites() {
+  const int64_t ticket = writes_queued_;
+  while (writes_done_ < ticket && reaper_.joinable()) write_cv_.Wait(&mu_);
+}
+
 absl::Status Hub::SaveMeta(Job& job) {
   v1::JobMeta m = job.meta;
   if (m.state() == v1::JOB_STATE_RUNNING) {
     m.set_wall_seconds(m.wall_seconds() +
                        absl::ToDoubleSeconds(absl::Now() - job.run_start));
   }
-  return WriteBinaryProto(job.dir + "/meta.pb", m);
+  QueueWrite(job.dir + "/meta.pb", m.SerializeAsString());
+  return absl::OkStatus();
 }
 
 absl::Status Hub::SaveCheckpoint(Job& job) {
   JobCheckpoint cp;
   job.coord->Save(&cp);
   // The learner state is ~3.3 MB: write it only when its version changes.
-  if (cp.model_version() != job.learner_saved) {
-    if (auto s = WriteBinaryProto(LearnerPath(job.dir, cp.model_version()),
-                                  cp.learner());
-        !s.ok()) {
-      return s;
-    }
+  const bool new_learner = cp.model_version() != job.learner_saved;
+  if (new_learner) {
+    QueueWrite(LearnerPath(job.dir, cp.model_version()),
+               cp.learner().SerializeAsString());
   }
   cp.clear_learner();
-  if (auto s = WriteBinaryProto(job.dir + "/checkpoint.pb", cp); !s.ok())
-    return s;
-  if (job.learner_saved >= 0 && cp.model_version() != job.learner_saved) {
-    ::unlink(LearnerPath(job.dir, job.learner_saved).c_str());
-  }
+  // The old learner file goes once the checkpoint naming the new one is down.
+  QueueWrite(job.dir + "/checkpoint.pb", cp.SerializeAsString(),
+             new_learner && job.learner_saved >= 0
+                 ? LearnerPath(job.dir, job.learner_saved)
+                 : "");
   job.learner_saved = cp.model_version();
   job.boundary_saved = job.coord->boundaries();
   return SaveMeta(job);
@@ -526,11 +557,7 @@ absl::StatusOr<v1::SubmitResponse> Hub::Submit(const v1::SubmitRequest& req) {
   job->meta.set_state(v1::JOB_STATE_RUNNING);
   job->meta.set_submitted_unix(absl::ToUnixSeconds(absl::Now()));
   job->run_start = absl::Now();
-  if (auto s = WriteFileAtomic(job->dir + "/spec.textproto",
-                               ToTextProto(job->coord->spec()));
-      !s.ok()) {
-    return s;
-  }
+  QueueWrite(job->dir + "/spec.textproto", ToTextProto(job->coord->spec()));
   if (auto s = SaveCheckpoint(*job); !s.ok()) return s;
   v1::SubmitResponse resp;
   resp.set_job_id(job->id);
@@ -543,6 +570,8 @@ absl::StatusOr<v1::SubmitResponse> Hub::Submit(const v1::SubmitRequest& req) {
   job_order_.push_back(ref.id);
   Pump(ref);
   Touch(ref);
+  // Durable before the client hears the id; mu_ is released while waiting.
+  WaitForWrites();
   return resp;
 }
 

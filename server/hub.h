@@ -130,6 +130,13 @@ class Hub final {
   absl::Status LoadJob(const std::string& id)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   void ReapLoop();
+  // Files are written by one thread, in order, outside the lock.
+  void QueueWrite(std::string path, std::string data,
+                  std::string unlink_after = "")
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void WriteLoop();
+  // Waits (releasing mu_) until everything queued so far is on disk.
+  void WaitForWrites() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   void ExpireLeases(absl::Time now) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
 
   const HubOptions options_;
@@ -151,7 +158,15 @@ class Hub final {
   int64_t model_fetches_ ABSL_GUARDED_BY(mu_) = 0;
   int64_t rejected_ ABSL_GUARDED_BY(mu_) = 0;
   absl::Time started_;
+  struct Write {
+    std::string path, data, unlink_after;
+  };
+  std::deque<Write> writes_ ABSL_GUARDED_BY(mu_);
+  int64_t writes_queued_ ABSL_GUARDED_BY(mu_) = 0;
+  int64_t writes_done_ ABSL_GUARDED_BY(mu_) = 0;
+  absl::CondVar write_cv_;
   std::thread reaper_;
+  std::thread writer_;
 };
 
 }  // namespace scoe

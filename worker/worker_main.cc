@@ -222,13 +222,13 @@ class Worker {
     {
       Extender extender(this, lease.lease_id(), lease.lease_ms());
       if (u.has_train()) {
-        auto t = runner_.RunTrain(u.train());
+        auto t = RunnerFor(u.job_id()).RunTrain(u.train());
         if (t.ok()) *result.mutable_train() = std::move(*t);
         s = t.status();
       } else {
         auto model = ModelFor(u.job_id(), u.eval().model_version());
         if (model.ok()) {
-          auto e = runner_.RunEval(u.eval(), **model);
+          auto e = RunnerFor(u.job_id()).RunEval(u.eval(), **model);
           if (e.ok()) *result.mutable_eval() = std::move(*e);
           s = e.status();
         } else {
@@ -279,7 +279,20 @@ class Worker {
   const v1::Role role_;
   std::string worker_id_;
   Backoff backoff_;
-  UnitRunner runner_;
+  // UnitRunner caches its network by model version only, and versions of
+  // different jobs collide: one runner per job (the last few jobs).
+  UnitRunner& RunnerFor(const std::string& job) {
+    auto it = runners_.find(job);
+    if (it != runners_.end()) return *it->second;
+    if (runners_.size() >= 4) {
+      runners_.erase(runner_order_.front());
+      runner_order_.pop_front();
+    }
+    runner_order_.push_back(job);
+    return *(runners_[job] = std::make_unique<UnitRunner>());
+  }
+  std::map<std::string, std::unique_ptr<UnitRunner>> runners_;
+  std::deque<std::string> runner_order_;
   std::map<std::pair<std::string, int64_t>, std::shared_ptr<const Model>>
       models_;
   std::deque<std::pair<std::string, int64_t>> order_;

@@ -212,14 +212,15 @@ class Distributed : public ::testing::Test {
     return false;
   }
   // Watches to the end, fetches the results and compares with the reference.
-  void ExpectSameAsReference(const std::string& job) {
+  void ExpectSameAsReference(const std::string& job,
+                             const std::string& ref_name = "reference") {
     std::string out;
     ASSERT_EQ(Cli({"watch", job, "--server", addr_}, &out), 0) << out;
     const std::string res =
         absl::StrCat(dir_, "/results-", job, "-", ++fetches_);
     ASSERT_EQ(Cli({"results", job, "--server", addr_, "--out", res}, &out), 0)
         << out;
-    const std::string ref = dir_ + "/reference";
+    const std::string ref = dir_ + "/" + ref_name;
     EXPECT_EQ(CurveScores(res), CurveScores(ref));
     EXPECT_FALSE(CurveScores(res).empty());
     EXPECT_EQ(Slurp(res + "/hardest.csv"), Slurp(ref + "/hardest.csv"));
@@ -246,6 +247,24 @@ TEST_F(Distributed, OneAndThreeEvaluatorsGiveTheReferenceResult) {
   const std::string job = Submit();
   ExpectSameAsReference(job);
   (void)e1;
+}
+
+TEST_F(Distributed, TwoJobsShareOneWorkerPool) {
+  ASSERT_EQ(Cli({"run", "--config", spec_, "--seed", "8", "--threads", "1",
+                 "--out", dir_ + "/reference8"}),
+            0);
+  StartServer(0);
+  StartWorker("learner");
+  StartWorker("evaluator");
+  const std::string a = Submit();
+  std::string out;
+  ASSERT_EQ(Cli({"submit", "--server", addr_, "--config", spec_, "--seed", "8"},
+                &out),
+            0);
+  std::vector<std::string> lines = absl::StrSplit(out, '\n', absl::SkipEmpty());
+  const std::string b = lines.back();
+  ExpectSameAsReference(a);
+  ExpectSameAsReference(b, "reference8");
 }
 
 TEST_F(Distributed, KilledWorkersLoseNothing) {

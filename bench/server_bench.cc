@@ -1,0 +1,178 @@
+// Evaluation throughput through scoe-server against the in-process engine.
+// Baseline: UnitRunner::RunEval on one thread over the units of a test-set
+// snapshot. Distributed: the same snapshot as a job on a real scoe-server with
+// 1 and 2 scoe-worker evaluator processes on loopback, timed by the job's own
+// snapshot clock (Coordinator TimeBreakdown.snapshot_seconds). Prints
+// episodes/s and the ratio to the baseline.
+//
+// Usage: server_bench [--scenarios N] [--unit-size U] [--repeats R]
+// (binaries from $SCOE_BIN_DIR, default: the build directory of this program).
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/time/clock.h"
+#include "common/coordinator.h"
+#include "common/job_spec.h"
+#include "common/local_runner.h"
+#include "proto/rpc_common.h"
+#include "proto/scoe_service.grpc.pb.h"
+
+namespace {
+
+std::string Bin(const std::string& rel) {
+  const char* dir = std::getenv("SCOE_BIN_DIR");
+  return absl::StrCat(dir ? dir : SCOE_BENCH_BIN_DIR, "/", rel);
+}
+
+pid_t Spawn(const std::vector<std::string>& args, const std::string& log) {
+  pid_t pid = fork();
+  if (pid == 0) {
+    int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, 1);
+    dup2(fd, 2);
+    std::vector<char*> argv;
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+scoe::JobSpec Spec(int scenarios, int unit_size) {
+  auto s = scoe::JobPreset("quick");
+  scoe::JobSpec spec = *s;
+  spec.mutable_eval()->set_test_count(scenarios);
+  spec.set_eval_unit_size(unit_size);
+  spec.set_seed(1);
+  return spec;
+}
+
+// Episodes/s of the in-process engine over the first snapshot's units.
+double InProcess(const scoe::JobSpec& spec) {
+  auto c = scoe::Coordinator::Create(spec);
+  if (!c.ok()) {
+    std::fprintf(stderr, "%s\n", c.status().ToString().c_str());
+    std::exit(2);
+  }
+  std::vector<scoe::WorkUnit> units = (*c)->TakeUnits();
+  scoe::UnitRunner runner;
+  int64_t episodes = 0;
+  // Warm up once (first-touch of buffers), then time.
+  (void)runner.RunEval(units[0].eval(), (*c)->model());
+  const absl::Time start = absl::Now();
+  for (const auto& u : units) {
+    auto r = runner.RunEval(u.eval(), (*c)->model());
+    episodes += r->outcomes_size();
+  }
+  return episodes / absl::ToDoubleSeconds(absl::Now() - start);
+}
+
+// Episodes/s of a snapshot through the server with `evaluators` workers.
+double Distributed(const scoe::JobSpec& spec, int evaluators,
+                   const std::string& dir) {
+  const std::string port_file = dir + "/port";
+  unlink(port_file.c_str());
+  std::vector<pid_t> pids;
+  pids.push_back(Spawn({Bin("server/scoe-server"), "--listen", "127.0.0.1:0",
+                        "--port-file", port_file, "--data-dir", dir + "/data"},
+                       dir + "/server.log"));
+  std::string port;
+  for (int i = 0; i < 200 && port.empty(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    std::ifstream in(port_file);
+    std::getline(in, port);
+  }
+  const std::string addr = "127.0.0.1:" + port;
+  for (int i = 0; i < evaluators; ++i) {
+    pids.push_back(Spawn(
+        {Bin("worker/scoe-worker"), "--server", addr, "--role", "evaluator"},
+        absl::StrCat(dir, "/evaluator-", i, ".log")));
+  }
+  scoe::rpc::ClientOptions o;
+  o.server = addr;
+  auto stub = scoe::v1::JobService::NewStub(*scoe::rpc::MakeChannel(o));
+  // Let the workers register and start long-polling.
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  scoe::v1::SubmitRequest req;
+  *req.mutable_spec() = spec;
+  scoe::v1::SubmitResponse sub;
+  auto ctx = scoe::rpc::MakeContext("", absl::Seconds(120));
+  grpc::Status s = stub->Submit(ctx.get(), req, &sub);
+  double rate = 0;
+  if (!s.ok()) {
+    std::fprintf(stderr, "submit: %s\n", s.error_message().c_str());
+  } else {
+    // No learner: the job stops after the first snapshot.
+    for (int i = 0; i < 30000; ++i) {
+      scoe::v1::GetJobRequest g;
+      g.set_job_id(sub.job_id());
+      scoe::v1::JobStatus st;
+      auto c2 = scoe::rpc::MakeContext("", absl::Seconds(5));
+      stub->Get(c2.get(), g, &st);
+      if (st.phase() != "snapshot") {
+        rate = st.time().evaluations() / st.time().snapshot_seconds();
+        break;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+  for (pid_t p : pids) kill(p, SIGTERM);
+  for (pid_t p : pids) waitpid(p, nullptr, 0);
+  return rate;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int scenarios = 4000, unit_size = 500, repeats = 3;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string a = argv[i];
+    const int v = std::atoi(argv[i + 1]);
+    if (a == "--scenarios")
+      scenarios = v;
+    else if (a == "--unit-size")
+      unit_size = v;
+    else if (a == "--repeats")
+      repeats = v;
+  }
+  const scoe::JobSpec spec = Spec(scenarios, unit_size);
+  char tmpl[] = "/tmp/scoe-bench-XXXXXX";
+  const std::string dir = mkdtemp(tmpl);
+  auto best = [&](auto fn) {
+    double b = 0;
+    for (int r = 0; r < repeats; ++r) b = std::max(b, fn());
+    return b;
+  };
+  const double local = best([&]() { return InProcess(spec); });
+  std::printf("scenarios %d, unit size %d, best of %d\n", scenarios, unit_size,
+              repeats);
+  std::printf("%-34s %10.0f episodes/s  1.00x\n",
+              "in-process UnitRunner::RunEval", local);
+  for (int n : {1, 2}) {
+    const double r = best([&]() {
+      std::system(absl::StrCat("rm -rf ", dir, "/data").c_str());
+      return Distributed(spec, n, dir);
+    });
+    std::printf(
+        "%-34s %10.0f episodes/s  %.2fx\n",
+        absl::StrCat("server + ", n, " evaluator process", n > 1 ? "es" : "")
+            .c_str(),
+        r, r / local);
+  }
+  std::system(absl::StrCat("rm -rf ", dir).c_str());
+  return 0;
+}
