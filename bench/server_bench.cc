@@ -62,7 +62,9 @@ scoe::JobSpec Spec(int scenarios, int unit_size) {
 }
 
 // Episodes/s of the in-process engine over the first snapshot's units.
-double InProcess(const scoe::JobSpec& spec) {
+// `warm`: one unit first, untimed (buffers touched, network built); a fresh
+// runner is what a worker has on a job's first units.
+double InProcess(const scoe::JobSpec& spec, bool warm) {
   auto c = scoe::Coordinator::Create(spec);
   if (!c.ok()) {
     std::fprintf(stderr, "%s\n", c.status().ToString().c_str());
@@ -71,8 +73,7 @@ double InProcess(const scoe::JobSpec& spec) {
   std::vector<scoe::WorkUnit> units = (*c)->TakeUnits();
   scoe::UnitRunner runner;
   int64_t episodes = 0;
-  // Warm up once (first-touch of buffers), then time.
-  (void)runner.RunEval(units[0].eval(), (*c)->model());
+  if (warm) (void)runner.RunEval(units[0].eval(), (*c)->model());
   const absl::Time start = absl::Now();
   for (const auto& u : units) {
     auto r = runner.RunEval(u.eval(), (*c)->model());
@@ -157,11 +158,14 @@ int main(int argc, char** argv) {
     for (int r = 0; r < repeats; ++r) b = std::max(b, fn());
     return b;
   };
-  const double local = best([&]() { return InProcess(spec); });
+  const double warm = best([&]() { return InProcess(spec, true); });
+  const double local = best([&]() { return InProcess(spec, false); });
   std::printf("scenarios %d, unit size %d, best of %d\n", scenarios, unit_size,
               repeats);
+  std::printf("%-34s %10.0f episodes/s  %.2fx\n",
+              "in-process RunEval, warm runner", warm, warm / local);
   std::printf("%-34s %10.0f episodes/s  1.00x\n",
-              "in-process UnitRunner::RunEval", local);
+              "in-process RunEval, fresh runner", local);
   for (int n : {1, 2}) {
     const double r = best([&]() {
       std::system(absl::StrCat("rm -rf ", dir, "/data").c_str());
