@@ -41,7 +41,8 @@ int RunTrain(const TrainArgs& a) {
     auto text = ReadFile(a.config);
     if (!text.ok()) return Fail(text.status());
     DqnConfig overrides;
-    if (auto s = ParseTextProto(*text, a.config, &overrides); !s.ok()) return Fail(s);
+    if (auto s = ParseTextProto(*text, a.config, &overrides); !s.ok())
+      return Fail(s);
     config->MergeFrom(overrides);
   }
   auto learner = DqnLearner::Create(*config, *layout, a.seed);
@@ -63,11 +64,15 @@ int RunTrain(const TrainArgs& a) {
     const double total = std::chrono::duration<double>(now - start).count();
     std::printf(
         "%s episodes %lld/%lld  epsilon %.3f  mean return (last %zu) %.1f  "
-        "success %.1f%%  env steps/s %.0f  gradient steps/s %.0f  elapsed %.0fs\n",
+        "success %.1f%%  env steps/s %.0f  gradient steps/s %.0f  elapsed "
+        "%.0fs\n",
         final ? "done:" : "train:", static_cast<long long>(l.episodes()),
         static_cast<long long>(a.episodes), l.epsilon(), recent_scores.size(),
-        recent_scores.empty() ? 0.0 : static_cast<double>(recent_sum) / recent_scores.size(),
-        recent_scores.empty() ? 0.0 : 100.0 * recent_succ / recent_scores.size(),
+        recent_scores.empty()
+            ? 0.0
+            : static_cast<double>(recent_sum) / recent_scores.size(),
+        recent_scores.empty() ? 0.0
+                              : 100.0 * recent_succ / recent_scores.size(),
         dt > 0 ? (l.actions() - last_actions) / dt : 0.0,
         dt > 0 ? (l.gradient_steps() - last_grads) / dt : 0.0, total);
     std::fflush(stdout);
@@ -87,16 +92,19 @@ int RunTrain(const TrainArgs& a) {
       recent_scores.pop_front();
       recent_success.pop_front();
     }
-    if (std::chrono::duration<double>(Clock::now() - last).count() >= a.progress_seconds) {
+    if (std::chrono::duration<double>(Clock::now() - last).count() >=
+        a.progress_seconds) {
       print(false);
     }
   }
   l.set_model_version(1);
   print(true);
-  if (auto s = WriteBinaryProto(a.out, l.ExportModel()); !s.ok()) return Fail(s);
+  if (auto s = WriteBinaryProto(a.out, l.ExportModel()); !s.ok())
+    return Fail(s);
   LearnerState state;
   l.SaveState(&state);
-  const std::string state_path = a.state_out.empty() ? a.out + ".learner" : a.state_out;
+  const std::string state_path =
+      a.state_out.empty() ? a.out + ".learner" : a.state_out;
   if (auto s = WriteBinaryProto(state_path, state); !s.ok()) return Fail(s);
   std::printf("model: %s\nlearner state: %s (%zu bytes)\n", a.out.c_str(),
               state_path.c_str(), state.ByteSizeLong());
@@ -128,13 +136,15 @@ int RunEval(const EvalArgs& a) {
   const auto start = std::chrono::steady_clock::now();
   const TestResult r = EvaluateTestSet(*layout, *net, test, *optimum, a.batch);
   const double secs =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
   if (a.json) {
     std::printf(
         "{\"scenarios\": %d, \"mean_score\": %.3f, \"success_rate\": %.4f, "
         "\"mean_optimality_gap\": %.3f, \"mean_optimal_score\": %.3f, "
         "\"seconds\": %.3f}\n",
-        a.count, r.mean_score, r.success_rate, r.mean_gap, r.mean_optimum, secs);
+        a.count, r.mean_score, r.success_rate, r.mean_gap, r.mean_optimum,
+        secs);
   } else {
     std::printf("model           %s (version %lld, %lld training episodes)\n",
                 a.model.c_str(), static_cast<long long>(model.version()),
@@ -143,7 +153,8 @@ int RunEval(const EvalArgs& a) {
                 static_cast<unsigned long long>(a.seed));
     std::printf("mean score      %.1f\n", r.mean_score);
     std::printf("success rate    %.1f%%\n", 100 * r.success_rate);
-    std::printf("optimality gap  %.1f (mean optimum %.1f)\n", r.mean_gap, r.mean_optimum);
+    std::printf("optimality gap  %.1f (mean optimum %.1f)\n", r.mean_gap,
+                r.mean_optimum);
     std::printf("time            %.2fs\n", secs);
   }
   return 0;
@@ -154,29 +165,38 @@ int RunEval(const EvalArgs& a) {
 void AddLearnCommands(CLI::App& app) {
   {
     auto a = std::make_shared<TrainArgs>();
-    auto* cmd = app.add_subcommand(
-        "train", "Train a DQN on random valid scenarios (the random baseline's learner)");
+    auto* cmd = app.add_subcommand("train",
+                                   "Train a DQN on random valid scenarios (the "
+                                   "random baseline's learner)");
     a->layout.Add(cmd);
     cmd->add_option("--episodes", a->episodes, "Training episodes")->required();
-    cmd->add_option("--seed", a->seed, "Random seed (weights, exploration, scenarios)");
-    cmd->add_option("--out", a->out, "Where to write the model (binary scoe.Model)")->required();
-    cmd->add_option("--state-out", a->state_out,
-                    "Where to write the learner state (default: <out>.learner)");
-    cmd->add_option("--preset", a->preset, "Learner preset: paper or standard (default)");
+    cmd->add_option("--seed", a->seed,
+                    "Random seed (weights, exploration, scenarios)");
+    cmd->add_option("--out", a->out,
+                    "Where to write the model (binary scoe.Model)")
+        ->required();
+    cmd->add_option(
+        "--state-out", a->state_out,
+        "Where to write the learner state (default: <out>.learner)");
+    cmd->add_option("--preset", a->preset,
+                    "Learner preset: paper or standard (default)");
     cmd->add_option("--config", a->config,
                     "DqnConfig textproto whose fields override the preset");
-    cmd->add_option("--progress-seconds", a->progress_seconds, "Seconds between progress lines");
+    cmd->add_option("--progress-seconds", a->progress_seconds,
+                    "Seconds between progress lines");
     SetRunner(cmd, [a]() { return RunTrain(*a); });
   }
   {
     auto a = std::make_shared<EvalArgs>();
     auto* cmd = app.add_subcommand(
         "eval", "Evaluate a model's greedy agent on random valid scenarios");
-    cmd->add_option("--model", a->model, "Model file written by train or run")->required();
+    cmd->add_option("--model", a->model, "Model file written by train or run")
+        ->required();
     cmd->add_option("--count", a->count, "Scenarios (default 1000)");
     cmd->add_option("--seed", a->seed, "Seed of the scenario set (default 1)");
     cmd->add_flag("--json", a->json, "One JSON object instead of a table");
-    cmd->add_option("--batch", a->batch, "Episodes stepped in lockstep (default 500)");
+    cmd->add_option("--batch", a->batch,
+                    "Episodes stepped in lockstep (default 500)");
     SetRunner(cmd, [a]() { return RunEval(*a); });
   }
   AddSuiteCommands(app);

@@ -27,29 +27,36 @@ namespace {
 // every few seconds otherwise).
 class ProgressLine {
  public:
-  explicit ProgressLine(std::string label) : label_(std::move(label)), start_(absl::Now()) {
+  explicit ProgressLine(std::string label)
+      : label_(std::move(label)), start_(absl::Now()) {
     tty_ = isatty(fileno(stderr));
   }
   void Update(const Coordinator& c, bool force = false) {
     const absl::Time now = absl::Now();
-    if (!force && now - last_ < (tty_ ? absl::Milliseconds(200) : absl::Seconds(10))) return;
+    if (!force &&
+        now - last_ < (tty_ ? absl::Milliseconds(200) : absl::Seconds(10)))
+      return;
     last_ = now;
     const double elapsed = absl::ToDoubleSeconds(now - start_);
     const double frac = static_cast<double>(c.episodes()) / c.spec().episodes();
     std::string eta = "?";
-    if (frac > 0.02) eta = absl::StrFormat("%.0fs", elapsed * (1 - frac) / frac);
+    if (frac > 0.02)
+      eta = absl::StrFormat("%.0fs", elapsed * (1 - frac) / frac);
     std::string snap = "-";
     if (!c.curve().empty()) {
-      snap = absl::StrFormat("score %.1f success %.1f%%", c.curve().back().mean_score(),
+      snap = absl::StrFormat("score %.1f success %.1f%%",
+                             c.curve().back().mean_score(),
                              100 * c.curve().back().success_rate());
     }
-    std::fprintf(stderr, "%s%s episodes %lld/%lld  phase %s  generation %d  last test: %s  "
-                 "elapsed %.0fs  eta %s%s",
-                 tty_ ? "\r\033[K" : "", label_.c_str(),
-                 static_cast<long long>(c.episodes()),
-                 static_cast<long long>(c.spec().episodes()),
-                 Coordinator::PhaseName(c.phase()), c.generation(), snap.c_str(), elapsed,
-                 eta.c_str(), tty_ ? "" : "\n");
+    std::fprintf(
+        stderr,
+        "%s%s episodes %lld/%lld  phase %s  generation %d  last test: %s  "
+        "elapsed %.0fs  eta %s%s",
+        tty_ ? "\r\033[K" : "", label_.c_str(),
+        static_cast<long long>(c.episodes()),
+        static_cast<long long>(c.spec().episodes()),
+        Coordinator::PhaseName(c.phase()), c.generation(), snap.c_str(),
+        elapsed, eta.c_str(), tty_ ? "" : "\n");
     if (force && tty_) std::fprintf(stderr, "\n");
   }
 
@@ -65,19 +72,24 @@ void PrintSummary(const Coordinator& c, const std::string& dir) {
   const TimeBreakdown& t = c.time();
   const double evals = static_cast<double>(t.evaluations());
   std::printf(
-      "%s job, seed %llu: %lld episodes; final test score %.1f, success %.1f%%, "
+      "%s job, seed %llu: %lld episodes; final test score %.1f, success "
+      "%.1f%%, "
       "optimality gap %.1f\n"
-      "time: train %.1fs, re-evaluation %.1fs, generations %.1fs (%lld), test snapshots "
-      "%.1fs\nevaluations %lld, cache hits %lld (%.1f%%), loop cuts %lld (%.1f%% of "
+      "time: train %.1fs, re-evaluation %.1fs, generations %.1fs (%lld), test "
+      "snapshots "
+      "%.1fs\nevaluations %lld, cache hits %lld (%.1f%%), loop cuts %lld "
+      "(%.1f%% of "
       "evaluations)\nresults in %s\n",
       c.spec().mode().c_str(), static_cast<unsigned long long>(c.spec().seed()),
-      static_cast<long long>(c.episodes()), p.mean_score(), 100 * p.success_rate(),
-      p.mean_gap(), t.train_seconds(), t.reevaluate_seconds(), t.generation_seconds(),
+      static_cast<long long>(c.episodes()), p.mean_score(),
+      100 * p.success_rate(), p.mean_gap(), t.train_seconds(),
+      t.reevaluate_seconds(), t.generation_seconds(),
       static_cast<long long>(t.generations()), t.snapshot_seconds(),
-      static_cast<long long>(t.evaluations()), static_cast<long long>(t.cache_hits()),
+      static_cast<long long>(t.evaluations()),
+      static_cast<long long>(t.cache_hits()),
       100.0 * t.cache_hits() / std::max(1.0, evals + t.cache_hits()),
-      static_cast<long long>(t.loop_cuts()), 100.0 * t.loop_cuts() / std::max(1.0, evals),
-      dir.c_str());
+      static_cast<long long>(t.loop_cuts()),
+      100.0 * t.loop_cuts() / std::max(1.0, evals), dir.c_str());
 }
 
 struct RunArgs {
@@ -89,9 +101,12 @@ struct RunArgs {
 int RunRun(const RunArgs& a) {
   auto spec = a.job.Build();
   if (!spec.ok()) return Fail(spec.status());
-  const int threads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
+  const int threads = a.threads > 0
+                          ? a.threads
+                          : std::max(1u, std::thread::hardware_concurrency());
   ProgressLine line(spec->mode());
-  auto job = RunJob(*spec, threads, [&](const Coordinator& c) { line.Update(c); });
+  auto job =
+      RunJob(*spec, threads, [&](const Coordinator& c) { line.Update(c); });
   if (!job.ok()) return Fail(job.status());
   line.Update(**job, true);
   if (auto s = WriteResults(**job, a.out); !s.ok()) return Fail(s);
@@ -132,12 +147,18 @@ int RunCompare(const CompareArgs& a) {
     }
     seeds.push_back(s);
   }
-  const int threads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
+  const int threads = a.threads > 0
+                          ? a.threads
+                          : std::max(1u, std::thread::hardware_concurrency());
   if (auto s = MakeDirs(a.out); !s.ok()) return Fail(s);
-  struct Row { Stat score, success, gap, seconds; };
+  struct Row {
+    Stat score, success, gap, seconds;
+  };
   Row rows[2];
   const char* modes[2] = {"scoe", "random"};
-  std::string csv = "mode,seed,final_mean_score,final_success_rate,final_mean_gap,train_seconds\n";
+  std::string csv =
+      "mode,seed,final_mean_score,final_success_rate,final_mean_gap,train_"
+      "seconds\n";
   for (int m = 0; m < 2; ++m) {
     for (uint64_t seed : seeds) {
       JobOptions opts = a.job;
@@ -147,7 +168,8 @@ int RunCompare(const CompareArgs& a) {
       auto spec = opts.Build();
       if (!spec.ok()) return Fail(spec.status());
       ProgressLine line(absl::StrCat(modes[m], " seed ", seed));
-      auto job = RunJob(*spec, threads, [&](const Coordinator& c) { line.Update(c); });
+      auto job =
+          RunJob(*spec, threads, [&](const Coordinator& c) { line.Update(c); });
       if (!job.ok()) return Fail(job.status());
       line.Update(**job, true);
       const std::string dir = absl::StrCat(a.out, "/", modes[m], "-seed", seed);
@@ -162,18 +184,22 @@ int RunCompare(const CompareArgs& a) {
                             p.train_seconds());
     }
   }
-  if (auto s = WriteFileAtomic(a.out + "/compare.csv", csv); !s.ok()) return Fail(s);
+  if (auto s = WriteFileAtomic(a.out + "/compare.csv", csv); !s.ok())
+    return Fail(s);
   std::printf("\n%-7s %-20s %-20s %-20s %-16s\n", "mode", "final test score",
               "success rate %", "optimality gap", "wall time s");
   for (int m = 0; m < 2; ++m) {
     const Row& r = rows[m];
-    std::printf("%-7s %8.1f +- %-8.1f %8.1f +- %-8.1f %8.1f +- %-8.1f %6.1f +- %-6.1f\n",
-                modes[m], r.score.Mean(), r.score.Sd(), 100 * r.success.Mean(),
-                100 * r.success.Sd(), r.gap.Mean(), r.gap.Sd(), r.seconds.Mean(),
-                r.seconds.Sd());
+    std::printf(
+        "%-7s %8.1f +- %-8.1f %8.1f +- %-8.1f %8.1f +- %-8.1f %6.1f +- "
+        "%-6.1f\n",
+        modes[m], r.score.Mean(), r.score.Sd(), 100 * r.success.Mean(),
+        100 * r.success.Sd(), r.gap.Mean(), r.gap.Sd(), r.seconds.Mean(),
+        r.seconds.Sd());
   }
-  std::printf("(mean +- standard deviation over seeds %s; per-run results in %s)\n",
-              a.seeds.c_str(), a.out.c_str());
+  std::printf(
+      "(mean +- standard deviation over seeds %s; per-run results in %s)\n",
+      a.seeds.c_str(), a.out.c_str());
   return 0;
 }
 
@@ -185,17 +211,21 @@ void AddRunCommands(CLI::App& app) {
     auto* cmd = app.add_subcommand("run", "Run a whole job in this process");
     a->job.Add(cmd);
     cmd->add_option("--out", a->out, "Results directory")->required();
-    cmd->add_option("--threads", a->threads, "Worker threads (default: all cores)");
+    cmd->add_option("--threads", a->threads,
+                    "Worker threads (default: all cores)");
     SetRunner(cmd, [a]() { return RunRun(*a); });
   }
   {
     auto a = std::make_shared<CompareArgs>();
     auto* cmd = app.add_subcommand(
-        "compare", "Run SCoE and the random baseline for several seeds; print a table");
+        "compare",
+        "Run SCoE and the random baseline for several seeds; print a table");
     a->job.Add(cmd, /*with_mode_and_seed=*/false);
-    cmd->add_option("--seeds", a->seeds, "Comma-separated seeds (default 1,2,3)");
+    cmd->add_option("--seeds", a->seeds,
+                    "Comma-separated seeds (default 1,2,3)");
     cmd->add_option("--out", a->out, "Results directory")->required();
-    cmd->add_option("--threads", a->threads, "Worker threads (default: all cores)");
+    cmd->add_option("--threads", a->threads,
+                    "Worker threads (default: all cores)");
     SetRunner(cmd, [a]() { return RunCompare(*a); });
   }
 }

@@ -31,12 +31,13 @@ int RunSuiteCommand(const SuiteArgs& a) {
   for (const SuiteCaseResult& r : *results) {
     passed += r.outcome.success;
     std::printf("%-4s %-24s score %6d  optimum %5d  steps %3d\n",
-                r.outcome.success ? "pass" : "FAIL", r.scenario.c_str(), r.outcome.score,
-                r.optimum, r.outcome.steps);
+                r.outcome.success ? "pass" : "FAIL", r.scenario.c_str(),
+                r.outcome.score, r.optimum, r.outcome.steps);
   }
   std::printf("%d of %zu passed\n", passed, results->size());
   if (!a.junit.empty()) {
-    if (auto s = WriteFileAtomic(a.junit, JUnitReport(suite, *results)); !s.ok()) {
+    if (auto s = WriteFileAtomic(a.junit, JUnitReport(suite, *results));
+        !s.ok()) {
       return Fail(s);
     }
   }
@@ -46,12 +47,16 @@ int RunSuiteCommand(const SuiteArgs& a) {
 }  // namespace
 
 void AddSuiteCommands(CLI::App& app) {
-  CLI::App* suite = app.add_subcommand("suite", "Run a model against a scenario test suite");
+  CLI::App* suite =
+      app.add_subcommand("suite", "Run a model against a scenario test suite");
   suite->require_subcommand(1);
   auto a = std::make_shared<SuiteArgs>();
-  auto* cmd = suite->add_subcommand(
-      "run", "Play every scenario of a suite greedily; exit 0 if all pass, 1 otherwise");
-  cmd->add_option("--suite", a->suite, "suite.textproto (from scoe run/results)")->required();
+  auto* cmd = suite->add_subcommand("run",
+                                    "Play every scenario of a suite greedily; "
+                                    "exit 0 if all pass, 1 otherwise");
+  cmd->add_option("--suite", a->suite,
+                  "suite.textproto (from scoe run/results)")
+      ->required();
   cmd->add_option("--model", a->model, "Model file (scoe.Model)")->required();
   cmd->add_option("--junit", a->junit, "Also write a JUnit XML report here");
   SetRunner(cmd, [a]() { return RunSuiteCommand(*a); });

@@ -29,12 +29,18 @@ Rng LoadRng(const RngState& r) {
 
 const char* Coordinator::PhaseName(Phase p) {
   switch (p) {
-    case Phase::kSnapshot: return "snapshot";
-    case Phase::kTrain: return "train";
-    case Phase::kReevaluate: return "reevaluate";
-    case Phase::kGeneration: return "generation";
-    case Phase::kFinal: return "final";
-    case Phase::kDone: return "done";
+    case Phase::kSnapshot:
+      return "snapshot";
+    case Phase::kTrain:
+      return "train";
+    case Phase::kReevaluate:
+      return "reevaluate";
+    case Phase::kGeneration:
+      return "generation";
+    case Phase::kFinal:
+      return "final";
+    case Phase::kDone:
+      return "done";
   }
   return "?";
 }
@@ -46,22 +52,24 @@ Coordinator::Coordinator(const JobSpec& spec, const FactoryLayout& layout)
 }
 
 absl::Status Coordinator::Init() {
-  test_set_ = TestSet(layout_, spec_.eval().test_seed(), spec_.eval().test_count());
+  test_set_ =
+      TestSet(layout_, spec_.eval().test_seed(), spec_.eval().test_count());
   auto optimum = OptimalScores(layout_, test_set_);
   if (!optimum.ok()) return optimum.status();
   test_optimum_ = *optimum;
   return absl::OkStatus();
 }
 
-absl::StatusOr<std::unique_ptr<Coordinator>> Coordinator::Create(const JobSpec& in) {
+absl::StatusOr<std::unique_ptr<Coordinator>> Coordinator::Create(
+    const JobSpec& in) {
   auto spec = ResolveJobSpec(in);
   if (!spec.ok()) return spec.status();
   auto layout = LayoutFromProto(spec->layout());
   if (!layout.ok()) return layout.status();
   std::unique_ptr<Coordinator> c(new Coordinator(*spec, *layout));
   if (auto s = c->Init(); !s.ok()) return s;
-  auto learner = DqnLearner::Create(spec->dqn(), c->layout_,
-                                    Rng::Derive(spec->seed(), "learner").Next());
+  auto learner = DqnLearner::Create(
+      spec->dqn(), c->layout_, Rng::Derive(spec->seed(), "learner").Next());
   if (!learner.ok()) return learner.status();
   (*learner)->SaveState(&c->learner_);
   c->SetModelFromLearner();
@@ -85,7 +93,8 @@ absl::StatusOr<std::unique_ptr<Coordinator>> Coordinator::Restore(
   auto layout = LayoutFromProto(spec->layout());
   if (!layout.ok()) return layout.status();
   if (cp.phase() < 0 || cp.phase() > static_cast<int>(Phase::kDone)) {
-    return absl::InvalidArgumentError(absl::StrCat("checkpoint.phase: ", cp.phase()));
+    return absl::InvalidArgumentError(
+        absl::StrCat("checkpoint.phase: ", cp.phase()));
   }
   std::unique_ptr<Coordinator> c(new Coordinator(*spec, *layout));
   if (auto s = c->Init(); !s.ok()) return s;
@@ -101,7 +110,8 @@ absl::StatusOr<std::unique_ptr<Coordinator>> Coordinator::Restore(
   c->curve_.assign(cp.curve().begin(), cp.curve().end());
   c->hardest_.assign(cp.hardest().begin(), cp.hardest().end());
   c->time_ = cp.time();
-  c->train_episodes_.assign(cp.train_episodes().begin(), cp.train_episodes().end());
+  c->train_episodes_.assign(cp.train_episodes().begin(),
+                            cp.train_episodes().end());
   c->learner_ = cp.learner();
   if (c->learner_.online_size() == 0) {
     return absl::InvalidArgumentError("checkpoint.learner: missing");
@@ -167,7 +177,8 @@ void Coordinator::QueueEvaluations(const std::vector<uint64_t>& masks) {
     u.set_unit_id(next_unit_id_++);
     EvalUnit* e = u.mutable_eval();
     e->set_model_version(model_version_);
-    for (size_t j = i; j < std::min(todo.size(), i + unit); ++j) e->add_scenarios(todo[j]);
+    for (size_t j = i; j < std::min(todo.size(), i + unit); ++j)
+      e->add_scenarios(todo[j]);
     ready_.push_back(std::move(u));
   }
 }
@@ -187,8 +198,10 @@ void Coordinator::Enter(Phase p) {
       break;
     case Phase::kTrain: {
       const int64_t every = spec_.eval().snapshot_every();
-      int64_t chunk = std::min(every - episodes_ % every, spec_.episodes() - episodes_);
-      if (scoe_mode_) chunk = std::min<int64_t>(chunk, spec_.ga().mu() - round_position_);
+      int64_t chunk =
+          std::min(every - episodes_ % every, spec_.episodes() - episodes_);
+      if (scoe_mode_)
+        chunk = std::min<int64_t>(chunk, spec_.ga().mu() - round_position_);
       train_chunk_ = chunk;
       WorkUnit u;
       u.set_unit_id(next_unit_id_++);
@@ -312,10 +325,12 @@ void Coordinator::FinishPhase() {
       if (scoe_mode_) {
         fitness_.clear();
         for (uint64_t m : population_) fitness_.push_back(fitness_of(m));
-        const std::vector<int> order = ops_->SelectBest(fitness_, population_.size());
+        const std::vector<int> order =
+            ops_->SelectBest(fitness_, population_.size());
         absl::flat_hash_set<uint64_t> seen;
         for (int i : order) {
-          if (static_cast<int>(hardest_.size()) >= spec_.eval().hardest_count()) break;
+          if (static_cast<int>(hardest_.size()) >= spec_.eval().hardest_count())
+            break;
           if (!seen.insert(population_[i]).second) continue;
           ScoredScenario s;
           s.set_scenario(population_[i]);
@@ -345,35 +360,38 @@ std::vector<WorkUnit> Coordinator::TakeUnits() {
 absl::Status Coordinator::Complete(const UnitResult& r) {
   auto it = pending_.find(r.unit_id());
   if (it == pending_.end()) {
-    return absl::NotFoundError(absl::StrCat(
-        "unit ", r.unit_id(), " is not outstanding (already completed, from an "
-        "earlier phase, or never issued)"));
+    return absl::NotFoundError(
+        absl::StrCat("unit ", r.unit_id(),
+                     " is not outstanding (already completed, from an "
+                     "earlier phase, or never issued)"));
   }
   const WorkUnit& u = it->second;
   if (u.has_eval()) {
     if (!r.has_eval()) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("unit ", r.unit_id(), " is an evaluation unit; the result is not"));
+      return absl::InvalidArgumentError(absl::StrCat(
+          "unit ", r.unit_id(), " is an evaluation unit; the result is not"));
     }
     const EvalUnit& e = u.eval();
     if (r.eval().outcomes_size() != e.scenarios_size()) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "unit ", r.unit_id(), ": ", r.eval().outcomes_size(), " outcomes for ",
-          e.scenarios_size(), " scenarios"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("unit ", r.unit_id(), ": ", r.eval().outcomes_size(),
+                       " outcomes for ", e.scenarios_size(), " scenarios"));
     }
     const int max_score = layout_.total_valid_actions * layout_.reward_valid;
-    const int min_score = layout_.max_steps *
-                          std::min({layout_.reward_move, layout_.reward_collision,
-                                    layout_.reward_invalid});
+    const int min_score =
+        layout_.max_steps *
+        std::min({layout_.reward_move, layout_.reward_collision,
+                  layout_.reward_invalid});
     for (int i = 0; i < e.scenarios_size(); ++i) {
       const EpisodeSummary& o = r.eval().outcomes(i);
-      if (o.steps() < 1 || o.steps() > layout_.max_steps || o.score() > max_score ||
-          o.score() < min_score || (!o.success() && o.steps() != layout_.max_steps)) {
+      if (o.steps() < 1 || o.steps() > layout_.max_steps ||
+          o.score() > max_score || o.score() < min_score ||
+          (!o.success() && o.steps() != layout_.max_steps)) {
         return absl::InvalidArgumentError(absl::StrCat(
-            "unit ", r.unit_id(), ": outcome ", i, " (score ", o.score(), ", steps ",
-            o.steps(), ", success ", o.success(), ") is impossible (score in ",
-            min_score, "..", max_score, ", steps 1..", layout_.max_steps,
-            ", a failure lasts max_steps)"));
+            "unit ", r.unit_id(), ": outcome ", i, " (score ", o.score(),
+            ", steps ", o.steps(), ", success ", o.success(),
+            ") is impossible (score in ", min_score, "..", max_score,
+            ", steps 1..", layout_.max_steps, ", a failure lasts max_steps)"));
       }
     }
     for (int i = 0; i < e.scenarios_size(); ++i) {
@@ -383,8 +401,8 @@ absl::Status Coordinator::Complete(const UnitResult& r) {
     time_.set_loop_cuts(time_.loop_cuts() + r.eval().loop_cuts());
   } else {
     if (!r.has_train()) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("unit ", r.unit_id(), " is a training unit; the result is not"));
+      return absl::InvalidArgumentError(absl::StrCat(
+          "unit ", r.unit_id(), " is a training unit; the result is not"));
     }
     const TrainUnit& t = u.train();
     const LearnerState& l = r.train().learner();
@@ -396,9 +414,9 @@ absl::Status Coordinator::Complete(const UnitResult& r) {
         l.adam_v_size() != t.learner().online_size()) {
       return absl::InvalidArgumentError(absl::StrCat(
           "unit ", r.unit_id(), ": the learner state does not match the unit (",
-          r.train().episodes_size(), " episodes reported for ", t.scenarios_size(),
-          ", learner episodes ", l.episodes(), ", expected ",
-          t.learner().episodes() + t.scenarios_size(), ")"));
+          r.train().episodes_size(), " episodes reported for ",
+          t.scenarios_size(), ", learner episodes ", l.episodes(),
+          ", expected ", t.learner().episodes() + t.scenarios_size(), ")"));
     }
     learner_ = l;
     learner_.set_model_version(t.new_model_version());

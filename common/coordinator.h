@@ -46,7 +46,8 @@ class Coordinator {
   static const char* PhaseName(Phase p);
 
   // `spec` is resolved here (ResolveJobSpec); the initial learner is created.
-  static absl::StatusOr<std::unique_ptr<Coordinator>> Create(const JobSpec& spec);
+  static absl::StatusOr<std::unique_ptr<Coordinator>> Create(
+      const JobSpec& spec);
   static absl::StatusOr<std::unique_ptr<Coordinator>> Restore(
       const JobCheckpoint& checkpoint);
 

@@ -60,9 +60,11 @@ absl::StatusOr<std::unique_ptr<DqnLearner>> DqnLearner::Create(
     const DqnConfig& config, const FactoryLayout& layout, uint64_t seed) {
   auto resolved = ResolveDqnConfig(config);
   if (!resolved.ok()) return resolved.status();
-  if (auto s = nn::ValidateNetworkConfig(ToNetworkConfig(resolved->network(), layout));
+  if (auto s = nn::ValidateNetworkConfig(
+          ToNetworkConfig(resolved->network(), layout));
       !s.ok()) {
-    return absl::InvalidArgumentError(absl::StrCat("dqn.network: ", s.message()));
+    return absl::InvalidArgumentError(
+        absl::StrCat("dqn.network: ", s.message()));
   }
   std::unique_ptr<DqnLearner> l(new DqnLearner(*resolved, layout));
   Rng init = Rng::Derive(seed, "dqn-init");
@@ -78,13 +80,17 @@ absl::StatusOr<std::unique_ptr<DqnLearner>> DqnLearner::FromState(
   if (!layout.ok()) return layout.status();
   auto resolved = ResolveDqnConfig(state.config());
   if (!resolved.ok()) return resolved.status();
-  if (auto s = nn::ValidateNetworkConfig(ToNetworkConfig(resolved->network(), *layout));
+  if (auto s = nn::ValidateNetworkConfig(
+          ToNetworkConfig(resolved->network(), *layout));
       !s.ok()) {
-    return absl::InvalidArgumentError(absl::StrCat("dqn.network: ", s.message()));
+    return absl::InvalidArgumentError(
+        absl::StrCat("dqn.network: ", s.message()));
   }
   std::unique_ptr<DqnLearner> l(new DqnLearner(*resolved, *layout));
-  absl::Status s = FromRepeated(state.online(), "learner.online", l->online_.params());
-  if (s.ok()) s = FromRepeated(state.target(), "learner.target", l->target_.params());
+  absl::Status s =
+      FromRepeated(state.online(), "learner.online", l->online_.params());
+  if (s.ok())
+    s = FromRepeated(state.target(), "learner.target", l->target_.params());
   if (s.ok()) s = FromRepeated(state.adam_m(), "learner.adam_m", l->adam_.m());
   if (s.ok()) s = FromRepeated(state.adam_v(), "learner.adam_v", l->adam_.v());
   if (s.ok()) s = l->replay_.Load(state.replay());
@@ -149,10 +155,13 @@ float DqnLearner::TrainStep() {
   const int b = config_.batch_size();
   const int in = online_.input_size();
   for (int i = 0; i < b; ++i) {
-    const Transition& t = replay_.at(static_cast<int>(rng_.Uniform(replay_.size())));
+    const Transition& t =
+        replay_.at(static_cast<int>(rng_.Uniform(replay_.size())));
     const Factory f(layout_, t.obstacles());
-    f.WriteObservation(t.state, batch_obs_.data() + static_cast<size_t>(i) * in);
-    f.WriteObservation(t.next, batch_next_.data() + static_cast<size_t>(i) * in);
+    f.WriteObservation(t.state,
+                       batch_obs_.data() + static_cast<size_t>(i) * in);
+    f.WriteObservation(t.next,
+                       batch_next_.data() + static_cast<size_t>(i) * in);
     batch_actions_[i] = t.action;
     targets_[i] = t.reward;
     // Reuse grad_ to carry the bootstrap mask until the targets are complete.
@@ -206,7 +215,8 @@ TrainEpisodeResult DqnLearner::TrainEpisode(const Scenario& scenario) {
     }
   }
   ++episodes_;
-  if (result.gradient_steps > 0) result.td_loss = loss_sum / result.gradient_steps;
+  if (result.gradient_steps > 0)
+    result.td_loss = loss_sum / result.gradient_steps;
   return result;
 }
 
@@ -219,7 +229,8 @@ absl::StatusOr<nn::Network> NetworkFromModel(const Model& model,
   const nn::NetworkConfig nc = ToNetworkConfig(resolved->network(), layout);
   if (auto s = nn::ValidateNetworkConfig(nc); !s.ok()) return s;
   nn::Network net(nc);
-  if (auto s = FromRepeated(model.params(), "model.params", net.params()); !s.ok()) {
+  if (auto s = FromRepeated(model.params(), "model.params", net.params());
+      !s.ok()) {
     return s;
   }
   return net;

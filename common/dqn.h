@@ -76,8 +76,8 @@ class DqnLearner {
   int64_t model_version_ = 0;
 
   // Workspaces, allocated once.
-  std::vector<float> obs_;       // one observation
-  std::vector<float> q1_;        // its Q-values
+  std::vector<float> obs_;  // one observation
+  std::vector<float> q1_;   // its Q-values
   std::vector<float> batch_obs_;
   std::vector<float> batch_next_;
   std::vector<float> q_;

@@ -9,7 +9,8 @@
 namespace scoe {
 namespace {
 
-absl::Status Range(absl::string_view field, double value, double lo, double hi) {
+absl::Status Range(absl::string_view field, double value, double lo,
+                   double hi) {
   if (!(value >= lo && value <= hi)) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "dqn.%s: %g is out of range (allowed %g to %g)", field, value, lo, hi));
@@ -28,9 +29,9 @@ absl::StatusOr<DqnConfig> DqnPreset(absl::string_view name) {
   } else if (name == "standard") {
     c.set_learning_rate(0.0005f);
   } else {
-    return absl::InvalidArgumentError(
-        absl::StrCat("unknown learner preset '", name, "' (allowed: ",
-                     absl::StrJoin(DqnPresetNames(), ", "), ")"));
+    return absl::InvalidArgumentError(absl::StrCat(
+        "unknown learner preset '", name,
+        "' (allowed: ", absl::StrJoin(DqnPresetNames(), ", "), ")"));
   }
   return ResolveDqnConfig(c);
 }
@@ -63,8 +64,9 @@ absl::StatusOr<DqnConfig> ResolveDqnConfig(const DqnConfig& in) {
   check(Range("network.filters", n->filters(), 1, 512));
   check(Range("network.kernel", n->kernel(), 1, 7));
   if (n->kernel() % 2 == 0) {
-    check(absl::InvalidArgumentError(absl::StrCat(
-        "dqn.network.kernel: ", n->kernel(), " is even (allowed: odd, 1 to 7)")));
+    check(absl::InvalidArgumentError(
+        absl::StrCat("dqn.network.kernel: ", n->kernel(),
+                     " is even (allowed: odd, 1 to 7)")));
   }
   if (n->padding() != "valid" && n->padding() != "same") {
     check(absl::InvalidArgumentError(absl::StrCat(
@@ -95,7 +97,8 @@ nn::NetworkConfig ToNetworkConfig(const NetworkSpec& spec,
   n.conv_layers = spec.conv_layers();
   n.filters = spec.filters();
   n.kernel = spec.kernel();
-  n.padding = spec.padding() == "same" ? nn::Padding::kSame : nn::Padding::kValid;
+  n.padding =
+      spec.padding() == "same" ? nn::Padding::kSame : nn::Padding::kValid;
   n.dense_units = spec.dense_units();
   n.outputs = kNumActions;
   return n;
@@ -106,7 +109,8 @@ double Epsilon(const DqnConfig& c, int64_t actions) {
   if (c.epsilon_start() <= 0) return c.epsilon_end();
   const double frac = static_cast<double>(actions) / c.epsilon_decay_actions();
   return c.epsilon_start() *
-         std::pow(static_cast<double>(c.epsilon_end()) / c.epsilon_start(), frac);
+         std::pow(static_cast<double>(c.epsilon_end()) / c.epsilon_start(),
+                  frac);
 }
 
 }  // namespace scoe

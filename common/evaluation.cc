@@ -5,7 +5,8 @@
 
 namespace scoe {
 
-std::vector<uint64_t> TestSet(const FactoryLayout& layout, uint64_t seed, int count) {
+std::vector<uint64_t> TestSet(const FactoryLayout& layout, uint64_t seed,
+                              int count) {
   ScenarioSpace space(layout);
   Rng rng = Rng::Derive(seed, "test-set");
   std::vector<uint64_t> out;
@@ -14,8 +15,8 @@ std::vector<uint64_t> TestSet(const FactoryLayout& layout, uint64_t seed, int co
   return out;
 }
 
-absl::StatusOr<std::vector<int>> OptimalScores(const FactoryLayout& layout,
-                                               const std::vector<uint64_t>& masks) {
+absl::StatusOr<std::vector<int>> OptimalScores(
+    const FactoryLayout& layout, const std::vector<uint64_t>& masks) {
   Solver solver(layout);
   std::vector<int> out;
   out.reserve(masks.size());

@@ -16,11 +16,12 @@ namespace scoe {
 
 // `count` valid scenarios drawn uniformly (with repetition) from the stream
 // "test-set" of `seed`; the same for every agent compared.
-std::vector<uint64_t> TestSet(const FactoryLayout& layout, uint64_t seed, int count);
+std::vector<uint64_t> TestSet(const FactoryLayout& layout, uint64_t seed,
+                              int count);
 
 // The exact optimal score of each scenario.
-absl::StatusOr<std::vector<int>> OptimalScores(const FactoryLayout& layout,
-                                               const std::vector<uint64_t>& masks);
+absl::StatusOr<std::vector<int>> OptimalScores(
+    const FactoryLayout& layout, const std::vector<uint64_t>& masks);
 
 struct TestResult {
   double mean_score = 0;

@@ -41,7 +41,8 @@ bool LockstepEvaluator::Track(int id, const StepResult& r, bool items_changed,
   }
   if (!loop_detection_) return false;
   int16_t* seen = seen_.data() + static_cast<size_t>(id) * kMaxCells;
-  int16_t* rewards = rewards_.data() + static_cast<size_t>(id) * (layout_->max_steps + 1);
+  int16_t* rewards =
+      rewards_.data() + static_cast<size_t>(id) * (layout_->max_steps + 1);
   rewards[t] = static_cast<int16_t>(r.reward);
   if (items_changed) {
     std::fill(seen, seen + kMaxCells, -1);
@@ -83,10 +84,12 @@ void LockstepEvaluator::Evaluate(nn::Network& net,
     for (int i = 0; i < b; ++i) {
       const Slot& slot = slots_[active_[i]];
       Factory(*layout_, slot.obstacles)
-          .WriteObservation(slot.state, obs_.data() + static_cast<size_t>(i) * obs_size);
+          .WriteObservation(slot.state,
+                            obs_.data() + static_cast<size_t>(i) * obs_size);
     }
-    net.Forward(absl::MakeConstSpan(obs_.data(), static_cast<size_t>(b) * obs_size), b,
-                absl::MakeSpan(q_.data(), static_cast<size_t>(b) * kNumActions));
+    net.Forward(
+        absl::MakeConstSpan(obs_.data(), static_cast<size_t>(b) * obs_size), b,
+        absl::MakeSpan(q_.data(), static_cast<size_t>(b) * kNumActions));
     ++stats_.forward_passes;
     int kept = 0;
     for (int i = 0; i < b; ++i) {
@@ -94,8 +97,8 @@ void LockstepEvaluator::Evaluate(nn::Network& net,
       Slot& slot = slots_[id];
       const Factory factory(*layout_, slot.obstacles);
       const FactoryState before = slot.state;
-      const StepResult r =
-          factory.Step(slot.state, ArgMax(q_.data() + i * kNumActions, kNumActions));
+      const StepResult r = factory.Step(
+          slot.state, ArgMax(q_.data() + i * kNumActions, kNumActions));
       ++stats_.steps_simulated;
       slot.score += static_cast<int>(r.reward);
       const bool items_changed = before.carried != slot.state.carried;

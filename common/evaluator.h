@@ -19,7 +19,7 @@ namespace scoe {
 struct EpisodeOutcome {
   int score = 0;
   bool success = false;
-  int steps = 0;         // actions until the end (max_steps when cut short)
+  int steps = 0;          // actions until the end (max_steps when cut short)
   bool loop_cut = false;  // finished in closed form after a revisited state
 };
 

@@ -66,11 +66,13 @@ int GeneticOps::num_migrants() const {
 
 std::vector<uint64_t> GeneticOps::Migrants(Rng& rng) const {
   std::vector<uint64_t> out;
-  for (int i = 0; i < num_migrants(); ++i) out.push_back(space_->Sample(rng).Mask());
+  for (int i = 0; i < num_migrants(); ++i)
+    out.push_back(space_->Sample(rng).Mask());
   return out;
 }
 
-std::vector<int> GeneticOps::SelectBest(absl::Span<const int> fitness, int mu) const {
+std::vector<int> GeneticOps::SelectBest(absl::Span<const int> fitness,
+                                        int mu) const {
   std::vector<int> idx(fitness.size());
   std::iota(idx.begin(), idx.end(), 0);
   std::stable_sort(idx.begin(), idx.end(),

@@ -20,7 +20,9 @@ absl::Status Range(absl::string_view field, double v, double lo, double hi) {
 
 }  // namespace
 
-std::vector<std::string> JobPresetNames() { return {"quick", "standard", "paper"}; }
+std::vector<std::string> JobPresetNames() {
+  return {"quick", "standard", "paper"};
+}
 
 absl::StatusOr<JobSpec> JobPreset(absl::string_view name) {
   JobSpec s;
@@ -49,15 +51,16 @@ absl::StatusOr<JobSpec> JobPreset(absl::string_view name) {
     s.mutable_eval()->set_snapshot_every(100);
     s.mutable_eval()->set_hardest_count(20);
   } else {
-    return absl::InvalidArgumentError(
-        absl::StrCat("unknown preset '", name, "' (allowed: ",
-                     absl::StrJoin(JobPresetNames(), ", "), ")"));
+    return absl::InvalidArgumentError(absl::StrCat(
+        "unknown preset '", name,
+        "' (allowed: ", absl::StrJoin(JobPresetNames(), ", "), ")"));
   }
   return s;
 }
 
 absl::StatusOr<JobSpec> ResolveJobSpec(const JobSpec& overrides) {
-  auto base = JobPreset(overrides.preset().empty() ? "standard" : overrides.preset());
+  auto base =
+      JobPreset(overrides.preset().empty() ? "standard" : overrides.preset());
   if (!base.ok()) return base.status();
   JobSpec s = *base;
   s.MergeFrom(overrides);

@@ -9,9 +9,9 @@
 #include <array>
 #include <cstdint>
 #include <string>
-#include "absl/strings/string_view.h"
 
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 #include "proto/layout.pb.h"
 
 namespace scoe {
@@ -50,8 +50,8 @@ struct FactoryLayout {
   int num_workstations = 0;
   std::array<int, kMaxWorkstations> ws_cell{};
   std::array<int, kMaxWorkstations> ws_type{};  // 0 for 'A' ... 25 for 'Z'
-  std::array<int8_t, kMaxCells> ws_at{};         // workstation on a cell or -1
-  uint64_t ws_mask = 0;                          // cells holding a workstation
+  std::array<int8_t, kMaxCells> ws_at{};        // workstation on a cell or -1
+  uint64_t ws_mask = 0;                         // cells holding a workstation
   // Cells 4-adjacent to workstation w (any content).
   std::array<uint64_t, kMaxWorkstations> ws_adjacent{};
 

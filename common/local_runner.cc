@@ -23,8 +23,9 @@ absl::StatusOr<TrainResult> UnitRunner::RunTrain(const TrainUnit& unit) {
   for (uint64_t mask : unit.scenarios()) {
     const Scenario s = ScenarioFromMask(mask);
     if (auto st = space.Check(s); !st.ok()) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "train unit scenario ", FormatScenario(l.layout(), s), ": ", st.message()));
+      return absl::InvalidArgumentError(
+          absl::StrCat("train unit scenario ", FormatScenario(l.layout(), s),
+                       ": ", st.message()));
     }
     const TrainEpisodeResult r = l.TrainEpisode(s);
     EpisodeSummary* e = out.add_episodes();
@@ -37,10 +38,12 @@ absl::StatusOr<TrainResult> UnitRunner::RunTrain(const TrainUnit& unit) {
   return out;
 }
 
-absl::StatusOr<EvalResult> UnitRunner::RunEval(const EvalUnit& unit, const Model& model) {
+absl::StatusOr<EvalResult> UnitRunner::RunEval(const EvalUnit& unit,
+                                               const Model& model) {
   if (model.version() != unit.model_version()) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "eval unit wants model version ", unit.model_version(), ", got ", model.version()));
+    return absl::FailedPreconditionError(
+        absl::StrCat("eval unit wants model version ", unit.model_version(),
+                     ", got ", model.version()));
   }
   const std::string key = model.layout().SerializeAsString();
   if (!layout_ || key != layout_key_) {
@@ -68,7 +71,8 @@ absl::StatusOr<EvalResult> UnitRunner::RunEval(const EvalUnit& unit, const Model
   }
   const int batch = std::max<int>(1, std::min<int>(masks.size(), 500));
   if (!evaluator_ || evaluator_->batch() < batch) {
-    evaluator_ = std::make_unique<LockstepEvaluator>(*layout_, std::max(batch, 500));
+    evaluator_ =
+        std::make_unique<LockstepEvaluator>(*layout_, std::max(batch, 500));
   }
   std::vector<EpisodeOutcome> outcomes;
   const int64_t cuts_before = evaluator_->stats().loop_cuts;
@@ -80,26 +84,28 @@ absl::StatusOr<EvalResult> UnitRunner::RunEval(const EvalUnit& unit, const Model
     e->set_success(o.success);
     e->set_steps(o.steps);
   }
-  out.set_loop_cuts(static_cast<int>(evaluator_->stats().loop_cuts - cuts_before));
+  out.set_loop_cuts(
+      static_cast<int>(evaluator_->stats().loop_cuts - cuts_before));
   return out;
 }
 
-absl::StatusOr<std::unique_ptr<Coordinator>> RunJob(const JobSpec& spec, int threads,
-                                                    const ProgressFn& progress) {
+absl::StatusOr<std::unique_ptr<Coordinator>> RunJob(
+    const JobSpec& spec, int threads, const ProgressFn& progress) {
   auto job = Coordinator::Create(spec);
   if (!job.ok()) return job.status();
   Coordinator& c = **job;
   threads = std::max(1, threads);
   std::vector<std::unique_ptr<UnitRunner>> runners;
-  for (int i = 0; i < threads; ++i) runners.push_back(std::make_unique<UnitRunner>());
+  for (int i = 0; i < threads; ++i)
+    runners.push_back(std::make_unique<UnitRunner>());
   if (progress) progress(c);
   while (!c.done()) {
     std::vector<WorkUnit> units = c.TakeUnits();
     if (units.empty()) {
       return absl::InternalError("coordinator has no work but is not done");
     }
-    std::vector<absl::StatusOr<UnitResult>> results(units.size(),
-                                                    absl::UnknownError("not run"));
+    std::vector<absl::StatusOr<UnitResult>> results(
+        units.size(), absl::UnknownError("not run"));
     const Model& model = c.model();
     auto run = [&](size_t i, UnitRunner& runner) {
       UnitResult r;
@@ -148,10 +154,13 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
         absl::StrCat("cannot create '", dir, "': ", std::strerror(errno)));
   }
   const FactoryLayout& l = job.layout();
-  if (auto s = WriteFileAtomic(dir + "/spec.textproto", ToTextProto(job.spec())); !s.ok()) {
+  if (auto s =
+          WriteFileAtomic(dir + "/spec.textproto", ToTextProto(job.spec()));
+      !s.ok()) {
     return s;
   }
-  std::string curve = "episodes,train_seconds,mean_score,success_rate,mean_gap,model_version\n";
+  std::string curve =
+      "episodes,train_seconds,mean_score,success_rate,mean_gap,model_version\n";
   for (const CurvePoint& p : job.curve()) {
     absl::StrAppendFormat(&curve, "%d,%.3f,%.3f,%.4f,%.3f,%d\n", p.episodes(),
                           p.train_seconds(), p.mean_score(), p.success_rate(),
@@ -161,40 +170,48 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
   std::string train = "episode,score,success,steps\n";
   int64_t i = 0;
   for (const EpisodeSummary& e : job.train_episodes()) {
-    absl::StrAppendFormat(&train, "%d,%d,%d,%d\n", ++i, e.score(), e.success() ? 1 : 0,
-                          e.steps());
+    absl::StrAppendFormat(&train, "%d,%d,%d,%d\n", ++i, e.score(),
+                          e.success() ? 1 : 0, e.steps());
   }
   if (auto s = WriteFileAtomic(dir + "/train.csv", train); !s.ok()) return s;
   std::string hardest_csv = "rank,scenario,fitness,success\n", hardest_txt;
   int rank = 0;
   for (const ScoredScenario& h : job.hardest()) {
     const std::string sc = FormatScenario(l, ScenarioFromMask(h.scenario()));
-    absl::StrAppendFormat(&hardest_csv, "%d,\"%s\",%d,%d\n", ++rank, sc, h.fitness(),
-                          h.success() ? 1 : 0);
+    absl::StrAppendFormat(&hardest_csv, "%d,\"%s\",%d,%d\n", ++rank, sc,
+                          h.fitness(), h.success() ? 1 : 0);
     absl::StrAppend(&hardest_txt, sc, "\n");
   }
-  if (auto s = WriteFileAtomic(dir + "/hardest.csv", hardest_csv); !s.ok()) return s;
-  if (auto s = WriteFileAtomic(dir + "/hardest.txt", hardest_txt); !s.ok()) return s;
+  if (auto s = WriteFileAtomic(dir + "/hardest.csv", hardest_csv); !s.ok())
+    return s;
+  if (auto s = WriteFileAtomic(dir + "/hardest.txt", hardest_txt); !s.ok())
+    return s;
   if (job.spec().mode() == "scoe") {
     auto suite = SuiteFromJob(job);
     if (!suite.ok()) return suite.status();
-    if (auto s = WriteFileAtomic(dir + "/suite.textproto", ToTextProto(*suite)); !s.ok()) {
+    if (auto s = WriteFileAtomic(dir + "/suite.textproto", ToTextProto(*suite));
+        !s.ok()) {
       return s;
     }
   }
-  if (auto s = WriteBinaryProto(dir + "/model.pb", job.model()); !s.ok()) return s;
-  if (auto s = WriteBinaryProto(dir + "/learner.pb", job.learner()); !s.ok()) return s;
+  if (auto s = WriteBinaryProto(dir + "/model.pb", job.model()); !s.ok())
+    return s;
+  if (auto s = WriteBinaryProto(dir + "/learner.pb", job.learner()); !s.ok())
+    return s;
   const TimeBreakdown& t = job.time();
-  const CurvePoint last = job.curve().empty() ? CurvePoint() : job.curve().back();
+  const CurvePoint last =
+      job.curve().empty() ? CurvePoint() : job.curve().back();
   std::string summary = absl::StrFormat(
-      "mode %s\nseed %d\nepisodes %d\nfinal_mean_score %.3f\nfinal_success_rate %.4f\n"
+      "mode %s\nseed %d\nepisodes %d\nfinal_mean_score "
+      "%.3f\nfinal_success_rate %.4f\n"
       "final_mean_gap %.3f\ntrain_seconds %.3f\nreevaluate_seconds %.3f\n"
-      "generation_seconds %.3f\nsnapshot_seconds %.3f\nevaluations %d\ncache_hits %d\n"
+      "generation_seconds %.3f\nsnapshot_seconds %.3f\nevaluations "
+      "%d\ncache_hits %d\n"
       "loop_cuts %d\ngenerations %d\n",
       job.spec().mode(), job.spec().seed(), job.episodes(), last.mean_score(),
-      last.success_rate(), last.mean_gap(), t.train_seconds(), t.reevaluate_seconds(),
-      t.generation_seconds(), t.snapshot_seconds(), t.evaluations(), t.cache_hits(),
-      t.loop_cuts(), t.generations());
+      last.success_rate(), last.mean_gap(), t.train_seconds(),
+      t.reevaluate_seconds(), t.generation_seconds(), t.snapshot_seconds(),
+      t.evaluations(), t.cache_hits(), t.loop_cuts(), t.generations());
   return WriteFileAtomic(dir + "/summary.txt", summary);
 }
 

@@ -44,7 +44,8 @@ class UnitRunner {
 using ProgressFn = std::function<void(const Coordinator&)>;
 
 // Runs `spec` to the end on `threads` threads (evaluation units in parallel).
-absl::StatusOr<std::unique_ptr<Coordinator>> RunJob(const JobSpec& spec, int threads,
+absl::StatusOr<std::unique_ptr<Coordinator>> RunJob(const JobSpec& spec,
+                                                    int threads,
                                                     const ProgressFn& progress);
 
 // Results directory: spec.textproto (resolved), curve.csv, train.csv,

@@ -39,9 +39,9 @@ std::string Render(const Factory& factory, const FactoryState& s) {
     out += "\n";
   }
   for (int w = 0; w < l.num_workstations; ++w) {
-    absl::StrAppend(&out, absl::StrFormat("W%d %c (%d, %d):", w, 'A' + l.ws_type[w],
-                                          l.CellX(l.ws_cell[w]),
-                                          l.CellY(l.ws_cell[w])));
+    absl::StrAppend(
+        &out, absl::StrFormat("W%d %c (%d, %d):", w, 'A' + l.ws_type[w],
+                              l.CellX(l.ws_cell[w]), l.CellY(l.ws_cell[w])));
     for (int i = 0; i < l.num_items; ++i) {
       const int p = FactoryState::Progress(s.items[i]);
       if (FactoryState::Location(s.items[i]) == w && i != s.carried) {
@@ -53,9 +53,10 @@ std::string Render(const Factory& factory, const FactoryState& s) {
   absl::StrAppend(&out, "agent (", l.CellX(s.agent), ", ", l.CellY(s.agent),
                   ") carrying ");
   if (s.carried >= 0) {
-    absl::StrAppend(&out, "I", s.carried, "[",
-                    Remaining(l, s.carried, FactoryState::Progress(s.items[s.carried])),
-                    "]");
+    absl::StrAppend(
+        &out, "I", s.carried, "[",
+        Remaining(l, s.carried, FactoryState::Progress(s.items[s.carried])),
+        "]");
   } else {
     out += "nothing";
   }

@@ -30,19 +30,20 @@ void ReplayBuffer::Save(scoe::ReplayData* out) const {
 
 absl::Status ReplayBuffer::Load(const scoe::ReplayData& in) {
   if (in.capacity() != capacity_) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "replay.capacity: ", in.capacity(), " does not match the config's ",
-        capacity_));
+    return absl::InvalidArgumentError(
+        absl::StrCat("replay.capacity: ", in.capacity(),
+                     " does not match the config's ", capacity_));
   }
   if (in.record_bytes() != static_cast<int>(sizeof(Transition))) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "replay.record_bytes: ", in.record_bytes(), " (this build reads ",
-        sizeof(Transition), ")"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("replay.record_bytes: ", in.record_bytes(),
+                     " (this build reads ", sizeof(Transition), ")"));
   }
   if (in.size() < 0 || in.size() > capacity_ || in.next() < 0 ||
       in.next() >= capacity_ ||
       (in.size() < capacity_ && in.next() != in.size()) ||
-      in.records().size() != static_cast<size_t>(in.size()) * sizeof(Transition)) {
+      in.records().size() !=
+          static_cast<size_t>(in.size()) * sizeof(Transition)) {
     return absl::InvalidArgumentError(absl::StrCat(
         "replay: size ", in.size(), ", next ", in.next(), " and ",
         in.records().size(), " record bytes are inconsistent with capacity ",

@@ -11,6 +11,7 @@
 #define SCOE_COMMON_RNG_H_
 
 #include <cstdint>
+
 #include "absl/strings/string_view.h"
 
 namespace scoe {
@@ -37,7 +38,8 @@ class Rng {
   void Seed(uint64_t seed) {
     state_ = 0;
     inc_ = (static_cast<unsigned __int128>(Mix(seed ^ 0xda3e39cb94b95bdbULL))
-            << 64 | Mix(seed)) |
+                << 64 |
+            Mix(seed)) |
            1;
     Next();
     state_ += static_cast<unsigned __int128>(Mix(seed + 1)) << 64 | seed;

@@ -30,7 +30,8 @@ std::string FormatScenario(const FactoryLayout& layout, const Scenario& s) {
   std::string out;
   for (int i = 0; i < s.size; ++i) {
     if (i > 0) out += ';';
-    absl::StrAppend(&out, layout.CellX(s.cells[i]), ",", layout.CellY(s.cells[i]));
+    absl::StrAppend(&out, layout.CellX(s.cells[i]), ",",
+                    layout.CellY(s.cells[i]));
   }
   return out;
 }
@@ -44,9 +45,8 @@ absl::StatusOr<Scenario> ParseScenario(const FactoryLayout& layout,
       absl::StrSplit(absl::StripAsciiWhitespace(text), ';');
   if (static_cast<int>(parts.size()) != layout.num_obstacles ||
       (parts.size() == 1 && parts[0].empty() && layout.num_obstacles != 0)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("scenario \"", text, "\": ", parts.size(), " cells given; ",
-                     expected));
+    return absl::InvalidArgumentError(absl::StrCat(
+        "scenario \"", text, "\": ", parts.size(), " cells given; ", expected));
   }
   Scenario s;
   if (layout.num_obstacles == 0) return s;
@@ -56,13 +56,14 @@ absl::StatusOr<Scenario> ParseScenario(const FactoryLayout& layout,
     if (xy.size() != 2 ||
         !absl::SimpleAtoi(absl::StripAsciiWhitespace(xy[0]), &x) ||
         !absl::SimpleAtoi(absl::StripAsciiWhitespace(xy[1]), &y)) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "scenario \"", text, "\": cell \"", part, "\" is not \"x,y\"; ", expected));
+      return absl::InvalidArgumentError(
+          absl::StrCat("scenario \"", text, "\": cell \"", part,
+                       "\" is not \"x,y\"; ", expected));
     }
     if (x < 0 || x >= layout.rows || y < 0 || y >= layout.cols) {
       return absl::InvalidArgumentError(absl::StrFormat(
-          "scenario \"%s\": cell (%d, %d) is outside the %dx%d grid; %s", text, x,
-          y, layout.rows, layout.cols, expected));
+          "scenario \"%s\": cell (%d, %d) is outside the %dx%d grid; %s", text,
+          x, y, layout.rows, layout.cols, expected));
     }
     s.cells[s.size++] = static_cast<uint8_t>(layout.CellIndex(x, y));
   }
@@ -128,17 +129,19 @@ absl::Status ScenarioSpace::Check(const Scenario& s) const {
   uint64_t mask = 0;
   for (int i = 0; i < s.size; ++i) {
     const int c = s.cells[i];
-    const std::string cell = absl::StrFormat("(%d, %d)", l.CellX(c), l.CellY(c));
+    const std::string cell =
+        absl::StrFormat("(%d, %d)", l.CellX(c), l.CellY(c));
     if (c >= l.num_cells) {
-      return absl::InvalidArgumentError(absl::StrCat("obstacle ", i, " is off the grid"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("obstacle ", i, " is off the grid"));
     }
     if (c == l.start) {
       return absl::InvalidArgumentError(
           absl::StrCat("obstacle on the agent's start ", cell));
     }
     if (l.ws_at[c] >= 0) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "obstacle on workstation W", l.ws_at[c], " at ", cell));
+      return absl::InvalidArgumentError(
+          absl::StrCat("obstacle on workstation W", l.ws_at[c], " at ", cell));
     }
     if ((mask >> c) & 1) {
       return absl::InvalidArgumentError(
@@ -150,9 +153,10 @@ absl::Status ScenarioSpace::Check(const Scenario& s) const {
   auto served = [&](int w) { return (reach & l.ws_adjacent[w]) != 0; };
   for (int i = 0; i < l.num_items; ++i) {
     if (!served(l.item_start[i])) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "task cannot be finished: item I", i, "'s starting workstation W",
-          l.item_start[i], " has no adjacent free cell reachable from the start"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("task cannot be finished: item I", i,
+                       "'s starting workstation W", l.item_start[i],
+                       " has no adjacent free cell reachable from the start"));
     }
     for (int k = 0; k < l.item_length[i]; ++k) {
       bool any = false;

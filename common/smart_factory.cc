@@ -84,7 +84,8 @@ StepResult Factory::Step(FactoryState& s, int action) const {
       r.reward = static_cast<float>(l.reward_move);
     }
   } else if (action == kPickUp) {
-    r.reward = static_cast<float>(TryPickUp(s) ? l.reward_valid : l.reward_invalid);
+    r.reward =
+        static_cast<float>(TryPickUp(s) ? l.reward_valid : l.reward_invalid);
   } else {
     if (TryPlace(s)) {
       r.reward = static_cast<float>(l.reward_valid);

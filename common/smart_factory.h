@@ -21,7 +21,7 @@ namespace scoe {
 // processing steps done, bits 0-2) and the workstation it sits at (bits 3-5);
 // an item being carried keeps its byte and is named by `carried`.
 struct FactoryState {
-  uint8_t agent = 0;   // cell index
+  uint8_t agent = 0;    // cell index
   int8_t carried = -1;  // item index or -1
   uint16_t t = 0;       // actions taken so far
   std::array<uint8_t, kMaxItems> items{};
@@ -56,7 +56,8 @@ class Factory {
   // Applies one action (0..5, see Action), counting it against max_steps.
   StepResult Step(FactoryState& s, int action) const;
   // Pick-up / place at the agent's cell without counting a step: true when
-  // valid (and applied). The planner uses these, so plans follow the same rules.
+  // valid (and applied). The planner uses these, so plans follow the same
+  // rules.
   bool TryPickUp(FactoryState& s) const;
   bool TryPlace(FactoryState& s) const;
   bool AllFinished(const FactoryState& s) const;
@@ -83,7 +84,10 @@ class SmartFactoryEnv final : public Environment {
   std::array<int, 3> observation_shape() const override {
     return {kObservationPlanes, factory_.layout().rows, factory_.layout().cols};
   }
-  void Reset() override { state_ = factory_.Initial(); done_ = false; }
+  void Reset() override {
+    state_ = factory_.Initial();
+    done_ = false;
+  }
   StepResult Step(int action) override;
   bool done() const override { return done_; }
   void WriteObservation(absl::Span<float> out) const override;

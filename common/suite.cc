@@ -13,11 +13,20 @@ std::string XmlEscape(absl::string_view in) {
   std::string out;
   for (char c : in) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -28,8 +37,9 @@ std::string XmlEscape(absl::string_view in) {
 absl::StatusOr<TestSuite> SuiteFromJob(const Coordinator& job) {
   TestSuite suite;
   suite.set_format_version(kSuiteFormatVersion);
-  suite.set_name(absl::StrFormat("%s seed %d, %d episodes, hardest of the final population",
-                                 job.spec().mode(), job.spec().seed(), job.episodes()));
+  suite.set_name(absl::StrFormat(
+      "%s seed %d, %d episodes, hardest of the final population",
+      job.spec().mode(), job.spec().seed(), job.episodes()));
   *suite.mutable_layout() = job.layout().source;
   std::vector<uint64_t> masks;
   for (const ScoredScenario& h : job.hardest()) masks.push_back(h.scenario());
@@ -47,12 +57,12 @@ absl::StatusOr<TestSuite> SuiteFromJob(const Coordinator& job) {
 absl::StatusOr<std::vector<SuiteCaseResult>> RunSuite(const TestSuite& suite,
                                                       const Model& model) {
   if (suite.format_version() != kSuiteFormatVersion) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "suite format_version ", suite.format_version(), " (this build reads ",
-        kSuiteFormatVersion, ")"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("suite format_version ", suite.format_version(),
+                     " (this build reads ", kSuiteFormatVersion, ")"));
   }
   if (!google::protobuf::util::MessageDifferencer::Equivalent(suite.layout(),
-                                                             model.layout())) {
+                                                              model.layout())) {
     return absl::InvalidArgumentError(
         "the suite's layout differs from the model's: the agent was trained on "
         "another domain");
@@ -66,10 +76,12 @@ absl::StatusOr<std::vector<SuiteCaseResult>> RunSuite(const TestSuite& suite,
   for (int i = 0; i < suite.cases_size(); ++i) {
     auto s = ParseScenario(*layout, suite.cases(i).scenario());
     if (!s.ok()) {
-      return absl::InvalidArgumentError(absl::StrCat("cases[", i, "]: ", s.status().message()));
+      return absl::InvalidArgumentError(
+          absl::StrCat("cases[", i, "]: ", s.status().message()));
     }
     if (auto st = space.Check(*s); !st.ok()) {
-      return absl::InvalidArgumentError(absl::StrCat("cases[", i, "]: ", st.message()));
+      return absl::InvalidArgumentError(
+          absl::StrCat("cases[", i, "]: ", st.message()));
     }
     masks.push_back(s->Mask());
   }
@@ -78,7 +90,8 @@ absl::StatusOr<std::vector<SuiteCaseResult>> RunSuite(const TestSuite& suite,
   eval.Evaluate(*net, masks, &outcomes);
   std::vector<SuiteCaseResult> out;
   for (int i = 0; i < suite.cases_size(); ++i) {
-    out.push_back({suite.cases(i).scenario(), outcomes[i], suite.cases(i).optimum()});
+    out.push_back(
+        {suite.cases(i).scenario(), outcomes[i], suite.cases(i).optimum()});
   }
   return out;
 }
@@ -90,16 +103,19 @@ std::string JUnitReport(const TestSuite& suite,
   std::string xml = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
   absl::StrAppendFormat(&xml, "<testsuites tests=\"%d\" failures=\"%d\">\n",
                         results.size(), failures);
-  absl::StrAppendFormat(&xml, "  <testsuite name=\"%s\" tests=\"%d\" failures=\"%d\">\n",
-                        XmlEscape(suite.name()), results.size(), failures);
+  absl::StrAppendFormat(
+      &xml, "  <testsuite name=\"%s\" tests=\"%d\" failures=\"%d\">\n",
+      XmlEscape(suite.name()), results.size(), failures);
   for (const auto& r : results) {
-    absl::StrAppendFormat(&xml, "    <testcase classname=\"scoe.suite\" name=\"%s\">",
+    absl::StrAppendFormat(&xml,
+                          "    <testcase classname=\"scoe.suite\" name=\"%s\">",
                           r.scenario);
     if (!r.outcome.success) {
-      absl::StrAppendFormat(&xml,
-                            "\n      <failure message=\"not finished within %d steps; "
-                            "score %d (optimum %d)\"/>\n    ",
-                            r.outcome.steps, r.outcome.score, r.optimum);
+      absl::StrAppendFormat(
+          &xml,
+          "\n      <failure message=\"not finished within %d steps; "
+          "score %d (optimum %d)\"/>\n    ",
+          r.outcome.steps, r.outcome.score, r.optimum);
     }
     xml += "</testcase>\n";
   }

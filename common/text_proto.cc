@@ -39,7 +39,8 @@ absl::StatusOr<std::string> ReadFile(const std::string& path) {
   }
   std::ostringstream ss;
   ss << in.rdbuf();
-  if (in.bad()) return absl::DataLossError(absl::StrCat("cannot read '", path, "'"));
+  if (in.bad())
+    return absl::DataLossError(absl::StrCat("cannot read '", path, "'"));
   return ss.str();
 }
 
@@ -58,7 +59,8 @@ absl::Status WriteFileAtomic(const std::string& path, absl::string_view data) {
       const std::string err = std::strerror(errno);
       ::close(fd);
       ::unlink(tmp.c_str());
-      return absl::DataLossError(absl::StrCat("cannot write '", tmp, "': ", err));
+      return absl::DataLossError(
+          absl::StrCat("cannot write '", tmp, "': ", err));
     }
     done += static_cast<size_t>(n);
   }
@@ -73,16 +75,16 @@ absl::Status WriteFileAtomic(const std::string& path, absl::string_view data) {
   return absl::OkStatus();
 }
 
-absl::Status ParseTextProto(absl::string_view text, absl::string_view source_name,
+absl::Status ParseTextProto(absl::string_view text,
+                            absl::string_view source_name,
                             google::protobuf::Message* message) {
   google::protobuf::TextFormat::Parser parser;
   CollectErrors errors;
   parser.RecordErrorsTo(&errors);
   if (!parser.ParseFromString(std::string(text), message)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(source_name, ": ", errors.first().empty()
-                                            ? "not a valid textproto"
-                                            : errors.first()));
+    return absl::InvalidArgumentError(absl::StrCat(
+        source_name, ": ",
+        errors.first().empty() ? "not a valid textproto" : errors.first()));
   }
   return absl::OkStatus();
 }
@@ -108,7 +110,8 @@ absl::Status WriteBinaryProto(const std::string& path,
                               const google::protobuf::Message& message) {
   std::string data;
   if (!message.SerializeToString(&data)) {
-    return absl::InternalError(absl::StrCat("cannot serialize ", message.GetTypeName()));
+    return absl::InternalError(
+        absl::StrCat("cannot serialize ", message.GetTypeName()));
   }
   return WriteFileAtomic(path, data);
 }

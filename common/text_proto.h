@@ -4,10 +4,10 @@
 #define SCOE_COMMON_TEXT_PROTO_H_
 
 #include <string>
-#include "absl/strings/string_view.h"
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 #include "google/protobuf/message.h"
 
 namespace scoe {
@@ -17,7 +17,8 @@ absl::StatusOr<std::string> ReadFile(const std::string& path);
 // the new file, never a torn one.
 absl::Status WriteFileAtomic(const std::string& path, absl::string_view data);
 
-absl::Status ParseTextProto(absl::string_view text, absl::string_view source_name,
+absl::Status ParseTextProto(absl::string_view text,
+                            absl::string_view source_name,
                             google::protobuf::Message* message);
 std::string ToTextProto(const google::protobuf::Message& message);
 
