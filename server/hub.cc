@@ -166,6 +166,7 @@ void Hub::Shutdown() {
   shutdown_ = true;
   work_cv_.SignalAll();
   progress_cv_.SignalAll();
+  write_cv_.SignalAll();  // the writer drains what is queued, then exits
 }
 
 Hub::Job* Hub::FindJob(const std::string& id) {

@@ -328,6 +328,16 @@ TEST_F(Distributed, WorkerStartedBeforeTheServerConnects) {
   ExpectSameAsReference(Submit());
 }
 
+TEST_F(Distributed, SigtermStopsServerAndWorkerCleanly) {
+  pid_t server = StartServer(0);
+  pid_t worker = StartWorker("evaluator");
+  std::this_thread::sleep_for(milliseconds(500));
+  kill(worker, SIGTERM);
+  EXPECT_EQ(WaitFor(worker, milliseconds(10000)), 0);
+  kill(server, SIGTERM);
+  EXPECT_EQ(WaitFor(server, milliseconds(10000)), 0);
+}
+
 TEST_F(Distributed, TokenIsRequired) {
   StartServer(0, {"--token", "s3cret"});
   v1::ListResponse list;
