@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numeric>
 
+#include "absl/container/flat_hash_set.h"
+
 namespace scoe {
 
 GeneticOps::GeneticOps(const ScenarioSpace& space, const GaConfig& config)
@@ -79,6 +81,33 @@ std::vector<int> GeneticOps::SelectBest(absl::Span<const int> fitness,
                    [&](int x, int y) { return fitness[x] < fitness[y]; });
   idx.resize(std::min<size_t>(idx.size(), mu));
   return idx;
+}
+
+}  // namespace scoe
+
+namespace scoe {
+
+std::vector<int> GeneticOps::SelectSurvivors(absl::Span<const uint64_t> masks,
+                                             absl::Span<const int> fitness,
+                                             int mu) const {
+  if (!config_.distinct()) return SelectBest(fitness, mu);
+  const std::vector<int> order =
+      SelectBest(fitness, static_cast<int>(fitness.size()));
+  std::vector<int> out, duplicates;
+  absl::flat_hash_set<uint64_t> seen;
+  for (int i : order) {
+    if (static_cast<int>(out.size()) >= mu) break;
+    if (seen.insert(masks[i]).second) {
+      out.push_back(i);
+    } else {
+      duplicates.push_back(i);
+    }
+  }
+  for (size_t k = 0; k < duplicates.size() && static_cast<int>(out.size()) < mu;
+       ++k) {
+    out.push_back(duplicates[k]);
+  }
+  return out;
 }
 
 }  // namespace scoe

@@ -39,6 +39,11 @@ class GeneticOps {
   int num_migrants() const;
   // Indices of the mu fittest of `fitness` (stable: earlier wins ties).
   std::vector<int> SelectBest(absl::Span<const int> fitness, int mu) const;
+  // The survivor selection of a generation: SelectBest, or with
+  // config.distinct() the best mu distinct masks (stable), topped up with the
+  // best duplicates when fewer than mu are distinct.
+  std::vector<int> SelectSurvivors(absl::Span<const uint64_t> masks,
+                                   absl::Span<const int> fitness, int mu) const;
 
  private:
   const ScenarioSpace* space_;

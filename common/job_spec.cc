@@ -80,6 +80,7 @@ absl::StatusOr<JobSpec> ResolveJobSpec(const JobSpec& overrides) {
   }
   if (!ga->has_mutation_rate()) ga->set_mutation_rate(0.01);
   if (!ga->has_migration_rate()) ga->set_migration_rate(0.03);
+  if (!ga->has_distinct()) ga->set_distinct(true);
   EvalProtocol* ev = s.mutable_eval();
   if (!ev->has_test_seed()) ev->set_test_seed(12345);
   if (!ev->has_test_count()) ev->set_test_count(1000);

@@ -80,7 +80,11 @@ constexpr int kMaxWaitMs = 30000;
 }  // namespace
 
 Hub::Hub(HubOptions options)
-    : options_(std::move(options)), started_(absl::Now()) {}
+    : options_(std::move(options)),
+      started_(absl::Now()),
+      incarnation_(absl::StrCat(absl::Hex(
+          static_cast<uint32_t>(absl::ToUnixNanos(absl::Now()) ^
+                                (static_cast<int64_t>(getpid()) << 20))))) {}
 
 Hub::~Hub() {
   Shutdown();
@@ -357,7 +361,7 @@ absl::StatusOr<v1::RegisterResponse> Hub::Register(
         absl::StrCat("name is ", req.name().size(), " bytes (at most 256)"));
   }
   absl::MutexLock lock(&mu_);
-  const std::string id = absl::StrCat("w", next_worker_++);
+  const std::string id = absl::StrCat("w", next_worker_++, "-", incarnation_);
   workers_[id] = Worker{req.role(), req.name(), absl::Now()};
   Log("worker %s registered: %s %s from %s", id,
       req.role() == v1::ROLE_LEARNER ? "learner" : "evaluator", req.name(),
