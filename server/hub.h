@@ -152,16 +152,16 @@ class Hub final {
   int64_t next_lease_ ABSL_GUARDED_BY(mu_) = 1;
   std::map<std::string, Worker> workers_ ABSL_GUARDED_BY(mu_);
   int64_t next_worker_ ABSL_GUARDED_BY(mu_) = 1;
-  // Distinguishes this server process from earlier ones on the same data
-  // directory, so a worker id handed out before a restart never names a
-  // worker registered after it.
-  const std::string incarnation_;
   // Server-wide counters since start.
   int64_t leases_issued_ ABSL_GUARDED_BY(mu_) = 0;
   int64_t leases_expired_ ABSL_GUARDED_BY(mu_) = 0;
   int64_t model_fetches_ ABSL_GUARDED_BY(mu_) = 0;
   int64_t rejected_ ABSL_GUARDED_BY(mu_) = 0;
   absl::Time started_;
+  // Distinguishes this server process from earlier ones on the same data
+  // directory, so a worker id handed out before a restart never names a
+  // worker registered after it.
+  const std::string incarnation_;
   struct Write {
     std::string path, data, unlink_after;
   };
