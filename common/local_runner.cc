@@ -54,7 +54,14 @@ absl::StatusOr<EvalResult> UnitRunner::RunEval(const EvalUnit& unit,
     net_.reset();
     evaluator_.reset();
   }
-  if (!net_ || net_version_ != model.version()) {
+  // Versions repeat across jobs, so the weights themselves decide whether the
+  // cached network is this model's.
+  const bool same_net =
+      net_ && net_version_ == model.version() &&
+      static_cast<int>(net_->params().size()) == model.params_size() &&
+      std::memcmp(net_->params().data(), model.params().data(),
+                  net_->params().size() * sizeof(float)) == 0;
+  if (!same_net) {
     auto net = NetworkFromModel(model, *layout_);
     if (!net.ok()) return net.status();
     net_ = std::make_unique<nn::Network>(std::move(*net));
