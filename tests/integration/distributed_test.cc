@@ -170,22 +170,29 @@ class Distributed : public ::testing::Test {
     addr_ = absl::StrCat("127.0.0.1:", port_);
     rpc::ClientOptions o;
     o.server = addr_;
+    o.tls_ca = tls_ca_;
     channel_ = *rpc::MakeChannel(o);
     jobs_ = v1::JobService::NewStub(channel_);
     workers_ = v1::WorkerService::NewStub(channel_);
     return pid;
   }
   pid_t StartWorker(const std::string& role, const std::string& addr = "") {
-    return Spawn({Bin("worker/scoe-worker"), "--server",
-                  addr.empty() ? addr_ : addr, "--role", role},
-                 absl::StrCat(role, "-", ++workers_started_, ".log"));
+    std::vector<std::string> args = {Bin("worker/scoe-worker"), "--server",
+                                     addr.empty() ? addr_ : addr, "--role",
+                                     role};
+    if (!tls_ca_.empty()) args.insert(args.end(), {"--tls-ca", tls_ca_});
+    return Spawn(args, absl::StrCat(role, "-", ++workers_started_, ".log"));
+  }
+  // `args` of a remote CLI command, then --server (and --tls-ca if set).
+  std::vector<std::string> Remote(std::vector<std::string> args) const {
+    args.insert(args.end(), {"--server", addr_});
+    if (!tls_ca_.empty()) args.insert(args.end(), {"--tls-ca", tls_ca_});
+    return args;
   }
   std::string Submit() {
     std::string out;
-    EXPECT_EQ(
-        Cli({"submit", "--server", addr_, "--config", spec_, "--seed", "7"},
-            &out),
-        0)
+    EXPECT_EQ(Cli(Remote({"submit", "--config", spec_, "--seed", "7"}), &out),
+              0)
         << out;
     std::vector<std::string> lines =
         absl::StrSplit(out, '\n', absl::SkipEmpty());
@@ -215,11 +222,10 @@ class Distributed : public ::testing::Test {
   void ExpectSameAsReference(const std::string& job,
                              const std::string& ref_name = "reference") {
     std::string out;
-    ASSERT_EQ(Cli({"watch", job, "--server", addr_}, &out), 0) << out;
+    ASSERT_EQ(Cli(Remote({"watch", job}), &out), 0) << out;
     const std::string res =
         absl::StrCat(dir_, "/results-", job, "-", ++fetches_);
-    ASSERT_EQ(Cli({"results", job, "--server", addr_, "--out", res}, &out), 0)
-        << out;
+    ASSERT_EQ(Cli(Remote({"results", job, "--out", res}), &out), 0) << out;
     const std::string ref = dir_ + "/" + ref_name;
     EXPECT_EQ(CurveScores(res), CurveScores(ref));
     EXPECT_FALSE(CurveScores(res).empty());
@@ -228,7 +234,41 @@ class Distributed : public ::testing::Test {
     EXPECT_GT(Slurp(res + "/model.pb").size(), 1000u);
   }
 
+  // Writes a throwaway CA (ca.pem), a server certificate it signed for
+  // 127.0.0.1/localhost (server.pem, server.key) and a client certificate
+  // (client.pem, client.key) into dir_, with the openssl command line.
+  void MakeCerts() {
+    const std::string d = dir_;
+    std::ofstream(d + "/server.ext")
+        << "subjectAltName=IP:127.0.0.1,DNS:localhost\n"
+        << "extendedKeyUsage=serverAuth\n";
+    std::ofstream(d + "/client.ext") << "extendedKeyUsage=clientAuth\n";
+    const std::string cmd = absl::StrCat(
+        "{ set -e; cd ", d,
+        "; openssl req -x509 -newkey rsa:2048 -nodes -days 1"
+        " -subj /CN=scoe-test-ca -keyout ca.key -out ca.pem",
+        "; for n in server client; do"
+        " openssl req -newkey rsa:2048 -nodes -subj /CN=localhost"
+        " -keyout $n.key -out $n.csr;"
+        " openssl x509 -req -in $n.csr -CA ca.pem -CAkey ca.key"
+        " -CAcreateserial -days 1 -extfile $n.ext -out $n.pem; done",
+        "; } > openssl.log 2>&1");
+    ASSERT_EQ(std::system(cmd.c_str()), 0)
+        << "openssl failed (is it installed?): " << Slurp(d + "/openssl.log");
+  }
+  // An in-test JobService stub on addr_ with these channel credentials.
+  std::unique_ptr<v1::JobService::Stub> StubWith(
+      std::shared_ptr<grpc::ChannelCredentials> creds) {
+    return v1::JobService::NewStub(grpc::CreateChannel(addr_, creds));
+  }
+  grpc::StatusCode ListCode(v1::JobService::Stub* stub) {
+    auto ctx = rpc::MakeContext("", absl::Seconds(5));
+    v1::ListResponse list;
+    return stub->List(ctx.get(), v1::ListRequest(), &list).error_code();
+  }
+
   std::string dir_, spec_, addr_;
+  std::string tls_ca_;  // non-empty: workers, CLI and channel_ use TLS
   int port_ = 0;
   std::vector<pid_t> procs_;
   int cli_calls_ = 0, workers_started_ = 0, fetches_ = 0;
@@ -471,6 +511,47 @@ TEST_F(Distributed, MalformedRequestsGetTheRightCodes) {
   StartWorker("learner");
   StartWorker("evaluator");
   ExpectSameAsReference(job);
+}
+
+TEST_F(Distributed, TlsJobGivesTheReferenceAndPlaintextIsRefused) {
+  MakeCerts();
+  if (HasFatalFailure()) return;
+  tls_ca_ = dir_ + "/ca.pem";
+  StartServer(0, {"--tls-cert", dir_ + "/server.pem", "--tls-key",
+                  dir_ + "/server.key"});
+  EXPECT_NE(Slurp(dir_ + "/server.log").find("(TLS"), std::string::npos);
+  // Plaintext clients are refused: the CLI and a stub.
+  std::string out;
+  EXPECT_NE(Cli({"list", "--server", addr_}, &out), 0) << out;
+  EXPECT_NE(out.find("UNAVAILABLE"), std::string::npos) << out;
+  EXPECT_EQ(ListCode(StubWith(grpc::InsecureChannelCredentials()).get()),
+            grpc::StatusCode::UNAVAILABLE);
+  EXPECT_EQ(Cli(Remote({"list"}), &out), 0) << out;
+  // A job end to end over TLS: workers, submit, watch, results.
+  StartWorker("learner");
+  StartWorker("evaluator");
+  ExpectSameAsReference(Submit());
+}
+
+TEST_F(Distributed, TlsClientCaRequiresAClientCertificate) {
+  MakeCerts();
+  if (HasFatalFailure()) return;
+  tls_ca_ = dir_ + "/ca.pem";
+  StartServer(0, {"--tls-cert", dir_ + "/server.pem", "--tls-key",
+                  dir_ + "/server.key", "--tls-client-ca", tls_ca_});
+  // The CLI presents no client certificate: refused.
+  std::string out;
+  EXPECT_NE(Cli(Remote({"list"}), &out), 0) << out;
+  EXPECT_NE(out.find("UNAVAILABLE"), std::string::npos) << out;
+  grpc::SslCredentialsOptions ssl;
+  ssl.pem_root_certs = Slurp(tls_ca_);
+  EXPECT_EQ(ListCode(StubWith(grpc::SslCredentials(ssl)).get()),
+            grpc::StatusCode::UNAVAILABLE);
+  // With a client certificate signed by the client CA: accepted.
+  ssl.pem_cert_chain = Slurp(dir_ + "/client.pem");
+  ssl.pem_private_key = Slurp(dir_ + "/client.key");
+  EXPECT_EQ(ListCode(StubWith(grpc::SslCredentials(ssl)).get()),
+            grpc::StatusCode::OK);
 }
 
 }  // namespace
