@@ -252,7 +252,7 @@ class Distributed : public ::testing::Test {
         " -keyout $n.key -out $n.csr;"
         " openssl x509 -req -in $n.csr -CA ca.pem -CAkey ca.key"
         " -CAcreateserial -days 1 -extfile $n.ext -out $n.pem; done",
-        "; } > openssl.log 2>&1");
+        "; } > ", d, "/openssl.log 2>&1");
     ASSERT_EQ(std::system(cmd.c_str()), 0)
         << "openssl failed (is it installed?): " << Slurp(d + "/openssl.log");
   }
