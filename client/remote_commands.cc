@@ -28,6 +28,10 @@ struct Remote {
                     "scoe-server address (default 127.0.0.1:50051)");
     cmd->add_option("--tls-ca", client.tls_ca,
                     "PEM CA of the server's certificate (enables TLS)");
+    cmd->add_option(
+        "--tls-cert", client.tls_cert,
+        "PEM client certificate, for a server with --tls-client-ca");
+    cmd->add_option("--tls-key", client.tls_key, "PEM key of --tls-cert");
     cmd->add_option("--token", client.token,
                     "Bearer token the server requires");
     cmd->add_option("--token-file", client.token_file,

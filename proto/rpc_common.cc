@@ -51,12 +51,30 @@ absl::StatusOr<std::shared_ptr<grpc::Channel>> MakeChannel(
   args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 200);
   std::shared_ptr<grpc::ChannelCredentials> creds;
   if (o.tls_ca.empty()) {
+    if (!o.tls_cert.empty() || !o.tls_key.empty()) {
+      return absl::InvalidArgumentError(
+          "--tls-cert/--tls-key need --tls-ca (a client certificate only "
+          "makes sense over TLS)");
+    }
     creds = grpc::InsecureChannelCredentials();
   } else {
     auto pem = ReadPem(o.tls_ca);
     if (!pem.ok()) return pem.status();
     grpc::SslCredentialsOptions ssl;
     ssl.pem_root_certs = *pem;
+    if (o.tls_cert.empty() != o.tls_key.empty()) {
+      return absl::InvalidArgumentError(
+          "--tls-cert and --tls-key go together (the client certificate and "
+          "its key)");
+    }
+    if (!o.tls_cert.empty()) {
+      auto cert = ReadPem(o.tls_cert);
+      if (!cert.ok()) return cert.status();
+      auto key = ReadPem(o.tls_key);
+      if (!key.ok()) return key.status();
+      ssl.pem_cert_chain = *cert;
+      ssl.pem_private_key = *key;
+    }
     creds = grpc::SslCredentials(ssl);
   }
   return grpc::CreateCustomChannel(o.server, creds, args);

@@ -28,7 +28,11 @@ struct ClientOptions {
   std::string server = "127.0.0.1:50051";
   std::string tls_ca;  // PEM file of the CA that signed the server's cert;
                        // empty: plaintext
-  std::string token;   // bearer token; empty: none
+  // PEM certificate and key this client presents (mutual TLS, for a server
+  // started with --tls-client-ca); both or neither; only with tls_ca.
+  std::string tls_cert;
+  std::string tls_key;
+  std::string token;  // bearer token; empty: none
   std::string
       token_file;  // read the token from this file (trailing newline dropped)
 };

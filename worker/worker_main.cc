@@ -311,6 +311,9 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"learner", "evaluator"}));
   app.add_option("--tls-ca", o.client.tls_ca,
                  "PEM CA of the server's certificate (enables TLS)");
+  app.add_option("--tls-cert", o.client.tls_cert,
+                 "PEM client certificate, for a server with --tls-client-ca");
+  app.add_option("--tls-key", o.client.tls_key, "PEM key of --tls-cert");
   app.add_option("--token", o.client.token, "Bearer token the server requires");
   app.add_option("--token-file", o.client.token_file,
                  "Read the token from this file");

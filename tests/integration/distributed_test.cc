@@ -552,6 +552,15 @@ TEST_F(Distributed, TlsClientCaRequiresAClientCertificate) {
   ssl.pem_private_key = Slurp(dir_ + "/client.key");
   EXPECT_EQ(ListCode(StubWith(grpc::SslCredentials(ssl)).get()),
             grpc::StatusCode::OK);
+  // The CLI presenting that certificate is accepted too.
+  std::vector<std::string> args = Remote({"list"});
+  args.insert(args.end(), {"--tls-cert", dir_ + "/client.pem", "--tls-key",
+                           dir_ + "/client.key"});
+  EXPECT_EQ(Cli(args, &out), 0) << out;
+  // Half a client identity is malformed input.
+  args.resize(args.size() - 2);
+  EXPECT_EQ(Cli(args, &out), 2) << out;
+  EXPECT_NE(out.find("--tls-key"), std::string::npos) << out;
 }
 
 }  // namespace
