@@ -302,7 +302,8 @@ void Coordinator::FinishPhase() {
       all.insert(all.end(), candidates_.begin(), candidates_.end());
       std::vector<int> fit = fitness_;
       for (uint64_t m : candidates_) fit.push_back(fitness_of(m));
-      const std::vector<int> best = ops_->SelectSurvivors(all, fit, spec_.ga().mu());
+      const std::vector<int> best =
+          ops_->SelectSurvivors(all, fit, spec_.ga().mu());
       population_.clear();
       fitness_.clear();
       for (int i : best) {

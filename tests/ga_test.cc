@@ -211,14 +211,16 @@ TEST(GaSurvivorsTest, DistinctSelectionSkipsClonesAndTopsUp) {
   // Masks 7 (twice) and 9 are the fittest; 11 is worse, 13 worst.
   const std::vector<uint64_t> masks = {7, 7, 9, 11, 13};
   const std::vector<int> fitness = {-500, -500, -400, -100, 0};
-  EXPECT_EQ(distinct.SelectSurvivors(masks, fitness, 3), (std::vector<int>{0, 2, 3}));
+  EXPECT_EQ(distinct.SelectSurvivors(masks, fitness, 3),
+            (std::vector<int>{0, 2, 3}));
   // Fewer distinct masks than mu: the best duplicate fills the gap.
   const std::vector<uint64_t> few = {7, 7, 9};
   EXPECT_EQ(distinct.SelectSurvivors(few, {-500, -500, -400}, 3),
             (std::vector<int>{0, 2, 1}));
   c.set_distinct(false);
   GeneticOps plain(space, c);
-  EXPECT_EQ(plain.SelectSurvivors(masks, fitness, 3), (std::vector<int>{0, 1, 2}));
+  EXPECT_EQ(plain.SelectSurvivors(masks, fitness, 3),
+            (std::vector<int>{0, 1, 2}));
 }
 
 }  // namespace
