@@ -56,21 +56,6 @@ int RpcFail(const Remote& r, const grpc::Status& s) {
                          ": ", s.error_message())));
 }
 
-const char* StateName(v1::JobState s) {
-  switch (s) {
-    case v1::JOB_STATE_RUNNING:
-      return "running";
-    case v1::JOB_STATE_SUCCEEDED:
-      return "succeeded";
-    case v1::JOB_STATE_FAILED:
-      return "failed";
-    case v1::JOB_STATE_CANCELLED:
-      return "cancelled";
-    default:
-      return "unknown";
-  }
-}
-
 std::string LastTest(const v1::JobStatus& st) {
   if (!st.has_last_test()) return "-";
   return absl::StrFormat(
@@ -88,8 +73,8 @@ void PrintStatus(const v1::JobStatus& st) {
       "expired\n  evaluations %lld, cache hits %lld; wall %.1fs; restarts %d\n",
       st.job_id().c_str(), st.mode().c_str(),
       static_cast<unsigned long long>(st.seed()), st.name().empty() ? "" : ", ",
-      st.name().c_str(), StateName(st.state()), st.error().empty() ? "" : ": ",
-      st.error().c_str(), st.phase().c_str(),
+      st.name().c_str(), rpc::JobStateName(st.state()),
+      st.error().empty() ? "" : ": ", st.error().c_str(), st.phase().c_str(),
       static_cast<long long>(st.episodes()),
       static_cast<long long>(st.total_episodes()), st.generation(),
       static_cast<long long>(st.model_version()), LastTest(st).c_str(),
@@ -147,9 +132,9 @@ int RunList(const JobArgs& a) {
               "mode", "seed", "phase", "episodes", "wall s", "name");
   for (const v1::JobStatus& j : resp.jobs()) {
     std::printf("%-6s %-10s %-7s %-6llu %-11s %7lld/%-9lld %-9.1f %s\n",
-                j.job_id().c_str(), StateName(j.state()), j.mode().c_str(),
-                static_cast<unsigned long long>(j.seed()), j.phase().c_str(),
-                static_cast<long long>(j.episodes()),
+                j.job_id().c_str(), rpc::JobStateName(j.state()),
+                j.mode().c_str(), static_cast<unsigned long long>(j.seed()),
+                j.phase().c_str(), static_cast<long long>(j.episodes()),
                 static_cast<long long>(j.total_episodes()), j.wall_seconds(),
                 j.name().c_str());
   }
@@ -230,8 +215,9 @@ int RunWatch(const JobArgs& a) {
       if (end) {
         reader->Finish().IgnoreError();
         std::printf("job %s %s%s%s (wall %.1fs)\n", st.job_id().c_str(),
-                    StateName(st.state()), st.error().empty() ? "" : ": ",
-                    st.error().c_str(), st.wall_seconds());
+                    rpc::JobStateName(st.state()),
+                    st.error().empty() ? "" : ": ", st.error().c_str(),
+                    st.wall_seconds());
         return st.state() == v1::JOB_STATE_SUCCEEDED ? 0 : kExitNo;
       }
     }

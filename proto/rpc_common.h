@@ -12,6 +12,7 @@
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
 #include "grpcpp/grpcpp.h"
+#include "proto/scoe_service.pb.h"
 
 namespace scoe::rpc {
 
@@ -22,6 +23,9 @@ inline constexpr int kMaxMessageBytes = 64 << 20;
 
 absl::Status FromGrpc(const grpc::Status& s);
 grpc::Status ToGrpc(const absl::Status& s);
+
+// "running", "succeeded", "failed", "cancelled" or "unknown".
+const char* JobStateName(v1::JobState s);
 
 // How a client reaches the server.
 struct ClientOptions {

@@ -16,6 +16,7 @@
 #include "absl/time/clock.h"
 #include "common/local_runner.h"
 #include "common/text_proto.h"
+#include "proto/rpc_common.h"
 
 namespace scoe {
 namespace {
@@ -54,21 +55,6 @@ std::vector<std::string> ListDir(const std::string& path) {
 
 std::string LearnerPath(const std::string& dir, int64_t version) {
   return absl::StrCat(dir, "/learner-", version, ".pb");
-}
-
-const char* StateName(v1::JobState s) {
-  switch (s) {
-    case v1::JOB_STATE_RUNNING:
-      return "running";
-    case v1::JOB_STATE_SUCCEEDED:
-      return "succeeded";
-    case v1::JOB_STATE_FAILED:
-      return "failed";
-    case v1::JOB_STATE_CANCELLED:
-      return "cancelled";
-    default:
-      return "unknown";
-  }
 }
 
 bool RoleMatches(v1::Role role, const WorkUnit& u) {
@@ -309,7 +295,7 @@ void Hub::Finish(Job& job, v1::JobState state, const std::string& error) {
   *job.meta.mutable_final_status() = StatusOf(job);
   if (auto s = SaveMeta(job); !s.ok())
     Log("job %s: cannot save meta: %s", job.id, s.ToString());
-  Log("job %s: %s%s%s (%.1f s wall)", job.id, StateName(state),
+  Log("job %s: %s%s%s (%.1f s wall)", job.id, rpc::JobStateName(state),
       error.empty() ? "" : ": ", error, job.meta.wall_seconds());
   Touch(job);
 }
@@ -630,9 +616,9 @@ absl::StatusOr<v1::FetchResultsResponse> Hub::FetchResults(
     if (!found.ok()) return found.status();
     Job& job = **found;
     if (job.meta.state() != v1::JOB_STATE_SUCCEEDED) {
-      return absl::FailedPreconditionError(
-          absl::StrCat("job ", job.id, " is ", StateName(job.meta.state()),
-                       ": results exist once it has succeeded"));
+      return absl::FailedPreconditionError(absl::StrCat(
+          "job ", job.id, " is ", rpc::JobStateName(job.meta.state()),
+          ": results exist once it has succeeded"));
     }
     dir = job.dir + "/results";
   }
@@ -681,7 +667,8 @@ std::string Hub::Metrics() {
                   evaluators, "\n");
   metric("scoe_jobs", "gauge", "Jobs by state.");
   std::map<std::string, int> by_state;
-  for (const auto& [id, j] : jobs_) by_state[StateName(j->meta.state())]++;
+  for (const auto& [id, j] : jobs_)
+    by_state[rpc::JobStateName(j->meta.state())]++;
   for (const char* s : {"running", "succeeded", "failed", "cancelled"}) {
     absl::StrAppend(&out, "scoe_jobs{state=\"", s, "\"} ", by_state[s], "\n");
   }
