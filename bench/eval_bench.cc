@@ -9,8 +9,8 @@
 // also report "x_one_at_a_time", the ratio to the one-at-a-time baseline with
 // loop detection measured in the same run (target >= 20), and
 // "x_one_no_loops", the ratio to one at a time stepped to the end.
-//   ./build/bench/eval_bench --benchmark_repetitions=3 \
-//       --benchmark_report_aggregates_only=true
+//   ./build/bench/eval_bench --benchmark_repetitions=3
+//       --benchmark_report_aggregates_only=true   (one command line)
 #include <benchmark/benchmark.h>
 
 #include <cstdio>

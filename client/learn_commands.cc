@@ -26,6 +26,7 @@ struct TrainArgs {
   std::string preset = "standard";
   std::string config;
   double progress_seconds = 5;
+  int threads = 2;
 };
 
 int RunTrain(const TrainArgs& a) {
@@ -48,6 +49,11 @@ int RunTrain(const TrainArgs& a) {
   auto learner = DqnLearner::Create(*config, *layout, a.seed);
   if (!learner.ok()) return Fail(learner.status());
   DqnLearner& l = **learner;
+  if (a.threads < 1 || a.threads > 2) {
+    return Fail(absl::InvalidArgumentError(
+        absl::StrCat("--threads: ", a.threads, " is not allowed (1 or 2)")));
+  }
+  l.set_parallel(a.threads == 2);
   ScenarioSpace space(*layout);
   Rng scenarios = Rng::Derive(a.seed, "train-scenarios");
 
@@ -184,6 +190,9 @@ void AddLearnCommands(CLI::App& app) {
                     "DqnConfig textproto whose fields override the preset");
     cmd->add_option("--progress-seconds", a->progress_seconds,
                     "Seconds between progress lines");
+    cmd->add_option("--threads", a->threads,
+                    "1, or 2 (default): the target network's forward pass on a "
+                    "second core; results are identical");
     SetRunner(cmd, [a]() { return RunTrain(*a); });
   }
   {

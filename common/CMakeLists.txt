@@ -30,4 +30,5 @@ add_library(scoe_learn
   evaluator.cc
   replay_buffer.cc
   suite.cc)
-target_link_libraries(scoe_learn PUBLIC scoe_domain scoe_nn absl::time absl::flat_hash_set)
+target_link_libraries(scoe_learn PUBLIC scoe_domain scoe_nn absl::time absl::flat_hash_set
+  absl::synchronization Threads::Threads)

@@ -141,6 +141,11 @@ Model DqnLearner::ExportModel() const {
   return m;
 }
 
+void DqnLearner::set_parallel(bool on) {
+  if (on && !background_) background_ = std::make_unique<BackgroundTask>();
+  if (!on) background_.reset();
+}
+
 int DqnLearner::Act(const Factory& factory, const FactoryState& s) {
   const double eps = Epsilon(config_, actions_);
   if (rng_.UniformDouble() < eps) {
@@ -167,13 +172,21 @@ float DqnLearner::TrainStep() {
     // Reuse grad_ to carry the bootstrap mask until the targets are complete.
     grad_[i] = t.terminal ? 0.0f : 1.0f;
   }
-  target_.Forward(batch_next_, b, absl::MakeSpan(q_next_));
+  auto target_forward = [this, b] {
+    target_.Forward(batch_next_, b, absl::MakeSpan(q_next_));
+  };
+  if (background_) {
+    background_->Start(target_forward);
+  } else {
+    target_forward();
+  }
+  online_.Forward(batch_obs_, b, absl::MakeSpan(q_));
+  if (background_) background_->Wait();
   const float gamma = config_.gamma();
   for (int i = 0; i < b; ++i) {
     const float* q = q_next_.data() + i * kNumActions;
     targets_[i] += grad_[i] * gamma * q[ArgMax(q, kNumActions)];
   }
-  online_.Forward(batch_obs_, b, absl::MakeSpan(q_));
   const float loss = nn::SelectedActionMse(q_, b, kNumActions, batch_actions_,
                                            targets_, absl::MakeSpan(grad_));
   online_.Backward(grad_, b);

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "common/background_task.h"
 #include "common/dqn_config.h"
 #include "common/layout.h"
 #include "common/nn/network.h"
@@ -58,6 +59,11 @@ class DqnLearner {
   void set_model_version(int64_t v) { model_version_ = v; }
   const ReplayBuffer& replay() const { return replay_; }
 
+  // With `on`, each gradient step runs the target network's forward pass on a
+  // second thread beside the online forward pass (they are independent).
+  // Results are bit-identical either way; it only uses a second core.
+  void set_parallel(bool on);
+
  private:
   DqnLearner(const DqnConfig& config, const FactoryLayout& layout);
   int Act(const Factory& factory, const FactoryState& s);
@@ -74,6 +80,8 @@ class DqnLearner {
   int64_t gradient_steps_ = 0;
   int64_t episodes_ = 0;
   int64_t model_version_ = 0;
+
+  std::unique_ptr<BackgroundTask> background_;
 
   // Workspaces, allocated once.
   std::vector<float> obs_;  // one observation

@@ -415,6 +415,21 @@ TEST(DqnTest, SameSeedSameWeightsDifferentSeedsDiffer) {
             std::vector<float>(c.online().begin(), c.online().end()));
 }
 
+TEST(DqnTest, ParallelTargetForwardIsBitIdentical) {
+  const FactoryLayout l = Tiny();
+  const std::vector<Scenario> scenarios = Scenarios(l, 15, 6);
+  auto run = [&](bool parallel) {
+    auto learner = MustCreate(TinyConfig(), l, 11);
+    learner->set_parallel(parallel);
+    for (const Scenario& s : scenarios) learner->TrainEpisode(s);
+    EXPECT_GT(learner->gradient_steps(), 0);
+    LearnerState st;
+    learner->SaveState(&st);
+    return st.SerializeAsString();
+  };
+  EXPECT_EQ(run(true), run(false));
+}
+
 TEST(DqnTest, LearnerStateSizeAtAFullDefaultBuffer) {
   const FactoryLayout& l = DefaultLayout();
   auto learner = MustCreate(DqnConfig(), l, 1);
