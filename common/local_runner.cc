@@ -18,6 +18,7 @@ absl::StatusOr<TrainResult> UnitRunner::RunTrain(const TrainUnit& unit) {
   auto learner = DqnLearner::FromState(unit.learner());
   if (!learner.ok()) return learner.status();
   DqnLearner& l = **learner;
+  l.set_parallel(parallel_training_);
   ScenarioSpace space(l.layout());
   TrainResult out;
   for (uint64_t mask : unit.scenarios()) {
@@ -105,6 +106,9 @@ absl::StatusOr<std::unique_ptr<Coordinator>> RunJob(
   std::vector<std::unique_ptr<UnitRunner>> runners;
   for (int i = 0; i < threads; ++i)
     runners.push_back(std::make_unique<UnitRunner>());
+  // A training unit runs alone (training is sequential) on runners[0], so it
+  // may take the second core.
+  runners[0]->set_parallel_training(threads >= 2);
   if (progress) progress(c);
   while (!c.done()) {
     std::vector<WorkUnit> units = c.TakeUnits();

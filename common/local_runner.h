@@ -29,10 +29,14 @@ class UnitRunner {
   UnitRunner& operator=(const UnitRunner&) = delete;
 
   absl::StatusOr<TrainResult> RunTrain(const TrainUnit& unit);
+  // Training units use a second core for the target network's forward pass
+  // (DqnLearner::set_parallel); results are identical.
+  void set_parallel_training(bool on) { parallel_training_ = on; }
   // `model` must be the unit's model version.
   absl::StatusOr<EvalResult> RunEval(const EvalUnit& unit, const Model& model);
 
  private:
+  bool parallel_training_ = false;
   std::unique_ptr<FactoryLayout> layout_;
   std::string layout_key_;
   std::unique_ptr<nn::Network> net_;
