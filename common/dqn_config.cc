@@ -5,21 +5,9 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "common/field_checker.h"
 
 namespace scoe {
-namespace {
-
-absl::Status Range(absl::string_view field, double value, double lo,
-                   double hi) {
-  if (!(value >= lo && value <= hi)) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "dqn.%s: %g is out of range (allowed %g to %g)", field, value, lo, hi));
-  }
-  return absl::OkStatus();
-}
-
-}  // namespace
-
 std::vector<std::string> DqnPresetNames() { return {"paper", "standard"}; }
 
 absl::StatusOr<DqnConfig> DqnPreset(absl::string_view name) {
@@ -56,35 +44,32 @@ absl::StatusOr<DqnConfig> ResolveDqnConfig(const DqnConfig& in) {
   if (!c.has_warmup()) c.set_warmup(1000);
   if (!c.has_target_sync()) c.set_target_sync(1000);
 
-  absl::Status s;
-  auto check = [&](absl::Status st) {
-    if (s.ok() && !st.ok()) s = st;
-  };
-  check(Range("network.conv_layers", n->conv_layers(), 1, 6));
-  check(Range("network.filters", n->filters(), 1, 512));
-  check(Range("network.kernel", n->kernel(), 1, 7));
+  FieldChecker check("dqn.");
+  check.Range("network.conv_layers", n->conv_layers(), 1, 6);
+  check.Range("network.filters", n->filters(), 1, 512);
+  check.Range("network.kernel", n->kernel(), 1, 7);
   if (n->kernel() % 2 == 0) {
-    check(absl::InvalidArgumentError(
+    check.Add(absl::InvalidArgumentError(
         absl::StrCat("dqn.network.kernel: ", n->kernel(),
                      " is even (allowed: odd, 1 to 7)")));
   }
   if (n->padding() != "valid" && n->padding() != "same") {
-    check(absl::InvalidArgumentError(absl::StrCat(
+    check.Add(absl::InvalidArgumentError(absl::StrCat(
         "dqn.network.padding: '", n->padding(), "' (allowed: valid, same)")));
   }
-  check(Range("network.dense_units", n->dense_units(), 1, 4096));
-  check(Range("learning_rate", c.learning_rate(), 1e-8, 1.0));
-  check(Range("adam_epsilon", c.adam_epsilon(), 1e-12, 1.0));
-  check(Range("gamma", c.gamma(), 0.0, 1.0));
-  check(Range("epsilon_start", c.epsilon_start(), 0.0, 1.0));
-  check(Range("epsilon_end", c.epsilon_end(), 0.0, 1.0));
-  check(Range("epsilon_decay_actions", c.epsilon_decay_actions(), 1, 1e12));
-  check(Range("replay_capacity", c.replay_capacity(), 1, 1e7));
-  check(Range("batch_size", c.batch_size(), 1, 4096));
-  check(Range("train_every", c.train_every(), 1, 1e6));
-  check(Range("warmup", c.warmup(), 0, 1e7));
-  check(Range("target_sync", c.target_sync(), 1, 1e9));
-  if (!s.ok()) return s;
+  check.Range("network.dense_units", n->dense_units(), 1, 4096);
+  check.Range("learning_rate", c.learning_rate(), 1e-8, 1.0);
+  check.Range("adam_epsilon", c.adam_epsilon(), 1e-12, 1.0);
+  check.Range("gamma", c.gamma(), 0.0, 1.0);
+  check.Range("epsilon_start", c.epsilon_start(), 0.0, 1.0);
+  check.Range("epsilon_end", c.epsilon_end(), 0.0, 1.0);
+  check.Range("epsilon_decay_actions", c.epsilon_decay_actions(), 1, 1e12);
+  check.Range("replay_capacity", c.replay_capacity(), 1, 1e7);
+  check.Range("batch_size", c.batch_size(), 1, 4096);
+  check.Range("train_every", c.train_every(), 1, 1e6);
+  check.Range("warmup", c.warmup(), 0, 1e7);
+  check.Range("target_sync", c.target_sync(), 1, 1e9);
+  if (!check.status().ok()) return check.status();
   return c;
 }
 

@@ -4,22 +4,11 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "common/dqn_config.h"
+#include "common/field_checker.h"
 #include "common/layout.h"
 #include "common/text_proto.h"
 
 namespace scoe {
-namespace {
-
-absl::Status Range(absl::string_view field, double v, double lo, double hi) {
-  if (!(v >= lo && v <= hi)) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "%s: %g is out of range (allowed %g to %g)", field, v, lo, hi));
-  }
-  return absl::OkStatus();
-}
-
-}  // namespace
-
 std::vector<std::string> JobPresetNames() {
   return {"quick", "standard", "paper"};
 }
@@ -91,22 +80,19 @@ absl::StatusOr<JobSpec> ResolveJobSpec(const JobSpec& overrides) {
     return absl::InvalidArgumentError(
         absl::StrCat("mode: '", s.mode(), "' (allowed: scoe, random)"));
   }
-  absl::Status st;
-  auto check = [&](absl::Status x) {
-    if (st.ok() && !x.ok()) st = x;
-  };
-  check(Range("episodes", s.episodes(), 1, 1e7));
-  check(Range("eval_unit_size", s.eval_unit_size(), 1, 10000));
-  check(Range("ga.mu", ga->mu(), 2, 100000));
-  check(Range("ga.lambda", ga->lambda(), 1, 100000));
-  check(Range("ga.generations", ga->generations(), 0, 100000));
-  check(Range("ga.tournament", ga->tournament(), 1, ga->mu()));
-  check(Range("ga.mutation_rate", ga->mutation_rate(), 0, 1));
-  check(Range("ga.migration_rate", ga->migration_rate(), 0, 1));
-  check(Range("eval.test_count", ev->test_count(), 1, 100000));
-  check(Range("eval.snapshot_every", ev->snapshot_every(), 1, 1e7));
-  check(Range("eval.hardest_count", ev->hardest_count(), 0, 100000));
-  if (!st.ok()) return st;
+  FieldChecker check;
+  check.Range("episodes", s.episodes(), 1, 1e7);
+  check.Range("eval_unit_size", s.eval_unit_size(), 1, 10000);
+  check.Range("ga.mu", ga->mu(), 2, 100000);
+  check.Range("ga.lambda", ga->lambda(), 1, 100000);
+  check.Range("ga.generations", ga->generations(), 0, 100000);
+  check.Range("ga.tournament", ga->tournament(), 1, ga->mu());
+  check.Range("ga.mutation_rate", ga->mutation_rate(), 0, 1);
+  check.Range("ga.migration_rate", ga->migration_rate(), 0, 1);
+  check.Range("eval.test_count", ev->test_count(), 1, 100000);
+  check.Range("eval.snapshot_every", ev->snapshot_every(), 1, 1e7);
+  check.Range("eval.hardest_count", ev->hardest_count(), 0, 100000);
+  if (!check.status().ok()) return check.status();
 
   if (!s.has_layout()) *s.mutable_layout() = DefaultLayout().source;
   auto layout = LayoutFromProto(s.layout());
