@@ -1,5 +1,5 @@
-// `scoe submit|list|status|watch|cancel|results`: the remote side of the CLI.
-// Every call gets a fresh context with a deadline; `watch` follows the
+// `scoe submit|list|status|watch|cancel|results|health`: the remote side of
+// the CLI. Every call gets a fresh context with a deadline; `watch` follows the
 // server's progress stream and reconnects if the server restarts.
 #include "client/remote_commands.h"
 
@@ -15,6 +15,7 @@
 #include "client/cli_common.h"
 #include "client/job_options.h"
 #include "common/text_proto.h"
+#include "proto/health.grpc.pb.h"
 #include "proto/rpc_common.h"
 #include "proto/scoe_service.grpc.pb.h"
 
@@ -24,10 +25,14 @@ namespace {
 struct Remote {
   rpc::ClientOptions client;
   void Add(CLI::App* cmd) {
+    // The environment variables let a container or a shell session set the
+    // server once (docker-compose's cli service does).
     cmd->add_option("--server", client.server,
-                    "scoe-server address (default 127.0.0.1:50051)");
+                    "scoe-server address (default 127.0.0.1:50051)")
+        ->envname("SCOE_SERVER");
     cmd->add_option("--tls-ca", client.tls_ca,
-                    "PEM CA of the server's certificate (enables TLS)");
+                    "PEM CA of the server's certificate (enables TLS)")
+        ->envname("SCOE_TLS_CA");
     cmd->add_option(
         "--tls-cert", client.tls_cert,
         "PEM client certificate, for a server with --tls-client-ca");
@@ -35,7 +40,8 @@ struct Remote {
     cmd->add_option("--token", client.token,
                     "Bearer token the server requires");
     cmd->add_option("--token-file", client.token_file,
-                    "Read the token from this file");
+                    "Read the token from this file")
+        ->envname("SCOE_TOKEN_FILE");
   }
   // Connects lazily; errors name the server.
   absl::StatusOr<std::unique_ptr<v1::JobService::Stub>> Stub(
@@ -265,6 +271,35 @@ int RunResults(const JobArgs& a) {
   return 0;
 }
 
+struct HealthArgs {
+  Remote remote;
+  std::string service;
+  double timeout_seconds = 5;
+};
+
+// grpc.health.v1.Health/Check: exit 0 when SERVING, kExitNo when the server
+// answers anything else, kExitUsage when it cannot be reached or does not
+// know the service.
+int RunHealth(const HealthArgs& a) {
+  auto ch = rpc::MakeChannel(a.remote.client);
+  if (!ch.ok()) return Fail(ch.status());
+  auto stub = grpc::health::v1::Health::NewStub(*ch);
+  grpc::health::v1::HealthCheckRequest req;
+  req.set_service(a.service);
+  grpc::health::v1::HealthCheckResponse resp;
+  // Health needs no token; an empty one adds no metadata.
+  auto ctx = rpc::MakeContext("", absl::Seconds(a.timeout_seconds));
+  grpc::Status s = stub->Check(ctx.get(), req, &resp);
+  if (!s.ok()) return RpcFail(a.remote, s);
+  const std::string name =
+      grpc::health::v1::HealthCheckResponse::ServingStatus_Name(resp.status());
+  std::printf("%s%s%s: %s\n", a.remote.client.server.c_str(),
+              a.service.empty() ? "" : " ", a.service.c_str(), name.c_str());
+  return resp.status() == grpc::health::v1::HealthCheckResponse::SERVING
+             ? 0
+             : kExitNo;
+}
+
 }  // namespace
 
 void AddRemoteCommands(CLI::App& app) {
@@ -281,6 +316,21 @@ void AddRemoteCommands(CLI::App& app) {
     auto* cmd = app.add_subcommand("list", "List the server's jobs");
     a->remote.Add(cmd);
     SetRunner(cmd, [a]() { return RunList(*a); });
+  }
+  {
+    auto a = std::make_shared<HealthArgs>();
+    auto* cmd = app.add_subcommand(
+        "health",
+        "Ask scoe-server's grpc.health.v1 service whether it is serving (exit "
+        "0 serving, 1 not serving, 2 unreachable)");
+    a->remote.Add(cmd);
+    cmd->add_option("--service", a->service,
+                    "Service to ask about, e.g. scoe.v1.JobService (default: "
+                    "the whole server)");
+    cmd->add_option("--timeout", a->timeout_seconds,
+                    "Seconds to wait for the answer (default 5)")
+        ->check(CLI::Range(0.001, 3600.0));
+    SetRunner(cmd, [a]() { return RunHealth(*a); });
   }
   struct Spec {
     const char* name;

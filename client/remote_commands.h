@@ -1,5 +1,5 @@
 // The `scoe` commands that talk to scoe-server: submit, list, status, watch,
-// cancel, results.
+// cancel, results, health.
 #ifndef SCOE_CLIENT_REMOTE_COMMANDS_H_
 #define SCOE_CLIENT_REMOTE_COMMANDS_H_
 

@@ -1,17 +1,52 @@
-# One image with scoe, scoe-server and scoe-worker (Debian bookworm, the
-# project's own packages). Build from the repository root:
+# One image with scoe, scoe-server and scoe-worker. Build from the repository
+# root (docker-compose does this):
 #   docker build -f deploy/Dockerfile -t scoe .
-FROM debian:bookworm AS build
-RUN apt-get update -q && apt-get install -y -q --no-install-recommends sudo && rm -rf /var/lib/apt/lists/*
-WORKDIR /src
-COPY . .
-# portable: x86-64-v3, so the image runs on machines other than the builder.
-RUN rm -rf build && SCOE_CMAKE_ARGS="-DSCOE_ARCH=portable -DSCOE_BUILD_TESTS=OFF -DSCOE_BUILD_BENCHMARKS=OFF" scripts/build.sh
+# Its default command is the server; workers and the CLI name their own
+# command (see docker-compose.yml and deploy/k8s/).
 
+# ---- build stage: Debian's build dependencies, a portable Release build of
+# the three binaries (x86-64-v3: AVX2 + FMA, so the image runs on machines
+# other than the one that built it), no tests or benchmarks.
+FROM debian:bookworm-slim AS build
+RUN apt-get update -q \
+ && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
+      cmake make g++ pkg-config ca-certificates \
+      libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler \
+      libabsl-dev libeigen3-dev libcli11-dev \
+ && rm -rf /var/lib/apt/lists/*
+WORKDIR /src
+# Only what the three binaries are built from, so that edits to tests or docs
+# keep the cached build layer.
+COPY CMakeLists.txt ./
+COPY proto proto
+COPY common common
+COPY client client
+COPY server server
+COPY worker worker
+COPY layouts layouts
+RUN cmake -S . -B /build -DCMAKE_BUILD_TYPE=Release -DSCOE_ARCH=portable \
+      -DSCOE_BUILD_TESTS=OFF -DSCOE_BUILD_BENCHMARKS=OFF >/dev/null \
+ && cmake --build /build -j"$(nproc)" --target scoe scoe-server scoe-worker \
+ && strip /build/server/scoe-server /build/worker/scoe-worker /build/client/scoe
+
+# ---- runtime stage: the binaries, the shipped layout, the runtime libraries,
+# a non-root user, the data directory as a volume.
 FROM debian:bookworm-slim
-RUN apt-get update -q && apt-get install -y -q --no-install-recommends \
-      libgrpc++1.51 libprotobuf32 libabsl20220623 ca-certificates && rm -rf /var/lib/apt/lists/*
-COPY --from=build /src/build/server/scoe-server /src/build/worker/scoe-worker /src/build/client/scoe /usr/local/bin/
-COPY --from=build /src/layouts /src/layouts
+RUN apt-get update -q \
+ && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
+      libgrpc++1.51 libprotobuf32 libabsl20220623 ca-certificates \
+ && rm -rf /var/lib/apt/lists/* \
+ && useradd --system --uid 10001 --user-group --home-dir /data --no-create-home scoe \
+ && mkdir -p /data /usr/share/scoe \
+ && chown scoe:scoe /data
+COPY --from=build /build/server/scoe-server /build/worker/scoe-worker /build/client/scoe /usr/local/bin/
+COPY layouts /usr/share/scoe/layouts
+USER scoe:scoe
+WORKDIR /data
+VOLUME /data
 EXPOSE 50051 9100
-ENTRYPOINT ["scoe-server", "--listen", "0.0.0.0:50051", "--data-dir", "/data", "--metrics-listen", "0.0.0.0:9100"]
+# Asks the server's own grpc.health.v1 service (no token needed).
+HEALTHCHECK --interval=5s --timeout=4s --start-period=10s --retries=3 \
+  CMD ["scoe", "health", "--server", "127.0.0.1:50051", "--timeout", "3"]
+CMD ["scoe-server", "--listen", "0.0.0.0:50051", "--data-dir", "/data", \
+     "--metrics-listen", "0.0.0.0:9100"]

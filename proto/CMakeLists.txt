@@ -1,7 +1,8 @@
 # Generated C++ for every persisted and wire format.
 file(GLOB SCOE_PROTOS ${CMAKE_CURRENT_SOURCE_DIR}/*.proto)
-# The service proto also gets gRPC stubs; it lives in scoe_grpc below.
-list(REMOVE_ITEM SCOE_PROTOS ${CMAKE_CURRENT_SOURCE_DIR}/scoe_service.proto)
+# The service protos also get gRPC stubs; they live in scoe_grpc below.
+list(REMOVE_ITEM SCOE_PROTOS ${CMAKE_CURRENT_SOURCE_DIR}/scoe_service.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/health.proto)
 set(SCOE_PROTO_SRCS)
 set(SCOE_PROTO_HDRS)
 foreach(proto ${SCOE_PROTOS})
@@ -19,19 +20,24 @@ endforeach()
 add_library(scoe_proto ${SCOE_PROTO_SRCS} ${SCOE_PROTO_HDRS})
 target_link_libraries(scoe_proto PUBLIC protobuf::libprotobuf)
 
-# The wire protocol (scoe.v1): messages and gRPC stubs, plus the transport
-# settings shared by scoe-server, scoe-worker and the CLI (rpc_common.h).
-set(SCOE_SVC_PROTO ${CMAKE_CURRENT_SOURCE_DIR}/scoe_service.proto)
-set(SCOE_SVC_OUT
-  ${CMAKE_BINARY_DIR}/proto/scoe_service.pb.cc ${CMAKE_BINARY_DIR}/proto/scoe_service.pb.h
-  ${CMAKE_BINARY_DIR}/proto/scoe_service.grpc.pb.cc ${CMAKE_BINARY_DIR}/proto/scoe_service.grpc.pb.h)
-add_custom_command(
-  OUTPUT ${SCOE_SVC_OUT}
-  COMMAND ${Protobuf_PROTOC_EXECUTABLE}
-    --proto_path=${CMAKE_SOURCE_DIR} --cpp_out=${CMAKE_BINARY_DIR}
-    --grpc_out=${CMAKE_BINARY_DIR}
-    --plugin=protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin> ${SCOE_SVC_PROTO}
-  DEPENDS ${SCOE_SVC_PROTO} gRPC::grpc_cpp_plugin)
+# The wire protocol (scoe.v1) and the standard health protocol
+# (grpc.health.v1): messages and gRPC stubs, plus the transport settings shared
+# by scoe-server, scoe-worker and the CLI (rpc_common.h).
+set(SCOE_SVC_OUT)
+foreach(name scoe_service health)
+  set(out
+    ${CMAKE_BINARY_DIR}/proto/${name}.pb.cc ${CMAKE_BINARY_DIR}/proto/${name}.pb.h
+    ${CMAKE_BINARY_DIR}/proto/${name}.grpc.pb.cc ${CMAKE_BINARY_DIR}/proto/${name}.grpc.pb.h)
+  add_custom_command(
+    OUTPUT ${out}
+    COMMAND ${Protobuf_PROTOC_EXECUTABLE}
+      --proto_path=${CMAKE_SOURCE_DIR} --cpp_out=${CMAKE_BINARY_DIR}
+      --grpc_out=${CMAKE_BINARY_DIR}
+      --plugin=protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>
+      ${CMAKE_CURRENT_SOURCE_DIR}/${name}.proto
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.proto gRPC::grpc_cpp_plugin)
+  list(APPEND SCOE_SVC_OUT ${out})
+endforeach()
 add_library(scoe_grpc ${SCOE_SVC_OUT} rpc_common.cc)
 target_link_libraries(scoe_grpc PUBLIC scoe_proto gRPC::grpc++ absl::status
   absl::statusor absl::strings absl::time)

@@ -5,7 +5,11 @@ set -euo pipefail
 packages=(cmake make g++ pkg-config git ca-certificates
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libabsl-dev libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev
-  libcli11-dev openssl)
+  libcli11-dev openssl
+  python3-yaml iproute2)
+# kubectl for the manifest checks: Debian's kubernetes-client, unless some
+# kubectl is already installed (another package may own /usr/bin/kubectl).
+command -v kubectl >/dev/null || packages+=(kubernetes-client)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "ok installed" || missing+=("$p")

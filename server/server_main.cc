@@ -13,7 +13,9 @@
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
 #include "grpcpp/grpcpp.h"
+#include "grpcpp/health_check_service_interface.h"
 #include "proto/rpc_common.h"
+#include "proto/scoe_service.grpc.pb.h"
 #include "server/hub.h"
 #include "server/metrics_http.h"
 #include "server/services.h"
@@ -100,6 +102,10 @@ int main(int argc, char** argv) {
 
   scoe::WorkerServiceImpl workers(&hub, *tok);
   scoe::JobServiceImpl jobs(&hub, *tok);
+  // grpc.health.v1.Health: "" and each scoe service report SERVING while the
+  // server runs and NOT_SERVING from the first signal on. It needs no token,
+  // so that Docker healthchecks and Kubernetes probes can ask.
+  grpc::EnableDefaultHealthCheckService(true);
   grpc::ServerBuilder builder;
   int port = 0;
   builder.AddListeningPort(listen, creds, &port);
@@ -110,6 +116,12 @@ int main(int argc, char** argv) {
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (server == nullptr || port == 0)
     return Fail(absl::StrCat("cannot listen on ", listen));
+  grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
+  const std::string kServices[] = {"",
+                                   scoe::v1::WorkerService::service_full_name(),
+                                   scoe::v1::JobService::service_full_name()};
+  for (const std::string& name : kServices)
+    health->SetServingStatus(name, true);
 
   std::unique_ptr<scoe::MetricsHttp> metrics;
   if (!metrics_listen.empty()) {
@@ -134,6 +146,7 @@ int main(int argc, char** argv) {
     int sig = 0;
     sigwait(&sigs, &sig);
     std::fprintf(stderr, "scoe-server: signal %d, shutting down\n", sig);
+    health->SetServingStatus(false);
     hub.Shutdown();
     server->Shutdown(std::chrono::system_clock::now() +
                      std::chrono::seconds(2));

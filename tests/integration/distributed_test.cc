@@ -24,6 +24,7 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "gtest/gtest.h"
+#include "proto/health.grpc.pb.h"
 #include "proto/rpc_common.h"
 #include "proto/scoe_service.grpc.pb.h"
 
@@ -403,6 +404,41 @@ TEST_F(Distributed, TokenIsRequired) {
   EXPECT_NE(out.find("UNAUTHENTICATED"), std::string::npos) << out;
   EXPECT_EQ(Cli({"list", "--server", addr_, "--token", "s3cret"}, &out), 0)
       << out;
+}
+
+// grpc.health.v1 answers without the token (probes carry none), knows the
+// scoe services, and turns NOT_SERVING when the server is told to stop.
+TEST_F(Distributed, HealthServiceAnswersWithoutTokenAndStopsServing) {
+  pid_t server = StartServer(0, {"--token", "s3cret"});
+  std::string out;
+  EXPECT_EQ(Cli({"health", "--server", addr_}, &out), 0) << out;
+  EXPECT_NE(out.find("SERVING"), std::string::npos) << out;
+  EXPECT_EQ(
+      Cli({"health", "--server", addr_, "--service", "scoe.v1.WorkerService"},
+          &out),
+      0)
+      << out;
+  EXPECT_EQ(
+      Cli({"health", "--server", addr_, "--service", "scoe.v1.Nope"}, &out), 2)
+      << out;
+  EXPECT_NE(out.find("NOT_FOUND"), std::string::npos) << out;
+
+  auto health = grpc::health::v1::Health::NewStub(channel_);
+  grpc::health::v1::HealthCheckRequest req;
+  req.set_service("scoe.v1.JobService");
+  auto ctx = rpc::MakeContext("", absl::Seconds(20));
+  auto watch = health->Watch(ctx.get(), req);
+  grpc::health::v1::HealthCheckResponse resp;
+  ASSERT_TRUE(watch->Read(&resp));
+  EXPECT_EQ(resp.status(), grpc::health::v1::HealthCheckResponse::SERVING);
+  kill(server, SIGTERM);
+  ASSERT_TRUE(watch->Read(&resp)) << "the stream ended without NOT_SERVING";
+  EXPECT_EQ(resp.status(), grpc::health::v1::HealthCheckResponse::NOT_SERVING);
+  ctx->TryCancel();
+  EXPECT_EQ(WaitFor(server, milliseconds(10000)), 0);
+  // Unreachable: exit 2, and the message names the server.
+  EXPECT_EQ(Cli({"health", "--server", addr_, "--timeout", "1"}, &out), 2);
+  EXPECT_NE(out.find(addr_), std::string::npos) << out;
 }
 
 TEST_F(Distributed, MalformedRequestsGetTheRightCodes) {

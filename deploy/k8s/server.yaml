@@ -1,0 +1,73 @@
+# scoe-server: one replica (it is the single source of truth), its data
+# directory on a PersistentVolumeClaim so jobs resume after a restart, probes
+# on its grpc.health.v1 service.
+apiVersion: v1
+kind: Service
+metadata:
+  name: scoe-server
+  labels: {app: scoe-server}
+spec:
+  selector: {app: scoe-server}
+  ports:
+    - {name: grpc, port: 50051, targetPort: grpc}
+    - {name: metrics, port: 9100, targetPort: metrics}
+---
+apiVersion: apps/v1
+kind: StatefulSet
+metadata:
+  name: scoe-server
+spec:
+  serviceName: scoe-server
+  replicas: 1
+  selector:
+    matchLabels: {app: scoe-server}
+  template:
+    metadata:
+      labels: {app: scoe-server}
+      annotations:
+        prometheus.io/scrape: "true"
+        prometheus.io/port: "9100"
+    spec:
+      securityContext: {runAsNonRoot: true, runAsUser: 10001, runAsGroup: 10001, fsGroup: 10001}
+      # SIGTERM: the server writes its last checkpoint and stops.
+      terminationGracePeriodSeconds: 30
+      containers:
+        - name: server
+          image: scoe
+          imagePullPolicy: IfNotPresent
+          command:
+            - scoe-server
+            - --listen=0.0.0.0:50051
+            - --data-dir=/data
+            - --metrics-listen=0.0.0.0:9100
+            - --lease-seconds=30
+            - --token-file=/etc/scoe/token/token
+          ports:
+            - {name: grpc, containerPort: 50051}
+            - {name: metrics, containerPort: 9100}
+          readinessProbe:
+            exec:
+              command: [scoe, health, --server=127.0.0.1:50051, --timeout=3]
+            periodSeconds: 5
+            timeoutSeconds: 4
+          livenessProbe:
+            exec:
+              command: [scoe, health, --server=127.0.0.1:50051, --timeout=3]
+            initialDelaySeconds: 10
+            periodSeconds: 10
+            timeoutSeconds: 4
+            failureThreshold: 3
+          resources:
+            requests: {cpu: 500m, memory: 512Mi}
+          volumeMounts:
+            - {name: data, mountPath: /data}
+            - {name: token, mountPath: /etc/scoe/token, readOnly: true}
+      volumes:
+        - name: token
+          secret: {secretName: scoe-token}
+  volumeClaimTemplates:
+    - metadata: {name: data}
+      spec:
+        accessModes: [ReadWriteOnce]
+        resources:
+          requests: {storage: 2Gi}

@@ -1,0 +1,158 @@
+#!/usr/bin/env bash
+# The docker-compose deployment, really run (ctest label `compose`): installs
+# docker.io, docker-compose and debootstrap when missing, starts a private
+# dockerd (own data root, exec root and socket), makes the base image
+# (deploy/make-base-image.sh, cached), then runs the README's "Run with
+# docker-compose" commands on a copy of the sources: build, up with two
+# evaluators, submit the quick job through the cli service, watch it, fetch
+# its results and compare them byte for byte with `scoe run` of the same spec
+# in the same image. A second job has one evaluator container killed mid-job
+# and must end with the same result. Everything it made goes at the end
+# (containers, networks, volumes, images, the daemon and its data root).
+# Exit 77 (SKIPPED) when no Docker engine can run here; never a pass.
+# SCOE_TEST_DOCKER_HOST=unix:///path/docker.sock uses that running engine
+# instead of a private one and keeps its images (faster reruns while
+# developing); the compose project's containers and volumes still go.
+#   usage: compose_test.sh SOURCE_DIR
+set -euo pipefail
+TEST_NAME=compose
+src=$(cd "${1:?usage: compose_test.sh SOURCE_DIR}" && pwd)
+# shellcheck source=tests/deploy/lib.sh
+. "$src/tests/deploy/lib.sh"
+[ "$(id -u)" -eq 0 ] || skip "needs root to start dockerd"
+
+need=()
+command -v dockerd >/dev/null || need+=(docker.io)
+command -v docker-compose >/dev/null || need+=(docker-compose)
+command -v debootstrap >/dev/null || need+=(debootstrap)
+if [ ${#need[@]} -gt 0 ]; then
+  log "installing ${need[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  { apt-get update -q && apt-get install -y -q --no-install-recommends "${need[@]}"; } \
+    >/tmp/scoe-compose-apt.log 2>&1 || skip "apt-get install ${need[*]} failed (/tmp/scoe-compose-apt.log)"
+fi
+
+# Short paths: dockerd's sockets live under the exec root.
+root=$(mktemp -d /tmp/scoe-dk-XXXXXX)
+work=$root/src
+export DOCKER_HOST=${SCOE_TEST_DOCKER_HOST:-unix://$root/docker.sock}
+export COMPOSE_PROJECT_NAME=scoeci$$
+dockerd_pid=""
+cleanup() {
+  local code=$?
+  set +e
+  if [ -d "$work" ]; then
+    if [ -n "$dockerd_pid" ]; then rmi=(--rmi all); else rmi=(); fi
+    (cd "$work" && timeout 120 docker-compose --profile cli down -v "${rmi[@]}" --remove-orphans) >/dev/null 2>&1
+  fi
+  if [ -n "$dockerd_pid" ]; then
+    docker image rm -f scoe:latest debian:bookworm-slim debian:bookworm >/dev/null 2>&1
+  fi
+  if [ -n "$dockerd_pid" ]; then
+    kill "$dockerd_pid" 2>/dev/null
+    for _ in $(seq 60); do kill -0 "$dockerd_pid" 2>/dev/null || break; sleep 0.5; done
+    kill -9 "$dockerd_pid" 2>/dev/null
+  fi
+  if [ "$code" -ne 0 ] && [ -f "$root/dockerd.log" ]; then
+    log "last lines of dockerd's log:"; tail -n 15 "$root/dockerd.log" >&2
+  fi
+  grep -q " $root/" /proc/mounts && umount -R -l "$root"/data/overlay2/*/merged 2>/dev/null
+  rm -rf --one-file-system "$root"
+  exit "$code"
+}
+trap cleanup EXIT INT TERM
+
+if [ -z "${SCOE_TEST_DOCKER_HOST:-}" ]; then
+  dockerd --data-root "$root/data" --exec-root "$root/x" --host "$DOCKER_HOST" \
+    --pidfile "$root/docker.pid" >"$root/dockerd.log" 2>&1 &
+  dockerd_pid=$!
+  for _ in $(seq 60); do
+    docker info >/dev/null 2>&1 && break
+    kill -0 "$dockerd_pid" 2>/dev/null || break
+    sleep 0.5
+  done
+  docker info >/dev/null 2>&1 ||
+    skip "dockerd did not start: $(grep -m1 -iE 'error|fail' "$root/dockerd.log" || tail -n1 "$root/dockerd.log")"
+fi
+log "dockerd $(docker version --format '{{.Server.Version}}') on $DOCKER_HOST"
+
+SECONDS=0
+"$src/deploy/make-base-image.sh"
+log "base image ready (${SECONDS}s)"
+
+# A copy of the sources, so the test's token and results never touch the
+# checkout (only what git tracks, plus uncommitted edits of tracked files).
+mkdir -p "$work"
+(cd "$src" && git ls-files -z --cached --others --exclude-standard | xargs -0 cp --parents -t "$work" 2>/dev/null) ||
+  cp -a "$src/." "$work/"
+rm -rf "$work/build" "$work/out" "$work/.scoe-token"
+cd "$work"
+free_port() { /usr/bin/python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])'; }
+SCOE_GRPC_PORT=$(free_port)
+SCOE_METRICS_PORT=$(free_port)
+export SCOE_GRPC_PORT SCOE_METRICS_PORT
+
+# ---- The README's commands, exactly (tests/deploy/manifests_test.py checks
+# that every docker-compose line of the README appears here).
+head -c 32 /dev/urandom | base64 > .scoe-token && chmod 644 .scoe-token
+SECONDS=0
+timeout 1200 docker-compose build </dev/null >"$root/build.log" 2>&1 ||
+  { tail -n 30 "$root/build.log" >&2; fail "docker-compose build failed"; }
+log "docker-compose build: ${SECONDS}s; image $(docker image inspect scoe:latest --format '{{.Size}}') bytes"
+timeout 300 docker-compose up -d --scale evaluator=2 server learner evaluator </dev/null
+[ "$(docker-compose ps -q evaluator | wc -l)" -eq 2 ] || fail "expected 2 evaluator containers"
+submit_out=$(timeout 120 docker-compose run --rm cli scoe submit --preset quick --seed 1 </dev/null)
+job=$(printf '%s\n' "$submit_out" | tail -n 1 | tr -d '\r')
+[ "$job" = j1 ] || fail "submit printed '$job', expected j1"
+SECONDS=0
+timeout 900 docker-compose run --rm cli scoe watch j1 </dev/null >"$root/watch1.log" ||
+  { cat "$root/watch1.log" >&2; fail "job j1 did not succeed"; }
+log "job j1 succeeded in ${SECONDS}s: $(tail -n 1 "$root/watch1.log")"
+mkdir -p out && docker-compose run --rm --user "$(id -u):$(id -g)" cli scoe results j1 --out /out/j1 </dev/null
+# ---- (the README's last command, `docker-compose down -v`, ends the test)
+
+# What the deployment promises beyond the commands.
+uid=$(docker-compose exec -T server id -u | tr -d '\r')
+[ "$uid" = 10001 ] || fail "the server runs as uid $uid, not the image's user 10001"
+ports=$(docker-compose port server 50051; docker-compose port server 9100)
+if printf '%s\n' "$ports" | grep -qv '^127\.0\.0\.1:'; then fail "a port is published beyond loopback: $ports"; fi
+health=$(docker inspect --format '{{.State.Health.Status}}' "$(docker-compose ps -q server)")
+[ "$health" = healthy ] || fail "server container health is '$health'"
+/usr/bin/python3 - "$SCOE_METRICS_PORT" <<'PY' || fail "no Prometheus metrics on 127.0.0.1:$SCOE_METRICS_PORT"
+import sys, urllib.request
+body = urllib.request.urlopen(f"http://127.0.0.1:{sys.argv[1]}/metrics", timeout=10).read().decode()
+assert "scoe_leases_issued_total" in body, body[:200]
+PY
+# Without the token the server refuses.
+if docker-compose run --rm -e SCOE_TOKEN_FILE= cli scoe list </dev/null >/dev/null 2>"$root/notoken.err"; then
+  fail "scoe list without the token was accepted"
+fi
+grep -q UNAUTHENTICATED "$root/notoken.err" || fail "no UNAUTHENTICATED without the token: $(cat "$root/notoken.err")"
+
+# The reference: the same spec in-process, in the same image.
+SECONDS=0
+docker-compose run --rm --user "$(id -u):$(id -g)" cli scoe run --preset quick --seed 1 --out /out/ref </dev/null >/dev/null
+log "in-process reference: ${SECONDS}s"
+same_results out/ref out/j1
+
+# Second job: the same spec; one evaluator container is killed while the
+# job's evaluation units are out.
+job=$(docker-compose run --rm cli scoe submit --preset quick --seed 1 </dev/null | tail -n 1 | tr -d '\r')
+[ "$job" = j2 ] || fail "second submit printed '$job', expected j2"
+status() { docker-compose exec -T server scoe status "$job" --server 127.0.0.1:50051 --token-file /run/secrets/scoe_token; }
+evaluating() { status | grep -Eq 'phase (generation|reevaluate).*' && status | grep -Eq 'units: [0-9]+ queued, [1-9][0-9]* leased'; }
+wait_for 600 "job $job to lease evaluation units" evaluating
+victim=$(docker-compose ps -q evaluator | head -n 1)
+docker kill "$victim" >/dev/null
+log "killed evaluator container ${victim:0:12} during: $(status | sed -n 2p)"
+timeout 900 docker-compose run --rm cli scoe watch "$job" </dev/null >"$root/watch2.log" ||
+  { cat "$root/watch2.log" >&2; fail "job $job did not succeed after the kill"; }
+docker-compose run --rm --user "$(id -u):$(id -g)" cli scoe results "$job" --out "/out/$job" </dev/null >/dev/null
+log "after the kill: $(status | grep -o '[0-9]* leases expired')"
+same_results out/ref "out/$job"
+
+timeout 300 docker-compose down -v </dev/null
+left=$(docker ps -aq --filter "label=com.docker.compose.project=$COMPOSE_PROJECT_NAME"
+  docker volume ls -q --filter "label=com.docker.compose.project=$COMPOSE_PROJECT_NAME")
+[ -z "$left" ] || fail "docker-compose down -v left containers or volumes: $left"
+log "PASS"
