@@ -8,11 +8,13 @@ set_tests_properties(deploy.manifests PROPERTIES LABELS manifests TIMEOUT 180)
 
 add_test(NAME deploy.compose
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/compose_test.sh ${CMAKE_SOURCE_DIR})
+# The longest tests start first (COST), so the rest of the suite runs beside
+# them instead of after.
 set_tests_properties(deploy.compose PROPERTIES LABELS compose TIMEOUT 1800
-  SKIP_RETURN_CODE 77)
+  SKIP_RETURN_CODE 77 COST 10000)
 
 add_test(NAME deploy.multihost
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/multihost_test.sh ${CMAKE_BINARY_DIR}
     ${CMAKE_SOURCE_DIR})
 set_tests_properties(deploy.multihost PROPERTIES LABELS multihost TIMEOUT 900
-  SKIP_RETURN_CODE 77)
+  SKIP_RETURN_CODE 77 COST 5000)

@@ -101,6 +101,12 @@ timeout 1200 docker-compose build </dev/null >"$root/build.log" 2>&1 ||
 log "docker-compose build: ${SECONDS}s; image $(docker image inspect scoe:latest --format '{{.Size}}') bytes"
 timeout 300 docker-compose up -d --scale evaluator=2 server learner evaluator </dev/null
 [ "$(docker-compose ps -q evaluator | wc -l)" -eq 2 ] || fail "expected 2 evaluator containers"
+# The reference, the same spec in-process in the same image, runs beside
+# the job (the job leaves a core idle while it trains).
+mkdir -p out
+docker-compose run --rm --user "$(id -u):$(id -g)" cli scoe run --preset quick --seed 1 --out /out/ref \
+  </dev/null >"$root/ref.log" 2>&1 &
+ref_pid=$!
 submit_out=$(timeout 120 docker-compose run --rm cli scoe submit --preset quick --seed 1 </dev/null)
 job=$(printf '%s\n' "$submit_out" | tail -n 1 | tr -d '\r')
 [ "$job" = j1 ] || fail "submit printed '$job', expected j1"
@@ -110,6 +116,9 @@ timeout 900 docker-compose run --rm cli scoe watch j1 </dev/null >"$root/watch1.
 log "job j1 succeeded in ${SECONDS}s: $(tail -n 1 "$root/watch1.log")"
 mkdir -p out && docker-compose run --rm --user "$(id -u):$(id -g)" cli scoe results j1 --out /out/j1 </dev/null
 # ---- (the README's last command, `docker-compose down -v`, ends the test)
+
+wait "$ref_pid" || { tail -n 5 "$root/ref.log" >&2; fail "the in-process reference run failed"; }
+same_results out/ref out/j1
 
 # What the deployment promises beyond the commands.
 uid=$(docker-compose exec -T server id -u | tr -d '\r')
@@ -129,11 +138,6 @@ if docker-compose run --rm -e SCOE_TOKEN_FILE= cli scoe list </dev/null >/dev/nu
 fi
 grep -q UNAUTHENTICATED "$root/notoken.err" || fail "no UNAUTHENTICATED without the token: $(cat "$root/notoken.err")"
 
-# The reference: the same spec in-process, in the same image.
-SECONDS=0
-docker-compose run --rm --user "$(id -u):$(id -g)" cli scoe run --preset quick --seed 1 --out /out/ref </dev/null >/dev/null
-log "in-process reference: ${SECONDS}s"
-same_results out/ref out/j1
 
 # Second job: the same spec; one evaluator container is killed while the
 # job's evaluation units are out.

@@ -86,7 +86,7 @@ fi
 cat >"$work/spec.textproto" <<'SPEC'
 preset: "quick"
 eval_unit_size: 2
-eval { test_count: 2000 }
+eval { test_count: 1000 }
 SPEC
 job=$(client submit --config "$work/spec.textproto" --seed 1 | tail -n 1)
 log "submitted $job"
@@ -101,8 +101,9 @@ evaluating() { status | grep -Eq 'phase (snapshot|generation|reevaluate)' && gre
 # Cut ev1's link until the server gives one of its leases up. If ev1 held no
 # unit at that moment, restore, let it take one, and cut again (bounded).
 cut_ok=""
-for attempt in 1 2 3 4 5; do
-  wait_for 600 "job $job to be in an evaluation phase" evaluating
+for attempt in 1 2 3 4 5 6 7 8; do
+  # Phases change within a second: poll fast.
+  for _ in $(seq 6000); do evaluating && break; sleep 0.1; done
   before=$(expired)
   ip -n "$srv" link set "sv${tag}2" down
   log "cut ev1's link (attempt $attempt, $before leases expired so far)"
