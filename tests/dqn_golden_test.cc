@@ -1,0 +1,56 @@
+// Golden test: short `standard` and `paper` training runs on the default
+// layout must give the same model bytes as before the learner options of
+// issue 9 existed (every option off). A deliberate change of the arithmetic
+// itself may update the constants; say so in the commit.
+#include <cstdint>
+#include <cstdio>
+#include <string>
+
+#include "common/dqn.h"
+#include "common/dqn_config.h"
+#include "common/layout.h"
+#include "common/scenario.h"
+#include "gtest/gtest.h"
+
+namespace scoe {
+namespace {
+
+uint64_t Fnv1a(const std::string& bytes) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : bytes) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+// 14 episodes from seed 5: about 2,000 actions, so a few hundred gradient
+// steps after the 1,000-transition warm-up, one target copy at most.
+uint64_t ModelHash(const std::string& preset, bool parallel) {
+  auto config = DqnPreset(preset);
+  EXPECT_TRUE(config.ok()) << config.status();
+  auto learner = DqnLearner::Create(*config, DefaultLayout(), 5);
+  EXPECT_TRUE(learner.ok()) << learner.status();
+  (*learner)->set_parallel(parallel);
+  ScenarioSpace space(DefaultLayout());
+  Rng rng = Rng::Derive(5, "golden-scenarios");
+  for (int e = 0; e < 14; ++e) (*learner)->TrainEpisode(space.Sample(rng));
+  EXPECT_GT((*learner)->gradient_steps(), 100);
+  const uint64_t h = Fnv1a((*learner)->ExportModel().SerializeAsString());
+  std::printf("[ info ] %s: %llu gradient steps, model hash 0x%016llx\n",
+              preset.c_str(),
+              static_cast<unsigned long long>((*learner)->gradient_steps()),
+              static_cast<unsigned long long>(h));
+  return h;
+}
+
+TEST(DqnGoldenTest, StandardModelBytesUnchanged) {
+  EXPECT_EQ(ModelHash("standard", false), 0xf91b2644c46cafc8ull);
+}
+
+TEST(DqnGoldenTest, PaperModelBytesUnchanged) {
+  EXPECT_EQ(ModelHash("paper", true), 0x39e2370c144a3e56ull);
+}
+
+}  // namespace
+}  // namespace scoe
