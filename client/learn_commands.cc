@@ -27,6 +27,7 @@ struct TrainArgs {
   std::string config;
   double progress_seconds = 5;
   int threads = 2;
+  int64_t save_every = 0;
 };
 
 int RunTrain(const TrainArgs& a) {
@@ -54,6 +55,10 @@ int RunTrain(const TrainArgs& a) {
         absl::StrCat("--threads: ", a.threads, " is not allowed (1 or 2)")));
   }
   l.set_parallel(a.threads == 2);
+  if (a.save_every < 0) {
+    return Fail(absl::InvalidArgumentError(absl::StrCat(
+        "--save-every: ", a.save_every, " is not allowed (0 or more)")));
+  }
   ScenarioSpace space(*layout);
   Rng scenarios = Rng::Derive(a.seed, "train-scenarios");
 
@@ -101,6 +106,13 @@ int RunTrain(const TrainArgs& a) {
     if (std::chrono::duration<double>(Clock::now() - last).count() >=
         a.progress_seconds) {
       print(false);
+    }
+    if (a.save_every > 0 && (e + 1) % a.save_every == 0 && e + 1 < a.episodes) {
+      const std::string path = absl::StrCat(a.out, ".", e + 1);
+      if (auto s = WriteBinaryProto(path, l.ExportModel()); !s.ok())
+        return Fail(s);
+      std::printf("saved: %s after %.1fs\n", path.c_str(),
+                  std::chrono::duration<double>(Clock::now() - start).count());
     }
   }
   l.set_model_version(1);
@@ -185,11 +197,14 @@ void AddLearnCommands(CLI::App& app) {
         "--state-out", a->state_out,
         "Where to write the learner state (default: <out>.learner)");
     cmd->add_option("--preset", a->preset,
-                    "Learner preset: paper or standard (default)");
+                    "Learner preset: paper, standard (default) or fast");
     cmd->add_option("--config", a->config,
                     "DqnConfig textproto whose fields override the preset");
     cmd->add_option("--progress-seconds", a->progress_seconds,
                     "Seconds between progress lines");
+    cmd->add_option("--save-every", a->save_every,
+                    "Also write the model every this many episodes, to "
+                    "<out>.<episodes> (0, the default: only at the end)");
     cmd->add_option("--threads", a->threads,
                     "1, or 2 (default): the target network's forward pass on a "
                     "second core; results are identical");

@@ -26,9 +26,11 @@ add_library(scoe_learn
   local_runner.cc
   dqn.cc
   dqn_config.cc
+  dqn_ops.cc
   evaluation.cc
   evaluator.cc
   replay_buffer.cc
-  suite.cc)
+  suite.cc
+  sum_tree.cc)
 target_link_libraries(scoe_learn PUBLIC scoe_domain scoe_nn absl::time absl::flat_hash_set
   absl::synchronization Threads::Threads)

@@ -147,7 +147,8 @@ void Coordinator::SetModelFromLearner() {
   model_.set_version(model_version_);
   *model_.mutable_network() = learner_.config().network();
   *model_.mutable_layout() = learner_.layout();
-  *model_.mutable_params() = learner_.online();
+  // A dueling head is folded into a plain output layer, as ExportModel does.
+  ExportParams(learner_.config(), learner_.online(), model_.mutable_params());
   model_.set_episodes(learner_.episodes());
 }
 

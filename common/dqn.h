@@ -1,5 +1,8 @@
 // The DQN learner of SPEC section 3: online and target networks, Adam,
-// epsilon-greedy exploration, a replay buffer of compact states. Its whole
+// epsilon-greedy exploration, a replay buffer of compact states, and the
+// sample-efficiency options of DqnConfig (Double DQN, Huber loss, reward
+// scaling, n-step returns, a dueling head, prioritized replay, gradient
+// clipping, soft target updates), each off by default. Its whole
 // state saves to and restores from a `LearnerState` message; a restored learner
 // continues bit-identically to one that never stopped. Not thread-safe.
 #ifndef SCOE_COMMON_DQN_H_
@@ -45,7 +48,8 @@ class DqnLearner {
   TrainEpisodeResult TrainEpisode(const Scenario& scenario);
 
   void SaveState(LearnerState* out) const;
-  // The online weights as a model; `version` is stamped into it.
+  // The online weights as a model; `version` is stamped into it. A dueling
+  // head is folded into an ordinary output layer (ExportParams).
   Model ExportModel() const;
 
   const DqnConfig& config() const { return config_; }
@@ -68,6 +72,12 @@ class DqnLearner {
   DqnLearner(const DqnConfig& config, const FactoryLayout& layout);
   int Act(const Factory& factory, const FactoryState& s);
   float TrainStep();
+  // n-step: stores pending_[from..] as one transition.
+  void Emit(size_t from, bool terminal);
+  // Q-values (batch x actions) from the network's outputs: the outputs
+  // themselves, or the dueling aggregation written into `agg`.
+  const float* QFrom(const std::vector<float>& raw, int batch,
+                     std::vector<float>& agg) const;
 
   const DqnConfig config_;
   const FactoryLayout layout_;
@@ -80,8 +90,14 @@ class DqnLearner {
   int64_t gradient_steps_ = 0;
   int64_t episodes_ = 0;
   int64_t model_version_ = 0;
+  const int head_outputs_;  // network outputs: actions, + 1 if dueling
 
   std::unique_ptr<BackgroundTask> background_;
+
+  // n-step: this episode's one-step transitions not yet turned into n-step
+  // ones (at most n_step), and gamma^k for k = 0..n_step.
+  std::vector<Transition> pending_;
+  std::vector<float> gamma_pow_;
 
   // Workspaces, allocated once.
   std::vector<float> obs_;  // one observation
@@ -93,7 +109,26 @@ class DqnLearner {
   std::vector<float> grad_;
   std::vector<float> targets_;
   std::vector<int> batch_actions_;
+  std::vector<float> bootstrap_;      // gamma^k, 0 after success
+  std::vector<float> q_next_online_;  // double DQN: online Q of next states
+  std::vector<float> q_agg_, q_next_agg_, q_next_online_agg_;  // dueling
+  std::vector<float> grad_q_;     // dueling: d(loss)/dQ before the head
+  std::vector<int> batch_slots_;  // prioritized: the sampled slots
+  std::vector<float> weights_;    // prioritized: IS weights
+  std::vector<float> abs_td_;     // prioritized: |TD error|
+  std::vector<float> clipped_;    // clipped gradient
 };
+
+// The network a learner with `config` (resolved) trains on `layout`: the
+// model's network, with one more output (V) for a dueling head.
+nn::NetworkConfig LearnerNetworkConfig(const DqnConfig& config,
+                                       const FactoryLayout& layout);
+
+// The model parameters of a learner's online parameters: the same vector,
+// or with a dueling head folded into a plain output layer of `actions`
+// Q-values (q_a = V + A_a - mean A is linear in the hidden layer).
+void ExportParams(const DqnConfig& config, absl::Span<const float> online,
+                  google::protobuf::RepeatedField<float>* out);
 
 // Rebuilds the network of a model (checks the parameter count).
 absl::StatusOr<nn::Network> NetworkFromModel(const Model& model,

@@ -8,7 +8,22 @@
 #include "common/field_checker.h"
 
 namespace scoe {
-std::vector<std::string> DqnPresetNames() { return {"paper", "standard"}; }
+
+void SetFastOptions(DqnConfig* c) {
+  c->set_learning_rate(0.0005f);
+  c->set_double_dqn(true);
+  c->set_huber_delta(1.0f);
+  c->set_reward_scale(0.01f);
+  c->set_n_step(3);
+  c->set_dueling(true);
+  c->set_prioritized_replay(true);
+  c->set_grad_clip_norm(10.0f);
+  c->set_target_tau(0.005f);
+}
+
+std::vector<std::string> DqnPresetNames() {
+  return {"paper", "standard", "fast"};
+}
 
 absl::StatusOr<DqnConfig> DqnPreset(absl::string_view name) {
   DqnConfig c;
@@ -16,6 +31,8 @@ absl::StatusOr<DqnConfig> DqnPreset(absl::string_view name) {
     c.set_learning_rate(0.01f);
   } else if (name == "standard") {
     c.set_learning_rate(0.0005f);
+  } else if (name == "fast") {
+    SetFastOptions(&c);
   } else {
     return absl::InvalidArgumentError(absl::StrCat(
         "unknown learner preset '", name,
@@ -43,6 +60,18 @@ absl::StatusOr<DqnConfig> ResolveDqnConfig(const DqnConfig& in) {
   if (!c.has_train_every()) c.set_train_every(4);
   if (!c.has_warmup()) c.set_warmup(1000);
   if (!c.has_target_sync()) c.set_target_sync(1000);
+  if (!c.has_double_dqn()) c.set_double_dqn(false);
+  if (!c.has_huber_delta()) c.set_huber_delta(0.0f);
+  if (!c.has_reward_scale()) c.set_reward_scale(1.0f);
+  if (!c.has_n_step()) c.set_n_step(1);
+  if (!c.has_dueling()) c.set_dueling(false);
+  if (!c.has_prioritized_replay()) c.set_prioritized_replay(false);
+  if (!c.has_priority_alpha()) c.set_priority_alpha(0.6f);
+  if (!c.has_priority_beta_start()) c.set_priority_beta_start(0.4f);
+  if (!c.has_priority_beta_actions()) c.set_priority_beta_actions(300000);
+  if (!c.has_priority_epsilon()) c.set_priority_epsilon(1e-3f);
+  if (!c.has_grad_clip_norm()) c.set_grad_clip_norm(0.0f);
+  if (!c.has_target_tau()) c.set_target_tau(0.0f);
 
   FieldChecker check("dqn.");
   check.Range("network.conv_layers", n->conv_layers(), 1, 6);
@@ -69,6 +98,15 @@ absl::StatusOr<DqnConfig> ResolveDqnConfig(const DqnConfig& in) {
   check.Range("train_every", c.train_every(), 1, 1e6);
   check.Range("warmup", c.warmup(), 0, 1e7);
   check.Range("target_sync", c.target_sync(), 1, 1e9);
+  check.Range("huber_delta", c.huber_delta(), 0, 1e6);
+  check.Range("reward_scale", c.reward_scale(), 1e-6, 1000);
+  check.Range("n_step", c.n_step(), 1, 100);
+  check.Range("priority_alpha", c.priority_alpha(), 0, 1);
+  check.Range("priority_beta_start", c.priority_beta_start(), 0, 1);
+  check.Range("priority_beta_actions", c.priority_beta_actions(), 1, 1e12);
+  check.Range("priority_epsilon", c.priority_epsilon(), 1e-12, 1e6);
+  check.Range("grad_clip_norm", c.grad_clip_norm(), 0, 1e9);
+  check.Range("target_tau", c.target_tau(), 0, 1);
   if (!check.status().ok()) return check.status();
   return c;
 }

@@ -15,9 +15,13 @@
 namespace scoe {
 
 // Learner presets: "paper" (every paper value, learning rate 0.01, which does
-// not learn) and "standard" (the same with learning rate 0.0005, which does).
+// not learn), "standard" (the same with learning rate 0.0005, which does) and
+// "fast" (standard plus the sample-efficiency options chosen by measurement;
+// docs/learning.md has the ablation).
 std::vector<std::string> DqnPresetNames();
 absl::StatusOr<DqnConfig> DqnPreset(absl::string_view name);
+// Sets the fields the "fast" preset changes (unresolved: the rest stay unset).
+void SetFastOptions(DqnConfig* config);
 
 // Fills every unset field with its default and checks every field; the error
 // names the field and its allowed range. The result has every field set.

@@ -1,13 +1,17 @@
 #include "common/replay_buffer.h"
 
+#include <algorithm>
 #include <cstring>
 
+#include "absl/base/internal/raw_logging.h"
 #include "absl/strings/str_cat.h"
 
 namespace scoe {
 
-ReplayBuffer::ReplayBuffer(int capacity) : capacity_(capacity) {
+ReplayBuffer::ReplayBuffer(int capacity, bool prioritized)
+    : capacity_(capacity) {
   data_.reserve(capacity);
+  if (prioritized) tree_ = std::make_unique<SumTree>(capacity);
 }
 
 void ReplayBuffer::Add(const Transition& t) {
@@ -16,7 +20,21 @@ void ReplayBuffer::Add(const Transition& t) {
   } else {
     data_[next_] = t;
   }
+  if (tree_) tree_->Set(next_, max_priority_);
   next_ = (next_ + 1) % capacity_;
+}
+
+int ReplayBuffer::SampleProportional(double u) const {
+  ABSL_RAW_CHECK(tree_ != nullptr && size() > 0,
+                 "SampleProportional: not prioritized or empty");
+  return std::min(tree_->Find(u * tree_->Total()), size() - 1);
+}
+
+void ReplayBuffer::SetPriority(int i, double priority) {
+  ABSL_RAW_CHECK(tree_ != nullptr && i >= 0 && i < size(),
+                 "SetPriority: not prioritized or bad slot");
+  tree_->Set(i, priority);
+  max_priority_ = std::max(max_priority_, priority);
 }
 
 void ReplayBuffer::Save(scoe::ReplayData* out) const {
@@ -26,6 +44,11 @@ void ReplayBuffer::Save(scoe::ReplayData* out) const {
   out->set_record_bytes(sizeof(Transition));
   out->mutable_records()->assign(reinterpret_cast<const char*>(data_.data()),
                                  data_.size() * sizeof(Transition));
+  if (tree_) {
+    out->mutable_priorities()->Resize(size(), 0.0);
+    for (int i = 0; i < size(); ++i) out->set_priorities(i, tree_->Get(i));
+    out->set_max_priority(max_priority_);
+  }
 }
 
 absl::Status ReplayBuffer::Load(const scoe::ReplayData& in) {
@@ -49,9 +72,32 @@ absl::Status ReplayBuffer::Load(const scoe::ReplayData& in) {
         in.records().size(), " record bytes are inconsistent with capacity ",
         capacity_));
   }
+  if (tree_) {
+    if (in.priorities_size() != in.size() || !(in.max_priority() > 0)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "replay.priorities: ", in.priorities_size(), " for ", in.size(),
+          " transitions, max_priority ", in.max_priority(),
+          " (prioritized replay needs one per transition and a positive "
+          "maximum)"));
+    }
+    for (double p : in.priorities()) {
+      if (!(p >= 0)) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("replay.priorities: negative priority ", p));
+      }
+    }
+  } else if (in.priorities_size() != 0) {
+    return absl::InvalidArgumentError(
+        "replay.priorities: present, but the config's replay is uniform");
+  }
   data_.resize(in.size());
   std::memcpy(data_.data(), in.records().data(), in.records().size());
   next_ = in.next();
+  if (tree_) {
+    tree_ = std::make_unique<SumTree>(capacity_);
+    for (int i = 0; i < in.size(); ++i) tree_->Set(i, in.priorities(i));
+    max_priority_ = in.max_priority();
+  }
   return absl::OkStatus();
 }
 

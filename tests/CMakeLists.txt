@@ -15,7 +15,7 @@ scoe_test(cli_domain_test SOURCES cli_domain_test.cc LIBS scoe_domain)
 add_dependencies(cli_domain_test scoe)
 
 scoe_test(learn_test SOURCES
-  dqn_test.cc dqn_golden_test.cc evaluator_test.cc ga_test.cc coordinator_test.cc
+  dqn_test.cc dqn_golden_test.cc dqn_options_test.cc evaluator_test.cc ga_test.cc coordinator_test.cc
   job_spec_test.cc
   LIBS scoe_learn)
 

@@ -194,7 +194,7 @@ TEST(ReplayBufferTest, RingSaveLoadRoundTrip) {
   EXPECT_EQ(a.at(0).obstacles(), 0x123456789ULL + 5);
   ReplayData saved;
   a.Save(&saved);
-  EXPECT_EQ(saved.records().size(), 5 * 36u);
+  EXPECT_EQ(saved.records().size(), 5 * sizeof(Transition));
   ReplayBuffer b(5);
   ASSERT_TRUE(b.Load(saved).ok());
   for (int i = 0; i < 5; ++i) EXPECT_EQ(Bytes(a.at(i)), Bytes(b.at(i)));
@@ -235,7 +235,7 @@ TEST(ReplayBufferTest, LoadRejectsInconsistentSizes) {
   };
   EXPECT_THAT(error([](ReplayData& d) { d.set_capacity(5); }),
               HasSubstr("replay.capacity"));
-  EXPECT_THAT(error([](ReplayData& d) { d.set_record_bytes(40); }),
+  EXPECT_THAT(error([](ReplayData& d) { d.set_record_bytes(36); }),
               HasSubstr("replay.record_bytes"));
   EXPECT_THAT(error([](ReplayData& d) { d.set_size(3); }),
               HasSubstr("inconsistent"));
@@ -284,6 +284,7 @@ TEST(DqnTest, TdTargetBootstrapsExceptAfterSuccess) {
   planted.action = kPlace;
   planted.reward = 100;
   planted.terminal = 1;
+  planted.steps = 1;
 
   // The update for transition `t`, bootstrapping when `bootstrap`.
   auto expected = [&](const LearnerState& before, const Transition& t,
@@ -338,7 +339,7 @@ TEST(DqnTest, TdTargetBootstrapsExceptAfterSuccess) {
     ReplayData* rd = before.mutable_replay();
     rd->set_size(2);
     rd->set_next(0);
-    rd->set_records(std::string(36, '\0') + Bytes(planted));
+    rd->set_records(Bytes(planted) + Bytes(planted));  // slot 0 is refilled
     auto learner = DqnLearner::FromState(before);
     ASSERT_TRUE(learner.ok()) << learner.status();
     const TrainEpisodeResult r = (*learner)->TrainEpisode(scenario);
@@ -440,7 +441,7 @@ TEST(DqnTest, LearnerStateSizeAtAFullDefaultBuffer) {
   learner->TrainEpisode(s);  // a real transition to replicate
   LearnerState st;
   learner->SaveState(&st);
-  const std::string one = st.replay().records().substr(0, 36);
+  const std::string one = st.replay().records().substr(0, sizeof(Transition));
   std::string records;
   for (int i = 0; i < 50000; ++i) records += one;
   st.mutable_replay()->set_size(50000);
@@ -457,7 +458,7 @@ TEST(DqnTest, LearnerStateSizeAtAFullDefaultBuffer) {
       "%d params x 4 vectors, replay %zu bytes)\n",
       bytes, bytes / 1e6, params, out.replay().records().size());
   RecordProperty("learner_state_bytes", static_cast<int>(bytes));
-  EXPECT_EQ(out.replay().records().size(), 50000u * 36);
+  EXPECT_EQ(out.replay().records().size(), 50000u * sizeof(Transition));
   EXPECT_LT(bytes, 4u * 1000 * 1000);
 }
 

@@ -76,6 +76,9 @@ struct WorkerOptions {
   std::string role;
   std::string name;
   int max_units = 0;  // 0: unlimited
+  // Learner role: 2 runs the target network's forward pass on a second core
+  // (bit-identical to 1).
+  int train_threads = 2;
 };
 
 class Worker {
@@ -289,7 +292,10 @@ class Worker {
       runner_order_.pop_front();
     }
     runner_order_.push_back(job);
-    return *(runners_[job] = std::make_unique<UnitRunner>());
+    auto& r = runners_[job] = std::make_unique<UnitRunner>();
+    r->set_parallel_training(role_ == v1::ROLE_LEARNER &&
+                             o_.train_threads == 2);
+    return *r;
   }
   std::map<std::string, std::unique_ptr<UnitRunner>> runners_;
   std::deque<std::string> runner_order_;
@@ -321,6 +327,10 @@ int main(int argc, char** argv) {
                  "Name in the server's logs (default host:pid)");
   app.add_option("--max-units", o.max_units,
                  "Exit after this many units (0: never)");
+  app.add_option("--train-threads", o.train_threads,
+                 "Learner role: 1, or 2 (default) to run the target network's "
+                 "forward pass on a second core; results are identical")
+      ->check(CLI::Range(1, 2));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# The learner ablation of docs/learning.md: the `fast` preset and the preset
+# with each component removed in turn, trained on random valid scenarios
+# (`scoe train`), the model saved every $EVERY episodes and each checkpoint
+# evaluated on the held-out test set (`scoe eval --count $COUNT --seed 999`).
+# Appends one CSV row per (variant, seed, checkpoint) to $OUT:
+#   variant,seed,episodes,success_rate,mean_score,mean_gap,train_wall_s
+# (train_wall_s: training wall time up to that checkpoint; at the last one,
+# the whole `scoe train` process)
+# Usage: scripts/ablation.sh [variant ...]   (default: all)
+#   SEEDS="1 2 3" EPISODES=5000 EVERY=1000 COUNT=1000 OUT=out/ablation.csv
+# Runs are niced; wall times are what this machine gave (shared or not).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=${SCOE_BUILD_DIR:-build}
+scoe="$build/client/scoe"
+seeds=${SEEDS:-"1 2 3"}
+episodes=${EPISODES:-5000}
+every=${EVERY:-1000}
+count=${COUNT:-1000}
+out=${OUT:-out/ablation.csv}
+work=${WORK:-out/ablation}
+mkdir -p "$work" "$(dirname "$out")"
+[ -s "$out" ] || echo "variant,seed,episodes,success_rate,mean_score,mean_gap,train_wall_s" >"$out"
+
+# variant name -> DqnConfig overrides on top of the fast preset.
+declare -A overrides=(
+  [fast]=""
+  [no-double]="double_dqn: false"
+  [no-huber]="huber_delta: 0"
+  [no-reward-scale]="reward_scale: 1"
+  [no-nstep]="n_step: 1"
+  [no-dueling]="dueling: false"
+  [no-per]="prioritized_replay: false"
+  [no-clip]="grad_clip_norm: 0"
+  [no-soft-target]="target_tau: 0"
+)
+variants=("$@")
+[ ${#variants[@]} -gt 0 ] || variants=(fast no-double no-huber no-reward-scale no-nstep no-dueling no-per no-clip no-soft-target)
+
+for v in "${variants[@]}"; do
+  [ -n "${overrides[$v]+x}" ] || { echo "unknown variant $v" >&2; exit 2; }
+  printf '%s\n' "${overrides[$v]}" >"$work/$v.textproto"
+  for s in $seeds; do
+    model="$work/$v-s$s.pb"
+    start=$(date +%s.%N)
+    nice "$scoe" train --preset fast --config "$work/$v.textproto" \
+      --episodes "$episodes" --seed "$s" --out "$model" --save-every "$every" \
+      --progress-seconds 60 >"$work/$v-s$s.log"
+    wall=$(echo "$(date +%s.%N) - $start" | bc)
+    for ((e = every; e <= episodes; e += every)); do
+      m="$model.$e"
+      t=$(sed -n "s|^saved: $m after \([0-9.]*\)s|\1|p" "$work/$v-s$s.log")
+      if [ "$e" -eq "$episodes" ]; then m="$model"; t=$wall; fi
+      nice "$scoe" eval --model "$m" --count "$count" --seed 999 --json |
+        python3 -c 'import json,sys; r=json.load(sys.stdin); print("%s,%s,%s,%.4f,%.2f,%.2f,%s" % (sys.argv[1], sys.argv[2], sys.argv[3], r["success_rate"], r["mean_score"], r["mean_optimality_gap"], sys.argv[4]))' \
+          "$v" "$s" "$e" "$t" >>"$out"
+    done
+    echo "$v seed $s: $(tail -n 1 "$out")"
+  done
+done

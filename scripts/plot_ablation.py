@@ -1,0 +1,57 @@
+#!/usr/bin/python3
+"""Learning curves of the learner ablation: test success vs training episodes,
+one line per variant (mean over seeds) with the seeds' min-max band.
+
+Reads the CSV that scripts/ablation.sh writes
+(variant,seed,episodes,success_rate,mean_score,mean_gap,train_wall_s).
+Usage: /usr/bin/python3 scripts/plot_ablation.py out/ablation.csv docs/figures/ablation.png
+"""
+import csv
+import sys
+from collections import defaultdict
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def main(argv):
+    if len(argv) != 3:
+        print(__doc__, file=sys.stderr)
+        return 2
+    runs = defaultdict(lambda: defaultdict(dict))  # variant -> episodes -> seed
+    order = []
+    with open(argv[1]) as f:
+        for row in csv.DictReader(f):
+            v = row["variant"]
+            if v not in order:
+                order.append(v)
+            runs[v][int(row["episodes"])][row["seed"]] = 100 * float(
+                row["success_rate"])
+    fig, ax = plt.subplots(figsize=(8, 5))
+    for v in order:
+        xs = sorted(runs[v])
+        means = [sum(runs[v][x].values()) / len(runs[v][x]) for x in xs]
+        lows = [min(runs[v][x].values()) for x in xs]
+        highs = [max(runs[v][x].values()) for x in xs]
+        seeds = max(len(runs[v][x]) for x in xs)
+        style = dict(linewidth=2.5) if v == "fast" else dict(linewidth=1.2)
+        (line,) = ax.plot(xs, means, marker="o", label=f"{v} ({seeds} seeds)",
+                          **style)
+        ax.fill_between(xs, lows, highs, color=line.get_color(), alpha=0.12)
+    ax.axhline(90, color="grey", linestyle=":", linewidth=1)
+    ax.set_xlabel("training episodes (random valid scenarios)")
+    ax.set_ylabel("test success rate % (1,000 held-out scenarios)")
+    ax.set_title("fast learner preset and its ablation: mean, min-max over seeds")
+    ax.set_ylim(0, 100)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(argv[2], dpi=120)
+    print(f"wrote {argv[2]}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
