@@ -27,17 +27,19 @@ absl::StatusOr<JobSpec> JobPreset(absl::string_view name) {
     s.mutable_eval()->set_test_count(1000);
     s.mutable_eval()->set_snapshot_every(250);
   } else if (name == "quick") {
-    // About two minutes for a SCoE job and its random baseline side by side
-    // on 2 cores: the standard learner, a tenth of the budget, a small GA.
-    auto dqn = DqnPreset("standard");
+    // About five minutes for a SCoE job and its random baseline side by side
+    // on 2 cores (scripts/main.sh): the sample-efficient `fast` learner (the
+    // same in both modes, so the comparison stays fair), 1,500 episodes, a
+    // small GA.
+    auto dqn = DqnPreset("fast");
     if (!dqn.ok()) return dqn.status();
     *s.mutable_dqn() = *dqn;
-    s.set_episodes(1000);
+    s.set_episodes(1500);
     s.mutable_ga()->set_mu(50);
     s.mutable_ga()->set_generations(20);
     s.mutable_ga()->set_tournament(25);
     s.mutable_eval()->set_test_count(300);
-    s.mutable_eval()->set_snapshot_every(100);
+    s.mutable_eval()->set_snapshot_every(250);
     s.mutable_eval()->set_hardest_count(20);
   } else {
     return absl::InvalidArgumentError(absl::StrCat(

@@ -9,11 +9,12 @@
 # the whole `scoe train` process)
 # Usage: scripts/ablation.sh [variant ...]   (default: all)
 #   SEEDS="1 2 3" EPISODES=5000 EVERY=1000 COUNT=1000 OUT=out/ablation.csv
+#   SCOE_BIN=path/to/scoe (default build/client/scoe)
 # Runs are niced; wall times are what this machine gave (shared or not).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${SCOE_BUILD_DIR:-build}
-scoe="$build/client/scoe"
+scoe=${SCOE_BIN:-$build/client/scoe}
 seeds=${SEEDS:-"1 2 3"}
 episodes=${EPISODES:-5000}
 every=${EVERY:-1000}
@@ -34,6 +35,9 @@ declare -A overrides=(
   [no-per]="prioritized_replay: false"
   [no-clip]="grad_clip_norm: 0"
   [no-soft-target]="target_tau: 0"
+  # Not an ablation: the fast preset with twice the gradient steps per action.
+  [train-every-2]="train_every: 2"
+  [standard]="STANDARD"
 )
 variants=("$@")
 [ ${#variants[@]} -gt 0 ] || variants=(fast no-double no-huber no-reward-scale no-nstep no-dueling no-per no-clip no-soft-target)
@@ -44,7 +48,9 @@ for v in "${variants[@]}"; do
   for s in $seeds; do
     model="$work/$v-s$s.pb"
     start=$(date +%s.%N)
-    nice "$scoe" train --preset fast --config "$work/$v.textproto" \
+    preset=fast
+    if [ "${overrides[$v]}" = STANDARD ]; then preset=standard; : >"$work/$v.textproto"; fi
+    nice -n "${NICE:-10}" "$scoe" train --preset "$preset" --config "$work/$v.textproto" \
       --episodes "$episodes" --seed "$s" --out "$model" --save-every "$every" \
       --progress-seconds 60 >"$work/$v-s$s.log"
     wall=$(echo "$(date +%s.%N) - $start" | bc)
@@ -52,7 +58,7 @@ for v in "${variants[@]}"; do
       m="$model.$e"
       t=$(sed -n "s|^saved: $m after \([0-9.]*\)s|\1|p" "$work/$v-s$s.log")
       if [ "$e" -eq "$episodes" ]; then m="$model"; t=$wall; fi
-      nice "$scoe" eval --model "$m" --count "$count" --seed 999 --json |
+      nice -n "${NICE:-10}" "$scoe" eval --model "$m" --count "$count" --seed 999 --json |
         python3 -c 'import json,sys; r=json.load(sys.stdin); print("%s,%s,%s,%.4f,%.2f,%.2f,%s" % (sys.argv[1], sys.argv[2], sys.argv[3], r["success_rate"], r["mean_score"], r["mean_optimality_gap"], sys.argv[4]))' \
           "$v" "$s" "$e" "$t" >>"$out"
     done

@@ -14,6 +14,7 @@
 #include "common/dqn_ops.h"
 #include "common/evaluator.h"
 #include "common/layout.h"
+#include "common/local_runner.h"
 #include "common/replay_buffer.h"
 #include "common/scenario.h"
 #include "common/smart_factory.h"
@@ -583,6 +584,27 @@ TEST(DqnOptionsTest, AllOptionsParallelIsBitIdentical) {
     LearnerState st;
     learner->SaveState(&st);
     return st.SerializeAsString();
+  };
+  EXPECT_EQ(run(true), run(false));
+}
+
+// What a learner worker does with a training unit: with the second core
+// (the worker's default) the returned learner state is byte-identical to one
+// thread's, for the fast preset's options.
+TEST(DqnOptionsTest, UnitRunnerSecondCoreIsBitIdentical) {
+  const FactoryLayout l = Tiny();
+  auto start = MustCreate(TinyAllOptions(), l, 3);
+  TrainUnit unit;
+  start->SaveState(unit.mutable_learner());
+  unit.set_new_model_version(1);
+  for (const Scenario& s : Scenarios(l, 12, 4)) unit.add_scenarios(s.Mask());
+  auto run = [&](bool parallel) {
+    UnitRunner runner;
+    runner.set_parallel_training(parallel);
+    auto r = runner.RunTrain(unit);
+    EXPECT_TRUE(r.ok()) << r.status();
+    EXPECT_GT(r->learner().gradient_steps(), 0);
+    return r->SerializeAsString();
   };
   EXPECT_EQ(run(true), run(false));
 }

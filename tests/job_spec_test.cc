@@ -68,7 +68,15 @@ TEST(JobSpecTest, PresetValues) {
 
   auto quick = ResolveJobSpec(Spec("preset: 'quick'"));
   ASSERT_TRUE(quick.ok());
-  EXPECT_EQ(quick->episodes(), 1000);
+  EXPECT_EQ(quick->episodes(), 1500);
+  // The fast learner, the same for both modes.
+  auto fast = DqnPreset("fast");
+  ASSERT_TRUE(fast.ok());
+  EXPECT_EQ(quick->dqn().SerializeAsString(), fast->SerializeAsString());
+  auto quick_random = ResolveJobSpec(Spec("preset: 'quick' mode: 'random'"));
+  ASSERT_TRUE(quick_random.ok());
+  EXPECT_EQ(quick_random->dqn().SerializeAsString(),
+            quick->dqn().SerializeAsString());
   EXPECT_EQ(quick->ga().mu(), 50);
   EXPECT_EQ(quick->ga().lambda(), 50);
   EXPECT_EQ(quick->eval().hardest_count(), 20);
