@@ -113,6 +113,7 @@ int RunTrain(const TrainArgs& a) {
         return Fail(s);
       std::printf("saved: %s after %.1fs\n", path.c_str(),
                   std::chrono::duration<double>(Clock::now() - start).count());
+      std::fflush(stdout);
     }
   }
   l.set_model_version(1);

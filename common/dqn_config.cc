@@ -14,7 +14,7 @@ void SetFastOptions(DqnConfig* c) {
   c->set_double_dqn(true);
   c->set_huber_delta(1.0f);
   c->set_reward_scale(0.01f);
-  c->set_n_step(3);
+  // n-step returns (n_step 3) made it slower: docs/learning.md, ablation.
   c->set_dueling(true);
   c->set_prioritized_replay(true);
   c->set_grad_clip_norm(10.0f);

@@ -9,7 +9,8 @@
 # the whole `scoe train` process)
 # Usage: scripts/ablation.sh [variant ...]   (default: all)
 #   SEEDS="1 2 3" EPISODES=5000 EVERY=1000 COUNT=1000 OUT=out/ablation.csv
-#   SCOE_BIN=path/to/scoe (default build/client/scoe)
+#   SCOE_BIN=path/to/scoe (default build/client/scoe) BASE="field: value"
+#   NICE=10
 # Runs are niced; wall times are what this machine gave (shared or not).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -30,7 +31,9 @@ declare -A overrides=(
   [no-double]="double_dqn: false"
   [no-huber]="huber_delta: 0"
   [no-reward-scale]="reward_scale: 1"
-  [no-nstep]="n_step: 1"
+  # n-step returns are not in the fast preset (they lost; see
+  # docs/learning.md): this row adds them.
+  [plus-nstep3]="n_step: 3"
   [no-dueling]="dueling: false"
   [no-per]="prioritized_replay: false"
   [no-clip]="grad_clip_norm: 0"
@@ -40,11 +43,13 @@ declare -A overrides=(
   [standard]="STANDARD"
 )
 variants=("$@")
-[ ${#variants[@]} -gt 0 ] || variants=(fast no-double no-huber no-reward-scale no-nstep no-dueling no-per no-clip no-soft-target)
+[ ${#variants[@]} -gt 0 ] || variants=(fast no-double no-huber no-reward-scale no-dueling no-per no-clip no-soft-target plus-nstep3)
 
 for v in "${variants[@]}"; do
   [ -n "${overrides[$v]+x}" ] || { echo "unknown variant $v" >&2; exit 2; }
-  printf '%s\n' "${overrides[$v]}" >"$work/$v.textproto"
+  # $BASE: overrides every variant shares (e.g. to emulate a preset change
+  # with an older binary); the variant's own come last and win.
+  printf '%s\n%s\n' "${BASE:-}" "${overrides[$v]}" >"$work/$v.textproto"
   for s in $seeds; do
     model="$work/$v-s$s.pb"
     start=$(date +%s.%N)

@@ -59,7 +59,7 @@ DqnConfig TinyConfig() {
   return c;
 }
 
-// TinyConfig with every option of the fast preset switched on.
+// TinyConfig with every option switched on (n-step returns too).
 DqnConfig TinyAllOptions() {
   DqnConfig c = TinyConfig();
   c.set_double_dqn(true);

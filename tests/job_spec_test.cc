@@ -3,6 +3,7 @@
 
 #include <string>
 
+#include "common/dqn_config.h"
 #include "common/layout.h"
 #include "gmock/gmock.h"
 #include "google/protobuf/text_format.h"
