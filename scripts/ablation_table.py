@@ -1,7 +1,7 @@
 #!/usr/bin/python3
-"""Markdown tables from the CSV rows of scripts/ablation.sh: per variant, the
-mean (and per-seed) test success at each checkpoint, and the mean training
-wall time to the last checkpoint.
+"""Markdown table from the CSV rows of scripts/ablation.sh: per variant, the
+mean (and per-seed) test success at each checkpoint with the mean training
+wall time to it, and the mean optimality gap at the last checkpoint.
 
 Usage: /usr/bin/python3 scripts/ablation_table.py out/ablation.csv
 """
@@ -26,8 +26,8 @@ def main(argv):
             rows[v][e][r["seed"]] = r
     cps = sorted(checkpoints)
     print("| variant | seeds | " + " | ".join(
-        f"success at {e:,}" for e in cps) + " | gap at last | wall to last |")
-    print("|---" * (len(cps) + 4) + "|")
+        f"success at {e:,}" for e in cps) + " | mean gap at the last |")
+    print("|---" * (len(cps) + 3) + "|")
     for v in order:
         cells = []
         for e in cps:
@@ -38,17 +38,18 @@ def main(argv):
             vals = [100 * float(runs[s]["success_rate"]) for s in sorted(runs)]
             mean = sum(vals) / len(vals)
             each = " / ".join(f"{x:.1f}" for x in vals)
+            walls = [float(runs[s]["train_wall_s"]) for s in runs
+                     if runs[s]["train_wall_s"]]
+            wall = (f", {sum(walls) / len(walls) / 60:.1f} min" if walls
+                    else "")
             cells.append(f"**{mean:.1f}%**" + (f" ({each})" if len(vals) > 1
-                                               else ""))
+                                               else "") + wall)
         last = max(rows[v])
         runs = rows[v][last]
         gap = sum(float(r["mean_gap"]) for r in runs.values()) / len(runs)
-        wall = [float(r["train_wall_s"]) for r in runs.values()
-                if r["train_wall_s"]]
-        wall_s = f"{sum(wall) / len(wall) / 60:.1f} min" if wall else "–"
         seeds = ",".join(sorted({s for e in rows[v] for s in rows[v][e]}))
         print(f"| {v} | {seeds} | " + " | ".join(cells) +
-              f" | {gap:.1f} | {wall_s} |")
+              f" | {gap:.1f} |")
     return 0
 
 

@@ -37,8 +37,8 @@ def main(argv):
         highs = [max(runs[v][x].values()) for x in xs]
         seeds = max(len(runs[v][x]) for x in xs)
         style = dict(linewidth=2.5) if v == "fast" else dict(linewidth=1.2)
-        (line,) = ax.plot(xs, means, marker="o", label=f"{v} ({seeds} seeds)",
-                          **style)
+        label = f"{v} ({seeds} seed{'s' if seeds > 1 else ''})"
+        (line,) = ax.plot(xs, means, marker="o", label=label, **style)
         ax.fill_between(xs, lows, highs, color=line.get_color(), alpha=0.12)
     ax.axhline(90, color="grey", linestyle=":", linewidth=1)
     ax.set_xlabel("training episodes (random valid scenarios)")
