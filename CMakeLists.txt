@@ -12,6 +12,10 @@ endif()
 
 option(SCOE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SCOE_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+# The libFuzzer targets (tests/fuzz/), with everything built under
+# AddressSanitizer and UndefinedBehaviorSanitizer. Needs clang. The `fuzz`
+# ctest label of a normal build configures such a build in <build>/fuzz.
+option(SCOE_FUZZ "Build only the libFuzzer targets, instrumented (clang)" OFF)
 # native: the build machine's instruction set (fastest here); portable: x86-64-v3
 # (AVX2 + FMA), for images that run on other machines.
 set(SCOE_ARCH "native" CACHE STRING "Instruction set: native or portable")
@@ -26,6 +30,19 @@ else()
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+if(SCOE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SCOE_FUZZ needs clang (CXX=clang++), got ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  # Asserts stay on; every sanitizer finding aborts, so libFuzzer saves it.
+  set(CMAKE_CXX_FLAGS_RELEASE "-O1 -g")
+  set(SCOE_SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=all
+    -fno-omit-frame-pointer)
+  add_compile_options(${SCOE_SANITIZERS} -fsanitize=fuzzer-no-link)
+  add_link_options(${SCOE_SANITIZERS})
+  set(SCOE_BUILD_TESTS OFF)
+  set(SCOE_BUILD_BENCHMARKS OFF)
+endif()
 
 find_package(Threads REQUIRED)
 find_package(absl REQUIRED)
@@ -49,6 +66,9 @@ if(EXISTS ${CMAKE_SOURCE_DIR}/worker/CMakeLists.txt)
   add_subdirectory(worker)
 endif()
 
+if(SCOE_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
 if(SCOE_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

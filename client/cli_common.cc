@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "absl/strings/str_cat.h"
+#include "common/cli_flags.h"
 
 namespace scoe::cli {
 
@@ -10,21 +11,18 @@ void LayoutOptions::Add(CLI::App* cmd, bool with_max_steps) {
   cmd->add_option("--layout", layout_path,
                   "Layout textproto file (default: the shipped layout)");
   if (with_max_steps) {
-    cmd->add_option("--max-steps", max_steps,
-                    "Episode length limit in actions, 1..10000 (default: the "
-                    "layout's, 150)")
-        ->check(CLI::Range(1, 10000));
+    flags::AddNumber(cmd, "--max-steps", &max_steps, 1, 10000,
+                     "Episode length limit in actions, 1..10000 (default: the "
+                     "layout's, 150)");
   }
 }
 
 absl::StatusOr<FactoryLayout> LayoutOptions::Load() const {
   auto layout = LoadLayout(layout_path);
   if (!layout.ok()) return layout.status();
-  if (max_steps != 0) {
-    if (auto s = SetMaxSteps(max_steps, &*layout); !s.ok()) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("--max-steps ", max_steps, ": allowed 1 to 10000"));
-    }
+  if (max_steps.has_value()) {
+    // The flag's range is SetMaxSteps's, so this only fails on a bug.
+    if (auto s = SetMaxSteps(*max_steps, &*layout); !s.ok()) return s;
   }
   return layout;
 }

@@ -5,6 +5,7 @@
 #define SCOE_CLIENT_CLI_COMMON_H_
 
 #include <functional>
+#include <optional>
 #include <string>
 
 #include "CLI/CLI.hpp"
@@ -19,7 +20,7 @@ inline constexpr int kExitUsage = 2;
 // `--layout FILE` and `--max-steps N`.
 struct LayoutOptions {
   std::string layout_path;
-  int max_steps = 0;  // 0: the layout's own
+  std::optional<int> max_steps;  // not given: the layout's own
   void Add(CLI::App* cmd, bool with_max_steps = true);
   absl::StatusOr<FactoryLayout> Load() const;
 };

@@ -1,15 +1,16 @@
 // Local domain commands: scenario sample/check/count, solve, replay, render.
 #include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "absl/strings/str_split.h"
-#include "absl/strings/strip.h"
 #include "client/cli_common.h"
+#include "common/cli_flags.h"
 #include "common/render.h"
 #include "common/scenario.h"
 #include "common/smart_factory.h"
@@ -17,24 +18,6 @@
 
 namespace scoe::cli {
 namespace {
-
-absl::StatusOr<std::vector<int>> ParseActions(absl::string_view text) {
-  std::vector<int> actions;
-  if (absl::StripAsciiWhitespace(text).empty()) return actions;
-  for (absl::string_view part : absl::StrSplit(text, ',')) {
-    part = absl::StripAsciiWhitespace(part);
-    const char* pos =
-        part.size() == 1 ? std::strchr(kActionLetters, part[0]) : nullptr;
-    if (pos == nullptr || part[0] == '\0') {
-      return absl::InvalidArgumentError(
-          absl::StrCat("unknown action \"", part,
-                       "\" (allowed: N, E, S, W moves, P pick-up, D place; "
-                       "comma-separated)"));
-    }
-    actions.push_back(static_cast<int>(pos - kActionLetters));
-  }
-  return actions;
-}
 
 struct ScenarioArgs {
   LayoutOptions layout;
@@ -69,30 +52,26 @@ void AddDomainCommands(CLI::App& app) {
   {
     auto* cmd = scenario->add_subcommand(
         "sample", "Print valid scenarios, one per line, canonical form");
-    auto opts = std::make_shared<
-        std::pair<LayoutOptions, std::pair<uint64_t, int64_t>>>();
-    opts->second = {0, 1};
-    opts->first.Add(cmd, false);
-    cmd->add_option("--seed", opts->second.first, "Random seed, >= 0")
-        ->required()
-        ->check(CLI::Validator(
-            [](std::string& v) -> std::string {
-              // CLI11 would wrap "-1" to 2^64 - 1 silently.
-              return !v.empty() && v[0] == '-' ? "must be >= 0" : "";
-            },
-            "UINT64"));
-    cmd->add_option("--count", opts->second.second, "How many, 1..10000000")
+    struct SampleArgs {
+      LayoutOptions layout;
+      std::optional<uint64_t> seed;  // required
+      std::optional<int64_t> count;  // required
+    };
+    auto opts = std::make_shared<SampleArgs>();
+    opts->layout.Add(cmd, false);
+    flags::AddNumber<uint64_t>(cmd, "--seed", &opts->seed, 0,
+                               std::numeric_limits<uint64_t>::max(),
+                               "Random seed, 0..2^64-1")
+        ->required();
+    flags::AddNumber<int64_t>(cmd, "--count", &opts->count, 1, 10000000,
+                              "How many, 1..10000000")
         ->required();
     SetRunner(cmd, [opts]() {
-      auto layout = opts->first.Load();
+      auto layout = opts->layout.Load();
       if (!layout.ok()) return Fail(layout.status());
-      const int64_t count = opts->second.second;
-      if (count < 1 || count > 10000000) {
-        return Fail(absl::InvalidArgumentError(absl::StrCat(
-            "--count: ", count, " is not allowed (1 to 10000000)")));
-      }
+      const int64_t count = *opts->count;
       ScenarioSpace space(*layout);
-      Rng rng = Rng::Derive(opts->second.first, "scenario-sample");
+      Rng rng = Rng::Derive(*opts->seed, "scenario-sample");
       std::string out;
       for (int64_t i = 0; i < count; ++i) {
         absl::StrAppend(&out, FormatScenario(*layout, space.Sample(rng)), "\n");
@@ -181,7 +160,7 @@ void AddDomainCommands(CLI::App& app) {
       Scenario s;
       int code;
       if (!Prepare(*a, &layout, &s, &code)) return code;
-      auto actions = ParseActions(*actions_text);
+      auto actions = ParsePlan(*actions_text);
       if (!actions.ok()) return Fail(actions.status());
       if (auto st = ScenarioSpace(layout).Check(s); !st.ok()) {
         std::fprintf(stderr, "scoe: invalid scenario: %s\n",

@@ -4,6 +4,7 @@
 #define SCOE_CLIENT_JOB_OPTIONS_H_
 
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "CLI/CLI.hpp"
@@ -16,15 +17,15 @@ struct JobOptions {
   std::string preset;  // default: standard (or the config file's)
   std::string config;
   std::string mode;
-  uint64_t seed = 0;
-  bool seed_set = false;
-  int64_t episodes = 0;
-  int mu = 0;
-  int generations = 0;
-  bool generations_set = false;
-  double learning_rate = 0;
+  // Numeric overrides: std::nullopt when the flag is not given (the preset's
+  // or the config file's value stands).
+  std::optional<uint64_t> seed;
+  std::optional<int64_t> episodes;
+  std::optional<int> mu;
+  std::optional<int> generations;
+  std::optional<double> learning_rate;
   std::string layout;
-  int max_steps = 0;
+  std::optional<int> max_steps;
   std::string name;
 
   void Add(CLI::App* cmd, bool with_mode_and_seed = true);
@@ -32,7 +33,7 @@ struct JobOptions {
   absl::StatusOr<JobSpec> Build() const;
 };
 
-// mkdir -p.
+// mkdir -p (std::filesystem::create_directories), the error naming the path.
 absl::Status MakeDirs(const std::string& path);
 
 }  // namespace scoe::cli

@@ -4,12 +4,15 @@
 #include <chrono>
 #include <cstdio>
 #include <deque>
+#include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "client/cli_common.h"
+#include "common/cli_flags.h"
 #include "common/dqn.h"
 #include "common/evaluation.h"
 #include "common/text_proto.h"
@@ -17,25 +20,28 @@
 namespace scoe::cli {
 namespace {
 
+inline constexpr uint64_t kMaxSeed = std::numeric_limits<uint64_t>::max();
+
+// Numeric flags are std::nullopt when not given; the defaults are applied
+// where they are used.
 struct TrainArgs {
   LayoutOptions layout;
-  int64_t episodes = 0;
-  uint64_t seed = 1;
+  std::optional<int64_t> episodes;  // required
+  std::optional<uint64_t> seed;     // default 1
   std::string out;
   std::string state_out;
   std::string preset = "standard";
   std::string config;
-  double progress_seconds = 5;
-  int threads = 2;
+  std::optional<double> progress_seconds;  // default 5
+  std::optional<int> threads;              // default 2
 };
 
 int RunTrain(const TrainArgs& a) {
   auto layout = a.layout.Load();
   if (!layout.ok()) return Fail(layout.status());
-  if (a.episodes < 1 || a.episodes > 100000000) {
-    return Fail(absl::InvalidArgumentError(absl::StrCat(
-        "--episodes: ", a.episodes, " is not allowed (1 to 100000000)")));
-  }
+  const int64_t episodes = *a.episodes;
+  const uint64_t seed = a.seed.value_or(1);
+  const double progress_seconds = a.progress_seconds.value_or(5);
   auto config = DqnPreset(a.preset);
   if (!config.ok()) return Fail(config.status());
   if (!a.config.empty()) {
@@ -46,16 +52,12 @@ int RunTrain(const TrainArgs& a) {
       return Fail(s);
     config->MergeFrom(overrides);
   }
-  auto learner = DqnLearner::Create(*config, *layout, a.seed);
+  auto learner = DqnLearner::Create(*config, *layout, seed);
   if (!learner.ok()) return Fail(learner.status());
   DqnLearner& l = **learner;
-  if (a.threads < 1 || a.threads > 2) {
-    return Fail(absl::InvalidArgumentError(
-        absl::StrCat("--threads: ", a.threads, " is not allowed (1 or 2)")));
-  }
-  l.set_parallel(a.threads == 2);
+  l.set_parallel(a.threads.value_or(2) == 2);
   ScenarioSpace space(*layout);
-  Rng scenarios = Rng::Derive(a.seed, "train-scenarios");
+  Rng scenarios = Rng::Derive(seed, "train-scenarios");
 
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
@@ -73,7 +75,7 @@ int RunTrain(const TrainArgs& a) {
         "success %.1f%%  env steps/s %.0f  gradient steps/s %.0f  elapsed "
         "%.0fs\n",
         final ? "done:" : "train:", static_cast<long long>(l.episodes()),
-        static_cast<long long>(a.episodes), l.epsilon(), recent_scores.size(),
+        static_cast<long long>(episodes), l.epsilon(), recent_scores.size(),
         recent_scores.empty()
             ? 0.0
             : static_cast<double>(recent_sum) / recent_scores.size(),
@@ -86,7 +88,7 @@ int RunTrain(const TrainArgs& a) {
     last_actions = l.actions();
     last_grads = l.gradient_steps();
   };
-  for (int64_t e = 0; e < a.episodes; ++e) {
+  for (int64_t e = 0; e < episodes; ++e) {
     const TrainEpisodeResult r = l.TrainEpisode(space.Sample(scenarios));
     recent_scores.push_back(r.score);
     recent_success.push_back(r.success);
@@ -99,7 +101,7 @@ int RunTrain(const TrainArgs& a) {
       recent_success.pop_front();
     }
     if (std::chrono::duration<double>(Clock::now() - last).count() >=
-        a.progress_seconds) {
+        progress_seconds) {
       print(false);
     }
   }
@@ -119,10 +121,10 @@ int RunTrain(const TrainArgs& a) {
 
 struct EvalArgs {
   std::string model;
-  int count = 1000;
-  uint64_t seed = 1;
+  std::optional<int> count;      // default 1000
+  std::optional<uint64_t> seed;  // default 1
   bool json = false;
-  int batch = 500;
+  std::optional<int> batch;  // default 500
 };
 
 int RunEval(const EvalArgs& a) {
@@ -130,17 +132,16 @@ int RunEval(const EvalArgs& a) {
   if (auto s = ReadBinaryProto(a.model, &model); !s.ok()) return Fail(s);
   auto layout = LayoutFromProto(model.layout());
   if (!layout.ok()) return Fail(layout.status());
-  if (a.count < 1 || a.count > 1000000) {
-    return Fail(absl::InvalidArgumentError(
-        absl::StrCat("--count: ", a.count, " is not allowed (1 to 1000000)")));
-  }
+  const int count = a.count.value_or(1000);
+  const uint64_t seed = a.seed.value_or(1);
   auto net = NetworkFromModel(model, *layout);
   if (!net.ok()) return Fail(net.status());
-  const std::vector<uint64_t> test = TestSet(*layout, a.seed, a.count);
+  const std::vector<uint64_t> test = TestSet(*layout, seed, count);
   auto optimum = OptimalScores(*layout, test);
   if (!optimum.ok()) return Fail(optimum.status());
   const auto start = std::chrono::steady_clock::now();
-  const TestResult r = EvaluateTestSet(*layout, *net, test, *optimum, a.batch);
+  const TestResult r =
+      EvaluateTestSet(*layout, *net, test, *optimum, a.batch.value_or(500));
   const double secs =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
           .count();
@@ -149,14 +150,13 @@ int RunEval(const EvalArgs& a) {
         "{\"scenarios\": %d, \"mean_score\": %.3f, \"success_rate\": %.4f, "
         "\"mean_optimality_gap\": %.3f, \"mean_optimal_score\": %.3f, "
         "\"seconds\": %.3f}\n",
-        a.count, r.mean_score, r.success_rate, r.mean_gap, r.mean_optimum,
-        secs);
+        count, r.mean_score, r.success_rate, r.mean_gap, r.mean_optimum, secs);
   } else {
     std::printf("model           %s (version %lld, %lld training episodes)\n",
                 a.model.c_str(), static_cast<long long>(model.version()),
                 static_cast<long long>(model.episodes()));
-    std::printf("scenarios       %d (seed %llu)\n", a.count,
-                static_cast<unsigned long long>(a.seed));
+    std::printf("scenarios       %d (seed %llu)\n", count,
+                static_cast<unsigned long long>(seed));
     std::printf("mean score      %.1f\n", r.mean_score);
     std::printf("success rate    %.1f%%\n", 100 * r.success_rate);
     std::printf("optimality gap  %.1f (mean optimum %.1f)\n", r.mean_gap,
@@ -175,9 +175,12 @@ void AddLearnCommands(CLI::App& app) {
                                    "Train a DQN on random valid scenarios (the "
                                    "random baseline's learner)");
     a->layout.Add(cmd);
-    cmd->add_option("--episodes", a->episodes, "Training episodes")->required();
-    cmd->add_option("--seed", a->seed,
-                    "Random seed (weights, exploration, scenarios)");
+    flags::AddNumber<int64_t>(cmd, "--episodes", &a->episodes, 1, 100000000,
+                              "Training episodes, 1..100000000")
+        ->required();
+    flags::AddNumber<uint64_t>(
+        cmd, "--seed", &a->seed, 0, kMaxSeed,
+        "Random seed (weights, exploration, scenarios), 0..2^64-1 (default 1)");
     cmd->add_option("--out", a->out,
                     "Where to write the model (binary scoe.Model)")
         ->required();
@@ -188,11 +191,13 @@ void AddLearnCommands(CLI::App& app) {
                     "Learner preset: paper or standard (default)");
     cmd->add_option("--config", a->config,
                     "DqnConfig textproto whose fields override the preset");
-    cmd->add_option("--progress-seconds", a->progress_seconds,
-                    "Seconds between progress lines");
-    cmd->add_option("--threads", a->threads,
-                    "1, or 2 (default): the target network's forward pass on a "
-                    "second core; results are identical");
+    flags::AddNumber(cmd, "--progress-seconds", &a->progress_seconds, 0.0,
+                     86400.0,
+                     "Seconds between progress lines, 0..86400 (default 5; 0: "
+                     "a line after every episode)");
+    flags::AddNumber(cmd, "--threads", &a->threads, 1, 2,
+                     "1, or 2 (default): the target network's forward pass on "
+                     "a second core; results are identical");
     SetRunner(cmd, [a]() { return RunTrain(*a); });
   }
   {
@@ -201,11 +206,14 @@ void AddLearnCommands(CLI::App& app) {
         "eval", "Evaluate a model's greedy agent on random valid scenarios");
     cmd->add_option("--model", a->model, "Model file written by train or run")
         ->required();
-    cmd->add_option("--count", a->count, "Scenarios (default 1000)");
-    cmd->add_option("--seed", a->seed, "Seed of the scenario set (default 1)");
+    flags::AddNumber(cmd, "--count", &a->count, 1, 1000000,
+                     "Scenarios, 1..1000000 (default 1000)");
+    flags::AddNumber<uint64_t>(
+        cmd, "--seed", &a->seed, 0, kMaxSeed,
+        "Seed of the scenario set, 0..2^64-1 (default 1)");
     cmd->add_flag("--json", a->json, "One JSON object instead of a table");
-    cmd->add_option("--batch", a->batch,
-                    "Episodes stepped in lockstep (default 500)");
+    flags::AddNumber(cmd, "--batch", &a->batch, 1, 10000,
+                     "Episodes stepped in lockstep, 1..10000 (default 500)");
     SetRunner(cmd, [a]() { return RunEval(*a); });
   }
   AddSuiteCommands(app);

@@ -7,6 +7,7 @@
 
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "absl/strings/str_cat.h"
@@ -14,6 +15,7 @@
 #include "absl/time/clock.h"
 #include "client/cli_common.h"
 #include "client/job_options.h"
+#include "common/cli_flags.h"
 #include "common/text_proto.h"
 #include "proto/rpc_common.h"
 #include "proto/scoe_service.grpc.pb.h"
@@ -117,7 +119,7 @@ struct JobArgs {
   Remote remote;
   std::string job_id;
   std::string out;
-  double reconnect_seconds = 120;
+  std::optional<double> reconnect_seconds;  // default 120
 };
 
 int RunList(const JobArgs& a) {
@@ -232,7 +234,8 @@ int RunWatch(const JobArgs& a) {
       std::fprintf(stderr, "%sscoe: lost %s (%s); reconnecting\n",
                    tty ? "\n" : "", a.remote.client.server.c_str(),
                    s.error_message().c_str());
-    } else if (now - lost_since > absl::Seconds(a.reconnect_seconds)) {
+    } else if (now - lost_since >
+               absl::Seconds(a.reconnect_seconds.value_or(120))) {
       return RpcFail(a.remote, s);
     }
     absl::SleepFor(backoff);
@@ -306,9 +309,10 @@ void AddRemoteCommands(CLI::App& app) {
       cmd->add_option("--out", a->out, "Results directory")->required();
     }
     if (std::string(sp.name) == "watch") {
-      cmd->add_option("--reconnect-seconds", a->reconnect_seconds,
-                      "Give up after the server has been unreachable this long "
-                      "(default 120)");
+      flags::AddNumber(cmd, "--reconnect-seconds", &a->reconnect_seconds, 0.0,
+                       86400.0,
+                       "Give up after the server has been unreachable this "
+                       "long, 0..86400 seconds (default 120)");
     }
     auto run = sp.run;
     SetRunner(cmd, [a, run]() { return run(*a); });

@@ -4,18 +4,20 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
-#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
 #include "absl/time/clock.h"
 #include "client/cli_common.h"
 #include "client/job_options.h"
+#include "common/cli_flags.h"
 #include "common/job_spec.h"
 #include "common/local_runner.h"
 #include "common/text_proto.h"
@@ -92,18 +94,24 @@ void PrintSummary(const Coordinator& c, const std::string& dir) {
       100.0 * t.loop_cuts() / std::max(1.0, evals), dir.c_str());
 }
 
+// --threads: up to this many worker threads (default: all cores).
+inline constexpr int kMaxThreads = 1024;
+
+int ThreadsOrCores(const std::optional<int>& threads) {
+  return threads.value_or(
+      std::max(1, static_cast<int>(std::thread::hardware_concurrency())));
+}
+
 struct RunArgs {
   JobOptions job;
   std::string out;
-  int threads = 0;
+  std::optional<int> threads;
 };
 
 int RunRun(const RunArgs& a) {
   auto spec = a.job.Build();
   if (!spec.ok()) return Fail(spec.status());
-  const int threads = a.threads > 0
-                          ? a.threads
-                          : std::max(1u, std::thread::hardware_concurrency());
+  const int threads = ThreadsOrCores(a.threads);
   ProgressLine line(spec->mode());
   auto job =
       RunJob(*spec, threads, [&](const Coordinator& c) { line.Update(c); });
@@ -118,7 +126,7 @@ struct CompareArgs {
   JobOptions job;
   std::string out;
   std::string seeds = "1,2,3";
-  int threads = 0;
+  std::optional<int> threads;
 };
 
 struct Stat {
@@ -140,16 +148,12 @@ struct Stat {
 int RunCompare(const CompareArgs& a) {
   std::vector<uint64_t> seeds;
   for (absl::string_view part : absl::StrSplit(a.seeds, ',')) {
-    uint64_t s;
-    if (!absl::SimpleAtoi(part, &s)) {
-      return Fail(absl::InvalidArgumentError(absl::StrCat(
-          "--seeds: '", part, "' is not a number (expected e.g. 1,2,3)")));
-    }
-    seeds.push_back(s);
+    auto s = flags::ParseNumber<uint64_t>("--seeds", part, 0,
+                                          std::numeric_limits<uint64_t>::max());
+    if (!s.ok()) return Fail(s.status());
+    seeds.push_back(*s);
   }
-  const int threads = a.threads > 0
-                          ? a.threads
-                          : std::max(1u, std::thread::hardware_concurrency());
+  const int threads = ThreadsOrCores(a.threads);
   if (auto s = MakeDirs(a.out); !s.ok()) return Fail(s);
   struct Row {
     Stat score, success, gap, seconds;
@@ -164,7 +168,6 @@ int RunCompare(const CompareArgs& a) {
       JobOptions opts = a.job;
       opts.mode = modes[m];
       opts.seed = seed;
-      opts.seed_set = true;
       auto spec = opts.Build();
       if (!spec.ok()) return Fail(spec.status());
       ProgressLine line(absl::StrCat(modes[m], " seed ", seed));
@@ -211,8 +214,8 @@ void AddRunCommands(CLI::App& app) {
     auto* cmd = app.add_subcommand("run", "Run a whole job in this process");
     a->job.Add(cmd);
     cmd->add_option("--out", a->out, "Results directory")->required();
-    cmd->add_option("--threads", a->threads,
-                    "Worker threads (default: all cores)");
+    flags::AddNumber(cmd, "--threads", &a->threads, 1, kMaxThreads,
+                     "Worker threads, 1..1024 (default: all cores)");
     SetRunner(cmd, [a]() { return RunRun(*a); });
   }
   {
@@ -224,8 +227,8 @@ void AddRunCommands(CLI::App& app) {
     cmd->add_option("--seeds", a->seeds,
                     "Comma-separated seeds (default 1,2,3)");
     cmd->add_option("--out", a->out, "Results directory")->required();
-    cmd->add_option("--threads", a->threads,
-                    "Worker threads (default: all cores)");
+    flags::AddNumber(cmd, "--threads", &a->threads, 1, kMaxThreads,
+                     "Worker threads, 1..1024 (default: all cores)");
     SetRunner(cmd, [a]() { return RunCompare(*a); });
   }
 }

@@ -5,6 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "common/scenario.h"
 #include "common/text_proto.h"
 
 namespace scoe {
@@ -168,6 +169,23 @@ absl::StatusOr<FactoryLayout> LayoutFromProto(const Layout& p) {
                       "need collision <= move <= 0, invalid_action <= move and "
                       "valid_action >= 0 (the exact planner relies on it: a "
                       "wasted action never pays more than a move)");
+  }
+  // Without a valid scenario nothing can be sampled or evolved (sampling
+  // would never end): refuse such a layout here, with the reason.
+  const ScenarioSpace space(l);
+  if (!space.Finishable(0)) {
+    return FieldError("workstations",
+                      "the task cannot be finished even without obstacles: "
+                      "an item's start workstation, or every workstation of "
+                      "a type some step needs, has no free neighbour "
+                      "reachable from the start");
+  }
+  if (!space.HasValidScenario()) {
+    return FieldError(
+        "num_obstacles",
+        absl::StrFormat("no placement of %d obstacles leaves the task "
+                        "finishable",
+                        l.num_obstacles));
   }
   l.source = p;
   l.source.set_num_obstacles(l.num_obstacles);

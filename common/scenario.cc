@@ -120,6 +120,35 @@ bool ScenarioSpace::Finishable(uint64_t obstacles) const {
   return true;
 }
 
+bool ScenarioSpace::HasValidScenario(int64_t budget) const {
+  const int n = static_cast<int>(candidates_.size());
+  const int k = layout_->num_obstacles;
+  if (k > n) return false;
+  // Adding an obstacle never makes an unfinishable task finishable, so a
+  // branch stops at the first unfinishable set.
+  std::vector<int> idx;  // chosen candidate indices, increasing
+  std::vector<uint64_t> masks = {0};
+  if (!Finishable(0)) return false;
+  int next = 0;
+  while (budget-- > 0) {
+    if (static_cast<int>(idx.size()) == k) return true;
+    if (next + (k - static_cast<int>(idx.size())) <= n) {
+      const uint64_t m = masks.back() | 1ULL << candidates_[next];
+      if (Finishable(m)) {
+        idx.push_back(next);
+        masks.push_back(m);
+      }
+      ++next;
+      continue;
+    }
+    if (idx.empty()) return false;  // every branch tried
+    next = idx.back() + 1;
+    idx.pop_back();
+    masks.pop_back();
+  }
+  return false;
+}
+
 absl::Status ScenarioSpace::Check(const Scenario& s) const {
   const FactoryLayout& l = *layout_;
   if (s.size != l.num_obstacles) {

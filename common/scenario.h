@@ -59,6 +59,11 @@ class ScenarioSpace {
   bool Finishable(uint64_t obstacles) const;
   // Cells reachable from the start without crossing obstacles/workstations.
   uint64_t Reachable(uint64_t obstacles) const;
+  // Whether some valid scenario exists (Sample only terminates if one does):
+  // a depth-first search over obstacle sets in candidate order, pruned where
+  // the task stops being finishable. It gives up, answering false, after
+  // `budget` sets; a usable layout answers at the first few.
+  bool HasValidScenario(int64_t budget = int64_t{1} << 20) const;
 
   // Uniform over valid scenarios (rejection sampling), canonical form.
   Scenario Sample(Rng& rng) const;

@@ -6,7 +6,10 @@
 #include <limits>
 
 #include "absl/container/flat_hash_map.h"
+#include "absl/strings/ascii.h"
+#include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
 #include "common/smart_factory.h"
 
 namespace scoe {
@@ -35,6 +38,26 @@ std::string FormatPlan(const std::vector<int>& plan) {
     out += kActionLetters[plan[i]];
   }
   return out;
+}
+
+absl::StatusOr<std::vector<int>> ParsePlan(absl::string_view text) {
+  std::vector<int> actions;
+  if (absl::StripAsciiWhitespace(text).empty()) return actions;
+  for (absl::string_view part : absl::StrSplit(text, ',')) {
+    part = absl::StripAsciiWhitespace(part);
+    // strchr would also find the terminating '\0'.
+    const char* pos = part.size() == 1 && part[0] != '\0'
+                          ? std::strchr(kActionLetters, part[0])
+                          : nullptr;
+    if (pos == nullptr) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("unknown action \"", absl::CHexEscape(part),
+                       "\" (allowed: N, E, S, W moves, P pick-up, D place; "
+                       "comma-separated)"));
+    }
+    actions.push_back(static_cast<int>(pos - kActionLetters));
+  }
+  return actions;
 }
 
 Solver::Solver(const FactoryLayout& layout) : layout_(&layout), space_(layout) {

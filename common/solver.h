@@ -17,6 +17,7 @@
 
 #include "absl/container/flat_hash_map.h"
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 #include "common/layout.h"
 #include "common/scenario.h"
 #include "common/smart_factory.h"
@@ -31,6 +32,10 @@ struct Solution {
 
 // Comma-separated letters, e.g. "E,E,S,P".
 std::string FormatPlan(const std::vector<int>& plan);
+// The inverse of FormatPlan: comma-separated action letters (N, E, S, W, P,
+// D), whitespace around each allowed; empty or blank text is the empty plan.
+// The error names the first unknown entry.
+absl::StatusOr<std::vector<int>> ParsePlan(absl::string_view text);
 
 // Reusable planner (keeps its buffers between calls; not thread-safe).
 class Solver {

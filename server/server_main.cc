@@ -6,12 +6,14 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 
 #include "CLI/CLI.hpp"
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
+#include "common/cli_flags.h"
 #include "grpcpp/grpcpp.h"
 #include "proto/rpc_common.h"
 #include "server/hub.h"
@@ -31,16 +33,16 @@ int main(int argc, char** argv) {
   CLI::App app{"scoe-server: the SCoE job server"};
   std::string listen = "127.0.0.1:50051";
   std::string data_dir;
-  double lease_seconds = 30;
+  std::optional<double> lease_flag;  // default 30
   std::string tls_cert, tls_key, tls_client_ca, token, token_file,
       metrics_listen, port_file;
   app.add_option("--listen", listen,
                  "gRPC listen address HOST:PORT (port 0: any free port)");
   app.add_option("--data-dir", data_dir, "Where jobs are persisted")
       ->required();
-  app.add_option("--lease-seconds", lease_seconds,
-                 "Lease duration without ExtendLease (default 30)")
-      ->check(CLI::Range(0.1, 86400.0));
+  scoe::flags::AddNumber(
+      &app, "--lease-seconds", &lease_flag, 0.1, 86400.0,
+      "Lease duration without ExtendLease, 0.1..86400 seconds (default 30)");
   app.add_option("--tls-cert", tls_cert,
                  "PEM server certificate (enables TLS)");
   app.add_option("--tls-key", tls_key, "PEM private key of --tls-cert");
@@ -58,6 +60,7 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
   }
+  const double lease_seconds = lease_flag.value_or(30);
   auto tok = scoe::rpc::LoadToken(token, token_file);
   if (!tok.ok()) return Fail(tok.status().ToString());
 

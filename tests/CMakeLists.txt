@@ -13,6 +13,14 @@ scoe_test(domain_test SOURCES
 # Runs the built `scoe` binary end to end ($SCOE_BIN_DIR/client/scoe).
 scoe_test(cli_domain_test SOURCES cli_domain_test.cc LIBS scoe_domain)
 add_dependencies(cli_domain_test scoe)
+# Every numeric flag of scoe, scoe-server and scoe-worker, run as processes.
+scoe_test(cli_flags_test SOURCES cli_flags_test.cc LIBS absl::strings absl::str_format)
+add_dependencies(cli_flags_test scoe)
+foreach(bin scoe-server scoe-worker)
+  if(TARGET ${bin})
+    add_dependencies(cli_flags_test ${bin})
+  endif()
+endforeach()
 
 scoe_test(learn_test SOURCES
   dqn_test.cc evaluator_test.cc ga_test.cc coordinator_test.cc job_spec_test.cc
@@ -24,3 +32,21 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
   add_subdirectory(integration)
 endif()
+
+# The `fuzz` label: builds the libFuzzer targets with clang under ASan + UBSan
+# in <build>/fuzz (tests/fuzz/run_fuzz.sh), then runs each on its seed
+# corpus for SCOE_FUZZ_SECONDS.
+set(SCOE_FUZZ_SECONDS 25 CACHE STRING "Seconds each fuzz target runs in ctest")
+set(SCOE_FUZZ_TARGETS scenario actions layout job_spec suite model learner_state hub)
+set(fuzz_driver ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh)
+add_test(NAME fuzz_build
+  COMMAND ${fuzz_driver} build ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/fuzz)
+set_tests_properties(fuzz_build PROPERTIES LABELS fuzz FIXTURES_SETUP fuzz_built
+  TIMEOUT 1500 RUN_SERIAL TRUE)
+foreach(t ${SCOE_FUZZ_TARGETS})
+  add_test(NAME fuzz_${t}
+    COMMAND ${fuzz_driver} run ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/fuzz ${t}
+      ${SCOE_FUZZ_SECONDS})
+  set_tests_properties(fuzz_${t} PROPERTIES LABELS fuzz FIXTURES_REQUIRED fuzz_built
+    TIMEOUT 300)
+endforeach()

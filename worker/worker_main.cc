@@ -16,6 +16,7 @@
 #include <deque>
 #include <map>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <thread>
@@ -27,6 +28,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/synchronization/mutex.h"
 #include "absl/time/clock.h"
+#include "common/cli_flags.h"
 #include "common/local_runner.h"
 #include "proto/rpc_common.h"
 #include "proto/scoe_service.grpc.pb.h"
@@ -75,7 +77,7 @@ struct WorkerOptions {
   rpc::ClientOptions client;
   std::string role;
   std::string name;
-  int max_units = 0;  // 0: unlimited
+  std::optional<int64_t> max_units;  // not given: unlimited
 };
 
 class Worker {
@@ -116,7 +118,7 @@ class Worker {
       if (!resp.has_unit()) continue;
       RunUnit(resp);
       ++units;
-      if (o_.max_units > 0 && units >= o_.max_units) break;
+      if (o_.max_units && units >= *o_.max_units) break;
     }
     Log(o_.name, "stopping after %d units", units);
     return 0;
@@ -319,8 +321,9 @@ int main(int argc, char** argv) {
                  "Read the token from this file");
   app.add_option("--name", o.name,
                  "Name in the server's logs (default host:pid)");
-  app.add_option("--max-units", o.max_units,
-                 "Exit after this many units (0: never)");
+  scoe::flags::AddNumber<int64_t>(
+      &app, "--max-units", &o.max_units, 1, 1000000000,
+      "Exit after this many units, 1..1000000000 (default: never)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,271 @@
+// The numeric flags of every binary (scoe and its subcommands, scoe-server,
+// scoe-worker), table-driven: each flag is given 0, -1, its range limits and
+// one step beyond each, an overflowing value, NaN/infinity for floating flags
+// and a word. A value outside the range must exit 2 with a message naming the
+// flag, the value and the range; a value inside it must be accepted, which
+// shows as the run stopping later, at a deliberately missing file that every
+// row adds (so no row does real work).
+#include <fcntl.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+
+namespace scoe {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
+
+struct Result {
+  std::string err;
+  int code = -1;
+};
+
+std::string TempPath(const std::string& name) {
+  const char* tmp = std::getenv("TEST_TMPDIR");
+  return absl::StrCat(tmp != nullptr ? tmp : "/tmp", "/scoe_flags_test_",
+                      getpid(), "_", name);
+}
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// fork + exec of $SCOE_BIN_DIR/<binary>; stdout is dropped, stderr kept.
+Result Run(const std::string& binary, const std::vector<std::string>& args) {
+  const char* dir = std::getenv("SCOE_BIN_DIR");
+  const std::string bin = absl::StrCat(dir != nullptr ? dir : ".", "/", binary);
+  const std::string err_path = TempPath("stderr");
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int out = ::open("/dev/null", O_WRONLY);
+    const int err =
+        ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(out, 1);
+    dup2(err, 2);
+    std::vector<char*> argv = {const_cast<char*>(bin.c_str())};
+    for (const std::string& a : args)
+      argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(bin.c_str(), argv.data());
+    _exit(127);
+  }
+  Result r;
+  int status = 0;
+  waitpid(pid, &status, 0);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.err = Slurp(err_path);
+  return r;
+}
+
+const std::string kMissing = "/nonexistent/scoe-flags-test";
+
+enum class Kind { kInt, kUint64, kDouble };
+
+struct FlagCase {
+  std::string binary;             // relative to $SCOE_BIN_DIR
+  std::vector<std::string> base;  // a command line that stops at kMissing
+  std::string flag;
+  Kind kind;
+  // The documented range, as the flag's type would print it.
+  long double lo, hi;
+};
+
+std::string Label(const FlagCase& c) {
+  return absl::StrCat(c.binary, " ", absl::StrJoin(c.base, " "), " ", c.flag);
+}
+
+// Every numeric flag of every binary. `base` adds a missing file the command
+// reads only after parsing: the layout, the model, the config or the token.
+std::vector<FlagCase> Table() {
+  const std::string scoe = "client/scoe";
+  const long double u64max =
+      static_cast<long double>(std::numeric_limits<uint64_t>::max());
+  const std::vector<std::string> sample = {"scenario", "sample", "--layout",
+                                           kMissing,   "--seed", "1",
+                                           "--count",  "1"};
+  const std::vector<std::string> solve = {"solve", "--layout", kMissing,
+                                          "--scenario", "0,0;0,1;0,2;0,3"};
+  const std::vector<std::string> replay = {
+      "replay",          "--layout",  kMissing, "--scenario",
+      "0,0;0,1;0,2;0,3", "--actions", "N"};
+  const std::vector<std::string> train = {
+      "train", "--layout", kMissing, "--out", kMissing, "--episodes", "1"};
+  const std::vector<std::string> eval = {"eval", "--model", kMissing};
+  const std::vector<std::string> run = {"run", "--config", kMissing, "--out",
+                                        TempPath("out")};
+  const std::vector<std::string> compare = {"compare", "--config", kMissing,
+                                            "--out", TempPath("out")};
+  const std::vector<std::string> submit = {"submit", "--config", kMissing};
+  const std::vector<std::string> watch = {"watch", "j1", "--token-file",
+                                          kMissing};
+  const std::vector<std::string> server = {"--data-dir", TempPath("data"),
+                                           "--token-file", kMissing};
+  const std::vector<std::string> worker = {"--role", "learner", "--token-file",
+                                           kMissing};
+  std::vector<FlagCase> t = {
+      {scoe, sample, "--seed", Kind::kUint64, 0, u64max},
+      {scoe, sample, "--count", Kind::kInt, 1, 10000000},
+      {scoe, solve, "--max-steps", Kind::kInt, 1, 10000},
+      {scoe, replay, "--max-steps", Kind::kInt, 1, 10000},
+      {scoe, train, "--episodes", Kind::kInt, 1, 100000000},
+      {scoe, train, "--seed", Kind::kUint64, 0, u64max},
+      {scoe, train, "--max-steps", Kind::kInt, 1, 10000},
+      {scoe, train, "--progress-seconds", Kind::kDouble, 0, 86400},
+      {scoe, train, "--threads", Kind::kInt, 1, 2},
+      {scoe, eval, "--count", Kind::kInt, 1, 1000000},
+      {scoe, eval, "--seed", Kind::kUint64, 0, u64max},
+      {scoe, eval, "--batch", Kind::kInt, 1, 10000},
+      {scoe, compare, "--seeds", Kind::kUint64, 0, u64max},
+      {scoe, compare, "--threads", Kind::kInt, 1, 1024},
+      {scoe, watch, "--reconnect-seconds", Kind::kDouble, 0, 86400},
+      {"server/scoe-server", server, "--lease-seconds", Kind::kDouble, 0.1,
+       86400},
+      {"worker/scoe-worker", worker, "--max-units", Kind::kInt, 1, 1000000000},
+  };
+  // The job flags, shared by run, compare and submit (compare sets the seed
+  // itself, from --seeds).
+  for (const auto* job : {&run, &compare, &submit}) {
+    if (job != &compare) {
+      t.push_back({scoe, *job, "--seed", Kind::kUint64, 0, u64max});
+    }
+    t.push_back({scoe, *job, "--episodes", Kind::kInt, 1, 10000000});
+    t.push_back({scoe, *job, "--mu", Kind::kInt, 2, 100000});
+    t.push_back({scoe, *job, "--generations", Kind::kInt, 0, 100000});
+    t.push_back({scoe, *job, "--learning-rate", Kind::kDouble, 1e-8, 1});
+    t.push_back({scoe, *job, "--max-steps", Kind::kInt, 1, 10000});
+  }
+  t.push_back({scoe, run, "--threads", Kind::kInt, 1, 1024});
+  return t;
+}
+
+std::string IntText(long double v) {
+  // Exact for every value of the table (integers up to 2^64 + 1).
+  if (v < 0) return absl::StrCat("-", IntText(-v));
+  const unsigned __int128 u = static_cast<unsigned __int128>(v);
+  const uint64_t hi = static_cast<uint64_t>(u / 10000000000000000000ULL);
+  const uint64_t lo = static_cast<uint64_t>(u % 10000000000000000000ULL);
+  return hi == 0 ? absl::StrCat(lo) : absl::StrFormat("%d%019d", hi, lo);
+}
+
+struct Probe {
+  std::string text;
+  bool in_range;
+};
+
+std::vector<Probe> Probes(const FlagCase& c) {
+  std::vector<Probe> p;
+  auto add = [&](long double v) {
+    const bool in = v >= c.lo && v <= c.hi;
+    if (c.kind == Kind::kDouble) {
+      p.push_back({absl::StrFormat("%.17g", static_cast<double>(v)), in});
+    } else {
+      p.push_back({IntText(v), in});
+    }
+  };
+  add(0);
+  add(-1);
+  add(c.lo);
+  add(c.hi);
+  if (c.kind == Kind::kDouble) {
+    // One step (of a double) beyond each limit, and one unit.
+    add(std::nextafter(static_cast<double>(c.lo), -INFINITY));
+    add(std::nextafter(static_cast<double>(c.hi), INFINITY));
+    add(c.lo - 1);
+    add(c.hi + 1);
+    p.push_back({"1e999", false});
+    p.push_back({"-1e999", false});
+    p.push_back({"nan", false});
+    p.push_back({"inf", false});
+    p.push_back({"ten", false});
+  } else {
+    // lo - 1 and hi + 1 computed exactly (hi + 1 of a uint64 flag is 2^64).
+    p.push_back({IntText(c.lo - 1), c.lo - 1 >= c.lo});
+    p.push_back({IntText(c.hi + 1), false});
+    p.push_back({"99999999999999999999999", false});
+    p.push_back({"-99999999999999999999999", false});
+    p.push_back({"1.5", false});
+    p.push_back({"ten", false});
+  }
+  return p;
+}
+
+TEST(CliFlagsTest, EveryNumericFlagOfEveryBinary) {
+  int refused = 0, accepted = 0;
+  for (const FlagCase& c : Table()) {
+    for (const Probe& probe : Probes(c)) {
+      std::vector<std::string> args = c.base;
+      args.push_back(c.flag);
+      args.push_back(c.flag == "--seeds" ? absl::StrCat("1,", probe.text)
+                                         : probe.text);
+      const Result r = Run(c.binary, args);
+      const std::string what =
+          absl::StrCat(Label(c), " ", probe.text, "\nstderr: ", r.err);
+      EXPECT_EQ(r.code, 2) << what;
+      if (probe.in_range) {
+        ++accepted;
+        // Accepted: the run got as far as the missing file.
+        EXPECT_THAT(r.err, Not(HasSubstr(c.flag + ":"))) << what;
+        EXPECT_THAT(r.err, HasSubstr(kMissing)) << what;
+      } else {
+        ++refused;
+        EXPECT_THAT(r.err, HasSubstr(c.flag + ": ")) << what;
+        EXPECT_THAT(r.err, HasSubstr(probe.text)) << what;
+        const std::string range =
+            c.kind == Kind::kDouble
+                ? absl::StrFormat("allowed %g to %g", static_cast<double>(c.lo),
+                                  static_cast<double>(c.hi))
+                : absl::StrCat("allowed ", IntText(c.lo), " to ",
+                               IntText(c.hi));
+        EXPECT_THAT(r.err, HasSubstr(range)) << what;
+        EXPECT_THAT(r.err, Not(HasSubstr(kMissing))) << what;
+      }
+    }
+  }
+  // The table is not empty by accident.
+  EXPECT_GT(refused, 300);
+  EXPECT_GT(accepted, 80);
+}
+
+// A flag that is not given keeps the default; the same flag given as 0 is
+// an error, never taken as "not given" (the bug this test guards).
+TEST(CliFlagsTest, ZeroIsAValueNotAnAbsence) {
+  for (const char* flag : {"--mu", "--episodes", "--learning-rate"}) {
+    const Result r = Run("client/scoe", {"run", "--preset", "quick", flag, "0",
+                                         "--out", TempPath("zero")});
+    EXPECT_EQ(r.code, 2) << flag;
+    EXPECT_THAT(r.err, HasSubstr(absl::StrCat(flag, ": 0 is out of range")))
+        << r.err;
+  }
+}
+
+// `--flag=value` is parsed the same way as `--flag value`.
+TEST(CliFlagsTest, EqualsFormIsCheckedToo) {
+  const Result r = Run("client/scoe", {"scenario", "sample", "--count", "1",
+                                       "--seed=99999999999999999999"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("--seed: 99999999999999999999 is out of range"));
+  const Result ok = Run("client/scoe", {"scenario", "sample", "--count=2",
+                                        "--seed=18446744073709551615"});
+  EXPECT_EQ(ok.code, 0) << ok.err;
+}
+
+}  // namespace
+}  // namespace scoe

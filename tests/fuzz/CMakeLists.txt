@@ -1,0 +1,27 @@
+# libFuzzer targets, one per parser (configured with -DSCOE_FUZZ=ON and clang;
+# the whole build is then instrumented with ASan + UBSan, see the top-level
+# CMakeLists.txt). tests/fuzz/run_fuzz.sh builds and runs them for the `fuzz`
+# ctest label of the normal build.
+set(SCOE_FUZZ_TARGETS scenario actions layout job_spec suite model learner_state hub)
+set(fuzz_scenario_src scenario_fuzz.cc)
+set(fuzz_actions_src plan_fuzz.cc)
+set(fuzz_layout_src layout_fuzz.cc)
+set(fuzz_job_spec_src job_spec_fuzz.cc)
+set(fuzz_suite_src suite_fuzz.cc)
+set(fuzz_model_src model_fuzz.cc)
+set(fuzz_learner_state_src learner_state_fuzz.cc)
+set(fuzz_hub_src hub_fuzz.cc)
+add_custom_target(scoe_fuzz_all)
+foreach(t ${SCOE_FUZZ_TARGETS})
+  add_executable(fuzz_${t} ${fuzz_${t}_src})
+  target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
+  if(t STREQUAL "hub")
+    target_link_libraries(fuzz_${t} PRIVATE scoe_fuzz_hub)
+  else()
+    target_link_libraries(fuzz_${t} PRIVATE scoe_learn)
+  endif()
+  add_dependencies(scoe_fuzz_all fuzz_${t})
+endforeach()
+# The Hub without the gRPC services.
+add_library(scoe_fuzz_hub ${CMAKE_SOURCE_DIR}/server/hub.cc)
+target_link_libraries(scoe_fuzz_hub PUBLIC scoe_learn scoe_grpc absl::synchronization)
