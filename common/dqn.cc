@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <utility>
 
 #include "absl/strings/str_cat.h"
 #include "google/protobuf/util/message_differencer.h"
@@ -80,11 +81,22 @@ absl::StatusOr<std::unique_ptr<DqnLearner>> DqnLearner::FromState(
   if (!layout.ok()) return layout.status();
   auto resolved = ResolveDqnConfig(state.config());
   if (!resolved.ok()) return resolved.status();
-  if (auto s = nn::ValidateNetworkConfig(
-          ToNetworkConfig(resolved->network(), *layout));
-      !s.ok()) {
+  const nn::NetworkConfig nc = ToNetworkConfig(resolved->network(), *layout);
+  if (auto s = nn::ValidateNetworkConfig(nc); !s.ok()) {
     return absl::InvalidArgumentError(
         absl::StrCat("dqn.network: ", s.message()));
+  }
+  // Sizes are checked before anything is allocated (see NetworkFromModel).
+  const int64_t params = nn::ParamCount(nc);
+  for (const auto& [field, size] :
+       {std::pair<const char*, int>{"learner.online", state.online_size()},
+        {"learner.target", state.target_size()},
+        {"learner.adam_m", state.adam_m_size()},
+        {"learner.adam_v", state.adam_v_size()}}) {
+    if (size != params) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(field, ": ", size, " values, the network has ", params));
+    }
   }
   std::unique_ptr<DqnLearner> l(new DqnLearner(*resolved, *layout));
   absl::Status s =
@@ -94,6 +106,7 @@ absl::StatusOr<std::unique_ptr<DqnLearner>> DqnLearner::FromState(
   if (s.ok()) s = FromRepeated(state.adam_m(), "learner.adam_m", l->adam_.m());
   if (s.ok()) s = FromRepeated(state.adam_v(), "learner.adam_v", l->adam_.v());
   if (s.ok()) s = l->replay_.Load(state.replay());
+  if (s.ok()) s = l->replay_.CheckRecords(l->layout_);
   if (!s.ok()) return s;
   if (state.adam_step() < 0 || state.actions() < 0 ||
       state.gradient_steps() < 0 || state.episodes() < 0) {
@@ -241,6 +254,13 @@ absl::StatusOr<nn::Network> NetworkFromModel(const Model& model,
   if (!resolved.ok()) return resolved.status();
   const nn::NetworkConfig nc = ToNetworkConfig(resolved->network(), layout);
   if (auto s = nn::ValidateNetworkConfig(nc); !s.ok()) return s;
+  // Checked before the network is allocated: a small corrupt file must not
+  // make the reader allocate a large network.
+  if (model.params_size() != nn::ParamCount(nc)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("model.params: ", model.params_size(),
+                     " values, the network has ", nn::ParamCount(nc)));
+  }
   nn::Network net(nc);
   if (auto s = FromRepeated(model.params(), "model.params", net.params());
       !s.ok()) {

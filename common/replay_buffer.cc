@@ -55,4 +55,27 @@ absl::Status ReplayBuffer::Load(const scoe::ReplayData& in) {
   return absl::OkStatus();
 }
 
+absl::Status ReplayBuffer::CheckRecords(const FactoryLayout& layout) const {
+  const uint64_t allowed = layout.AllCells() & ~layout.ws_mask;
+  for (int i = 0; i < size(); ++i) {
+    const Transition& t = data_[i];
+    absl::Status s;
+    if ((t.obstacles() & ~allowed) != 0 ||
+        (t.obstacles() >> layout.start & 1)) {
+      s = absl::InvalidArgumentError("obstacles off the free cells");
+    } else if (t.action >= kNumActions || t.terminal > 1) {
+      s = absl::InvalidArgumentError(
+          absl::StrCat("action ", int{t.action}, ", terminal ", int{t.terminal},
+                       " out of range"));
+    } else if (s = CheckState(layout, t.state); s.ok()) {
+      s = CheckState(layout, t.next);
+    }
+    if (!s.ok()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("replay record ", i, ": ", s.message()));
+    }
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace scoe

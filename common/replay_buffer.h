@@ -46,6 +46,10 @@ class ReplayBuffer {
   // supported target is little-endian).
   void Save(scoe::ReplayData* out) const;
   absl::Status Load(const scoe::ReplayData& in);
+  // Whether every record is a transition of `layout` (obstacles on grid
+  // cells, both states within bounds, a valid action): loaded records come
+  // from files and the network, and the learner indexes tables with them.
+  absl::Status CheckRecords(const FactoryLayout& layout) const;
 
  private:
   int capacity_;

@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "absl/base/internal/raw_logging.h"
+#include "absl/strings/str_cat.h"
 
 namespace scoe {
 
@@ -23,6 +24,32 @@ FactoryState Factory::Initial() const {
     s.items[i] = FactoryState::Item(0, layout_->item_start[i]);
   }
   return s;
+}
+
+absl::Status CheckState(const FactoryLayout& l, const FactoryState& s) {
+  if (s.agent >= l.num_cells || l.ws_at[s.agent] >= 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "agent: cell ", int{s.agent}, " is off the grid or a workstation"));
+  }
+  if (s.carried < -1 || s.carried >= l.num_items) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "carried: ", int{s.carried}, " is not an item index or -1"));
+  }
+  for (int i = 0; i < l.num_items; ++i) {
+    const int progress = FactoryState::Progress(s.items[i]);
+    if (progress > l.item_length[i] ||
+        FactoryState::Location(s.items[i]) >= l.num_workstations ||
+        (i == s.carried && progress == l.item_length[i])) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "items[", i, "]: progress ", progress, " at workstation ",
+          FactoryState::Location(s.items[i]), " is not a state of the layout"));
+    }
+  }
+  if (s.t > l.max_steps) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("t: ", int{s.t}, " is beyond max_steps ", l.max_steps));
+  }
+  return absl::OkStatus();
 }
 
 bool Factory::AllFinished(const FactoryState& s) const {

@@ -10,6 +10,7 @@
 #include <array>
 #include <cstdint>
 
+#include "absl/status/status.h"
 #include "absl/types/span.h"
 #include "common/environment.h"
 #include "common/layout.h"
@@ -37,6 +38,13 @@ struct FactoryState {
   }
 };
 static_assert(sizeof(FactoryState) == 12);
+
+// Whether `s` lies within `layout`'s bounds (what persisted states must be
+// checked for before the rules or the observation index tables with them):
+// the agent on a grid cell that holds no workstation; `carried` -1 or an
+// unfinished item; every item's progress at most its sequence length and its
+// location a workstation; t at most max_steps. The message names the field.
+absl::Status CheckState(const FactoryLayout& layout, const FactoryState& s);
 
 inline constexpr int kObservationPlanes = 5;
 

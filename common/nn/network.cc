@@ -47,6 +47,25 @@ void NhwcToNchw(const float* in, int batch, int c, int hw, float* out) {
 
 }  // namespace
 
+int64_t ParamCount(const NetworkConfig& config) {
+  int64_t h = config.height, w = config.width;
+  if (config.padding == Padding::kValid) {
+    const int shrink = config.kernel - 1;
+    h = std::max<int64_t>(0, h - shrink * config.conv_layers);
+    w = std::max<int64_t>(0, w - shrink * config.conv_layers);
+  }
+  const int64_t channels =
+      config.conv_layers > 0 ? config.filters : config.in_channels;
+  const int64_t kernel_area = int64_t{config.kernel} * config.kernel;
+  return (config.conv_layers > 0
+              ? (kernel_area * config.in_channels + 1) * config.filters
+              : 0) +
+         (config.conv_layers > 0 ? config.conv_layers - 1 : 0) *
+             (kernel_area * config.filters + 1) * config.filters +
+         (h * w * channels + 1) * config.dense_units +
+         (int64_t{config.dense_units} + 1) * config.outputs;
+}
+
 absl::Status ValidateNetworkConfig(const NetworkConfig& config) {
   for (absl::Status s :
        {CheckRange("in_channels", config.in_channels, 1, 1024),
@@ -63,8 +82,8 @@ absl::Status ValidateNetworkConfig(const NetworkConfig& config) {
     return absl::InvalidArgumentError(
         "NetworkConfig.padding must be kValid or kSame");
   }
-  int64_t h = config.height, w = config.width;
   if (config.padding == Padding::kValid) {
+    const int64_t h = config.height, w = config.width;
     const int shrink = config.kernel - 1;
     if (h - shrink * config.conv_layers < 1 ||
         w - shrink * config.conv_layers < 1) {
@@ -77,17 +96,8 @@ absl::Status ValidateNetworkConfig(const NetworkConfig& config) {
           shrink == 0 ? 16 : (std::min(h, w) - 1) / shrink,
           ", or use 'same' padding"));
     }
-    h -= shrink * config.conv_layers;
-    w -= shrink * config.conv_layers;
   }
-  const int64_t channels =
-      config.conv_layers > 0 ? config.filters : config.in_channels;
-  const int64_t kernel_area = int64_t{config.kernel} * config.kernel;
-  int64_t params = (kernel_area * config.in_channels + 1) * config.filters +
-                   (config.conv_layers > 0 ? config.conv_layers - 1 : 0) *
-                       (kernel_area * config.filters + 1) * config.filters +
-                   (h * w * channels + 1) * config.dense_units +
-                   (int64_t{config.dense_units} + 1) * config.outputs;
+  const int64_t params = ParamCount(config);
   if (params > (int64_t{1} << 28)) {
     return absl::InvalidArgumentError(
         absl::StrCat("NetworkConfig describes ", params,

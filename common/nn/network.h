@@ -43,6 +43,10 @@ struct NetworkConfig {
 // Names the offending field and its allowed range (e.g. 'valid' padding that
 // shrinks the map to nothing).
 absl::Status ValidateNetworkConfig(const NetworkConfig& config);
+// The number of parameters a Network of `config` has, computed without
+// building it (readers check a file's parameter count against it before
+// allocating). `config` must be valid.
+int64_t ParamCount(const NetworkConfig& config);
 
 // How InitParams draws weights; biases always start at zero.
 enum class WeightInit {

@@ -28,6 +28,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     return 0;
   }
   FUZZ_CHECK(net->num_params() == model.params_size());
+  FUZZ_CHECK(nn::ParamCount(net->config()) == net->num_params());
   const Factory factory(*layout, uint64_t{0});
   std::vector<float> obs(net->input_size());
   FUZZ_CHECK(net->input_size() == kObservationPlanes * layout->num_cells);
