@@ -211,7 +211,15 @@ TEST(CliFlagsTest, EveryNumericFlagOfEveryBinary) {
   int refused = 0, accepted = 0;
   for (const FlagCase& c : Table()) {
     for (const Probe& probe : Probes(c)) {
-      std::vector<std::string> args = c.base;
+      // The row's flag replaces the base's value for it, if any.
+      std::vector<std::string> args;
+      for (size_t i = 0; i < c.base.size(); ++i) {
+        if (c.base[i] == c.flag) {
+          ++i;
+          continue;
+        }
+        args.push_back(c.base[i]);
+      }
       args.push_back(c.flag);
       args.push_back(c.flag == "--seeds" ? absl::StrCat("1,", probe.text)
                                          : probe.text);
