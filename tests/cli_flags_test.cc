@@ -49,7 +49,8 @@ std::string Slurp(const std::string& path) {
 }
 
 // fork + exec of $SCOE_BIN_DIR/<binary>; stdout is dropped, stderr kept.
-Result Run(const std::string& binary, const std::vector<std::string>& args) {
+Result RunBinary(const std::string& binary,
+                 const std::vector<std::string>& args) {
   const char* dir = std::getenv("SCOE_BIN_DIR");
   const std::string bin = absl::StrCat(dir != nullptr ? dir : ".", "/", binary);
   const std::string err_path = TempPath("stderr");
@@ -223,7 +224,7 @@ TEST(CliFlagsTest, EveryNumericFlagOfEveryBinary) {
       args.push_back(c.flag);
       args.push_back(c.flag == "--seeds" ? absl::StrCat("1,", probe.text)
                                          : probe.text);
-      const Result r = Run(c.binary, args);
+      const Result r = RunBinary(c.binary, args);
       const std::string what =
           absl::StrCat(Label(c), " ", probe.text, "\nstderr: ", r.err);
       EXPECT_EQ(r.code, 2) << what;
@@ -247,17 +248,19 @@ TEST(CliFlagsTest, EveryNumericFlagOfEveryBinary) {
       }
     }
   }
-  // The table is not empty by accident.
-  EXPECT_GT(refused, 300);
-  EXPECT_GT(accepted, 80);
+  // Every row had both limits accepted and at least six values refused.
+  const int rows = static_cast<int>(Table().size());
+  EXPECT_GE(rows, 30);
+  EXPECT_GE(accepted, 2 * rows);
+  EXPECT_GE(refused, 6 * rows);
 }
 
 // A flag that is not given keeps the default; the same flag given as 0 is
 // an error, never taken as "not given" (the bug this test guards).
 TEST(CliFlagsTest, ZeroIsAValueNotAnAbsence) {
   for (const char* flag : {"--mu", "--episodes", "--learning-rate"}) {
-    const Result r = Run("client/scoe", {"run", "--preset", "quick", flag, "0",
-                                         "--out", TempPath("zero")});
+    const Result r = RunBinary("client/scoe", {"run", "--preset", "quick", flag,
+                                               "0", "--out", TempPath("zero")});
     EXPECT_EQ(r.code, 2) << flag;
     EXPECT_THAT(r.err, HasSubstr(absl::StrCat(flag, ": 0 is out of range")))
         << r.err;
@@ -266,12 +269,13 @@ TEST(CliFlagsTest, ZeroIsAValueNotAnAbsence) {
 
 // `--flag=value` is parsed the same way as `--flag value`.
 TEST(CliFlagsTest, EqualsFormIsCheckedToo) {
-  const Result r = Run("client/scoe", {"scenario", "sample", "--count", "1",
-                                       "--seed=99999999999999999999"});
+  const Result r = RunBinary(
+      "client/scoe",
+      {"scenario", "sample", "--count", "1", "--seed=99999999999999999999"});
   EXPECT_EQ(r.code, 2);
   EXPECT_THAT(r.err, HasSubstr("--seed: 99999999999999999999 is out of range"));
-  const Result ok = Run("client/scoe", {"scenario", "sample", "--count=2",
-                                        "--seed=18446744073709551615"});
+  const Result ok = RunBinary("client/scoe", {"scenario", "sample", "--count=2",
+                                              "--seed=18446744073709551615"});
   EXPECT_EQ(ok.code, 0) << ok.err;
 }
 
