@@ -27,9 +27,9 @@ FactoryState Factory::Initial() const {
 }
 
 absl::Status CheckState(const FactoryLayout& l, const FactoryState& s) {
-  if (s.agent >= l.num_cells || l.ws_at[s.agent] >= 0) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "agent: cell ", int{s.agent}, " is off the grid or a workstation"));
+  if (s.agent >= l.num_cells) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("agent: cell ", int{s.agent}, " is off the grid"));
   }
   if (s.carried < -1 || s.carried >= l.num_items) {
     return absl::InvalidArgumentError(absl::StrCat(

@@ -41,7 +41,7 @@ static_assert(sizeof(FactoryState) == 12);
 
 // Whether `s` lies within `layout`'s bounds (what persisted states must be
 // checked for before the rules or the observation index tables with them):
-// the agent on a grid cell that holds no workstation; `carried` -1 or an
+// the agent on a grid cell; `carried` -1 or an
 // unfinished item; every item's progress at most its sequence length and its
 // location a workstation; t at most max_steps. The message names the field.
 absl::Status CheckState(const FactoryLayout& layout, const FactoryState& s);
