@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <utility>
 
 #include "absl/base/internal/raw_logging.h"
 #include "absl/strings/str_cat.h"
@@ -142,6 +143,19 @@ absl::StatusOr<std::unique_ptr<DqnLearner>> DqnLearner::FromState(
   auto resolved = ResolveDqnConfig(state.config());
   if (!resolved.ok()) return resolved.status();
   if (auto s = ValidateNetwork(*resolved, *layout); !s.ok()) return s;
+  // Sizes are checked before anything is allocated (see NetworkFromModel).
+  const int64_t params =
+      nn::ParamCount(LearnerNetworkConfig(*resolved, *layout));
+  for (const auto& [field, size] :
+       {std::pair<const char*, int>{"learner.online", state.online_size()},
+        {"learner.target", state.target_size()},
+        {"learner.adam_m", state.adam_m_size()},
+        {"learner.adam_v", state.adam_v_size()}}) {
+    if (size != params) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(field, ": ", size, " values, the network has ", params));
+    }
+  }
   std::unique_ptr<DqnLearner> l(new DqnLearner(*resolved, *layout));
   absl::Status s =
       FromRepeated(state.online(), "learner.online", l->online_.params());
@@ -150,6 +164,7 @@ absl::StatusOr<std::unique_ptr<DqnLearner>> DqnLearner::FromState(
   if (s.ok()) s = FromRepeated(state.adam_m(), "learner.adam_m", l->adam_.m());
   if (s.ok()) s = FromRepeated(state.adam_v(), "learner.adam_v", l->adam_.v());
   if (s.ok()) s = l->replay_.Load(state.replay());
+  if (s.ok()) s = l->replay_.CheckRecords(l->layout_);
   if (!s.ok()) return s;
   for (int i = 0; i < l->replay_.size(); ++i) {
     const Transition& t = l->replay_.at(i);
@@ -411,6 +426,13 @@ absl::StatusOr<nn::Network> NetworkFromModel(const Model& model,
   if (!resolved.ok()) return resolved.status();
   const nn::NetworkConfig nc = ToNetworkConfig(resolved->network(), layout);
   if (auto s = nn::ValidateNetworkConfig(nc); !s.ok()) return s;
+  // Checked before the network is allocated: a small corrupt file must not
+  // make the reader allocate a large network.
+  if (model.params_size() != nn::ParamCount(nc)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("model.params: ", model.params_size(),
+                     " values, the network has ", nn::ParamCount(nc)));
+  }
   nn::Network net(nc);
   if (auto s = FromRepeated(model.params(), "model.params", net.params());
       !s.ok()) {

@@ -6,6 +6,7 @@ packages=(cmake make g++ pkg-config git ca-certificates
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libabsl-dev libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev openssl
+  clang libfuzzer-14-dev libclang-rt-14-dev
   python3-yaml iproute2)
 # kubectl for the manifest checks: Debian's kubernetes-client, unless some
 # kubectl is already installed (another package may own /usr/bin/kubectl).

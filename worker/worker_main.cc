@@ -16,6 +16,7 @@
 #include <deque>
 #include <map>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <thread>
@@ -27,6 +28,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/synchronization/mutex.h"
 #include "absl/time/clock.h"
+#include "common/cli_flags.h"
 #include "common/local_runner.h"
 #include "proto/rpc_common.h"
 #include "proto/scoe_service.grpc.pb.h"
@@ -75,10 +77,10 @@ struct WorkerOptions {
   rpc::ClientOptions client;
   std::string role;
   std::string name;
-  int max_units = 0;  // 0: unlimited
+  std::optional<int64_t> max_units;  // not given: unlimited
   // Learner role: 2 runs the target network's forward pass on a second core
-  // (bit-identical to 1).
-  int train_threads = 2;
+  // (bit-identical to 1). Not given: 2.
+  std::optional<int> train_threads;
 };
 
 class Worker {
@@ -119,7 +121,7 @@ class Worker {
       if (!resp.has_unit()) continue;
       RunUnit(resp);
       ++units;
-      if (o_.max_units > 0 && units >= o_.max_units) break;
+      if (o_.max_units && units >= *o_.max_units) break;
     }
     Log(o_.name, "stopping after %d units", units);
     return 0;
@@ -294,7 +296,7 @@ class Worker {
     runner_order_.push_back(job);
     auto& r = runners_[job] = std::make_unique<UnitRunner>();
     r->set_parallel_training(role_ == v1::ROLE_LEARNER &&
-                             o_.train_threads == 2);
+                             o_.train_threads.value_or(2) == 2);
     return *r;
   }
   std::map<std::string, std::unique_ptr<UnitRunner>> runners_;
@@ -325,12 +327,13 @@ int main(int argc, char** argv) {
                  "Read the token from this file");
   app.add_option("--name", o.name,
                  "Name in the server's logs (default host:pid)");
-  app.add_option("--max-units", o.max_units,
-                 "Exit after this many units (0: never)");
-  app.add_option("--train-threads", o.train_threads,
-                 "Learner role: 1, or 2 (default) to run the target network's "
-                 "forward pass on a second core; results are identical")
-      ->check(CLI::Range(1, 2));
+  scoe::flags::AddNumber<int64_t>(
+      &app, "--max-units", &o.max_units, 1, 1000000000,
+      "Exit after this many units, 1..1000000000 (default: never)");
+  scoe::flags::AddNumber<int>(
+      &app, "--train-threads", &o.train_threads, 1, 2,
+      "Learner role: 1, or 2 (default) to run the target network's forward "
+      "pass on a second core; results are identical");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
