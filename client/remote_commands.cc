@@ -277,7 +277,7 @@ int RunResults(const JobArgs& a) {
 struct HealthArgs {
   Remote remote;
   std::string service;
-  double timeout_seconds = 5;
+  std::optional<double> timeout_seconds;  // default 5
 };
 
 // grpc.health.v1.Health/Check: exit 0 when SERVING, kExitNo when the server
@@ -291,7 +291,7 @@ int RunHealth(const HealthArgs& a) {
   req.set_service(a.service);
   grpc::health::v1::HealthCheckResponse resp;
   // Health needs no token; an empty one adds no metadata.
-  auto ctx = rpc::MakeContext("", absl::Seconds(a.timeout_seconds));
+  auto ctx = rpc::MakeContext("", absl::Seconds(a.timeout_seconds.value_or(5)));
   grpc::Status s = stub->Check(ctx.get(), req, &resp);
   if (!s.ok()) return RpcFail(a.remote, s);
   const std::string name =
@@ -330,9 +330,8 @@ void AddRemoteCommands(CLI::App& app) {
     cmd->add_option("--service", a->service,
                     "Service to ask about, e.g. scoe.v1.JobService (default: "
                     "the whole server)");
-    cmd->add_option("--timeout", a->timeout_seconds,
-                    "Seconds to wait for the answer (default 5)")
-        ->check(CLI::Range(0.001, 3600.0));
+    flags::AddNumber(cmd, "--timeout", &a->timeout_seconds, 0.001, 3600.0,
+                     "Seconds to wait for the answer, 0.001..3600 (default 5)");
     SetRunner(cmd, [a]() { return RunHealth(*a); });
   }
   struct Spec {

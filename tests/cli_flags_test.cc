@@ -117,6 +117,7 @@ std::vector<FlagCase> Table() {
   const std::vector<std::string> submit = {"submit", "--config", kMissing};
   const std::vector<std::string> watch = {"watch", "j1", "--token-file",
                                           kMissing};
+  const std::vector<std::string> health = {"health", "--tls-ca", kMissing};
   const std::vector<std::string> server = {"--data-dir", TempPath("data"),
                                            "--token-file", kMissing};
   const std::vector<std::string> worker = {"--role", "learner", "--token-file",
@@ -137,6 +138,7 @@ std::vector<FlagCase> Table() {
       {scoe, compare, "--seeds", Kind::kUint64, 0, u64max},
       {scoe, compare, "--threads", Kind::kInt, 1, 1024},
       {scoe, watch, "--reconnect-seconds", Kind::kDouble, 0, 86400},
+      {scoe, health, "--timeout", Kind::kDouble, 0.001, 3600},
       {"server/scoe-server", server, "--lease-seconds", Kind::kDouble, 0.1,
        86400},
       {"worker/scoe-worker", worker, "--max-units", Kind::kInt, 1, 1000000000},
