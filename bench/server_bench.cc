@@ -2,8 +2,9 @@
 // Baseline: UnitRunner::RunEval on one thread over the units of a test-set
 // snapshot. Distributed: the same snapshot as a job on a real scoe-server with
 // 1 and 2 scoe-worker evaluator processes on loopback, timed by the job's own
-// snapshot clock (Coordinator TimeBreakdown.snapshot_seconds). Prints
-// episodes/s and the ratio to the baseline.
+// snapshot clock (Coordinator TimeBreakdown.snapshot_seconds), without and
+// with pipelined leases. Prints episodes/s (medians of --repeats runs), the
+// ratio to the baseline, and two evaluators against one.
 //
 // Usage: server_bench [--scenarios N] [--unit-size U] [--repeats R]
 // (binaries from $SCOE_BIN_DIR, default: the build directory of this program).
@@ -84,7 +85,8 @@ double InProcess(const scoe::JobSpec& spec, bool warm) {
 
 // Episodes/s of a snapshot through the server with `evaluators` workers.
 double Distributed(const scoe::JobSpec& spec, int evaluators,
-                   const std::string& dir) {
+                   const std::string& dir,
+                   const std::vector<std::string>& worker_flags) {
   const std::string port_file = dir + "/port";
   unlink(port_file.c_str());
   std::vector<pid_t> pids;
@@ -99,9 +101,10 @@ double Distributed(const scoe::JobSpec& spec, int evaluators,
   }
   const std::string addr = "127.0.0.1:" + port;
   for (int i = 0; i < evaluators; ++i) {
-    pids.push_back(Spawn(
-        {Bin("worker/scoe-worker"), "--server", addr, "--role", "evaluator"},
-        absl::StrCat(dir, "/evaluator-", i, ".log")));
+    std::vector<std::string> args = {Bin("worker/scoe-worker"), "--server",
+                                     addr, "--role", "evaluator"};
+    args.insert(args.end(), worker_flags.begin(), worker_flags.end());
+    pids.push_back(Spawn(args, absl::StrCat(dir, "/evaluator-", i, ".log")));
   }
   scoe::rpc::ClientOptions o;
   o.server = addr;
@@ -153,30 +156,42 @@ int main(int argc, char** argv) {
   const scoe::JobSpec spec = Spec(scenarios, unit_size);
   char tmpl[] = "/tmp/scoe-bench-XXXXXX";
   const std::string dir = mkdtemp(tmpl);
-  auto best = [&](auto fn) {
-    double b = 0;
-    for (int r = 0; r < repeats; ++r) b = std::max(b, fn());
-    return b;
+  // The median of `repeats` runs (the machine may be shared: medians are
+  // steadier than single runs).
+  auto median = [&](auto fn) {
+    std::vector<double> v;
+    for (int r = 0; r < repeats; ++r) v.push_back(fn());
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
   };
-  const double warm = best([&]() { return InProcess(spec, true); });
-  const double local = best([&]() { return InProcess(spec, false); });
-  std::printf("scenarios %d, unit size %d, best of %d\n", scenarios, unit_size,
-              repeats);
-  std::printf("%-34s %10.0f episodes/s  %.2fx\n",
+  const double warm = median([&]() { return InProcess(spec, true); });
+  const double local = median([&]() { return InProcess(spec, false); });
+  std::printf("scenarios %d, unit size %d, median of %d\n", scenarios,
+              unit_size, repeats);
+  std::printf("%-44s %10.0f episodes/s  %.2fx\n",
               "in-process RunEval, warm runner", warm, warm / local);
-  std::printf("%-34s %10.0f episodes/s  1.00x\n",
+  std::printf("%-44s %10.0f episodes/s  1.00x\n",
               "in-process RunEval, fresh runner", local);
-  for (int n : {1, 2}) {
-    const double r = best([&]() {
+  struct Row {
+    const char* name;
+    int evaluators;
+    std::vector<std::string> flags;
+  };
+  const Row rows[] = {
+      {"server + 1 evaluator, depth 0 (no pipeline)", 1, {"--depth", "0"}},
+      {"server + 1 evaluator (default depth 1)", 1, {}},
+      {"server + 2 evaluators (default depth 1)", 2, {}},
+  };
+  double rate[3];
+  for (int i = 0; i < 3; ++i) {
+    rate[i] = median([&]() {
       std::system(absl::StrCat("rm -rf ", dir, "/data").c_str());
-      return Distributed(spec, n, dir);
+      return Distributed(spec, rows[i].evaluators, dir, rows[i].flags);
     });
-    std::printf(
-        "%-34s %10.0f episodes/s  %.2fx\n",
-        absl::StrCat("server + ", n, " evaluator process", n > 1 ? "es" : "")
-            .c_str(),
-        r, r / local);
+    std::printf("%-44s %10.0f episodes/s  %.2fx\n", rows[i].name, rate[i],
+                rate[i] / local);
   }
+  std::printf("%-44s %21.2fx\n", "2 evaluators / 1 evaluator", rate[2] / rate[1]);
   std::system(absl::StrCat("rm -rf ", dir).c_str());
   return 0;
 }

@@ -1,5 +1,9 @@
-# scoe-server: jobs, queue/leases, model store, checkpoints, the gRPC services.
-add_library(scoe_server_lib hub.cc services.cc metrics_http.cc)
-target_link_libraries(scoe_server_lib PUBLIC scoe_learn scoe_grpc absl::synchronization)
+# scoe-server: jobs, queue/leases, model store, checkpoints, metrics, the gRPC
+# services.
+find_package(prometheus-cpp CONFIG REQUIRED)
+add_library(scoe_server_lib hub.cc metrics.cc services.cc)
+target_link_libraries(scoe_server_lib PUBLIC scoe_learn scoe_grpc absl::synchronization
+  prometheus-cpp::core)
 add_executable(scoe-server server_main.cc)
-target_link_libraries(scoe-server PRIVATE scoe_server_lib CLI11::CLI11 Threads::Threads)
+target_link_libraries(scoe-server PRIVATE scoe_server_lib prometheus-cpp::pull
+  gRPC::grpc++_reflection CLI11::CLI11 Threads::Threads)

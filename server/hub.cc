@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -62,6 +63,8 @@ bool RoleMatches(v1::Role role, const WorkUnit& u) {
 }
 
 constexpr int kMaxWaitMs = 30000;
+// Cap of LeaseUnitRequest.max_units.
+constexpr int kMaxUnitsPerLease = 64;
 
 }  // namespace
 
@@ -130,8 +133,6 @@ absl::Status Hub::LoadJob(const std::string& id) {
       job->boundary_saved = job->coord->boundaries();
       job->learner_saved = cp.model_version();
       job->meta.set_restarts(job->meta.restarts() + 1);
-      job->episodes_at_start = job->coord->episodes();
-      job->evals_at_start = job->coord->time().evaluations();
       job->model = std::make_shared<const Model>(job->coord->model());
       Log("job %s: resumed from checkpoint (phase %s, episodes %d, model "
           "version %d, "
@@ -142,6 +143,12 @@ absl::Status Hub::LoadJob(const std::string& id) {
     }
   }
   Job& ref = *job;
+  ref.metrics = metrics_.ForJob(
+      id, ref.coord ? ref.coord->spec().mode() : ref.meta.final_status().mode());
+  if (ref.coord) {
+    ref.episodes_counted = ref.coord->episodes();
+    ref.evals_counted = ref.coord->time().evaluations();
+  }
   jobs_[id] = std::move(job);
   job_order_.push_back(id);
   if (ref.coord) {
@@ -175,6 +182,51 @@ absl::StatusOr<Hub::Job*> Hub::FindJobOrError(const std::string& id) {
 void Hub::Touch(Job& job) {
   ++job.seq;
   progress_cv_.SignalAll();
+  UpdateJobMetrics(job);
+}
+
+void Hub::UpdateJobMetrics(Job& job) {
+  if (job.metrics.episodes == nullptr) return;
+  std::array<int, 2> queued{}, leased{};
+  for (const auto& [id, o] : job.out) {
+    (o.lease_id != 0 ? leased : queued)[o.unit.has_train() ? 0 : 1]++;
+  }
+  for (int r = 0; r < 2; ++r) {
+    job.metrics.queue_depth[r]->Set(queued[r]);
+    job.metrics.units_leased[r]->Set(leased[r]);
+  }
+  if (!job.coord) return;
+  const TimeBreakdown& t = job.coord->time();
+  // Counters only go up: what was done before this server run is not
+  // counted again.
+  if (job.coord->episodes() > job.episodes_counted) {
+    job.metrics.episodes->Increment(job.coord->episodes() -
+                                    job.episodes_counted);
+    job.episodes_counted = job.coord->episodes();
+  }
+  if (t.evaluations() > job.evals_counted) {
+    job.metrics.evaluations->Increment(t.evaluations() - job.evals_counted);
+    job.evals_counted = t.evaluations();
+  }
+  job.metrics.cache_hit_ratio->Set(
+      t.cache_hits() / std::max(1.0, 1.0 * t.cache_hits() + t.evaluations()));
+}
+
+void Hub::UpdateServerMetrics() {
+  const absl::Time now = absl::Now();
+  std::array<int, 2> connected{};
+  for (const auto& [id, w] : workers_) {
+    if (now - w.last_seen > options_.lease + absl::Seconds(10)) continue;
+    connected[ServerMetrics::RoleIndex(w.role)]++;
+  }
+  metrics_.connected_workers(v1::ROLE_LEARNER).Set(connected[0]);
+  metrics_.connected_workers(v1::ROLE_EVALUATOR).Set(connected[1]);
+  std::map<v1::JobState, int> by_state;
+  for (const auto& [id, j] : jobs_) by_state[j->meta.state()]++;
+  for (v1::JobState s : {v1::JOB_STATE_RUNNING, v1::JOB_STATE_SUCCEEDED,
+                         v1::JOB_STATE_FAILED, v1::JOB_STATE_CANCELLED}) {
+    metrics_.jobs(s).Set(by_state[s]);
+  }
 }
 
 void Hub::QueueWrite(std::string path, std::string data,
@@ -364,8 +416,14 @@ absl::StatusOr<v1::LeaseUnitResponse> Hub::LeaseUnit(
     return absl::InvalidArgumentError(
         absl::StrCat("wait_ms is ", req.wait_ms(), " (0..30000)"));
   }
+  if (req.max_units() < 0 || req.max_scenarios() < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("max_units is ", req.max_units(), " and max_scenarios is ",
+                     req.max_scenarios(), " (both must be >= 0)"));
+  }
+  const absl::Time arrived = absl::Now();
   const absl::Time give_up =
-      absl::Now() + absl::Milliseconds(std::min(req.wait_ms(), kMaxWaitMs));
+      arrived + absl::Milliseconds(std::min(req.wait_ms(), kMaxWaitMs));
   absl::MutexLock lock(&mu_);
   auto w = workers_.find(req.worker_id());
   if (w == workers_.end()) {
@@ -373,6 +431,10 @@ absl::StatusOr<v1::LeaseUnitResponse> Hub::LeaseUnit(
         "worker '", req.worker_id(), "' is not registered (register again)"));
   }
   const v1::Role role = w->second.role;
+  const int max_units =
+      role == v1::ROLE_EVALUATOR
+          ? std::clamp(req.max_units(), 1, kMaxUnitsPerLease)
+          : 1;
   v1::LeaseUnitResponse resp;
   while (true) {
     workers_[req.worker_id()].last_seen = absl::Now();
@@ -380,21 +442,43 @@ absl::StatusOr<v1::LeaseUnitResponse> Hub::LeaseUnit(
     for (size_t k = 0; k < n; ++k) {
       Job& job = *jobs_[job_order_[(round_robin_ + k) % n]];
       if (job.meta.state() != v1::JOB_STATE_RUNNING) continue;
-      for (auto it = job.queue.begin(); it != job.queue.end(); ++it) {
+      int units = 0;
+      int64_t scenarios = 0;
+      for (auto it = job.queue.begin(); it != job.queue.end();) {
         Outstanding& o = job.out[*it];
-        if (!RoleMatches(role, o.unit)) continue;
+        if (!RoleMatches(role, o.unit)) {
+          ++it;
+          continue;
+        }
+        const int size = o.unit.has_eval() ? o.unit.eval().scenarios_size() : 1;
+        if (units > 0 && req.max_scenarios() > 0 &&
+            scenarios + size > req.max_scenarios()) {
+          break;
+        }
         const int64_t lease_id = next_lease_++;
         o.lease_id = lease_id;
         leases_[lease_id] =
             Lease{job.id, *it, req.worker_id(), absl::Now() + options_.lease};
-        job.queue.erase(it);
         ++job.leased;
-        ++leases_issued_;
+        job.metrics.leases_issued[ServerMetrics::RoleIndex(role)]->Increment();
+        if (units == 0) {
+          *resp.mutable_unit() = o.unit;
+          resp.set_lease_id(lease_id);
+        } else {
+          v1::LeasedUnit* more = resp.add_more();
+          *more->mutable_unit() = o.unit;
+          more->set_lease_id(lease_id);
+        }
+        it = job.queue.erase(it);
+        scenarios += size;
+        if (++units == max_units) break;
+      }
+      if (units > 0) {
         round_robin_ = (round_robin_ + k + 1) % n;
-        *resp.mutable_unit() = o.unit;
-        resp.set_lease_id(lease_id);
         resp.set_lease_ms(absl::ToInt64Milliseconds(options_.lease));
         Touch(job);
+        metrics_.lease_latency_seconds(role).Observe(
+            absl::ToDoubleSeconds(absl::Now() - arrived));
         return resp;
       }
     }
@@ -432,6 +516,8 @@ absl::StatusOr<v1::CompleteUnitResponse> Hub::CompleteUnit(
     return absl::InvalidArgumentError(absl::StrCat(
         "unit ", r.unit_id(), ": the result has neither train nor eval"));
   }
+  const absl::Time arrived = absl::Now();
+  const v1::Role role = r.has_train() ? v1::ROLE_LEARNER : v1::ROLE_EVALUATOR;
   absl::MutexLock lock(&mu_);
   if (auto w = workers_.find(req.worker_id()); w != workers_.end()) {
     w->second.last_seen = absl::Now();
@@ -445,6 +531,7 @@ absl::StatusOr<v1::CompleteUnitResponse> Hub::CompleteUnit(
     if (job.meta.state() != v1::JOB_STATE_RUNNING ||
         job.issued.contains(r.unit_id())) {
       ++job.duplicates;
+      if (job.metrics.duplicates) job.metrics.duplicates->Increment();
       resp.set_accepted(false);
       return resp;
     }
@@ -452,7 +539,7 @@ absl::StatusOr<v1::CompleteUnitResponse> Hub::CompleteUnit(
                                             r.unit_id(), " was never issued"));
   }
   if (absl::Status s = job.coord->Complete(r); !s.ok()) {
-    ++rejected_;
+    job.metrics.rejected->Increment();
     Log("job %s: rejected result of unit %d from %s: %s", job.id, r.unit_id(),
         req.worker_id(), s.ToString());
     return s;
@@ -466,9 +553,14 @@ absl::StatusOr<v1::CompleteUnitResponse> Hub::CompleteUnit(
   }
   job.out.erase(it);
   ++job.completed;
+  job.metrics.units_completed[ServerMetrics::RoleIndex(role)]->Increment();
+  if (req.run_seconds() >= 0)
+    metrics_.unit_run_seconds(role).Observe(req.run_seconds());
   resp.set_accepted(true);
   Pump(job);
   Touch(job);
+  metrics_.complete_latency_seconds(role).Observe(
+      absl::ToDoubleSeconds(absl::Now() - arrived));
   return resp;
 }
 
@@ -487,7 +579,7 @@ absl::StatusOr<v1::GetModelResponse> Hub::GetModel(
                        job.model ? job.model->version() : -1, ")"));
     }
     model = job.model;
-    ++model_fetches_;
+    metrics_.model_fetches().Increment();
   }
   v1::GetModelResponse resp;
   *resp.mutable_model() = *model;
@@ -496,9 +588,15 @@ absl::StatusOr<v1::GetModelResponse> Hub::GetModel(
 
 void Hub::ReapLoop() {
   absl::MutexLock lock(&mu_);
+  absl::Time last_server_metrics = absl::InfinitePast();
   while (!shutdown_) {
     progress_cv_.WaitWithTimeout(&mu_, absl::Milliseconds(100));
-    ExpireLeases(absl::Now());
+    const absl::Time now = absl::Now();
+    ExpireLeases(now);
+    if (now - last_server_metrics >= absl::Milliseconds(100)) {
+      UpdateServerMetrics();
+      last_server_metrics = now;
+    }
   }
 }
 
@@ -517,10 +615,12 @@ void Hub::ExpireLeases(absl::Time now) {
         o->second.lease_id = 0;
         job->queue.push_front(l.unit_id);
         ++job->expired;
+        job->metrics
+            .leases_expired[o->second.unit.has_train() ? 0 : 1]
+            ->Increment();
         Touch(*job);
       }
     }
-    ++leases_expired_;
     Log("lease %d expired: job %s unit %d (worker %s); unit queued again",
         it->first, l.job_id, l.unit_id, l.worker_id);
     it = leases_.erase(it);
@@ -557,6 +657,7 @@ absl::StatusOr<v1::SubmitResponse> Hub::Submit(const v1::SubmitRequest& req) {
       job->coord->spec().mode(), job->coord->spec().seed(),
       job->coord->spec().episodes(), job->coord->spec().name());
   Job& ref = *job;
+  ref.metrics = metrics_.ForJob(ref.id, ref.coord->spec().mode());
   jobs_[job->id] = std::move(job);
   job_order_.push_back(ref.id);
   Pump(ref);
@@ -634,121 +735,6 @@ absl::StatusOr<v1::FetchResultsResponse> Hub::FetchResults(
     f->set_content(std::move(*content));
   }
   return resp;
-}
-
-std::string Hub::Metrics() {
-  absl::MutexLock lock(&mu_);
-  const absl::Time now = absl::Now();
-  std::string out;
-  auto metric = [&](const char* name, const char* type, const char* help) {
-    absl::StrAppend(&out, "# HELP ", name, " ", help, "\n# TYPE ", name, " ",
-                    type, "\n");
-  };
-  metric("scoe_leases_issued_total", "counter", "Leases handed to workers.");
-  absl::StrAppend(&out, "scoe_leases_issued_total ", leases_issued_, "\n");
-  metric("scoe_leases_expired_total", "counter",
-         "Leases that ran out; their units were re-issued.");
-  absl::StrAppend(&out, "scoe_leases_expired_total ", leases_expired_, "\n");
-  metric("scoe_model_fetches_total", "counter", "GetModel calls served.");
-  absl::StrAppend(&out, "scoe_model_fetches_total ", model_fetches_, "\n");
-  metric("scoe_rejected_results_total", "counter",
-         "Results refused as invalid.");
-  absl::StrAppend(&out, "scoe_rejected_results_total ", rejected_, "\n");
-  metric("scoe_connected_workers", "gauge",
-         "Workers seen within the last lease period + 10 s.");
-  int learners = 0, evaluators = 0;
-  for (const auto& [id, w] : workers_) {
-    if (now - w.last_seen > options_.lease + absl::Seconds(10)) continue;
-    (w.role == v1::ROLE_LEARNER ? learners : evaluators)++;
-  }
-  absl::StrAppend(&out, "scoe_connected_workers{role=\"learner\"} ", learners,
-                  "\n");
-  absl::StrAppend(&out, "scoe_connected_workers{role=\"evaluator\"} ",
-                  evaluators, "\n");
-  metric("scoe_jobs", "gauge", "Jobs by state.");
-  std::map<std::string, int> by_state;
-  for (const auto& [id, j] : jobs_)
-    by_state[rpc::JobStateName(j->meta.state())]++;
-  for (const char* s : {"running", "succeeded", "failed", "cancelled"}) {
-    absl::StrAppend(&out, "scoe_jobs{state=\"", s, "\"} ", by_state[s], "\n");
-  }
-  struct PerJob {
-    const char* name;
-    const char* type;
-    const char* help;
-  };
-  const PerJob per_job[] = {
-      {"scoe_queue_depth", "gauge", "Units waiting for a worker."},
-      {"scoe_units_leased", "gauge", "Units leased out now."},
-      {"scoe_job_leases_issued_total", "counter", "Leases issued for the job."},
-      {"scoe_job_leases_expired_total", "counter",
-       "Leases of the job that expired."},
-      {"scoe_units_completed_total", "counter", "Results accepted."},
-      {"scoe_duplicate_completions_total", "counter",
-       "Late or duplicate results ignored."},
-      {"scoe_episodes_total", "counter", "Training episodes done."},
-      {"scoe_evaluations_total", "counter", "Greedy evaluation episodes run."},
-      {"scoe_episodes_per_second", "gauge",
-       "Training episodes per second in this server run."},
-      {"scoe_evaluations_per_second", "gauge",
-       "Evaluations per second in this server run."},
-      {"scoe_fitness_cache_hit_ratio", "gauge",
-       "Fitness cache hits / (hits + evaluations)."},
-  };
-  for (int m = 0; m < 11; ++m) {
-    metric(per_job[m].name, per_job[m].type, per_job[m].help);
-    for (const std::string& id : job_order_) {
-      const Job& j = *jobs_[id];
-      if (!j.coord) continue;
-      const TimeBreakdown& t = j.coord->time();
-      const double secs =
-          std::max(1e-3, j.meta.state() == v1::JOB_STATE_RUNNING
-                             ? absl::ToDoubleSeconds(now - j.run_start)
-                             : j.meta.wall_seconds());
-      int leased = 0;
-      for (const auto& [uid, o] : j.out) leased += o.lease_id != 0;
-      double v = 0;
-      switch (m) {
-        case 0:
-          v = j.queue.size();
-          break;
-        case 1:
-          v = leased;
-          break;
-        case 2:
-          v = j.leased;
-          break;
-        case 3:
-          v = j.expired;
-          break;
-        case 4:
-          v = j.completed;
-          break;
-        case 5:
-          v = j.duplicates;
-          break;
-        case 6:
-          v = j.coord->episodes();
-          break;
-        case 7:
-          v = t.evaluations();
-          break;
-        case 8:
-          v = (j.coord->episodes() - j.episodes_at_start) / secs;
-          break;
-        case 9:
-          v = (t.evaluations() - j.evals_at_start) / secs;
-          break;
-        case 10:
-          v = t.cache_hits() /
-              std::max(1.0, 1.0 * t.cache_hits() + t.evaluations());
-          break;
-      }
-      absl::StrAppendFormat(&out, "%s{job=\"%s\",mode=\"%s\"} %g\n",
-                            per_job[m].name, id, j.coord->spec().mode(), v);
-    }
-  }
-  return out;
 }
 
 }  // namespace scoe

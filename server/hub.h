@@ -29,6 +29,7 @@
 #include "absl/time/time.h"
 #include "common/coordinator.h"
 #include "proto/scoe_service.pb.h"
+#include "server/metrics.h"
 
 namespace scoe {
 
@@ -76,8 +77,10 @@ class Hub final {
   absl::StatusOr<v1::FetchResultsResponse> FetchResults(
       const std::string& job_id);
 
-  // Prometheus text exposition of the counters.
-  std::string Metrics();
+  // The Prometheus metrics (metrics.h), for an exposer to serve.
+  std::shared_ptr<prometheus::Registry> metrics_registry() const {
+    return metrics_.registry();
+  }
 
  private:
   struct Outstanding {
@@ -98,8 +101,10 @@ class Hub final {
     int64_t seq = 0;  // bumped on every change, for Watch
     absl::Time run_start;
     int64_t completed = 0, duplicates = 0, expired = 0, leased = 0;
-    int64_t episodes_at_start = 0, evals_at_start = 0;
     std::shared_ptr<const Model> model;  // the current model version
+    ServerMetrics::JobSeries metrics;
+    // Progress already counted in metrics.episodes / metrics.evaluations.
+    int64_t episodes_counted = 0, evals_counted = 0;
   };
   struct Lease {
     std::string job_id;
@@ -126,7 +131,12 @@ class Hub final {
   void DropWork(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   v1::JobStatus StatusOf(const Job& job) const
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // Bumps the job's sequence number (waking Watch) and brings its metrics up
+  // to date.
   void Touch(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void UpdateJobMetrics(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // scoe_jobs{state} and scoe_connected_workers{role}.
+  void UpdateServerMetrics() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::Status LoadJob(const std::string& id)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   void ReapLoop();
@@ -152,11 +162,7 @@ class Hub final {
   int64_t next_lease_ ABSL_GUARDED_BY(mu_) = 1;
   std::map<std::string, Worker> workers_ ABSL_GUARDED_BY(mu_);
   int64_t next_worker_ ABSL_GUARDED_BY(mu_) = 1;
-  // Server-wide counters since start.
-  int64_t leases_issued_ ABSL_GUARDED_BY(mu_) = 0;
-  int64_t leases_expired_ ABSL_GUARDED_BY(mu_) = 0;
-  int64_t model_fetches_ ABSL_GUARDED_BY(mu_) = 0;
-  int64_t rejected_ ABSL_GUARDED_BY(mu_) = 0;
+  ServerMetrics metrics_;
   absl::Time started_;
   // Distinguishes this server process from earlier ones on the same data
   // directory, so a worker id handed out before a restart never names a

@@ -8,14 +8,16 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "CLI/CLI.hpp"
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
+#include "grpcpp/ext/proto_server_reflection_plugin.h"
 #include "grpcpp/grpcpp.h"
+#include "prometheus/exposer.h"
 #include "proto/rpc_common.h"
 #include "server/hub.h"
-#include "server/metrics_http.h"
 #include "server/services.h"
 
 namespace {
@@ -49,7 +51,8 @@ int main(int argc, char** argv) {
   app.add_option("--token", token, "Shared bearer token every call must carry");
   app.add_option("--token-file", token_file, "Read the token from this file");
   app.add_option("--metrics-listen", metrics_listen,
-                 "HOST:PORT of the Prometheus text endpoint (off by default)");
+                 "HOST:PORT of the Prometheus endpoint /metrics (port 0: any "
+                 "free port; off by default)");
   app.add_option("--port-file", port_file,
                  "Write the bound gRPC port here (for scripts)");
   try {
@@ -100,6 +103,9 @@ int main(int argc, char** argv) {
 
   scoe::WorkerServiceImpl workers(&hub, *tok);
   scoe::JobServiceImpl jobs(&hub, *tok);
+  // Server reflection (grpc.reflection.v1alpha): generic tools such as
+  // grpcurl list and call the services without the .proto files.
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   int port = 0;
   builder.AddListeningPort(listen, creds, &port);
@@ -111,13 +117,19 @@ int main(int argc, char** argv) {
   if (server == nullptr || port == 0)
     return Fail(absl::StrCat("cannot listen on ", listen));
 
-  std::unique_ptr<scoe::MetricsHttp> metrics;
+  // The exposer serves hub.metrics_registry() (prometheus-cpp) on /metrics.
+  std::unique_ptr<prometheus::Exposer> metrics;
   if (!metrics_listen.empty()) {
-    metrics =
-        std::make_unique<scoe::MetricsHttp>([&hub]() { return hub.Metrics(); });
-    if (auto s = metrics->Start(metrics_listen); !s.ok())
-      return Fail(s.ToString());
-    std::fprintf(stderr, "scoe-server: metrics on port %d\n", metrics->port());
+    try {
+      metrics = std::make_unique<prometheus::Exposer>(metrics_listen, 1);
+    } catch (const std::exception& e) {
+      return Fail(absl::StrCat("cannot serve metrics on ", metrics_listen,
+                               ": ", e.what()));
+    }
+    metrics->RegisterCollectable(hub.metrics_registry());
+    const std::vector<int> ports = metrics->GetListeningPorts();
+    std::fprintf(stderr, "scoe-server: metrics on port %d\n",
+                 ports.empty() ? 0 : ports[0]);
   }
   const std::string host = listen.substr(0, listen.rfind(':'));
   std::fprintf(
@@ -140,7 +152,7 @@ int main(int argc, char** argv) {
   });
   server->Wait();
   waiter.join();
-  if (metrics) metrics->Stop();
+  metrics.reset();
   std::fprintf(stderr, "scoe-server: stopped\n");
   return 0;
 }

@@ -3,11 +3,15 @@
 // nothing between units); --role evaluator runs greedy evaluation units with
 // the lockstep engine, fetching each model version once (a small cache).
 //
-// The loop: lease -> run (extending the lease from a second thread while the
-// unit runs) -> complete. While the server is unreachable it retries with
-// exponential backoff, and registers again when the server no longer knows
-// it. The first SIGTERM/SIGINT lets the current unit finish and be handed in;
-// a second one abandons it (its lease simply expires on the server).
+// The loop: lease -> run -> complete, pipelined: evaluators hold the next
+// lease (--depth, default 1) while a unit runs, take several small units per
+// lease response (--lease-units, --lease-scenarios) and hand results in from
+// a second thread; a third keeps every held lease extended. Learners default
+// to depth 0 (a training unit exists only once the previous one is in).
+// While the server is unreachable it retries with exponential backoff, and
+// registers again when the server no longer knows it. The first
+// SIGTERM/SIGINT stops leasing and lets the units in hand finish and be handed
+// in; a second one abandons them (their leases simply expire on the server).
 #include <unistd.h>
 
 #include <atomic>
@@ -17,9 +21,11 @@
 #include <map>
 #include <memory>
 #include <random>
+#include <set>
 #include <string>
 #include <thread>
 #include <utility>
+#include <vector>
 
 #include "CLI/CLI.hpp"
 #include "absl/status/statusor.h"
@@ -76,8 +82,27 @@ struct WorkerOptions {
   std::string role;
   std::string name;
   int max_units = 0;  // 0: unlimited
+  // Units leased beyond the one running (pipelining). -1: the role's default
+  // (1 for evaluators, 0 for learners: a training unit only exists once the
+  // previous one is handed in).
+  int depth = -1;
+  // Evaluators: at most this many units, and about this many scenarios, per
+  // LeaseUnit response (several small units per round trip).
+  int lease_units = 16;
+  int lease_scenarios = 1000;
 };
 
+// One leased unit, from the lease to its completion.
+struct Held {
+  WorkUnit unit;
+  int64_t lease_id = 0;
+};
+
+// Three threads around the unit runner (the main thread): the leaser keeps
+// up to `depth` units leased beyond the running one (and fetches their
+// models), the completer hands results in while the next unit runs, and the
+// extender keeps every held lease alive. With depth 0 the leaser waits until
+// the previous unit is handed in: lease, run, complete, in strict order.
 class Worker {
  public:
   Worker(WorkerOptions o, std::shared_ptr<grpc::Channel> channel,
@@ -85,44 +110,61 @@ class Worker {
       : o_(std::move(o)),
         stub_(v1::WorkerService::NewStub(channel)),
         token_(std::move(token)),
-        role_(o_.role == "learner" ? v1::ROLE_LEARNER : v1::ROLE_EVALUATOR) {}
+        role_(o_.role == "learner" ? v1::ROLE_LEARNER : v1::ROLE_EVALUATOR),
+        depth_(o_.depth >= 0 ? o_.depth
+                             : (role_ == v1::ROLE_EVALUATOR ? 1 : 0)) {}
 
   int Run() {
+    std::thread leaser([this]() { LeaseLoop(); });
+    std::thread completer([this]() { CompleteLoop(); });
+    std::thread extender([this]() { ExtendLoop(); });
     int64_t units = 0;
-    while (!Stopping()) {
-      if (worker_id_.empty() && !Register()) break;
-      v1::LeaseUnitRequest req;
-      req.set_worker_id(worker_id_);
-      req.set_wait_ms(1000);
-      v1::LeaseUnitResponse resp;
-      auto ctx = rpc::MakeContext(token_, absl::Seconds(15));
-      absl::Status s = rpc::FromGrpc(stub_->LeaseUnit(ctx.get(), req, &resp));
-      if (absl::IsNotFound(s)) {
-        Log(o_.name, "server does not know %s (restarted?): registering again",
-            worker_id_);
-        worker_id_.clear();
-        continue;
-      }
-      if (!s.ok()) {
-        if (!Retryable(s)) {
-          Log(o_.name, "lease failed: %s", s.ToString());
-          return 2;
+    while (g_signals.load() < 2) {
+      Held h;
+      {
+        absl::MutexLock lock(&mu_);
+        auto ready = [this]() {
+          mu_.AssertHeld();
+          return !ready_.empty() || leasing_done_ || g_signals.load() >= 2;
+        };
+        // Re-checks the signal count at least every 100 ms.
+        while (!ready()) {
+          mu_.AwaitWithTimeout(absl::Condition(&ready),
+                               absl::Milliseconds(100));
         }
-        Log(o_.name, "server unreachable (%s); retrying", s.ToString());
-        backoff_.Sleep();
-        continue;
+        if (ready_.empty() || g_signals.load() >= 2) break;
+        h = std::move(ready_.front());
+        ready_.pop_front();
+        running_ = true;
       }
-      backoff_.Reset();
-      if (!resp.has_unit()) continue;
-      RunUnit(resp);
+      absl::StatusOr<CompleteUnitRequest> done = RunUnit(h);
       ++units;
-      if (o_.max_units > 0 && units >= o_.max_units) break;
+      absl::MutexLock lock(&mu_);
+      running_ = false;
+      if (done.ok() && g_signals.load() < 2) {
+        to_complete_.push_back(std::move(*done));
+      } else {
+        held_.erase(h.lease_id);  // not run: its lease expires on the server
+      }
     }
+    {
+      absl::MutexLock lock(&mu_);
+      runner_done_ = true;
+    }
+    leaser.join();
+    completer.join();
+    {
+      absl::MutexLock lock(&mu_);
+      extender_stop_ = true;
+    }
+    extender.join();
     Log(o_.name, "stopping after %d units", units);
-    return 0;
+    return exit_code_;
   }
 
  private:
+  using CompleteUnitRequest = v1::CompleteUnitRequest;
+
   bool Register() {
     while (!Stopping()) {
       v1::RegisterRequest req;
@@ -132,10 +174,12 @@ class Worker {
       auto ctx = rpc::MakeContext(token_, absl::Seconds(10));
       absl::Status s = rpc::FromGrpc(stub_->Register(ctx.get(), req, &resp));
       if (s.ok()) {
+        absl::MutexLock lock(&mu_);
         worker_id_ = resp.worker_id();
-        Log(o_.name, "registered with %s as %s (%s)", o_.client.server,
-            worker_id_, o_.role);
-        backoff_.Reset();
+        if (resp.lease_ms() > 0) lease_ms_ = resp.lease_ms();
+        Log(o_.name, "registered with %s as %s (%s, depth %d)",
+            o_.client.server, worker_id_, o_.role, depth_);
+        lease_backoff_.Reset();
         return true;
       }
       if (!Retryable(s)) {
@@ -143,15 +187,105 @@ class Worker {
         return false;
       }
       Log(o_.name, "waiting for server %s (%s)", o_.client.server, s.message());
-      backoff_.Sleep();
+      lease_backoff_.Sleep();
     }
     return false;
+  }
+
+  std::string WorkerId() {
+    absl::MutexLock lock(&mu_);
+    return worker_id_;
+  }
+
+  // Leases while fewer than depth_ + 1 units are in hand (running or ready;
+  // with depth 0 also waiting to be handed in).
+  void LeaseLoop() {
+    int64_t leased = 0;
+    while (!Stopping() && (o_.max_units <= 0 || leased < o_.max_units)) {
+      {
+        absl::MutexLock lock(&mu_);
+        auto room = [this]() {
+          mu_.AssertHeld();
+          int64_t in_hand = static_cast<int64_t>(ready_.size()) + running_;
+          if (depth_ == 0) in_hand += to_complete_.size() + completing_;
+          return in_hand <= depth_ || runner_done_;
+        };
+        while (!room() && !Stopping()) {
+          mu_.AwaitWithTimeout(absl::Condition(&room), absl::Milliseconds(100));
+        }
+        if (runner_done_) break;
+      }
+      if (Stopping()) break;
+      if (WorkerId().empty() && !Register()) {
+        if (!Stopping()) SetExitCode(2);
+        break;
+      }
+      v1::LeaseUnitRequest req;
+      req.set_worker_id(WorkerId());
+      req.set_wait_ms(1000);
+      if (depth_ > 0) {
+        int64_t want = o_.lease_units;
+        if (o_.max_units > 0) want = std::min(want, o_.max_units - leased);
+        req.set_max_units(static_cast<int>(want));
+        req.set_max_scenarios(o_.lease_scenarios);
+      }
+      v1::LeaseUnitResponse resp;
+      auto ctx = rpc::MakeContext(token_, absl::Seconds(15));
+      absl::Status s = rpc::FromGrpc(stub_->LeaseUnit(ctx.get(), req, &resp));
+      if (absl::IsNotFound(s)) {
+        Log(o_.name, "server does not know %s (restarted?): registering again",
+            req.worker_id());
+        absl::MutexLock lock(&mu_);
+        worker_id_.clear();
+        continue;
+      }
+      if (!s.ok()) {
+        if (!Retryable(s)) {
+          Log(o_.name, "lease failed: %s", s.ToString());
+          SetExitCode(2);
+          break;
+        }
+        Log(o_.name, "server unreachable (%s); retrying", s.ToString());
+        lease_backoff_.Sleep();
+        continue;
+      }
+      lease_backoff_.Reset();
+      if (!resp.has_unit()) continue;
+      std::vector<Held> got;
+      got.push_back(Held{std::move(*resp.mutable_unit()), resp.lease_id()});
+      for (v1::LeasedUnit& m : *resp.mutable_more()) {
+        got.push_back(Held{std::move(*m.mutable_unit()), m.lease_id()});
+      }
+      leased += got.size();
+      {
+        absl::MutexLock lock(&mu_);
+        for (const Held& h : got) held_.insert(h.lease_id);
+      }
+      // The model is fetched here, while the runner is busy, not when the
+      // unit starts. A failure is left to the runner, which retries.
+      for (const Held& h : got) {
+        if (h.unit.has_eval())
+          ModelFor(h.unit.job_id(), h.unit.eval().model_version()).IgnoreError();
+      }
+      absl::MutexLock lock(&mu_);
+      for (Held& h : got) ready_.push_back(std::move(h));
+    }
+    absl::MutexLock lock(&mu_);
+    leasing_done_ = true;
+  }
+
+  void SetExitCode(int code) {
+    absl::MutexLock lock(&mu_);
+    exit_code_ = code;
   }
 
   absl::StatusOr<std::shared_ptr<const Model>> ModelFor(const std::string& job,
                                                         int64_t version) {
     auto key = std::make_pair(job, version);
-    if (auto it = models_.find(key); it != models_.end()) return it->second;
+    {
+      absl::MutexLock lock(&models_mu_);
+      if (auto it = models_.find(key); it != models_.end()) return it->second;
+    }
     v1::GetModelRequest req;
     req.set_job_id(job);
     req.set_version(version);
@@ -161,8 +295,8 @@ class Worker {
     if (!s.ok()) return s;
     auto model =
         std::make_shared<const Model>(std::move(*resp.mutable_model()));
-    models_[key] = model;
-    order_.push_back(key);
+    absl::MutexLock lock(&models_mu_);
+    if (models_.emplace(key, model).second) order_.push_back(key);
     while (order_.size() > 4) {
       models_.erase(order_.front());
       order_.pop_front();
@@ -170,70 +304,56 @@ class Worker {
     return model;
   }
 
-  // Extends the lease every third of its duration until stopped.
-  class Extender {
-   public:
-    Extender(Worker* w, int64_t lease_id, int64_t lease_ms) : w_(w) {
-      thread_ = std::thread([this, lease_id, lease_ms]() {
-        const absl::Duration every =
-            absl::Milliseconds(std::max<int64_t>(lease_ms / 3, 50));
-        absl::MutexLock lock(&mu_);
-        while (!done_) {
-          if (cv_.WaitWithTimeout(&mu_, every) && done_) break;
-          if (done_) break;
-          mu_.Unlock();
-          v1::ExtendLeaseRequest req;
-          req.set_worker_id(w_->worker_id_);
-          req.set_lease_id(lease_id);
-          v1::ExtendLeaseResponse resp;
-          auto ctx = rpc::MakeContext(w_->token_, absl::Seconds(5));
-          grpc::Status s = w_->stub_->ExtendLease(ctx.get(), req, &resp);
-          if (!s.ok())
-            Log(w_->o_.name, "extend lease %d: %s", lease_id,
-                s.error_message());
-          mu_.Lock();
-        }
-      });
-    }
-    ~Extender() {
-      {
-        absl::MutexLock lock(&mu_);
-        done_ = true;
-        cv_.Signal();
+  // Extends every held lease every third of its duration.
+  void ExtendLoop() {
+    absl::MutexLock lock(&mu_);
+    while (!extender_stop_) {
+      const absl::Duration every =
+          absl::Milliseconds(std::max<int64_t>(lease_ms_ / 3, 50));
+      const absl::Time due = absl::Now() + every;
+      auto stop = [this]() {
+        mu_.AssertHeld();
+        return extender_stop_;
+      };
+      if (mu_.AwaitWithDeadline(absl::Condition(&stop), due)) break;
+      std::vector<int64_t> ids;
+      ids.assign(held_.begin(), held_.end());
+      const std::string me = worker_id_;
+      mu_.Unlock();
+      for (int64_t id : ids) {
+        v1::ExtendLeaseRequest req;
+        req.set_worker_id(me);
+        req.set_lease_id(id);
+        v1::ExtendLeaseResponse resp;
+        auto ctx = rpc::MakeContext(token_, absl::Seconds(5));
+        grpc::Status s = stub_->ExtendLease(ctx.get(), req, &resp);
+        if (!s.ok()) Log(o_.name, "extend lease %d: %s", id, s.error_message());
       }
-      thread_.join();
+      mu_.Lock();
     }
+  }
 
-   private:
-    Worker* w_;
-    absl::Mutex mu_;
-    absl::CondVar cv_;
-    bool done_ ABSL_GUARDED_BY(mu_) = false;
-    std::thread thread_;
-  };
-
-  void RunUnit(const v1::LeaseUnitResponse& lease) {
-    const WorkUnit& u = lease.unit();
+  // Runs a unit; the request that hands its result in, or why it was not
+  // run.
+  absl::StatusOr<CompleteUnitRequest> RunUnit(const Held& h) {
+    const WorkUnit& u = h.unit;
     const absl::Time start = absl::Now();
     UnitResult result;
     result.set_job_id(u.job_id());
     result.set_unit_id(u.unit_id());
     absl::Status s;
-    {
-      Extender extender(this, lease.lease_id(), lease.lease_ms());
-      if (u.has_train()) {
-        auto t = RunnerFor(u.job_id()).RunTrain(u.train());
-        if (t.ok()) *result.mutable_train() = std::move(*t);
-        s = t.status();
+    if (u.has_train()) {
+      auto t = RunnerFor(u.job_id()).RunTrain(u.train());
+      if (t.ok()) *result.mutable_train() = std::move(*t);
+      s = t.status();
+    } else {
+      auto model = ModelFor(u.job_id(), u.eval().model_version());
+      if (model.ok()) {
+        auto e = RunnerFor(u.job_id()).RunEval(u.eval(), **model);
+        if (e.ok()) *result.mutable_eval() = std::move(*e);
+        s = e.status();
       } else {
-        auto model = ModelFor(u.job_id(), u.eval().model_version());
-        if (model.ok()) {
-          auto e = RunnerFor(u.job_id()).RunEval(u.eval(), **model);
-          if (e.ok()) *result.mutable_eval() = std::move(*e);
-          s = e.status();
-        } else {
-          s = model.status();
-        }
+        s = model.status();
       }
     }
     if (!s.ok()) {
@@ -241,16 +361,48 @@ class Worker {
       // lease expires and the server decides.
       Log(o_.name, "job %s unit %d not run: %s", u.job_id(), u.unit_id(),
           s.ToString());
-      return;
+      return s;
     }
-    if (g_signals.load() >= 2) return;  // abandon
-    v1::CompleteUnitRequest req;
-    req.set_worker_id(worker_id_);
-    req.set_lease_id(lease.lease_id());
+    CompleteUnitRequest req;
+    req.set_lease_id(h.lease_id);
     req.set_run_seconds(absl::ToDoubleSeconds(absl::Now() - start));
     *req.mutable_result() = std::move(result);
+    return req;
+  }
+
+  // Hands results in, in the order they were run, until the runner is done
+  // and nothing is left.
+  void CompleteLoop() {
+    while (true) {
+      CompleteUnitRequest req;
+      {
+        absl::MutexLock lock(&mu_);
+        auto work = [this]() {
+          mu_.AssertHeld();
+          return !to_complete_.empty() || runner_done_ ||
+                 g_signals.load() >= 2;
+        };
+        while (!work()) {
+          mu_.AwaitWithTimeout(absl::Condition(&work), absl::Milliseconds(100));
+        }
+        if (g_signals.load() >= 2 || to_complete_.empty()) return;
+        req = std::move(to_complete_.front());
+        to_complete_.pop_front();
+        ++completing_;
+        req.set_worker_id(worker_id_);
+      }
+      Complete(req);
+      absl::MutexLock lock(&mu_);
+      --completing_;
+      held_.erase(req.lease_id());
+    }
+  }
+
+  void Complete(const CompleteUnitRequest& req) {
+    const UnitResult& r = req.result();
     // The result is worth keeping across a short server outage.
     const absl::Time give_up = absl::Now() + absl::Seconds(60);
+    Backoff backoff;
     while (true) {
       v1::CompleteUnitResponse resp;
       auto ctx = rpc::MakeContext(token_, absl::Seconds(60));
@@ -259,17 +411,16 @@ class Worker {
       if (c.ok()) {
         if (!resp.accepted()) {
           Log(o_.name, "job %s unit %d: result ignored (already completed)",
-              u.job_id(), u.unit_id());
+              r.job_id(), r.unit_id());
         }
-        backoff_.Reset();
         return;
       }
       if (!Retryable(c) || absl::Now() > give_up || g_signals.load() >= 2) {
-        Log(o_.name, "job %s unit %d: completion dropped: %s", u.job_id(),
-            u.unit_id(), c.ToString());
+        Log(o_.name, "job %s unit %d: completion dropped: %s", r.job_id(),
+            r.unit_id(), c.ToString());
         return;
       }
-      backoff_.Sleep();
+      backoff.Sleep();
     }
   }
 
@@ -277,10 +428,27 @@ class Worker {
   std::unique_ptr<v1::WorkerService::Stub> stub_;
   const std::string token_;
   const v1::Role role_;
-  std::string worker_id_;
-  Backoff backoff_;
+  const int depth_;
+  Backoff lease_backoff_;  // the leaser's
+
+  absl::Mutex mu_;
+  std::string worker_id_ ABSL_GUARDED_BY(mu_);
+  std::deque<Held> ready_ ABSL_GUARDED_BY(mu_);  // leased, not started
+  bool running_ ABSL_GUARDED_BY(mu_) = false;
+  std::deque<CompleteUnitRequest> to_complete_ ABSL_GUARDED_BY(mu_);
+  int completing_ ABSL_GUARDED_BY(mu_) = 0;
+  // The lease of every unit leased and not yet handed in, for the extender.
+  std::set<int64_t> held_ ABSL_GUARDED_BY(mu_);
+  // The server's lease duration (RegisterResponse.lease_ms).
+  int64_t lease_ms_ ABSL_GUARDED_BY(mu_) = 30000;
+  bool leasing_done_ ABSL_GUARDED_BY(mu_) = false;
+  bool runner_done_ ABSL_GUARDED_BY(mu_) = false;
+  bool extender_stop_ ABSL_GUARDED_BY(mu_) = false;
+  int exit_code_ ABSL_GUARDED_BY(mu_) = 0;
+
   // UnitRunner caches its network by model version only, and versions of
-  // different jobs collide: one runner per job (the last few jobs).
+  // different jobs collide: one runner per job (the last few jobs). Used by
+  // the runner thread only.
   UnitRunner& RunnerFor(const std::string& job) {
     auto it = runners_.find(job);
     if (it != runners_.end()) return *it->second;
@@ -293,9 +461,10 @@ class Worker {
   }
   std::map<std::string, std::unique_ptr<UnitRunner>> runners_;
   std::deque<std::string> runner_order_;
+  absl::Mutex models_mu_;
   std::map<std::pair<std::string, int64_t>, std::shared_ptr<const Model>>
-      models_;
-  std::deque<std::pair<std::string, int64_t>> order_;
+      models_ ABSL_GUARDED_BY(models_mu_);
+  std::deque<std::pair<std::string, int64_t>> order_ ABSL_GUARDED_BY(models_mu_);
 };
 
 }  // namespace
@@ -321,6 +490,17 @@ int main(int argc, char** argv) {
                  "Name in the server's logs (default host:pid)");
   app.add_option("--max-units", o.max_units,
                  "Exit after this many units (0: never)");
+  app.add_option("--depth", o.depth,
+                 "Units leased ahead of the running one (default: 1 for "
+                 "evaluators, 0 for learners)")
+      ->check(CLI::Range(0, 16));
+  app.add_option("--lease-units", o.lease_units,
+                 "Evaluators: most units per lease response (default 16)")
+      ->check(CLI::Range(1, 64));
+  app.add_option("--lease-scenarios", o.lease_scenarios,
+                 "Evaluators: scenarios per lease response, about (default "
+                 "1000; the first unit is always whole)")
+      ->check(CLI::Range(1, 1000000));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -11,6 +11,9 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <map>
+#include <regex>
+#include <set>
 #include <cstdlib>
 #include <fstream>
 #include <functional>
@@ -20,9 +23,16 @@
 #include <thread>
 #include <vector>
 
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
+#include "google/protobuf/descriptor.h"
+#include "google/protobuf/descriptor.pb.h"
+#include "google/protobuf/io/coded_stream.h"
+#include "google/protobuf/io/zero_copy_stream_impl_lite.h"
+#include "google/protobuf/unknown_field_set.h"
+#include "grpcpp/generic/generic_stub.h"
 #include "gtest/gtest.h"
 #include "proto/rpc_common.h"
 #include "proto/scoe_service.grpc.pb.h"
@@ -366,6 +376,259 @@ TEST_F(Distributed, WorkerStartedBeforeTheServerConnects) {
   std::this_thread::sleep_for(milliseconds(1500));
   StartServer(port);
   ExpectSameAsReference(Submit());
+}
+
+TEST_F(Distributed, DepthTwoEvaluatorsGiveTheReferenceResult) {
+  StartServer(0);
+  StartWorker("learner");
+  // Two units leased ahead of the running one, up to 3 units per response.
+  for (int i = 0; i < 2; ++i) {
+    Spawn({Bin("worker/scoe-worker"), "--server", addr_, "--role", "evaluator",
+           "--depth", "2", "--lease-units", "3"},
+          absl::StrCat("evaluator-depth2-", i, ".log"));
+  }
+  const std::string job = Submit();
+  // While the first snapshot runs, more units are leased than there are
+  // evaluators to run them.
+  WaitUntil(job, [](const v1::JobStatus& s) {
+    return s.units_leased() > 2 || s.state() != v1::JOB_STATE_RUNNING;
+  });
+  ExpectSameAsReference(job);
+  EXPECT_EQ(Status(job).leases_expired(), 0);
+}
+
+// The bytes of a reflection request with one string field set.
+std::string ReflectionRequest(int field, const std::string& value) {
+  std::string out;
+  google::protobuf::io::StringOutputStream raw(&out);
+  google::protobuf::io::CodedOutputStream coded(&raw);
+  coded.WriteTag((field << 3) | 2);
+  coded.WriteVarint32(value.size());
+  coded.WriteString(value);
+  coded.Trim();
+  return out;
+}
+
+// The length-delimited fields `number` of a message, decoded without its
+// schema.
+std::vector<std::string> Fields(const std::string& message, int number) {
+  google::protobuf::UnknownFieldSet fields;
+  std::vector<std::string> out;
+  if (!fields.ParseFromString(message)) return out;
+  for (int i = 0; i < fields.field_count(); ++i) {
+    const google::protobuf::UnknownField& f = fields.field(i);
+    if (f.number() == number &&
+        f.type() == google::protobuf::UnknownField::TYPE_LENGTH_DELIMITED)
+      out.push_back(f.length_delimited());
+  }
+  return out;
+}
+
+// One request/response exchange on grpc.reflection.v1alpha's bidirectional
+// stream, as generic tools (grpcurl, grpc_cli) do it.
+std::string Reflect(grpc::Channel* channel, const std::string& request) {
+  auto ctx = rpc::MakeContext("", absl::Seconds(10));
+  const grpc::internal::RpcMethod method(
+      "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo",
+      grpc::internal::RpcMethod::BIDI_STREAMING);
+  std::unique_ptr<grpc::ClientReaderWriter<grpc::ByteBuffer, grpc::ByteBuffer>>
+      stream(grpc::internal::ClientReaderWriterFactory<
+             grpc::ByteBuffer, grpc::ByteBuffer>::Create(channel, method,
+                                                         ctx.get()));
+  grpc::Slice slice(request);
+  grpc::ByteBuffer out(&slice, 1);
+  grpc::ByteBuffer in;
+  std::string response;
+  if (stream->Write(out) && stream->WritesDone() && stream->Read(&in)) {
+    std::vector<grpc::Slice> slices;
+    in.Dump(&slices).IgnoreError();
+    for (const grpc::Slice& s : slices)
+      response.append(reinterpret_cast<const char*>(s.begin()), s.size());
+  }
+  grpc::Status s = stream->Finish();
+  EXPECT_TRUE(s.ok()) << s.error_message();
+  return response;
+}
+
+TEST_F(Distributed, ReflectionListsAndDescribesTheServices) {
+  StartServer(0);
+  // list_services (field 7) -> list_services_response (6) -> service (1) ->
+  // name (1).
+  std::set<std::string> services;
+  for (const std::string& list :
+       Fields(Reflect(channel_.get(), ReflectionRequest(7, "")), 6)) {
+    for (const std::string& service : Fields(list, 1)) {
+      for (const std::string& name : Fields(service, 1)) services.insert(name);
+    }
+  }
+  EXPECT_TRUE(services.count("scoe.v1.WorkerService")) << services.size();
+  EXPECT_TRUE(services.count("scoe.v1.JobService")) << services.size();
+  EXPECT_TRUE(services.count("grpc.reflection.v1alpha.ServerReflection"));
+  // file_containing_symbol (4) -> file_descriptor_response (4) -> the
+  // serialized FileDescriptorProtos (1), with their dependencies: enough to
+  // build the service's descriptor, as a generic client would.
+  google::protobuf::DescriptorPool pool;
+  std::vector<google::protobuf::FileDescriptorProto> files;
+  for (const std::string& r : Fields(
+           Reflect(channel_.get(), ReflectionRequest(4, "scoe.v1.JobService")),
+           4)) {
+    for (const std::string& bytes : Fields(r, 1)) {
+      files.emplace_back();
+      ASSERT_TRUE(files.back().ParseFromString(bytes));
+    }
+  }
+  ASSERT_FALSE(files.empty());
+  // Dependencies first: build what can be built until nothing is left.
+  for (size_t round = 0; round < files.size() && !files.empty(); ++round) {
+    for (auto it = files.begin(); it != files.end();) {
+      bool deps_built = true;
+      for (const std::string& d : it->dependency())
+        deps_built &= pool.FindFileByName(d) != nullptr;
+      if (deps_built) {
+        ASSERT_NE(pool.BuildFile(*it), nullptr) << it->name();
+        it = files.erase(it);
+      } else {
+        ++it;
+      }
+    }
+  }
+  EXPECT_TRUE(files.empty()) << files.size() << " files left unbuilt";
+  const google::protobuf::ServiceDescriptor* jobs =
+      pool.FindServiceByName("scoe.v1.JobService");
+  ASSERT_NE(jobs, nullptr);
+  const google::protobuf::MethodDescriptor* submit =
+      jobs->FindMethodByName("Submit");
+  ASSERT_NE(submit, nullptr);
+  EXPECT_EQ(submit->input_type()->full_name(), "scoe.v1.SubmitRequest");
+  EXPECT_NE(submit->input_type()->FindFieldByName("spec"), nullptr);
+  EXPECT_TRUE(jobs->FindMethodByName("Watch")->server_streaming());
+}
+
+// One sample line of the Prometheus text format: name, labels, value.
+struct Sample {
+  std::string name;
+  std::map<std::string, std::string> labels;
+  double value = 0;
+};
+
+// HTTP GET of `path` on 127.0.0.1:`port`; the body.
+std::string HttpGet(int port, const std::string& path) {
+  int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(port);
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  timeval tv{10, 0};
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof(tv));
+  std::string reply;
+  if (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)) == 0) {
+    const std::string req = absl::StrCat("GET ", path,
+                                         " HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n");
+    if (write(fd, req.data(), req.size()) == static_cast<ssize_t>(req.size())) {
+      char buf[65536];
+      ssize_t n;
+      while ((n = read(fd, buf, sizeof(buf))) > 0) reply.append(buf, n);
+    }
+  }
+  close(fd);
+  const size_t body = reply.find("\r\n\r\n");
+  EXPECT_NE(reply.find(" 200 "), std::string::npos) << reply.substr(0, 200);
+  return body == std::string::npos ? "" : reply.substr(body + 4);
+}
+
+// Parses the text exposition format strictly: every line is a # HELP or
+// # TYPE comment or a sample `name{k="v",...} value`; anything else fails
+// the test. Records each family's TYPE in `types`.
+std::vector<Sample> ParseExposition(const std::string& text,
+                                    std::map<std::string, std::string>* types) {
+  std::vector<Sample> out;
+  const std::regex sample(
+      R"(^([a-zA-Z_:][a-zA-Z0-9_:]*)(\{(.*)\})? ([-+0-9.eEInfa]+)( [0-9]+)?$)");
+  const std::regex label(R"re(([a-zA-Z_][a-zA-Z0-9_]*)="((?:[^"\\]|\\.)*)")re");
+  const std::regex comment(R"(^# (HELP|TYPE) ([a-zA-Z_:][a-zA-Z0-9_:]*) (.*)$)");
+  for (absl::string_view l : absl::StrSplit(text, '\n', absl::SkipEmpty())) {
+    const std::string line(l);
+    std::smatch m;
+    if (std::regex_match(line, m, comment)) {
+      if (m[1] == "TYPE") (*types)[m[2]] = m[3];
+      continue;
+    }
+    if (!std::regex_match(line, m, sample)) {
+      ADD_FAILURE() << "not Prometheus text: " << line;
+      continue;
+    }
+    Sample s;
+    s.name = m[1];
+    const std::string labels = m[3];
+    for (auto it = std::sregex_iterator(labels.begin(), labels.end(), label);
+         it != std::sregex_iterator(); ++it) {
+      s.labels[(*it)[1]] = (*it)[2];
+    }
+    EXPECT_TRUE(absl::SimpleAtod(std::string(m[4]), &s.value)) << line;
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+TEST_F(Distributed, MetricsAreServedInThePrometheusFormat) {
+  const int metrics_port = FreePort();
+  StartServer(0, {"--metrics-listen", absl::StrCat("127.0.0.1:", metrics_port)});
+  StartWorker("learner");
+  StartWorker("evaluator");
+  const std::string job = Submit();
+  ExpectSameAsReference(job);
+  const v1::JobStatus st = Status(job);
+  std::map<std::string, std::string> types;
+  const std::vector<Sample> samples =
+      ParseExposition(HttpGet(metrics_port, "/metrics"), &types);
+  auto value = [&](const std::string& name,
+                   const std::map<std::string, std::string>& labels) {
+    double sum = 0;
+    int found = 0;
+    for (const Sample& s : samples) {
+      if (s.name != name) continue;
+      bool match = true;
+      for (const auto& [k, v] : labels) {
+        auto it = s.labels.find(k);
+        match &= it != s.labels.end() && it->second == v;
+      }
+      if (match) {
+        sum += s.value;
+        ++found;
+      }
+    }
+    EXPECT_GT(found, 0) << name;
+    return sum;
+  };
+  EXPECT_EQ(types["scoe_units_completed_total"], "counter");
+  EXPECT_EQ(types["scoe_queue_depth"], "gauge");
+  EXPECT_EQ(types["scoe_unit_run_seconds"], "histogram");
+  EXPECT_EQ(types["scoe_lease_latency_seconds"], "histogram");
+  // The counters agree with the job's status.
+  EXPECT_EQ(value("scoe_units_completed_total", {{"job", job}}),
+            st.units_completed());
+  EXPECT_GT(value("scoe_units_completed_total",
+                  {{"job", job}, {"role", "learner"}, {"mode", "scoe"}}),
+            0);
+  EXPECT_EQ(value("scoe_episodes_total", {{"job", job}}), st.episodes());
+  EXPECT_EQ(value("scoe_evaluations_total", {{"job", job}}),
+            st.time().evaluations());
+  EXPECT_EQ(value("scoe_queue_depth", {{"job", job}, {"role", "evaluator"}}),
+            0);
+  EXPECT_EQ(value("scoe_jobs", {{"state", "succeeded"}}), 1);
+  EXPECT_GE(value("scoe_model_fetches_total", {}), 1);
+  // One run-time observation per accepted unit.
+  EXPECT_EQ(value("scoe_unit_run_seconds_count", {}), st.units_completed());
+  // One latency observation per LeaseUnit answer with units (several units
+  // per answer are possible).
+  EXPECT_GT(value("scoe_lease_latency_seconds_count", {}), 0);
+  EXPECT_LE(value("scoe_lease_latency_seconds_count", {}),
+            value("scoe_leases_issued_total", {}));
+  EXPECT_GE(value("scoe_leases_issued_total", {{"job", job}}),
+            st.units_completed());
+  EXPECT_EQ(value("scoe_unit_run_seconds_bucket",
+                  {{"role", "evaluator"}, {"le", "+Inf"}}),
+            value("scoe_units_completed_total", {{"role", "evaluator"}}));
 }
 
 TEST_F(Distributed, SigtermStopsServerAndWorkerCleanly) {
