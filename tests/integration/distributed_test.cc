@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <map>
 #include <regex>
 #include <set>
@@ -543,7 +544,7 @@ std::vector<Sample> ParseExposition(const std::string& text,
                                     std::map<std::string, std::string>* types) {
   std::vector<Sample> out;
   const std::regex sample(
-      R"(^([a-zA-Z_:][a-zA-Z0-9_:]*)(\{(.*)\})? ([-+0-9.eEInfa]+)( [0-9]+)?$)");
+      R"(^([a-zA-Z_:][a-zA-Z0-9_:]*)(\{(.*)\})? ([-+0-9.eEInfaN]+)( [0-9]+)?$)");
   const std::regex label(R"re(([a-zA-Z_][a-zA-Z0-9_]*)="((?:[^"\\]|\\.)*)")re");
   const std::regex comment(R"(^# (HELP|TYPE) ([a-zA-Z_:][a-zA-Z0-9_:]*) (.*)$)");
   for (absl::string_view l : absl::StrSplit(text, '\n', absl::SkipEmpty())) {
@@ -564,7 +565,11 @@ std::vector<Sample> ParseExposition(const std::string& text,
          it != std::sregex_iterator(); ++it) {
       s.labels[(*it)[1]] = (*it)[2];
     }
-    EXPECT_TRUE(absl::SimpleAtod(std::string(m[4]), &s.value)) << line;
+    // prometheus-cpp writes NaN as "Nan" (an empty summary's quantiles).
+    if (m[4] == "Nan")
+      s.value = std::nan("");
+    else
+      EXPECT_TRUE(absl::SimpleAtod(std::string(m[4]), &s.value)) << line;
     out.push_back(std::move(s));
   }
   return out;

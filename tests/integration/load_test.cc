@@ -337,6 +337,16 @@ TEST_F(Load, SixtyFourEvaluatorsSmallUnitsExactlyOnce) {
   std::atomic<bool> stop{false};
   std::atomic<int> to_abandon{kAbandoned};
   std::vector<std::thread> evaluators;
+  // Stops and joins the evaluators however the test leaves this scope.
+  struct Joiner {
+    std::atomic<bool>* stop;
+    std::vector<std::thread>* threads;
+    ~Joiner() {
+      *stop = true;
+      for (std::thread& t : *threads)
+        if (t.joinable()) t.join();
+    }
+  } joiner{&stop, &evaluators};
   for (int i = 0; i < kEvaluators; ++i)
     evaluators.emplace_back(Evaluator, addr, i, &stop, &to_abandon, &tally);
   const double cpu0 = CpuSeconds(server);
@@ -351,8 +361,9 @@ TEST_F(Load, SixtyFourEvaluatorsSmallUnitsExactlyOnce) {
     req.mutable_spec()->set_seed(7);
     v1::SubmitResponse resp;
     auto ctx = rpc::MakeContext("", absl::Seconds(60));
+    ctx->set_wait_for_ready(true);
     grpc::Status s = jobs->Submit(ctx.get(), req, &resp);
-    ASSERT_TRUE(s.ok()) << s.error_message();
+    ASSERT_TRUE(s.ok()) << s.error_code() << ": " << s.error_message();
     ids.push_back(resp.job_id());
   }
   // Both jobs to the end, within 3 minutes.

@@ -45,7 +45,8 @@ class ClientTest(unittest.TestCase):
         subprocess.run([os.path.join(BIN, "client/scoe"), "run", "--config",
                         spec, "--seed", "3", "--threads", "1", "--out",
                         os.path.join(cls.dir, "reference")],
-                       check=True, timeout=120, stdout=subprocess.DEVNULL)
+                       check=True, timeout=120, stdout=subprocess.DEVNULL,
+                       stderr=subprocess.DEVNULL)
         port_file = os.path.join(cls.dir, "port")
         cls.spawn([os.path.join(BIN, "server/scoe-server"), "--listen",
                    "127.0.0.1:0", "--port-file", port_file, "--data-dir",
@@ -63,9 +64,9 @@ class ClientTest(unittest.TestCase):
 
     @classmethod
     def spawn(cls, args):
-        log = open(os.path.join(cls.dir, os.path.basename(args[0]) + ".log"),
-                   "ab")
-        cls.procs.append(subprocess.Popen(args, stdout=log, stderr=log))
+        path = os.path.join(cls.dir, os.path.basename(args[0]) + ".log")
+        with open(path, "ab") as log:
+            cls.procs.append(subprocess.Popen(args, stdout=log, stderr=log))
 
     @classmethod
     def tearDownClass(cls):
