@@ -191,7 +191,8 @@ int main(int argc, char** argv) {
     std::printf("%-44s %10.0f episodes/s  %.2fx\n", rows[i].name, rate[i],
                 rate[i] / local);
   }
-  std::printf("%-44s %21.2fx\n", "2 evaluators / 1 evaluator", rate[2] / rate[1]);
+  std::printf("%-44s %21.2fx\n", "2 evaluators / 1 evaluator",
+              rate[2] / rate[1]);
   std::system(absl::StrCat("rm -rf ", dir).c_str());
   return 0;
 }

@@ -10,7 +10,8 @@ RUN rm -rf build && SCOE_CMAKE_ARGS="-DSCOE_ARCH=portable -DSCOE_BUILD_TESTS=OFF
 
 FROM debian:bookworm-slim
 RUN apt-get update -q && apt-get install -y -q --no-install-recommends \
-      libgrpc++1.51 libprotobuf32 libabsl20220623 ca-certificates && rm -rf /var/lib/apt/lists/*
+      libgrpc++1.51 libprotobuf32 libabsl20220623 libprometheus-cpp-core1.0 \
+      libprometheus-cpp-pull1.0 ca-certificates && rm -rf /var/lib/apt/lists/*
 COPY --from=build /src/build/server/scoe-server /src/build/worker/scoe-worker /src/build/client/scoe /usr/local/bin/
 COPY --from=build /src/layouts /src/layouts
 EXPOSE 50051 9100

@@ -143,8 +143,8 @@ absl::Status Hub::LoadJob(const std::string& id) {
     }
   }
   Job& ref = *job;
-  ref.metrics = metrics_.ForJob(
-      id, ref.coord ? ref.coord->spec().mode() : ref.meta.final_status().mode());
+  ref.metrics = metrics_.ForJob(id, ref.coord ? ref.coord->spec().mode()
+                                              : ref.meta.final_status().mode());
   if (ref.coord) {
     ref.episodes_counted = ref.coord->episodes();
     ref.evals_counted = ref.coord->time().evaluations();
@@ -431,10 +431,9 @@ absl::StatusOr<v1::LeaseUnitResponse> Hub::LeaseUnit(
         "worker '", req.worker_id(), "' is not registered (register again)"));
   }
   const v1::Role role = w->second.role;
-  const int max_units =
-      role == v1::ROLE_EVALUATOR
-          ? std::clamp(req.max_units(), 1, kMaxUnitsPerLease)
-          : 1;
+  const int max_units = role == v1::ROLE_EVALUATOR
+                            ? std::clamp(req.max_units(), 1, kMaxUnitsPerLease)
+                            : 1;
   v1::LeaseUnitResponse resp;
   while (true) {
     workers_[req.worker_id()].last_seen = absl::Now();
@@ -615,8 +614,7 @@ void Hub::ExpireLeases(absl::Time now) {
         o->second.lease_id = 0;
         job->queue.push_front(l.unit_id);
         ++job->expired;
-        job->metrics
-            .leases_expired[o->second.unit.has_train() ? 0 : 1]
+        job->metrics.leases_expired[o->second.unit.has_train() ? 0 : 1]
             ->Increment();
         Touch(*job);
       }

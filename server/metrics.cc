@@ -11,8 +11,8 @@ using prometheus::BuildHistogram;
 constexpr const char* kRoles[2] = {"learner", "evaluator"};
 
 // Bucket bounds from `first`, multiplying by `factor`, `count` of them.
-prometheus::Histogram::BucketBoundaries Exponential(double first,
-                                                    double factor, int count) {
+prometheus::Histogram::BucketBoundaries Exponential(double first, double factor,
+                                                    int count) {
   prometheus::Histogram::BucketBoundaries b;
   for (double v = first; count-- > 0; v *= factor) b.push_back(v);
   return b;
@@ -71,8 +71,9 @@ ServerMetrics::ServerMetrics()
                         .Add({});
   auto& workers = BuildGauge()
                       .Name("scoe_connected_workers")
-                      .Help("Workers seen within the last lease period + "
-                            "10 s.")
+                      .Help(
+                          "Workers seen within the last lease period + "
+                          "10 s.")
                       .Register(*registry_);
   auto& jobs = BuildGauge()
                    .Name("scoe_jobs")
@@ -86,13 +87,15 @@ ServerMetrics::ServerMetrics()
                   .Register(*registry_);
   auto& lease = BuildHistogram()
                     .Name("scoe_lease_latency_seconds")
-                    .Help("LeaseUnit: arrival to the answer carrying units "
-                          "(long-poll wait included).")
+                    .Help(
+                        "LeaseUnit: arrival to the answer carrying units "
+                        "(long-poll wait included).")
                     .Register(*registry_);
   auto& complete = BuildHistogram()
                        .Name("scoe_complete_latency_seconds")
-                       .Help("CompleteUnit: time the server took to handle "
-                             "a result.")
+                       .Help(
+                           "CompleteUnit: time the server took to handle "
+                           "a result.")
                        .Register(*registry_);
   for (int r = 0; r < 2; ++r) {
     connected_workers_[r] = &workers.Add({{"role", kRoles[r]}});

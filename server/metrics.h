@@ -34,9 +34,9 @@ class ServerMetrics {
     std::array<prometheus::Counter*, 2> units_completed{};
     std::array<prometheus::Gauge*, 2> queue_depth{};   // units waiting
     std::array<prometheus::Gauge*, 2> units_leased{};  // leased out now
-    prometheus::Counter* duplicates = nullptr;  // late or repeated results
-    prometheus::Counter* rejected = nullptr;    // invalid results
-    prometheus::Counter* episodes = nullptr;    // training episodes
+    prometheus::Counter* duplicates = nullptr;   // late or repeated results
+    prometheus::Counter* rejected = nullptr;     // invalid results
+    prometheus::Counter* episodes = nullptr;     // training episodes
     prometheus::Counter* evaluations = nullptr;  // greedy episodes
     prometheus::Gauge* cache_hit_ratio = nullptr;
   };

@@ -123,8 +123,8 @@ int main(int argc, char** argv) {
     try {
       metrics = std::make_unique<prometheus::Exposer>(metrics_listen, 1);
     } catch (const std::exception& e) {
-      return Fail(absl::StrCat("cannot serve metrics on ", metrics_listen,
-                               ": ", e.what()));
+      return Fail(absl::StrCat("cannot serve metrics on ", metrics_listen, ": ",
+                               e.what()));
     }
     metrics->RegisterCollectable(hub.metrics_registry());
     const std::vector<int> ports = metrics->GetListeningPorts();

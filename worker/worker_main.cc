@@ -21,7 +21,6 @@
 #include <map>
 #include <memory>
 #include <random>
-#include <set>
 #include <string>
 #include <thread>
 #include <utility>
@@ -259,13 +258,14 @@ class Worker {
       leased += got.size();
       {
         absl::MutexLock lock(&mu_);
-        for (const Held& h : got) held_.insert(h.lease_id);
+        for (const Held& h : got) held_[h.lease_id] = absl::Now();
       }
       // The model is fetched here, while the runner is busy, not when the
       // unit starts. A failure is left to the runner, which retries.
       for (const Held& h : got) {
         if (h.unit.has_eval())
-          ModelFor(h.unit.job_id(), h.unit.eval().model_version()).IgnoreError();
+          ModelFor(h.unit.job_id(), h.unit.eval().model_version())
+              .IgnoreError();
       }
       absl::MutexLock lock(&mu_);
       for (Held& h : got) ready_.push_back(std::move(h));
@@ -304,20 +304,25 @@ class Worker {
     return model;
   }
 
-  // Extends every held lease every third of its duration.
+  // Extends each held lease a third of the lease duration after it was
+  // leased or last extended (checked every 50 ms).
   void ExtendLoop() {
     absl::MutexLock lock(&mu_);
-    while (!extender_stop_) {
-      const absl::Duration every =
-          absl::Milliseconds(std::max<int64_t>(lease_ms_ / 3, 50));
-      const absl::Time due = absl::Now() + every;
-      auto stop = [this]() {
-        mu_.AssertHeld();
-        return extender_stop_;
-      };
-      if (mu_.AwaitWithDeadline(absl::Condition(&stop), due)) break;
+    auto stop = [this]() {
+      mu_.AssertHeld();
+      return extender_stop_;
+    };
+    while (
+        !mu_.AwaitWithTimeout(absl::Condition(&stop), absl::Milliseconds(50))) {
+      const absl::Time now = absl::Now();
+      const absl::Duration every = absl::Milliseconds(lease_ms_) / 3;
       std::vector<int64_t> ids;
-      ids.assign(held_.begin(), held_.end());
+      for (auto& [id, last] : held_) {
+        if (now - last < every) continue;
+        ids.push_back(id);
+        last = now;
+      }
+      if (ids.empty()) continue;
       const std::string me = worker_id_;
       mu_.Unlock();
       for (int64_t id : ids) {
@@ -379,8 +384,7 @@ class Worker {
         absl::MutexLock lock(&mu_);
         auto work = [this]() {
           mu_.AssertHeld();
-          return !to_complete_.empty() || runner_done_ ||
-                 g_signals.load() >= 2;
+          return !to_complete_.empty() || runner_done_ || g_signals.load() >= 2;
         };
         while (!work()) {
           mu_.AwaitWithTimeout(absl::Condition(&work), absl::Milliseconds(100));
@@ -437,8 +441,9 @@ class Worker {
   bool running_ ABSL_GUARDED_BY(mu_) = false;
   std::deque<CompleteUnitRequest> to_complete_ ABSL_GUARDED_BY(mu_);
   int completing_ ABSL_GUARDED_BY(mu_) = 0;
-  // The lease of every unit leased and not yet handed in, for the extender.
-  std::set<int64_t> held_ ABSL_GUARDED_BY(mu_);
+  // The lease of every unit leased and not yet handed in, and when it was
+  // leased or last extended (for the extender).
+  std::map<int64_t, absl::Time> held_ ABSL_GUARDED_BY(mu_);
   // The server's lease duration (RegisterResponse.lease_ms).
   int64_t lease_ms_ ABSL_GUARDED_BY(mu_) = 30000;
   bool leasing_done_ ABSL_GUARDED_BY(mu_) = false;
@@ -464,7 +469,8 @@ class Worker {
   absl::Mutex models_mu_;
   std::map<std::pair<std::string, int64_t>, std::shared_ptr<const Model>>
       models_ ABSL_GUARDED_BY(models_mu_);
-  std::deque<std::pair<std::string, int64_t>> order_ ABSL_GUARDED_BY(models_mu_);
+  std::deque<std::pair<std::string, int64_t>> order_
+      ABSL_GUARDED_BY(models_mu_);
 };
 
 }  // namespace

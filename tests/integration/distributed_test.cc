@@ -12,13 +12,13 @@
 
 #include <chrono>
 #include <cmath>
-#include <map>
-#include <regex>
-#include <set>
 #include <cstdlib>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <memory>
+#include <regex>
+#include <set>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -480,7 +480,8 @@ TEST_F(Distributed, ReflectionListsAndDescribesTheServices) {
   }
   ASSERT_FALSE(files.empty());
   // Dependencies first: build what can be built until nothing is left.
-  for (size_t round = 0; round < files.size() && !files.empty(); ++round) {
+  const size_t rounds = files.size();
+  for (size_t round = 0; round < rounds && !files.empty(); ++round) {
     for (auto it = files.begin(); it != files.end();) {
       bool deps_built = true;
       for (const std::string& d : it->dependency())
@@ -493,7 +494,10 @@ TEST_F(Distributed, ReflectionListsAndDescribesTheServices) {
       }
     }
   }
-  EXPECT_TRUE(files.empty()) << files.size() << " files left unbuilt";
+  for (const auto& f : files) {
+    ADD_FAILURE() << "not built: " << f.name() << " (depends on "
+                  << absl::StrJoin(f.dependency(), ", ") << ")";
+  }
   const google::protobuf::ServiceDescriptor* jobs =
       pool.FindServiceByName("scoe.v1.JobService");
   ASSERT_NE(jobs, nullptr);
@@ -523,8 +527,8 @@ std::string HttpGet(int port, const std::string& path) {
   setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof(tv));
   std::string reply;
   if (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)) == 0) {
-    const std::string req = absl::StrCat("GET ", path,
-                                         " HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n");
+    const std::string req =
+        absl::StrCat("GET ", path, " HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n");
     if (write(fd, req.data(), req.size()) == static_cast<ssize_t>(req.size())) {
       char buf[65536];
       ssize_t n;
@@ -546,7 +550,8 @@ std::vector<Sample> ParseExposition(const std::string& text,
   const std::regex sample(
       R"(^([a-zA-Z_:][a-zA-Z0-9_:]*)(\{(.*)\})? ([-+0-9.eEInfaN]+)( [0-9]+)?$)");
   const std::regex label(R"re(([a-zA-Z_][a-zA-Z0-9_]*)="((?:[^"\\]|\\.)*)")re");
-  const std::regex comment(R"(^# (HELP|TYPE) ([a-zA-Z_:][a-zA-Z0-9_:]*) (.*)$)");
+  const std::regex comment(
+      R"(^# (HELP|TYPE) ([a-zA-Z_:][a-zA-Z0-9_:]*) (.*)$)");
   for (absl::string_view l : absl::StrSplit(text, '\n', absl::SkipEmpty())) {
     const std::string line(l);
     std::smatch m;
@@ -577,7 +582,8 @@ std::vector<Sample> ParseExposition(const std::string& text,
 
 TEST_F(Distributed, MetricsAreServedInThePrometheusFormat) {
   const int metrics_port = FreePort();
-  StartServer(0, {"--metrics-listen", absl::StrCat("127.0.0.1:", metrics_port)});
+  StartServer(0,
+              {"--metrics-listen", absl::StrCat("127.0.0.1:", metrics_port)});
   StartWorker("learner");
   StartWorker("evaluator");
   const std::string job = Submit();

@@ -134,8 +134,8 @@ void Evaluator(const std::string& addr, int index, std::atomic<bool>* stop,
       addr, grpc::InsecureChannelCredentials(), args));
   auto fail = [&](const std::string& what, const grpc::Status& s) {
     std::lock_guard<std::mutex> lock(tally->mu);
-    tally->errors.push_back(absl::StrCat("evaluator ", index, ": ", what, ": ",
-                                         s.error_message()));
+    tally->errors.push_back(
+        absl::StrCat("evaluator ", index, ": ", what, ": ", s.error_message()));
   };
   v1::RegisterRequest reg;
   reg.set_role(v1::ROLE_EVALUATOR);
@@ -190,7 +190,8 @@ void Evaluator(const std::string& addr, int index, std::atomic<bool>* stop,
         ++abandoned;
         continue;
       }
-      const auto key = std::make_pair(unit.job_id(), unit.eval().model_version());
+      const auto key =
+          std::make_pair(unit.job_id(), unit.eval().model_version());
       if (models.find(key) == models.end()) {
         v1::GetModelRequest greq;
         greq.set_job_id(key.first);
@@ -202,7 +203,8 @@ void Evaluator(const std::string& addr, int index, std::atomic<bool>* stop,
           // The job moved on (a re-issued stale unit): let the lease lapse.
           continue;
         }
-        models[key] = std::make_unique<Model>(std::move(*model.mutable_model()));
+        models[key] =
+            std::make_unique<Model>(std::move(*model.mutable_model()));
       }
       auto result = runner.RunEval(unit.eval(), *models[key]);
       if (!result.ok()) {
@@ -312,17 +314,16 @@ TEST_F(Load, SixtyFourEvaluatorsSmallUnitsExactlyOnce) {
   for (int size : unit_sizes) {
     const std::string spec = absl::StrCat(dir_, "/spec", size, ".textproto");
     std::ofstream(spec) << Spec(size);
-    ASSERT_EQ(Run({Bin("client/scoe"), "run", "--config", spec, "--seed", "7",
-                   "--threads", "1", "--out",
-                   absl::StrCat(dir_, "/reference", size)},
-                  absl::StrCat("reference", size, ".log")),
-              0);
+    ASSERT_EQ(
+        Run({Bin("client/scoe"), "run", "--config", spec, "--seed", "7",
+             "--threads", "1", "--out", absl::StrCat(dir_, "/reference", size)},
+            absl::StrCat("reference", size, ".log")),
+        0);
   }
   const std::string port_file = dir_ + "/port";
   const pid_t server =
-      Spawn({Bin("server/scoe-server"), "--listen", "127.0.0.1:0",
-             "--data-dir", dir_ + "/data", "--lease-seconds", "2",
-             "--port-file", port_file},
+      Spawn({Bin("server/scoe-server"), "--listen", "127.0.0.1:0", "--data-dir",
+             dir_ + "/data", "--lease-seconds", "2", "--port-file", port_file},
             "server.log");
   const auto start_by = steady_clock::now() + milliseconds(20000);
   while (Slurp(port_file).empty() && steady_clock::now() < start_by)
@@ -357,7 +358,8 @@ TEST_F(Load, SixtyFourEvaluatorsSmallUnitsExactlyOnce) {
   std::vector<std::string> ids;
   for (int size : unit_sizes) {
     v1::SubmitRequest req;
-    ASSERT_TRUE(ParseTextProto(Spec(size), "load spec", req.mutable_spec()).ok());
+    ASSERT_TRUE(
+        ParseTextProto(Spec(size), "load spec", req.mutable_spec()).ok());
     req.mutable_spec()->set_seed(7);
     v1::SubmitResponse resp;
     auto ctx = rpc::MakeContext("", absl::Seconds(60));
@@ -444,7 +446,8 @@ TEST_F(Load, SixtyFourEvaluatorsSmallUnitsExactlyOnce) {
       server_expired, Percentile(tally.lease_ms, 0.5),
       Percentile(tally.lease_ms, 0.99), tally.lease_ms.size(),
       Percentile(tally.complete_ms, 0.5), Percentile(tally.complete_ms, 0.99),
-      tally.complete_ms.size(), cpu, 1e6 * cpu / std::max<int64_t>(1, server_completed));
+      tally.complete_ms.size(), cpu,
+      1e6 * cpu / std::max<int64_t>(1, server_completed));
   std::printf("%s\n", report.c_str());
   RecordProperty("report", report);
 }
