@@ -186,16 +186,7 @@ void Hub::Touch(Job& job) {
 }
 
 void Hub::UpdateJobMetrics(Job& job) {
-  if (job.metrics.episodes == nullptr) return;
-  std::array<int, 2> queued{}, leased{};
-  for (const auto& [id, o] : job.out) {
-    (o.lease_id != 0 ? leased : queued)[o.unit.has_train() ? 0 : 1]++;
-  }
-  for (int r = 0; r < 2; ++r) {
-    job.metrics.queue_depth[r]->Set(queued[r]);
-    job.metrics.units_leased[r]->Set(leased[r]);
-  }
-  if (!job.coord) return;
+  if (job.metrics.episodes == nullptr || !job.coord) return;
   const TimeBreakdown& t = job.coord->time();
   // Counters only go up: what was done before this server run is not
   // counted again.
@@ -218,6 +209,18 @@ void Hub::UpdateServerMetrics() {
   for (const auto& [id, w] : workers_) {
     if (now - w.last_seen > options_.lease + absl::Seconds(10)) continue;
     connected[ServerMetrics::RoleIndex(w.role)]++;
+  }
+  // Queue gauges here, not on every change: counting costs O(units
+  // outstanding), and a snapshot of units of 1 has thousands.
+  for (const auto& [id, job] : jobs_) {
+    std::array<int, 2> queued{}, leased{};
+    for (const auto& [uid, o] : job->out) {
+      (o.lease_id != 0 ? leased : queued)[o.unit.has_train() ? 0 : 1]++;
+    }
+    for (int r = 0; r < 2; ++r) {
+      job->metrics.queue_depth[r]->Set(queued[r]);
+      job->metrics.units_leased[r]->Set(leased[r]);
+    }
   }
   metrics_.connected_workers(v1::ROLE_LEARNER).Set(connected[0]);
   metrics_.connected_workers(v1::ROLE_EVALUATOR).Set(connected[1]);

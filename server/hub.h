@@ -135,7 +135,8 @@ class Hub final {
   // to date.
   void Touch(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   void UpdateJobMetrics(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  // scoe_jobs{state} and scoe_connected_workers{role}.
+  // scoe_jobs{state}, scoe_connected_workers{role} and every job's queue
+  // gauges; from the reaper, every 100 ms.
   void UpdateServerMetrics() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::Status LoadJob(const std::string& id)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
