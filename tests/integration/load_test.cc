@@ -387,6 +387,14 @@ TEST_F(Load, SixtyFourEvaluatorsSmallUnitsExactlyOnce) {
   for (std::thread& t : evaluators) t.join();
   for (const std::string& e : tally.errors) ADD_FAILURE() << e;
 
+  // The counters once every evaluator has stopped: a re-send can reach the
+  // server after the job has ended.
+  for (size_t j = 0; j < ids.size(); ++j) {
+    v1::GetJobRequest g;
+    g.set_job_id(ids[j]);
+    auto ctx = rpc::MakeContext("", absl::Seconds(5));
+    ASSERT_TRUE(jobs->Get(ctx.get(), g, &final[j]).ok());
+  }
   int64_t server_completed = 0, server_duplicates = 0, server_expired = 0;
   for (size_t j = 0; j < ids.size(); ++j) {
     ASSERT_EQ(final[j].state(), v1::JOB_STATE_SUCCEEDED)
