@@ -12,6 +12,8 @@ endif()
 
 option(SCOE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SCOE_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+# The Python client's generated stubs (clients/python); off in the image.
+option(SCOE_BUILD_PYTHON_CLIENT "Generate the scoe_client Python stubs" ON)
 # The libFuzzer targets (tests/fuzz/), with everything built under
 # AddressSanitizer and UndefinedBehaviorSanitizer. Needs clang. The `fuzz`
 # ctest label of a normal build configures such a build in <build>/fuzz.
@@ -71,6 +73,11 @@ if(SCOE_FUZZ)
 endif()
 if(SCOE_BUILD_TESTS)
   enable_testing()
+endif()
+if(SCOE_BUILD_PYTHON_CLIENT)
+  add_subdirectory(clients/python)
+endif()
+if(SCOE_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   add_subdirectory(tests)

@@ -12,7 +12,7 @@ RUN apt-get update -q \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
       cmake make g++ pkg-config ca-certificates \
       libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler \
-      libabsl-dev libeigen3-dev libcli11-dev \
+      libabsl-dev libeigen3-dev libcli11-dev prometheus-cpp-dev \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 # Only what the three binaries are built from, so that edits to tests or docs
@@ -25,7 +25,8 @@ COPY server server
 COPY worker worker
 COPY layouts layouts
 RUN cmake -S . -B /build -DCMAKE_BUILD_TYPE=Release -DSCOE_ARCH=portable \
-      -DSCOE_BUILD_TESTS=OFF -DSCOE_BUILD_BENCHMARKS=OFF >/dev/null \
+      -DSCOE_BUILD_TESTS=OFF -DSCOE_BUILD_BENCHMARKS=OFF \
+      -DSCOE_BUILD_PYTHON_CLIENT=OFF >/dev/null \
  && cmake --build /build -j"$(nproc)" --target scoe scoe-server scoe-worker \
  && strip /build/server/scoe-server /build/worker/scoe-worker /build/client/scoe
 
@@ -34,7 +35,8 @@ RUN cmake -S . -B /build -DCMAKE_BUILD_TYPE=Release -DSCOE_ARCH=portable \
 FROM debian:bookworm-slim
 RUN apt-get update -q \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
-      libgrpc++1.51 libprotobuf32 libabsl20220623 ca-certificates \
+      libgrpc++1.51 libprotobuf32 libabsl20220623 \
+      libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 ca-certificates \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --uid 10001 --user-group --home-dir /data --no-create-home scoe \
  && mkdir -p /data /usr/share/scoe \

@@ -142,6 +142,11 @@ std::vector<FlagCase> Table() {
       {"server/scoe-server", server, "--lease-seconds", Kind::kDouble, 0.1,
        86400},
       {"worker/scoe-worker", worker, "--max-units", Kind::kInt, 1, 1000000000},
+      {"worker/scoe-worker", worker, "--train-threads", Kind::kInt, 1, 2},
+      {"worker/scoe-worker", worker, "--depth", Kind::kInt, 0, 16},
+      {"worker/scoe-worker", worker, "--lease-units", Kind::kInt, 1, 64},
+      {"worker/scoe-worker", worker, "--lease-scenarios", Kind::kInt, 1,
+       1000000},
   };
   // The job flags, shared by run, compare and submit (compare sets the seed
   // itself, from --seeds).
