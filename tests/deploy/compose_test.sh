@@ -144,7 +144,9 @@ grep -q UNAUTHENTICATED "$root/notoken.err" || fail "no UNAUTHENTICATED without 
 job=$(docker-compose run --rm cli scoe submit --preset quick --seed 1 </dev/null | tail -n 1 | tr -d '\r')
 [ "$job" = j2 ] || fail "second submit printed '$job', expected j2"
 status() { docker-compose exec -T server scoe status "$job" --server 127.0.0.1:50051 --token-file /run/secrets/scoe_token; }
-evaluating() { status | grep -Eq 'phase (generation|reevaluate).*' && status | grep -Eq 'units: [0-9]+ queued, [1-9][0-9]* leased'; }
+evaluating() {
+  status | tr '\n' ' ' | grep -Eq 'phase (snapshot|generation|reevaluate).*units: [0-9]+ queued, [1-9][0-9]* leased'
+}
 wait_for 600 "job $job to lease evaluation units" evaluating
 victim=$(docker-compose ps -q evaluator | head -n 1)
 docker kill "$victim" >/dev/null
