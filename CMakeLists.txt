@@ -24,6 +24,10 @@ elseif(SCOE_ARCH STREQUAL "portable")
 else()
   message(FATAL_ERROR "SCOE_ARCH must be 'native' or 'portable', got '${SCOE_ARCH}'")
 endif()
+# No contraction of a * b + c into an FMA behind the code's back: whether the
+# compiler fuses depends on -march and on what it vectorises, so results
+# would depend on the build. The network's kernels call fma explicitly.
+add_compile_options(-ffp-contract=off)
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 

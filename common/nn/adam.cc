@@ -26,13 +26,19 @@ void Adam::Step(absl::Span<float> params, absl::Span<const float> grads) {
       (1.0 - std::pow(double{config_.beta1}, t));
   const float lr_t = static_cast<float>(config_.learning_rate * correction);
   const float b1 = config_.beta1, b2 = config_.beta2, eps = config_.epsilon;
-  Eigen::Map<Eigen::ArrayXf> p(params.data(), params.size());
-  Eigen::Map<const Eigen::ArrayXf> g(grads.data(), grads.size());
-  auto m = m_.array();
-  auto v = v_.array();
-  m = b1 * m + (1.0f - b1) * g;
-  v = b2 * v + (1.0f - b2) * g.square();
-  p -= lr_t * m / (v.sqrt() + eps);
+  // One explicit operation per rounding, in this order, on every path (the
+  // build compiles with -ffp-contract=off, so nothing here becomes an FMA).
+  float* p = params.data();
+  const float* g = grads.data();
+  float* m = m_.data();
+  float* v = v_.data();
+  const float one_minus_b1 = 1.0f - b1, one_minus_b2 = 1.0f - b2;
+  const size_t n = params.size();
+  for (size_t i = 0; i < n; ++i) {
+    m[i] = b1 * m[i] + one_minus_b1 * g[i];
+    v[i] = b2 * v[i] + one_minus_b2 * (g[i] * g[i]);
+    p[i] = p[i] - lr_t * m[i] / (std::sqrt(v[i]) + eps);
+  }
 }
 
 }  // namespace scoe::nn

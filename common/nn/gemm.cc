@@ -1,99 +1,178 @@
-// See gemm.h. This is the one file that reaches into Eigen's internal GEMM
-// API (general_matrix_matrix_product, level3_blocking), pinned to Eigen 3.4.
+// See gemm.h. A BLIS-style loop nest around the micro-kernels of
+// microkernel.h: B is packed in blocks of kc x nc (panels of kNr columns), A
+// in blocks of mc x kc (panels of kMr rows), and each micro-kernel call
+// continues the FMA chains of its tile over one kc block. Blocking only
+// decides where a chain is paused (its float stored to C and reloaded,
+// which is exact), never the order of its terms, so none of these constants
+// can change a bit; they are the same for every instruction set anyway.
 #include "common/nn/gemm.h"
 
-#include <Eigen/Dense>
+#include <algorithm>
+#include <cstring>
 
 #include "absl/base/internal/raw_logging.h"
+#include "common/nn/microkernel.h"
+#include "common/nn/numerics.h"
 
 namespace scoe::nn {
 namespace {
 
-using Eigen::Index;
+using internal::kMr;
+using internal::kNr;
 
-// Products with at most this many columns go through GEMV.
-constexpr int kMaxGemvColumns = 3;
+// Depth of one block: a B micro-panel (kc x kNr) stays in L1 (13.5 KiB at
+// 288), an A block (kMc x kc) in L2. k is split into equal blocks of at most
+// this depth (576 -> 2 x 288).
+constexpr int kMaxKc = 320;
+constexpr int kMc = 128;  // multiple of kMr
+constexpr int kNc = 384;  // multiple of kNr
 
-// Blocking whose packing buffers are supplied from outside, so the kernel
-// uses them instead of alloca/malloc.
-class ExternalBlocking : public Eigen::internal::level3_blocking<float, float> {
- public:
-  ExternalBlocking(Index mc, Index nc, Index kc, float* block_a,
-                   float* block_b) {
-    this->m_mc = mc;
-    this->m_nc = nc;
-    this->m_kc = kc;
-    this->m_blockA = block_a;
-    this->m_blockB = block_b;
+internal::MicroKernelFn Kernel(KernelPath path) {
+  switch (path) {
+    case KernelPath::kAvx512:
+      return internal::MicroKernelAvx512;
+    case KernelPath::kAvx2:
+      return internal::MicroKernelAvx2;
+    case KernelPath::kGeneric:
+      break;
   }
-};
+  return internal::MicroKernelGeneric;
+}
 
-template <int kLhsOrder, int kRhsOrder>
-void RunGemm(Index m, Index n, Index k, const float* a, Index lda,
-             const float* b, Index ldb, float* c, Index ldc,
-             Eigen::internal::level3_blocking<float, float>& blocking) {
-  Eigen::internal::general_matrix_matrix_product<
-      Index, float, kLhsOrder, false, float, kRhsOrder, false, Eigen::ColMajor,
-      1>::run(m, n, k, a, lda, b, ldb, c, 1, ldc, 1.0f, blocking, nullptr);
+// op(A)(ic.., pc..) into panels of kMr rows: panel r, row p at
+// dst[r * kc * kMr + p * kMr + i]; rows past mc are zero.
+void PackA(Op op, const float* a, long lda, int ic, int mc, int pc, int kc,
+           float* dst) {
+  for (int r = 0; r < mc; r += kMr) {
+    const int rows = std::min(kMr, mc - r);
+    float* panel = dst + static_cast<long>(r) * kc;
+    if (op == Op::kNormal) {
+      for (int p = 0; p < kc; ++p) {
+        const float* src = a + (ic + r) + (pc + p) * lda;
+        float* d = panel + p * kMr;
+        std::memcpy(d, src, sizeof(float) * rows);
+        if (rows < kMr) std::memset(d + rows, 0, sizeof(float) * (kMr - rows));
+      }
+    } else {
+      if (rows < kMr) std::memset(panel, 0, sizeof(float) * kMr * kc);
+      for (int i = 0; i < rows; ++i) {
+        const float* src = a + pc + (ic + r + i) * lda;
+        for (int p = 0; p < kc; ++p) panel[p * kMr + i] = src[p];
+      }
+    }
+  }
+}
+
+// op(B)(pc.., jc..) into panels of kNr columns: panel s, row p at
+// dst[s * kc * kNr + p * kNr + j]; columns past nc are zero.
+void PackB(Op op, const float* b, long ldb, int pc, int kc, int jc, int nc,
+           float* dst) {
+  for (int s = 0; s < nc; s += kNr) {
+    const int cols = std::min(kNr, nc - s);
+    float* panel = dst + static_cast<long>(s) * kc;
+    if (op == Op::kTransposed) {
+      for (int p = 0; p < kc; ++p) {
+        const float* src = b + (jc + s) + (pc + p) * ldb;
+        float* d = panel + p * kNr;
+        std::memcpy(d, src, sizeof(float) * cols);
+        if (cols < kNr) std::memset(d + cols, 0, sizeof(float) * (kNr - cols));
+      }
+    } else {
+      if (cols < kNr) std::memset(panel, 0, sizeof(float) * kNr * kc);
+      for (int j = 0; j < cols; ++j) {
+        const float* src = b + pc + (jc + s + j) * ldb;
+        for (int p = 0; p < kc; ++p) panel[p * kNr + j] = src[p];
+      }
+    }
+  }
 }
 
 }  // namespace
 
-float* GemmWorkspace::Buffer(Eigen::VectorXf& buffer, Eigen::Index size) {
+float* GemmWorkspace::Buffer(std::vector<float>& buffer, size_t size) {
   if (buffer.size() < size) buffer.resize(size);
   return buffer.data();
 }
 
 void GemmWorkspace::Gemm(Op op_a, Op op_b, int m, int n, int k, const float* a,
                          int lda, const float* b, int ldb, float* c, int ldc,
-                         bool accumulate) {
+                         bool accumulate, const float* row_bias, bool relu) {
   ABSL_RAW_CHECK(m >= 0 && n >= 0 && k >= 0, "negative GEMM dimension");
   if (m == 0 || n == 0) return;
-  Eigen::Map<Eigen::MatrixXf, 0, Eigen::OuterStride<>> out(
-      c, m, n, Eigen::OuterStride<>(ldc));
-  if (!accumulate) out.setZero();
-  if (k == 0) return;
-
-  if (n <= kMaxGemvColumns) {
-    // A few matrix-vector products: Eigen's GEMV streams A once per column
-    // without packing it, which beats packing all of A for so few columns
-    // (measured: 64x576 by 2 columns, 3.7 us against 9.9 us).
-    using ColMat = Eigen::Map<const Eigen::MatrixXf, 0, Eigen::OuterStride<>>;
-    using RowMat =
-        Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic,
-                                       Eigen::RowMajor>,
-                   0, Eigen::OuterStride<>>;
-    const Index b_stride = op_b == Op::kNormal ? 1 : ldb;
+  if (k == 0) {
     for (int j = 0; j < n; ++j) {
-      Eigen::Map<Eigen::VectorXf> y(c + static_cast<Index>(j) * ldc, m);
-      const float* bj =
-          b + (op_b == Op::kNormal ? static_cast<Index>(j) * ldb : j);
-      Eigen::Map<const Eigen::VectorXf, 0, Eigen::InnerStride<>> x(
-          bj, k, Eigen::InnerStride<>(b_stride));
-      if (op_a == Op::kNormal) {
-        y.noalias() += ColMat(a, m, k, Eigen::OuterStride<>(lda)) * x;
-      } else {
-        y.noalias() += RowMat(a, m, k, Eigen::OuterStride<>(lda)) * x;
+      float* cj = c + static_cast<long>(j) * ldc;
+      for (int i = 0; i < m; ++i) {
+        float v = accumulate ? cj[i] : 0.0f;
+        if (row_bias != nullptr) v = v + row_bias[i];
+        if (relu) v = v > 0.0f ? v : 0.0f;
+        cj[i] = v;
       }
     }
     return;
   }
+  const internal::MicroKernelFn kernel = Kernel(ActiveKernelPath());
+  const int k_blocks = (k + kMaxKc - 1) / kMaxKc;
+  const int kc_max = (k + k_blocks - 1) / k_blocks;
+  const int mc_max = std::min(kMc, (m + kMr - 1) / kMr * kMr);
+  const int nc_max = std::min(kNc, (n + kNr - 1) / kNr * kNr);
+  float* packed_a = Buffer(block_a_, static_cast<size_t>(mc_max) * kc_max);
+  float* packed_b = Buffer(block_b_, static_cast<size_t>(nc_max) * kc_max);
+  float tile[kMr * kNr] = {};
+  float tile_bias[kMr];
+  for (int jc = 0; jc < n; jc += kNc) {
+    const int nc = std::min(kNc, n - jc);
+    for (int pc = 0; pc < k; pc += kc_max) {
+      const int kc = std::min(kc_max, k - pc);
+      const bool acc = accumulate || pc > 0;
+      const bool last = pc + kc == k;
+      PackB(op_b, b, ldb, pc, kc, jc, nc, packed_b);
+      for (int ic = 0; ic < m; ic += kMc) {
+        const int mc = std::min(kMc, m - ic);
+        PackA(op_a, a, lda, ic, mc, pc, kc, packed_a);
+        for (int jr = 0; jr < nc; jr += kNr) {
+          const int cols = std::min(kNr, nc - jr);
+          const float* pb = packed_b + static_cast<long>(jr) * kc;
+          for (int ir = 0; ir < mc; ir += kMr) {
+            const int rows = std::min(kMr, mc - ir);
+            const float* pa = packed_a + static_cast<long>(ir) * kc;
+            float* ct = c + (ic + ir) + static_cast<long>(jc + jr) * ldc;
+            const float* bias =
+                last && row_bias != nullptr ? row_bias + ic + ir : nullptr;
+            const bool relu_now = last && relu;
+            if (rows == kMr) {
+              kernel(kc, pa, pb, ct, ldc, cols, acc, bias, relu_now);
+              continue;
+            }
+            // A ragged tile runs in a full-height scratch tile.
+            if (acc) {
+              for (int j = 0; j < cols; ++j) {
+                std::memcpy(tile + j * kMr, ct + static_cast<long>(j) * ldc,
+                            sizeof(float) * rows);
+              }
+            }
+            if (bias != nullptr) {
+              std::memset(tile_bias, 0, sizeof(tile_bias));
+              std::memcpy(tile_bias, bias, sizeof(float) * rows);
+              bias = tile_bias;
+            }
+            kernel(kc, pa, pb, tile, kMr, cols, acc, bias, relu_now);
+            for (int j = 0; j < cols; ++j) {
+              std::memcpy(ct + static_cast<long>(j) * ldc, tile + j * kMr,
+                          sizeof(float) * rows);
+            }
+          }
+        }
+      }
+    }
+  }
+}
 
-  Index kc = k, mc = m, nc = n;
-  Eigen::internal::computeProductBlockingSizes<float, float, 1, Eigen::Index>(
-      kc, mc, nc, 1);
-  ExternalBlocking blocking(mc, nc, kc, Buffer(block_a_, kc * mc),
-                            Buffer(block_b_, kc * nc));
-  constexpr int kCol = Eigen::ColMajor;
-  constexpr int kRow = Eigen::RowMajor;
-  if (op_a == Op::kNormal && op_b == Op::kNormal) {
-    RunGemm<kCol, kCol>(m, n, k, a, lda, b, ldb, c, ldc, blocking);
-  } else if (op_a == Op::kNormal) {
-    RunGemm<kCol, kRow>(m, n, k, a, lda, b, ldb, c, ldc, blocking);
-  } else if (op_b == Op::kNormal) {
-    RunGemm<kRow, kCol>(m, n, k, a, lda, b, ldb, c, ldc, blocking);
-  } else {
-    RunGemm<kRow, kRow>(m, n, k, a, lda, b, ldb, c, ldc, blocking);
+void RowSums(const float* x, int m, int n, int ldx, float* sums) {
+  for (int i = 0; i < m; ++i) sums[i] = 0.0f;
+  for (int j = 0; j < n; ++j) {
+    const float* xj = x + static_cast<long>(j) * ldx;
+    for (int i = 0; i < m; ++i) sums[i] = sums[i] + xj[i];
   }
 }
 

@@ -1,31 +1,12 @@
 // See layers.h.
 #include "common/nn/layers.h"
 
-#include <Eigen/Dense>
 #include <algorithm>
 #include <cstring>
 
 #include "absl/base/internal/raw_logging.h"
 
 namespace scoe::nn {
-namespace {
-
-using MatMap = Eigen::Map<Eigen::MatrixXf>;
-using ConstMatMap = Eigen::Map<const Eigen::MatrixXf>;
-using ConstVecMap = Eigen::Map<const Eigen::VectorXf>;
-using VecMap = Eigen::Map<Eigen::VectorXf>;
-
-void AddBias(const float* bias, int rows, int cols, bool relu, float* out) {
-  MatMap o(out, rows, cols);
-  ConstVecMap b(bias, rows);
-  if (relu) {
-    o = (o.colwise() + b).cwiseMax(0.0f);
-  } else {
-    o.colwise() += b;
-  }
-}
-
-}  // namespace
 
 Conv2D::Conv2D(int in_channels, int height, int width, int filters, int kernel,
                Padding padding)
@@ -111,8 +92,8 @@ void Conv2D::Forward(const float* params, const float* in, int batch, bool relu,
   const int k = patch_size();
   Im2Col(in, batch, col);
   ws.Gemm(Op::kNormal, Op::kNormal, filters_, n, k, params, filters_, col, k,
-          out, filters_, /*accumulate=*/false);
-  AddBias(params + static_cast<size_t>(filters_) * k, filters_, n, relu, out);
+          out, filters_, /*accumulate=*/false,
+          params + static_cast<size_t>(filters_) * k, relu);
 }
 
 void Conv2D::Backward(const float* params, const float* col, const float* dout,
@@ -122,8 +103,8 @@ void Conv2D::Backward(const float* params, const float* col, const float* dout,
   const int k = patch_size();
   ws.Gemm(Op::kNormal, Op::kTransposed, filters_, k, n, dout, filters_, col, k,
           dparams, filters_, /*accumulate=*/false);
-  VecMap(dparams + static_cast<size_t>(filters_) * k, filters_) =
-      ConstMatMap(dout, filters_, n).rowwise().sum();
+  RowSums(dout, filters_, n, filters_,
+          dparams + static_cast<size_t>(filters_) * k);
   if (din == nullptr) return;
   ws.Gemm(Op::kTransposed, Op::kNormal, k, n, filters_, params, filters_, dout,
           filters_, dcol, k, /*accumulate=*/false);
@@ -133,9 +114,8 @@ void Conv2D::Backward(const float* params, const float* col, const float* dout,
 void Dense::Forward(const float* params, const float* in, int batch, bool relu,
                     float* out, GemmWorkspace& ws) const {
   ws.Gemm(Op::kNormal, Op::kNormal, units_, batch, inputs_, params, units_, in,
-          inputs_, out, units_, /*accumulate=*/false);
-  AddBias(params + static_cast<size_t>(units_) * inputs_, units_, batch, relu,
-          out);
+          inputs_, out, units_, /*accumulate=*/false,
+          params + static_cast<size_t>(units_) * inputs_, relu);
 }
 
 void Dense::Backward(const float* params, const float* in, const float* dout,
@@ -143,20 +123,19 @@ void Dense::Backward(const float* params, const float* in, const float* dout,
                      GemmWorkspace& ws) const {
   ws.Gemm(Op::kNormal, Op::kTransposed, units_, inputs_, batch, dout, units_,
           in, inputs_, dparams, units_, /*accumulate=*/false);
-  VecMap(dparams + static_cast<size_t>(units_) * inputs_, units_) =
-      ConstMatMap(dout, units_, batch).rowwise().sum();
+  RowSums(dout, units_, batch, units_,
+          dparams + static_cast<size_t>(units_) * inputs_);
   if (din == nullptr) return;
   ws.Gemm(Op::kTransposed, Op::kNormal, inputs_, batch, units_, params, units_,
           dout, units_, din, inputs_, /*accumulate=*/false);
 }
 
 void ReluForward(const float* in, int n, float* out) {
-  VecMap(out, n) = ConstVecMap(in, n).cwiseMax(0.0f);
+  for (int i = 0; i < n; ++i) out[i] = in[i] > 0.0f ? in[i] : 0.0f;
 }
 
 void ReluBackward(const float* out, const float* dout, int n, float* din) {
-  VecMap(din, n) =
-      (ConstVecMap(out, n).array() > 0.0f).select(ConstVecMap(dout, n), 0.0f);
+  for (int i = 0; i < n; ++i) din[i] = out[i] > 0.0f ? dout[i] : 0.0f;
 }
 
 }  // namespace scoe::nn

@@ -1,0 +1,90 @@
+// AVX2 + FMA micro-kernel (see microkernel.h). Sixteen ymm registers hold a
+// 16 x 6 sub-tile (12 accumulators), so the 32 x 12 tile is done as up to
+// four sub-tiles, each over the whole kc; per output element the chain of
+// FMAs is the same as in every other kernel.
+// Compiled with -mavx2 -mfma; called only when the CPU has both.
+#include <immintrin.h>
+
+#include "common/nn/microkernel.h"
+
+namespace scoe::nn::internal {
+namespace {
+
+static_assert(kMr == 32 && kNr == 12, "sub-tiles of 16 rows x 6 columns");
+
+// Rows [0, 16) of the panel at `a` (stride kMr), columns [0, kCols) of the
+// panel at `b` (stride kNr).
+template <int kCols>
+void SubTile(int kc, const float* a, const float* b, float* c, long ldc,
+             bool accumulate, const float* bias, bool relu) {
+  __m256 lo[kCols], hi[kCols];
+#pragma GCC unroll 6
+  for (int j = 0; j < kCols; ++j) {
+    if (accumulate) {
+      lo[j] = _mm256_loadu_ps(c + j * ldc);
+      hi[j] = _mm256_loadu_ps(c + j * ldc + 8);
+    } else {
+      lo[j] = _mm256_setzero_ps();
+      hi[j] = _mm256_setzero_ps();
+    }
+  }
+  for (int p = 0; p < kc; ++p) {
+    const __m256 a0 = _mm256_loadu_ps(a + p * kMr);
+    const __m256 a1 = _mm256_loadu_ps(a + p * kMr + 8);
+    const float* bp = b + p * kNr;
+#pragma GCC unroll 6
+    for (int j = 0; j < kCols; ++j) {
+      const __m256 bj = _mm256_broadcast_ss(bp + j);
+      lo[j] = _mm256_fmadd_ps(a0, bj, lo[j]);
+      hi[j] = _mm256_fmadd_ps(a1, bj, hi[j]);
+    }
+  }
+  const __m256 zero = _mm256_setzero_ps();
+  __m256 b0 = zero, b1 = zero;
+  if (bias != nullptr) {
+    b0 = _mm256_loadu_ps(bias);
+    b1 = _mm256_loadu_ps(bias + 8);
+  }
+#pragma GCC unroll 6
+  for (int j = 0; j < kCols; ++j) {
+    __m256 x0 = lo[j], x1 = hi[j];
+    if (bias != nullptr) {
+      x0 = _mm256_add_ps(x0, b0);
+      x1 = _mm256_add_ps(x1, b1);
+    }
+    if (relu) {
+      x0 = _mm256_max_ps(x0, zero);
+      x1 = _mm256_max_ps(x1, zero);
+    }
+    _mm256_storeu_ps(c + j * ldc, x0);
+    _mm256_storeu_ps(c + j * ldc + 8, x1);
+  }
+}
+
+void SubTileN(int cols, int kc, const float* a, const float* b, float* c,
+              long ldc, bool accumulate, const float* bias, bool relu) {
+  switch (cols) {
+#define SCOE_CASE(n) \
+  case n:            \
+    return SubTile<n>(kc, a, b, c, ldc, accumulate, bias, relu);
+    SCOE_CASE(1) SCOE_CASE(2) SCOE_CASE(3) SCOE_CASE(4) SCOE_CASE(5)
+    SCOE_CASE(6)
+#undef SCOE_CASE
+  }
+}
+
+}  // namespace
+
+void MicroKernelAvx2(int kc, const float* a, const float* b, float* c,
+                     long ldc, int ncols, bool accumulate, const float* bias,
+                     bool relu) {
+  for (int j0 = 0; j0 < ncols; j0 += 6) {
+    const int cols = ncols - j0 < 6 ? ncols - j0 : 6;
+    for (int i0 = 0; i0 < kMr; i0 += 16) {
+      SubTileN(cols, kc, a + i0, b + j0, c + j0 * ldc + i0, ldc, accumulate,
+               bias != nullptr ? bias + i0 : nullptr, relu);
+    }
+  }
+}
+
+}  // namespace scoe::nn::internal

@@ -1,0 +1,77 @@
+// AVX-512 micro-kernel (see microkernel.h): a 32 x ncols tile held in
+// 2 x ncols zmm accumulators (24 of the 32 registers at ncols = 12).
+// Compiled with -mavx512f -mfma; called only when the CPU has AVX-512F.
+#include <immintrin.h>
+
+#include "common/nn/microkernel.h"
+
+namespace scoe::nn::internal {
+namespace {
+
+static_assert(kMr == 32, "two zmm vectors per column");
+
+template <int kCols>
+void Tile(int kc, const float* a, const float* b, float* c, long ldc,
+          bool accumulate, const float* bias, bool relu) {
+  __m512 lo[kCols], hi[kCols];
+#pragma GCC unroll 12
+  for (int j = 0; j < kCols; ++j) {
+    if (accumulate) {
+      lo[j] = _mm512_loadu_ps(c + j * ldc);
+      hi[j] = _mm512_loadu_ps(c + j * ldc + 16);
+    } else {
+      lo[j] = _mm512_setzero_ps();
+      hi[j] = _mm512_setzero_ps();
+    }
+  }
+  for (int p = 0; p < kc; ++p) {
+    const __m512 a0 = _mm512_loadu_ps(a + p * kMr);
+    const __m512 a1 = _mm512_loadu_ps(a + p * kMr + 16);
+    const float* bp = b + p * kNr;
+#pragma GCC unroll 12
+    for (int j = 0; j < kCols; ++j) {
+      const __m512 bj = _mm512_set1_ps(bp[j]);
+      lo[j] = _mm512_fmadd_ps(a0, bj, lo[j]);
+      hi[j] = _mm512_fmadd_ps(a1, bj, hi[j]);
+    }
+  }
+  const __m512 zero = _mm512_setzero_ps();
+  __m512 b0 = zero, b1 = zero;
+  if (bias != nullptr) {
+    b0 = _mm512_loadu_ps(bias);
+    b1 = _mm512_loadu_ps(bias + 16);
+  }
+#pragma GCC unroll 12
+  for (int j = 0; j < kCols; ++j) {
+    __m512 x0 = lo[j], x1 = hi[j];
+    if (bias != nullptr) {
+      x0 = _mm512_add_ps(x0, b0);
+      x1 = _mm512_add_ps(x1, b1);
+    }
+    if (relu) {
+      // max(x, 0) returns the second operand for NaN, as `x > 0 ? x : 0`.
+      x0 = _mm512_max_ps(x0, zero);
+      x1 = _mm512_max_ps(x1, zero);
+    }
+    _mm512_storeu_ps(c + j * ldc, x0);
+    _mm512_storeu_ps(c + j * ldc + 16, x1);
+  }
+}
+
+}  // namespace
+
+void MicroKernelAvx512(int kc, const float* a, const float* b, float* c,
+                       long ldc, int ncols, bool accumulate, const float* bias,
+                       bool relu) {
+  switch (ncols) {
+#define SCOE_CASE(n) \
+  case n:            \
+    return Tile<n>(kc, a, b, c, ldc, accumulate, bias, relu);
+    SCOE_CASE(1) SCOE_CASE(2) SCOE_CASE(3) SCOE_CASE(4) SCOE_CASE(5)
+    SCOE_CASE(6) SCOE_CASE(7) SCOE_CASE(8) SCOE_CASE(9) SCOE_CASE(10)
+    SCOE_CASE(11) SCOE_CASE(12)
+#undef SCOE_CASE
+  }
+}
+
+}  // namespace scoe::nn::internal

@@ -1,0 +1,52 @@
+// Plain C++ micro-kernel (see microkernel.h): std::fma, never a separate
+// multiply and add, so it agrees bit for bit with the vector kernels whatever
+// the compiler vectorises.
+#include <cmath>
+
+#include "common/nn/microkernel.h"
+
+namespace scoe::nn::internal {
+namespace {
+
+template <int kCols>
+void Tile(int kc, const float* a, const float* b, float* c, long ldc,
+          bool accumulate, const float* bias, bool relu) {
+  float acc[kCols][kMr];
+  for (int j = 0; j < kCols; ++j) {
+    for (int i = 0; i < kMr; ++i) acc[j][i] = accumulate ? c[j * ldc + i] : 0.0f;
+  }
+  for (int p = 0; p < kc; ++p) {
+    const float* ap = a + p * kMr;
+    const float* bp = b + p * kNr;
+    for (int j = 0; j < kCols; ++j) {
+      const float bj = bp[j];
+      for (int i = 0; i < kMr; ++i) acc[j][i] = std::fma(ap[i], bj, acc[j][i]);
+    }
+  }
+  for (int j = 0; j < kCols; ++j) {
+    for (int i = 0; i < kMr; ++i) {
+      float v = acc[j][i];
+      if (bias != nullptr) v = v + bias[i];
+      if (relu) v = v > 0.0f ? v : 0.0f;
+      c[j * ldc + i] = v;
+    }
+  }
+}
+
+}  // namespace
+
+void MicroKernelGeneric(int kc, const float* a, const float* b, float* c,
+                        long ldc, int ncols, bool accumulate,
+                        const float* bias, bool relu) {
+  switch (ncols) {
+#define SCOE_CASE(n) \
+  case n:            \
+    return Tile<n>(kc, a, b, c, ldc, accumulate, bias, relu);
+    SCOE_CASE(1) SCOE_CASE(2) SCOE_CASE(3) SCOE_CASE(4) SCOE_CASE(5)
+    SCOE_CASE(6) SCOE_CASE(7) SCOE_CASE(8) SCOE_CASE(9) SCOE_CASE(10)
+    SCOE_CASE(11) SCOE_CASE(12)
+#undef SCOE_CASE
+  }
+}
+
+}  // namespace scoe::nn::internal
