@@ -1,6 +1,7 @@
 // See gemm.h. A BLIS-style loop nest around the micro-kernels of
-// microkernel.h: B is packed in blocks of kc x nc (panels of kNr columns), A
-// in blocks of mc x kc (panels of kMr rows), and each micro-kernel call
+// microkernel.h: A is packed in blocks of mc x kc (panels of kMr rows), B is
+// read in place (its columns are streams the prefetchers follow; packing it
+// would copy the whole im2col matrix once more), and each micro-kernel call
 // continues the FMA chains of its tile over one kc block. Blocking only
 // decides where a chain is paused (its float stored to C and reloaded,
 // which is exact), never the order of its terms, so none of these constants
@@ -20,7 +21,7 @@ namespace {
 using internal::kMr;
 using internal::kNr;
 
-// Depth of one block: a B micro-panel (kc x kNr) stays in L1 (13.5 KiB at
+// Depth of one block: the kNr columns of B over kc stay in L1 (13.5 KiB at
 // 288), an A block (kMc x kc) in L2. k is split into equal blocks of at most
 // this depth (576 -> 2 x 288).
 constexpr int kMaxKc = 320;
@@ -63,30 +64,6 @@ void PackA(Op op, const float* a, long lda, int ic, int mc, int pc, int kc,
   }
 }
 
-// op(B)(pc.., jc..) into panels of kNr columns: panel s, row p at
-// dst[s * kc * kNr + p * kNr + j]; columns past nc are zero.
-void PackB(Op op, const float* b, long ldb, int pc, int kc, int jc, int nc,
-           float* dst) {
-  for (int s = 0; s < nc; s += kNr) {
-    const int cols = std::min(kNr, nc - s);
-    float* panel = dst + static_cast<long>(s) * kc;
-    if (op == Op::kTransposed) {
-      for (int p = 0; p < kc; ++p) {
-        const float* src = b + (jc + s) + (pc + p) * ldb;
-        float* d = panel + p * kNr;
-        std::memcpy(d, src, sizeof(float) * cols);
-        if (cols < kNr) std::memset(d + cols, 0, sizeof(float) * (kNr - cols));
-      }
-    } else {
-      if (cols < kNr) std::memset(panel, 0, sizeof(float) * kNr * kc);
-      for (int j = 0; j < cols; ++j) {
-        const float* src = b + pc + (jc + s + j) * ldb;
-        for (int p = 0; p < kc; ++p) panel[p * kNr + j] = src[p];
-      }
-    }
-  }
-}
-
 }  // namespace
 
 float* GemmWorkspace::Buffer(std::vector<float>& buffer, size_t size) {
@@ -115,9 +92,10 @@ void GemmWorkspace::Gemm(Op op_a, Op op_b, int m, int n, int k, const float* a,
   const int k_blocks = (k + kMaxKc - 1) / kMaxKc;
   const int kc_max = (k + k_blocks - 1) / k_blocks;
   const int mc_max = std::min(kMc, (m + kMr - 1) / kMr * kMr);
-  const int nc_max = std::min(kNc, (n + kNr - 1) / kNr * kNr);
   float* packed_a = Buffer(block_a_, static_cast<size_t>(mc_max) * kc_max);
-  float* packed_b = Buffer(block_b_, static_cast<size_t>(nc_max) * kc_max);
+  // B is read in place: B(p, j) = b[p * b_rs + j * b_cs].
+  const long b_rs = op_b == Op::kNormal ? 1 : ldb;
+  const long b_cs = op_b == Op::kNormal ? ldb : 1;
   float tile[kMr * kNr] = {};
   float tile_bias[kMr];
   for (int jc = 0; jc < n; jc += kNc) {
@@ -126,13 +104,12 @@ void GemmWorkspace::Gemm(Op op_a, Op op_b, int m, int n, int k, const float* a,
       const int kc = std::min(kc_max, k - pc);
       const bool acc = accumulate || pc > 0;
       const bool last = pc + kc == k;
-      PackB(op_b, b, ldb, pc, kc, jc, nc, packed_b);
       for (int ic = 0; ic < m; ic += kMc) {
         const int mc = std::min(kMc, m - ic);
         PackA(op_a, a, lda, ic, mc, pc, kc, packed_a);
         for (int jr = 0; jr < nc; jr += kNr) {
           const int cols = std::min(kNr, nc - jr);
-          const float* pb = packed_b + static_cast<long>(jr) * kc;
+          const float* pb = b + pc * b_rs + (jc + jr) * b_cs;
           for (int ir = 0; ir < mc; ir += kMr) {
             const int rows = std::min(kMr, mc - ir);
             const float* pa = packed_a + static_cast<long>(ir) * kc;
@@ -141,7 +118,7 @@ void GemmWorkspace::Gemm(Op op_a, Op op_b, int m, int n, int k, const float* a,
                 last && row_bias != nullptr ? row_bias + ic + ir : nullptr;
             const bool relu_now = last && relu;
             if (rows == kMr) {
-              kernel(kc, pa, pb, ct, ldc, cols, acc, bias, relu_now);
+              kernel(kc, pa, pb, b_rs, b_cs, ct, ldc, cols, acc, bias, relu_now);
               continue;
             }
             // A ragged tile runs in a full-height scratch tile.
@@ -156,7 +133,7 @@ void GemmWorkspace::Gemm(Op op_a, Op op_b, int m, int n, int k, const float* a,
               std::memcpy(tile_bias, bias, sizeof(float) * rows);
               bias = tile_bias;
             }
-            kernel(kc, pa, pb, tile, kMr, cols, acc, bias, relu_now);
+            kernel(kc, pa, pb, b_rs, b_cs, tile, kMr, cols, acc, bias, relu_now);
             for (int j = 0; j < cols; ++j) {
               std::memcpy(ct + static_cast<long>(j) * ldc, tile + j * kMr,
                           sizeof(float) * rows);

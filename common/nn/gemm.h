@@ -39,7 +39,6 @@ class GemmWorkspace {
   float* Buffer(std::vector<float>& buffer, std::size_t size);
 
   std::vector<float> block_a_;
-  std::vector<float> block_b_;
 };
 
 // sums[i] = sum over j in increasing order of x(i, j), x m x n column-major

@@ -14,26 +14,22 @@
 namespace scoe::nn::internal {
 
 // Tile rows (vectorised) and columns of one micro-kernel call; the same for
-// every instruction set. A packed A panel is kc x kMr floats (row p holds
-// A[i0..i0+kMr)[p]), a packed B panel kc x kNr floats.
+// every instruction set. A is a packed panel of kc x kMr floats (row p holds
+// A[i0..i0+kMr)[p]); B is read in place, B(p, j) = b[p * b_rs + j * b_cs],
+// so that neither im2col nor any other operand is copied a second time.
 constexpr int kMr = 32;
 constexpr int kNr = 12;
 
 // c: the tile, column-major with leading dimension ldc, all kMr rows
 // written; ncols in [1, kNr] columns. bias: kMr floats or null.
-using MicroKernelFn = void (*)(int kc, const float* a, const float* b,
-                               float* c, long ldc, int ncols, bool accumulate,
-                               const float* bias, bool relu);
+#define SCOE_MICROKERNEL_ARGS                                             \
+  int kc, const float *a, const float *b, long b_rs, long b_cs, float *c, \
+      long ldc, int ncols, bool accumulate, const float *bias, bool relu
+using MicroKernelFn = void (*)(SCOE_MICROKERNEL_ARGS);
 
-void MicroKernelGeneric(int kc, const float* a, const float* b, float* c,
-                        long ldc, int ncols, bool accumulate,
-                        const float* bias, bool relu);
-void MicroKernelAvx2(int kc, const float* a, const float* b, float* c,
-                     long ldc, int ncols, bool accumulate, const float* bias,
-                     bool relu);
-void MicroKernelAvx512(int kc, const float* a, const float* b, float* c,
-                       long ldc, int ncols, bool accumulate, const float* bias,
-                       bool relu);
+void MicroKernelGeneric(SCOE_MICROKERNEL_ARGS);
+void MicroKernelAvx2(SCOE_MICROKERNEL_ARGS);
+void MicroKernelAvx512(SCOE_MICROKERNEL_ARGS);
 
 }  // namespace scoe::nn::internal
 

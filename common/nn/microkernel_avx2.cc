@@ -12,10 +12,9 @@ namespace {
 
 static_assert(kMr == 32 && kNr == 12, "sub-tiles of 16 rows x 6 columns");
 
-// Rows [0, 16) of the panel at `a` (stride kMr), columns [0, kCols) of the
-// panel at `b` (stride kNr).
+// Rows [0, 16) of the panel at `a` (stride kMr), columns [0, kCols) of B.
 template <int kCols>
-void SubTile(int kc, const float* a, const float* b, float* c, long ldc,
+void SubTile(int kc, const float* a, const float* b, long b_rs, long b_cs, float* c, long ldc,
              bool accumulate, const float* bias, bool relu) {
   __m256 lo[kCols], hi[kCols];
 #pragma GCC unroll 6
@@ -28,13 +27,15 @@ void SubTile(int kc, const float* a, const float* b, float* c, long ldc,
       hi[j] = _mm256_setzero_ps();
     }
   }
-  for (int p = 0; p < kc; ++p) {
+  const float* col[kCols];
+#pragma GCC unroll 6
+  for (int j = 0; j < kCols; ++j) col[j] = b + j * b_cs;
+  for (long p = 0, off = 0; p < kc; ++p, off += b_rs) {
     const __m256 a0 = _mm256_loadu_ps(a + p * kMr);
     const __m256 a1 = _mm256_loadu_ps(a + p * kMr + 8);
-    const float* bp = b + p * kNr;
 #pragma GCC unroll 6
     for (int j = 0; j < kCols; ++j) {
-      const __m256 bj = _mm256_broadcast_ss(bp + j);
+      const __m256 bj = _mm256_broadcast_ss(col[j] + off);
       lo[j] = _mm256_fmadd_ps(a0, bj, lo[j]);
       hi[j] = _mm256_fmadd_ps(a1, bj, hi[j]);
     }
@@ -61,12 +62,13 @@ void SubTile(int kc, const float* a, const float* b, float* c, long ldc,
   }
 }
 
-void SubTileN(int cols, int kc, const float* a, const float* b, float* c,
-              long ldc, bool accumulate, const float* bias, bool relu) {
+void SubTileN(int cols, int kc, const float* a, const float* b, long b_rs,
+              long b_cs, float* c, long ldc, bool accumulate,
+              const float* bias, bool relu) {
   switch (cols) {
 #define SCOE_CASE(n) \
   case n:            \
-    return SubTile<n>(kc, a, b, c, ldc, accumulate, bias, relu);
+    return SubTile<n>(kc, a, b, b_rs, b_cs, c, ldc, accumulate, bias, relu);
     SCOE_CASE(1) SCOE_CASE(2) SCOE_CASE(3) SCOE_CASE(4) SCOE_CASE(5)
     SCOE_CASE(6)
 #undef SCOE_CASE
@@ -75,13 +77,12 @@ void SubTileN(int cols, int kc, const float* a, const float* b, float* c,
 
 }  // namespace
 
-void MicroKernelAvx2(int kc, const float* a, const float* b, float* c,
-                     long ldc, int ncols, bool accumulate, const float* bias,
-                     bool relu) {
+void MicroKernelAvx2(SCOE_MICROKERNEL_ARGS) {
   for (int j0 = 0; j0 < ncols; j0 += 6) {
     const int cols = ncols - j0 < 6 ? ncols - j0 : 6;
     for (int i0 = 0; i0 < kMr; i0 += 16) {
-      SubTileN(cols, kc, a + i0, b + j0, c + j0 * ldc + i0, ldc, accumulate,
+      SubTileN(cols, kc, a + i0, b + j0 * b_cs, b_rs, b_cs, c + j0 * ldc + i0,
+               ldc, accumulate,
                bias != nullptr ? bias + i0 : nullptr, relu);
     }
   }

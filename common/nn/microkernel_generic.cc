@@ -9,7 +9,7 @@ namespace scoe::nn::internal {
 namespace {
 
 template <int kCols>
-void Tile(int kc, const float* a, const float* b, float* c, long ldc,
+void Tile(int kc, const float* a, const float* b, long b_rs, long b_cs, float* c, long ldc,
           bool accumulate, const float* bias, bool relu) {
   float acc[kCols][kMr];
   for (int j = 0; j < kCols; ++j) {
@@ -17,9 +17,9 @@ void Tile(int kc, const float* a, const float* b, float* c, long ldc,
   }
   for (int p = 0; p < kc; ++p) {
     const float* ap = a + p * kMr;
-    const float* bp = b + p * kNr;
+    const float* bp = b + p * b_rs;
     for (int j = 0; j < kCols; ++j) {
-      const float bj = bp[j];
+      const float bj = bp[j * b_cs];
       for (int i = 0; i < kMr; ++i) acc[j][i] = std::fma(ap[i], bj, acc[j][i]);
     }
   }
@@ -35,13 +35,11 @@ void Tile(int kc, const float* a, const float* b, float* c, long ldc,
 
 }  // namespace
 
-void MicroKernelGeneric(int kc, const float* a, const float* b, float* c,
-                        long ldc, int ncols, bool accumulate,
-                        const float* bias, bool relu) {
+void MicroKernelGeneric(SCOE_MICROKERNEL_ARGS) {
   switch (ncols) {
 #define SCOE_CASE(n) \
   case n:            \
-    return Tile<n>(kc, a, b, c, ldc, accumulate, bias, relu);
+    return Tile<n>(kc, a, b, b_rs, b_cs, c, ldc, accumulate, bias, relu);
     SCOE_CASE(1) SCOE_CASE(2) SCOE_CASE(3) SCOE_CASE(4) SCOE_CASE(5)
     SCOE_CASE(6) SCOE_CASE(7) SCOE_CASE(8) SCOE_CASE(9) SCOE_CASE(10)
     SCOE_CASE(11) SCOE_CASE(12)
