@@ -1,12 +1,16 @@
 // Micro-benchmarks of the Q-network on one thread: forward passes at the
 // evaluator's and the actor's batch sizes, one DQN training step at the
-// learner's minibatch, and Eigen's own GEMM as the roofline measured in the
-// same run (bench/peer/run.sh turns these into ratios against PyTorch).
+// learner's minibatch, the forward pass on each kernel path, our GEMM and
+// Eigen's on the same shapes, and the core's peak FMA rate, all measured in
+// the same run (bench/peer/run.sh turns these into ratios against PyTorch).
 #include <Eigen/Dense>
 #include <vector>
 
+#include "bench/nn/peak_fma.h"
 #include "benchmark/benchmark.h"
+#include "common/nn/gemm.h"
 #include "common/nn/network.h"
+#include "common/nn/numerics.h"
 #include "common/rng.h"
 
 namespace scoe::nn {
@@ -114,6 +118,77 @@ void BM_TrainStep(benchmark::State& state) {
 BENCHMARK(BM_TrainStep)
     ->ArgNames({"same", "batch"})
     ->ArgsProduct({{0, 1}, {32}});
+
+// The forward pass on one kernel path. Args: path (0 generic, 1 avx2,
+// 2 avx512), batch ('valid').
+void BM_ForwardPath(benchmark::State& state) {
+  const KernelPath path = static_cast<KernelPath>(state.range(0));
+  const KernelPath saved = ActiveKernelPath();
+  if (!SetKernelPath(path).ok()) {
+    state.SkipWithError("kernel path not supported by this CPU");
+    for (auto _ : state) {
+    }
+    return;
+  }
+  const NetworkConfig config = ConfigFor(0);
+  const int batch = static_cast<int>(state.range(1));
+  Network net(config);
+  Rng rng(1);
+  net.InitParams(rng);
+  const std::vector<float> obs = Observations(config, batch, 2);
+  std::vector<float> q(static_cast<size_t>(batch) * config.outputs);
+  net.Forward(obs, batch, absl::MakeSpan(q));
+  for (auto _ : state) {
+    net.Forward(obs, batch, absl::MakeSpan(q));
+    benchmark::DoNotOptimize(q.data());
+    benchmark::ClobberMemory();
+  }
+  SetRates(state, net.forward_flops_per_sample() * batch, batch);
+  (void)SetKernelPath(saved);
+}
+BENCHMARK(BM_ForwardPath)
+    ->ArgNames({"path", "batch"})
+    ->ArgsProduct({{0, 1, 2}, {500}});
+
+// Our GEMM (gemm.h) on the active path, C = A * B, m x k times k x n.
+void BM_Gemm(benchmark::State& state) {
+  const int m = state.range(0), k = state.range(1), n = state.range(2);
+  const Eigen::MatrixXf a = Eigen::MatrixXf::Random(m, k);
+  const Eigen::MatrixXf b = Eigen::MatrixXf::Random(k, n);
+  Eigen::MatrixXf c(m, n);
+  GemmWorkspace ws;
+  for (auto _ : state) {
+    ws.Gemm(Op::kNormal, Op::kNormal, m, n, k, a.data(), m, b.data(), k,
+            c.data(), m, /*accumulate=*/false);
+    benchmark::DoNotOptimize(c.data());
+    benchmark::ClobberMemory();
+  }
+  SetRates(state, 2.0 * m * k * n, 1);
+}
+BENCHMARK(BM_Gemm)
+    ->ArgNames({"m", "k", "n"})
+    ->Args({512, 512, 512})
+    ->Args({64, 576, 6000});
+
+// The core's peak: independent FMA chains in registers. Arg: vector bits.
+void BM_PeakFma(benchmark::State& state) {
+  const bool avx512 = state.range(0) == 512;
+  if (!KernelPathSupported(avx512 ? KernelPath::kAvx512 : KernelPath::kAvx2)) {
+    state.SkipWithError("instruction set not supported by this CPU");
+    for (auto _ : state) {
+    }
+    return;
+  }
+  constexpr long kIterations = 1 << 20;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(avx512 ? PeakFmaAvx512(kIterations)
+                                    : PeakFmaAvx2(kIterations));
+  }
+  SetRates(state,
+           (avx512 ? kPeakFmaFlopsAvx512 : kPeakFmaFlopsAvx2) * kIterations,
+           1);
+}
+BENCHMARK(BM_PeakFma)->ArgName("bits")->Arg(512)->Arg(256);
 
 // Eigen's own product C = A * B (m x k times k x n), the single-core
 // roofline. 64 x 576 x 6000 is the second conv layer's GEMM at batch 500

@@ -17,6 +17,9 @@ set_source_files_properties(microkernel_avx512.cc PROPERTIES
   COMPILE_OPTIONS "-mavx512f;-mfma;-Wno-maybe-uninitialized")
 set_source_files_properties(microkernel_avx2.cc PROPERTIES
   COMPILE_OPTIONS "-mavx2;-mfma;-mno-avx512f")
+# sqrt without errno (v >= 0 always), so the loop vectorises; sqrt and
+# division stay correctly rounded, so the bits do not change.
+set_source_files_properties(adam.cc PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
 target_link_libraries(scoe_nn PUBLIC
   Eigen3::Eigen
   absl::status

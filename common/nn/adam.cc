@@ -28,10 +28,10 @@ void Adam::Step(absl::Span<float> params, absl::Span<const float> grads) {
   const float b1 = config_.beta1, b2 = config_.beta2, eps = config_.epsilon;
   // One explicit operation per rounding, in this order, on every path (the
   // build compiles with -ffp-contract=off, so nothing here becomes an FMA).
-  float* p = params.data();
-  const float* g = grads.data();
-  float* m = m_.data();
-  float* v = v_.data();
+  float* __restrict p = params.data();
+  const float* __restrict g = grads.data();
+  float* __restrict m = m_.data();
+  float* __restrict v = v_.data();
   const float one_minus_b1 = 1.0f - b1, one_minus_b2 = 1.0f - b2;
   const size_t n = params.size();
   for (size_t i = 0; i < n; ++i) {
