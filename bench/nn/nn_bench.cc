@@ -185,8 +185,7 @@ void BM_PeakFma(benchmark::State& state) {
                                     : PeakFmaAvx2(kIterations));
   }
   SetRates(state,
-           (avx512 ? kPeakFmaFlopsAvx512 : kPeakFmaFlopsAvx2) * kIterations,
-           1);
+           (avx512 ? kPeakFmaFlopsAvx512 : kPeakFmaFlopsAvx2) * kIterations, 1);
 }
 BENCHMARK(BM_PeakFma)->ArgName("bits")->Arg(512)->Arg(256);
 

@@ -92,7 +92,13 @@ void GemmWorkspace::Gemm(Op op_a, Op op_b, int m, int n, int k, const float* a,
   const int k_blocks = (k + kMaxKc - 1) / kMaxKc;
   const int kc_max = (k + k_blocks - 1) / k_blocks;
   const int mc_max = std::min(kMc, (m + kMr - 1) / kMr * kMr);
-  float* packed_a = Buffer(block_a_, static_cast<size_t>(mc_max) * kc_max);
+  // A is read in place when its columns hold whole panels of kMr rows (the
+  // weights of every conv layer, the output gradient in their backward
+  // pass); otherwise packed block by block.
+  const bool pack_a = op_a == Op::kTransposed || m % kMr != 0;
+  float* packed_a =
+      pack_a ? Buffer(block_a_, static_cast<size_t>(mc_max) * kc_max) : nullptr;
+  const long a_cs = pack_a ? kMr : lda;
   // B is read in place: B(p, j) = b[p * b_rs + j * b_cs].
   const long b_rs = op_b == Op::kNormal ? 1 : ldb;
   const long b_cs = op_b == Op::kNormal ? ldb : 1;
@@ -106,19 +112,22 @@ void GemmWorkspace::Gemm(Op op_a, Op op_b, int m, int n, int k, const float* a,
       const bool last = pc + kc == k;
       for (int ic = 0; ic < m; ic += kMc) {
         const int mc = std::min(kMc, m - ic);
-        PackA(op_a, a, lda, ic, mc, pc, kc, packed_a);
+        if (pack_a) PackA(op_a, a, lda, ic, mc, pc, kc, packed_a);
         for (int jr = 0; jr < nc; jr += kNr) {
           const int cols = std::min(kNr, nc - jr);
           const float* pb = b + pc * b_rs + (jc + jr) * b_cs;
           for (int ir = 0; ir < mc; ir += kMr) {
             const int rows = std::min(kMr, mc - ir);
-            const float* pa = packed_a + static_cast<long>(ir) * kc;
+            const float* pa = pack_a
+                                  ? packed_a + static_cast<long>(ir) * kc
+                                  : a + (ic + ir) + static_cast<long>(pc) * lda;
             float* ct = c + (ic + ir) + static_cast<long>(jc + jr) * ldc;
             const float* bias =
                 last && row_bias != nullptr ? row_bias + ic + ir : nullptr;
             const bool relu_now = last && relu;
             if (rows == kMr) {
-              kernel(kc, pa, pb, b_rs, b_cs, ct, ldc, cols, acc, bias, relu_now);
+              kernel(kc, pa, a_cs, pb, b_rs, b_cs, ct, ldc, cols, acc, bias,
+                     relu_now);
               continue;
             }
             // A ragged tile runs in a full-height scratch tile.
@@ -133,7 +142,8 @@ void GemmWorkspace::Gemm(Op op_a, Op op_b, int m, int n, int k, const float* a,
               std::memcpy(tile_bias, bias, sizeof(float) * rows);
               bias = tile_bias;
             }
-            kernel(kc, pa, pb, b_rs, b_cs, tile, kMr, cols, acc, bias, relu_now);
+            kernel(kc, pa, a_cs, pb, b_rs, b_cs, tile, kMr, cols, acc, bias,
+                   relu_now);
             for (int j = 0; j < cols; ++j) {
               std::memcpy(ct + static_cast<long>(j) * ldc, tile + j * kMr,
                           sizeof(float) * rows);

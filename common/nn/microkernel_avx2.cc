@@ -14,8 +14,9 @@ static_assert(kMr == 32 && kNr == 12, "sub-tiles of 16 rows x 6 columns");
 
 // Rows [0, 16) of the panel at `a` (stride kMr), columns [0, kCols) of B.
 template <int kCols>
-void SubTile(int kc, const float* a, const float* b, long b_rs, long b_cs, float* c, long ldc,
-             bool accumulate, const float* bias, bool relu) {
+void SubTile(int kc, const float* a, long a_cs, const float* b, long b_rs,
+             long b_cs, float* c, long ldc, bool accumulate, const float* bias,
+             bool relu) {
   __m256 lo[kCols], hi[kCols];
 #pragma GCC unroll 6
   for (int j = 0; j < kCols; ++j) {
@@ -31,8 +32,8 @@ void SubTile(int kc, const float* a, const float* b, long b_rs, long b_cs, float
 #pragma GCC unroll 6
   for (int j = 0; j < kCols; ++j) col[j] = b + j * b_cs;
   for (long p = 0, off = 0; p < kc; ++p, off += b_rs) {
-    const __m256 a0 = _mm256_loadu_ps(a + p * kMr);
-    const __m256 a1 = _mm256_loadu_ps(a + p * kMr + 8);
+    const __m256 a0 = _mm256_loadu_ps(a + p * a_cs);
+    const __m256 a1 = _mm256_loadu_ps(a + p * a_cs + 8);
 #pragma GCC unroll 6
     for (int j = 0; j < kCols; ++j) {
       const __m256 bj = _mm256_broadcast_ss(col[j] + off);
@@ -62,15 +63,16 @@ void SubTile(int kc, const float* a, const float* b, long b_rs, long b_cs, float
   }
 }
 
-void SubTileN(int cols, int kc, const float* a, const float* b, long b_rs,
-              long b_cs, float* c, long ldc, bool accumulate,
+void SubTileN(int cols, int kc, const float* a, long a_cs, const float* b,
+              long b_rs, long b_cs, float* c, long ldc, bool accumulate,
               const float* bias, bool relu) {
   switch (cols) {
-#define SCOE_CASE(n) \
-  case n:            \
-    return SubTile<n>(kc, a, b, b_rs, b_cs, c, ldc, accumulate, bias, relu);
-    SCOE_CASE(1) SCOE_CASE(2) SCOE_CASE(3) SCOE_CASE(4) SCOE_CASE(5)
-    SCOE_CASE(6)
+#define SCOE_CASE(n)                                                        \
+  case n:                                                                   \
+    return SubTile<n>(kc, a, a_cs, b, b_rs, b_cs, c, ldc, accumulate, bias, \
+                      relu);
+    SCOE_CASE(1)
+    SCOE_CASE(2) SCOE_CASE(3) SCOE_CASE(4) SCOE_CASE(5) SCOE_CASE(6)
 #undef SCOE_CASE
   }
 }
@@ -81,8 +83,8 @@ void MicroKernelAvx2(SCOE_MICROKERNEL_ARGS) {
   for (int j0 = 0; j0 < ncols; j0 += 6) {
     const int cols = ncols - j0 < 6 ? ncols - j0 : 6;
     for (int i0 = 0; i0 < kMr; i0 += 16) {
-      SubTileN(cols, kc, a + i0, b + j0 * b_cs, b_rs, b_cs, c + j0 * ldc + i0,
-               ldc, accumulate,
+      SubTileN(cols, kc, a + i0, a_cs, b + j0 * b_cs, b_rs, b_cs,
+               c + j0 * ldc + i0, ldc, accumulate,
                bias != nullptr ? bias + i0 : nullptr, relu);
     }
   }

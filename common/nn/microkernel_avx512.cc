@@ -11,8 +11,9 @@ namespace {
 static_assert(kMr == 32, "two zmm vectors per column");
 
 template <int kCols>
-void Tile(int kc, const float* a, const float* b, long b_rs, long b_cs, float* c, long ldc,
-          bool accumulate, const float* bias, bool relu) {
+void Tile(int kc, const float* a, long a_cs, const float* b, long b_rs,
+          long b_cs, float* c, long ldc, bool accumulate, const float* bias,
+          bool relu) {
   __m512 lo[kCols], hi[kCols];
 #pragma GCC unroll 12
   for (int j = 0; j < kCols; ++j) {
@@ -28,8 +29,8 @@ void Tile(int kc, const float* a, const float* b, long b_rs, long b_cs, float* c
 #pragma GCC unroll 12
   for (int j = 0; j < kCols; ++j) col[j] = b + j * b_cs;
   for (long p = 0, off = 0; p < kc; ++p, off += b_rs) {
-    const __m512 a0 = _mm512_loadu_ps(a + p * kMr);
-    const __m512 a1 = _mm512_loadu_ps(a + p * kMr + 16);
+    const __m512 a0 = _mm512_loadu_ps(a + p * a_cs);
+    const __m512 a1 = _mm512_loadu_ps(a + p * a_cs + 16);
 #pragma GCC unroll 12
     for (int j = 0; j < kCols; ++j) {
       const __m512 bj = _mm512_set1_ps(col[j][off]);
@@ -66,10 +67,11 @@ void MicroKernelAvx512(SCOE_MICROKERNEL_ARGS) {
   switch (ncols) {
 #define SCOE_CASE(n) \
   case n:            \
-    return Tile<n>(kc, a, b, b_rs, b_cs, c, ldc, accumulate, bias, relu);
-    SCOE_CASE(1) SCOE_CASE(2) SCOE_CASE(3) SCOE_CASE(4) SCOE_CASE(5)
-    SCOE_CASE(6) SCOE_CASE(7) SCOE_CASE(8) SCOE_CASE(9) SCOE_CASE(10)
-    SCOE_CASE(11) SCOE_CASE(12)
+    return Tile<n>(kc, a, a_cs, b, b_rs, b_cs, c, ldc, accumulate, bias, relu);
+    SCOE_CASE(1)
+    SCOE_CASE(2) SCOE_CASE(3) SCOE_CASE(4) SCOE_CASE(5) SCOE_CASE(6)
+        SCOE_CASE(7) SCOE_CASE(8) SCOE_CASE(9) SCOE_CASE(10) SCOE_CASE(11)
+            SCOE_CASE(12)
 #undef SCOE_CASE
   }
 }

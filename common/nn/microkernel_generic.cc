@@ -9,14 +9,16 @@ namespace scoe::nn::internal {
 namespace {
 
 template <int kCols>
-void Tile(int kc, const float* a, const float* b, long b_rs, long b_cs, float* c, long ldc,
-          bool accumulate, const float* bias, bool relu) {
+void Tile(int kc, const float* a, long a_cs, const float* b, long b_rs,
+          long b_cs, float* c, long ldc, bool accumulate, const float* bias,
+          bool relu) {
   float acc[kCols][kMr];
   for (int j = 0; j < kCols; ++j) {
-    for (int i = 0; i < kMr; ++i) acc[j][i] = accumulate ? c[j * ldc + i] : 0.0f;
+    for (int i = 0; i < kMr; ++i)
+      acc[j][i] = accumulate ? c[j * ldc + i] : 0.0f;
   }
   for (int p = 0; p < kc; ++p) {
-    const float* ap = a + p * kMr;
+    const float* ap = a + p * a_cs;
     const float* bp = b + p * b_rs;
     for (int j = 0; j < kCols; ++j) {
       const float bj = bp[j * b_cs];
@@ -39,10 +41,11 @@ void MicroKernelGeneric(SCOE_MICROKERNEL_ARGS) {
   switch (ncols) {
 #define SCOE_CASE(n) \
   case n:            \
-    return Tile<n>(kc, a, b, b_rs, b_cs, c, ldc, accumulate, bias, relu);
-    SCOE_CASE(1) SCOE_CASE(2) SCOE_CASE(3) SCOE_CASE(4) SCOE_CASE(5)
-    SCOE_CASE(6) SCOE_CASE(7) SCOE_CASE(8) SCOE_CASE(9) SCOE_CASE(10)
-    SCOE_CASE(11) SCOE_CASE(12)
+    return Tile<n>(kc, a, a_cs, b, b_rs, b_cs, c, ldc, accumulate, bias, relu);
+    SCOE_CASE(1)
+    SCOE_CASE(2) SCOE_CASE(3) SCOE_CASE(4) SCOE_CASE(5) SCOE_CASE(6)
+        SCOE_CASE(7) SCOE_CASE(8) SCOE_CASE(9) SCOE_CASE(10) SCOE_CASE(11)
+            SCOE_CASE(12)
 #undef SCOE_CASE
   }
 }

@@ -86,8 +86,9 @@ std::string ComputeFingerprint() {
     Mix(h, din.data(), din.size() * sizeof(float));
     Mix(h, net.params().data(), net.params().size() * sizeof(float));
   }
-  return absl::StrCat(kNumericsVersion, "/",
-                      absl::StrFormat("%08x", static_cast<uint32_t>(h ^ (h >> 32))));
+  return absl::StrCat(
+      kNumericsVersion, "/",
+      absl::StrFormat("%08x", static_cast<uint32_t>(h ^ (h >> 32))));
 }
 
 }  // namespace
@@ -111,8 +112,7 @@ bool KernelPathSupported(KernelPath path) {
     case KernelPath::kAvx2:
       return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
     case KernelPath::kAvx512:
-      return __builtin_cpu_supports("avx512f") &&
-             __builtin_cpu_supports("fma");
+      return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("fma");
   }
   return false;
 }

@@ -5,3 +5,10 @@ foreach(name adam_test kernels_test layers_test loss_test network_test)
   target_link_libraries(nn_${name} PRIVATE scoe_nn GTest::gtest_main GTest::gmock)
   gtest_discover_tests(nn_${name})
 endforeach()
+
+# Native and portable builds give byte-identical `scoe run --preset quick`
+# results (builds the portable `scoe` under portable/ on first run: minutes).
+add_test(NAME nn_native_vs_portable
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/native_vs_portable_test.sh
+          ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR} ${CMAKE_BINARY_DIR}/portable)
+set_tests_properties(nn_native_vs_portable PROPERTIES TIMEOUT 1800)

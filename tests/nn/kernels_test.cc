@@ -82,8 +82,10 @@ std::vector<float> ReferenceGemm(const GemmCase& g, const std::vector<float>& a,
     for (int i = 0; i < g.m; ++i) {
       float acc = g.accumulate ? c0[i + j * g.m] : 0.0f;
       for (int p = 0; p < g.k; ++p) {
-        const float aip = g.op_a == Op::kNormal ? a[i + p * lda] : a[p + i * lda];
-        const float bpj = g.op_b == Op::kNormal ? b[p + j * ldb] : b[j + p * ldb];
+        const float aip =
+            g.op_a == Op::kNormal ? a[i + p * lda] : a[p + i * lda];
+        const float bpj =
+            g.op_b == Op::kNormal ? b[p + j * ldb] : b[j + p * ldb];
         acc = std::fma(aip, bpj, acc);
       }
       if (g.bias) acc = acc + bias[i];
@@ -110,10 +112,10 @@ TEST_F(KernelsTest, GemmEqualsTheFmaChainOnEveryPath) {
     }
   }
   cases.push_back({Op::kNormal, Op::kNormal, 64, 384, 576, false, true, true});
-  cases.push_back({Op::kNormal, Op::kTransposed, 64, 576, 384, false, false,
-                   false});
-  cases.push_back({Op::kTransposed, Op::kNormal, 576, 384, 64, false, false,
-                   false});
+  cases.push_back(
+      {Op::kNormal, Op::kTransposed, 64, 576, 384, false, false, false});
+  cases.push_back(
+      {Op::kTransposed, Op::kNormal, 576, 384, 64, false, false, false});
   cases.push_back({Op::kNormal, Op::kNormal, 64, 1, 576, true, true, false});
   const std::vector<KernelPath> paths = SupportedPaths();
   GemmWorkspace ws;
@@ -131,8 +133,8 @@ TEST_F(KernelsTest, GemmEqualsTheFmaChainOnEveryPath) {
               g.op_b == Op::kNormal ? g.k : g.n, c.data(), g.m, g.accumulate,
               g.bias ? bias.data() : nullptr, g.relu);
       ASSERT_TRUE(SameBytes(c.data(), want.data(), c.size()))
-          << KernelPathName(p) << " m=" << g.m << " n=" << g.n
-          << " k=" << g.k << " first difference at " << FirstDifference(c, want);
+          << KernelPathName(p) << " m=" << g.m << " n=" << g.n << " k=" << g.k
+          << " first difference at " << FirstDifference(c, want);
     }
   }
 }
@@ -219,9 +221,9 @@ TEST_P(NetworkBitsTest, RowsAgreeAcrossBatchSizesAndPaths) {
       if (p == paths.front()) {
         first.push_back(r);
       } else {
-        EXPECT_TRUE(r.grads == first[bi].grads &&
-                    SameBytes(r.grads.data(), first[bi].grads.data(),
-                              r.grads.size()))
+        EXPECT_TRUE(
+            r.grads == first[bi].grads &&
+            SameBytes(r.grads.data(), first[bi].grads.data(), r.grads.size()))
             << KernelPathName(p) << " vs " << KernelPathName(paths.front())
             << " batch " << batch << " parameter gradients, first difference "
             << FirstDifference(r.grads, first[bi].grads);
@@ -278,8 +280,7 @@ TEST_P(NetworkBitsTest, TrainingStepsAgreeAcrossPaths) {
     finals.push_back(std::move(all));
   }
   for (size_t i = 1; i < paths.size(); ++i) {
-    EXPECT_TRUE(SameBytes(finals[i].data(), finals[0].data(),
-                          finals[0].size()))
+    EXPECT_TRUE(SameBytes(finals[i].data(), finals[0].data(), finals[0].size()))
         << KernelPathName(paths[i]) << " vs " << KernelPathName(paths[0])
         << ": first difference at " << FirstDifference(finals[i], finals[0]);
   }
