@@ -15,7 +15,9 @@ reps="${REPS:-5}"
 min_time="${MIN_TIME:-0.5}"
 bench="${build}/bench/nn/nn_bench"
 [[ -x "${bench}" ]] || bench="${build}/bench_nn/nn_bench"  # scratch builds
-# Debian's interpreter: the first python3 on PATH may lack torch.
+# Debian's interpreter: the first python3 on PATH may lack torch. The C++
+# side runs on the kernel path the CPU supports best (SCOE_NN_KERNELS
+# overrides it; BM_ForwardPath measures every path).
 py=/usr/bin/python3
 
 if [[ ! -x "${bench}" ]]; then
@@ -78,7 +80,7 @@ for b in ours_raw["benchmarks"]:
 targets = {
     "BM_Forward/same:0/batch:1": 4.0,
     "BM_Forward/same:0/batch:500": 1.2,
-    "BM_TrainStep/same:0/batch:32": 1.5,
+    "BM_TrainStep/same:0/batch:32": 2.5,
 }
 names = [n for n in tuned if not n.startswith("_")]
 print()
@@ -102,13 +104,26 @@ for n in names:
         n, o, a, t, o / a if a else 0.0, o / t,
         "" if target is None else ">=%.1fx" % target, met))
 print()
-gemm = {n: g for n, g in gflops.items() if n.startswith("BM_EigenGemm")}
-fwd = gflops.get("BM_Forward/same:0/batch:500", 0.0)
-for n, g in gemm.items():
-    print("Eigen GEMM %-34s %7.1f GFLOP/s" % (n[len("BM_EigenGemm/"):], g))
-best = max(gemm.values()) if gemm else 0.0
-print("ours forward batch 500 valid     %7.1f GFLOP/s = %.0f%% of the best "
-      "Eigen GEMM above (target >= 60%%: %s)" % (
-          fwd, 100.0 * fwd / best if best else 0.0,
-          "yes" if best and fwd >= 0.6 * best else "NO"))
+peak = gflops.get("BM_PeakFma/bits:512", 0.0) or gflops.get(
+    "BM_PeakFma/bits:256", 0.0)
+def pct(g):
+    return "%5.1f%% of peak" % (100.0 * g / peak) if peak else ""
+for n in sorted(gflops):
+    if n.startswith("BM_PeakFma"):
+        print("peak FMA %-36s %7.1f GFLOP/s" % (n[len("BM_PeakFma/"):],
+                                               gflops[n]))
+for prefix, label in (("BM_Gemm/", "our GEMM"), ("BM_EigenGemm/", "Eigen GEMM")):
+    for n in sorted(gflops):
+        if n.startswith(prefix):
+            print("%-10s %-34s %7.1f GFLOP/s %s" % (
+                label, n[len(prefix):], gflops[n], pct(gflops[n])))
+for n in ("BM_Forward/same:0/batch:500", "BM_TrainStep/same:0/batch:32"):
+    print("%-45s %7.1f GFLOP/s %s" % (n, gflops.get(n, 0.0),
+                                      pct(gflops.get(n, 0.0))))
+paths = {"0": "generic", "1": "avx2", "2": "avx512"}
+for n in sorted(ours):
+    if n.startswith("BM_ForwardPath/path:"):
+        p = n.split("/")[1].split(":")[1]
+        print("forward batch 500 on the %-7s kernel path %9.1f samples/s "
+              "(%.1f GFLOP/s)" % (paths.get(p, p), ours[n], gflops.get(n, 0.0)))
 PYEOF
