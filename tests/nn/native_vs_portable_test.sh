@@ -23,13 +23,16 @@ portable_bin=$portable_dir/client/scoe
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 run() {  # run NAME BINARY
-  local start=$SECONDS
-  "$2" run --preset quick --mode scoe --seed 1 --threads 2 --out "$out/$1" \
-    >"$out/$1.log" 2>&1 || { cat "$out/$1.log"; exit 1; }
-  echo "$1: $(tail -1 "$out/$1.log") ($((SECONDS - start)) s)"
+  "$2" run --preset quick --mode scoe --seed 1 --threads 1 --out "$out/$1" \
+    >"$out/$1.log" 2>&1
 }
-run native "$native_bin"
-run portable "$portable_bin"
+# Side by side, one thread each: the result does not depend on --threads.
+start=$SECONDS
+run native "$native_bin" & native_pid=$!
+run portable "$portable_bin" & portable_pid=$!
+wait $native_pid || { cat "$out/native.log"; exit 1; }
+wait $portable_pid || { cat "$out/portable.log"; exit 1; }
+echo "both runs: $((SECONDS - start)) s"
 
 status=0
 for f in model.pb learner.pb train.csv hardest.csv; do
