@@ -66,15 +66,11 @@ void SubTile(int kc, const float* a, long a_cs, const float* b, long b_rs,
 void SubTileN(int cols, int kc, const float* a, long a_cs, const float* b,
               long b_rs, long b_cs, float* c, long ldc, bool accumulate,
               const float* bias, bool relu) {
-  switch (cols) {
-#define SCOE_CASE(n)                                                        \
-  case n:                                                                   \
-    return SubTile<n>(kc, a, a_cs, b, b_rs, b_cs, c, ldc, accumulate, bias, \
-                      relu);
-    SCOE_CASE(1)
-    SCOE_CASE(2) SCOE_CASE(3) SCOE_CASE(4) SCOE_CASE(5) SCOE_CASE(6)
-#undef SCOE_CASE
-  }
+  using Fn = decltype(&SubTile<1>);
+  static constexpr Fn kByColumns[] = {SubTile<1>, SubTile<2>, SubTile<3>,
+                                      SubTile<4>, SubTile<5>, SubTile<6>};
+  kByColumns[cols - 1](kc, a, a_cs, b, b_rs, b_cs, c, ldc, accumulate, bias,
+                       relu);
 }
 
 }  // namespace

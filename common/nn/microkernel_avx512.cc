@@ -64,16 +64,12 @@ void Tile(int kc, const float* a, long a_cs, const float* b, long b_rs,
 }  // namespace
 
 void MicroKernelAvx512(SCOE_MICROKERNEL_ARGS) {
-  switch (ncols) {
-#define SCOE_CASE(n) \
-  case n:            \
-    return Tile<n>(kc, a, a_cs, b, b_rs, b_cs, c, ldc, accumulate, bias, relu);
-    SCOE_CASE(1)
-    SCOE_CASE(2) SCOE_CASE(3) SCOE_CASE(4) SCOE_CASE(5) SCOE_CASE(6)
-        SCOE_CASE(7) SCOE_CASE(8) SCOE_CASE(9) SCOE_CASE(10) SCOE_CASE(11)
-            SCOE_CASE(12)
-#undef SCOE_CASE
-  }
+  using Fn = decltype(&Tile<1>);
+  static constexpr Fn kByColumns[] = {Tile<1>, Tile<2>,  Tile<3>,  Tile<4>,
+                                      Tile<5>, Tile<6>,  Tile<7>,  Tile<8>,
+                                      Tile<9>, Tile<10>, Tile<11>, Tile<12>};
+  kByColumns[ncols - 1](kc, a, a_cs, b, b_rs, b_cs, c, ldc, accumulate, bias,
+                        relu);
 }
 
 }  // namespace scoe::nn::internal
