@@ -139,15 +139,18 @@ fi
 grep -q UNAUTHENTICATED "$root/notoken.err" || fail "no UNAUTHENTICATED without the token: $(cat "$root/notoken.err")"
 
 
-# Second job: the same spec; one evaluator container is killed while the
-# job's evaluation units are out.
+# Second job: the same spec; one evaluator container is killed a quarter of
+# the way through (its unit, if it holds one, comes back when the lease
+# expires).
 job=$(docker-compose run --rm cli scoe submit --preset quick --seed 1 </dev/null | tail -n 1 | tr -d '\r')
 [ "$job" = j2 ] || fail "second submit printed '$job', expected j2"
 status() { docker-compose exec -T server scoe status "$job" --server 127.0.0.1:50051 --token-file /run/secrets/scoe_token; }
-evaluating() {
-  status | tr '\n' ' ' | grep -Eq 'phase (snapshot|generation|reevaluate).*units: [0-9]+ queued, [1-9][0-9]* leased'
+quarter_done() {
+  status | awk '/: running/ { run = 1 }
+    match($0, /episodes [0-9]+\/[0-9]+/) { split(substr($0, RSTART + 9, RLENGTH - 9), e, "/") }
+    END { exit !(run && e[1] * 4 >= e[2] && e[1] < e[2]) }'
 }
-wait_for 600 "job $job to lease evaluation units" evaluating
+wait_for 600 "job $job to be a quarter done" quarter_done
 victim=$(docker-compose ps -q evaluator | head -n 1)
 docker kill "$victim" >/dev/null
 log "killed evaluator container ${victim:0:12} during: $(status | sed -n 2p)"
