@@ -1,7 +1,9 @@
 // Golden test: short `standard` and `paper` training runs on the default
 // layout must give the same model bytes as before the learner options of
 // issue 9 existed (every option off). A deliberate change of the arithmetic
-// itself may update the constants; say so in the commit.
+// itself may update the constants; say so in the commit. Last updated for
+// the fixed-order kernels of issue 11, whose bytes are the same on the
+// AVX-512, AVX2 and plain paths (checked with SCOE_NN_KERNELS).
 #include <cstdint>
 #include <cstdio>
 #include <string>
@@ -45,11 +47,11 @@ uint64_t ModelHash(const std::string& preset, bool parallel) {
 }
 
 TEST(DqnGoldenTest, StandardModelBytesUnchanged) {
-  EXPECT_EQ(ModelHash("standard", false), 0xf91b2644c46cafc8ull);
+  EXPECT_EQ(ModelHash("standard", false), 0xbfa6b4e13ae578ffull);
 }
 
 TEST(DqnGoldenTest, PaperModelBytesUnchanged) {
-  EXPECT_EQ(ModelHash("paper", true), 0x39e2370c144a3e56ull);
+  EXPECT_EQ(ModelHash("paper", true), 0x9fa9cd182a0aa2c7ull);
 }
 
 }  // namespace
