@@ -22,6 +22,9 @@ foreach(t ${SCOE_FUZZ_TARGETS})
   endif()
   add_dependencies(scoe_fuzz_all fuzz_${t})
 endforeach()
-# The Hub without the gRPC services.
-add_library(scoe_fuzz_hub ${CMAKE_SOURCE_DIR}/server/hub.cc)
-target_link_libraries(scoe_fuzz_hub PUBLIC scoe_learn scoe_grpc absl::synchronization)
+# The Hub (and its metrics) without the gRPC services.
+find_package(prometheus-cpp CONFIG REQUIRED)
+add_library(scoe_fuzz_hub ${CMAKE_SOURCE_DIR}/server/hub.cc
+  ${CMAKE_SOURCE_DIR}/server/metrics.cc)
+target_link_libraries(scoe_fuzz_hub PUBLIC scoe_learn scoe_grpc absl::synchronization
+  prometheus-cpp::core)
