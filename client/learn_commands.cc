@@ -1,6 +1,7 @@
 // Local learning commands: `scoe train` (the random baseline's learner on
-// random valid scenarios) and `scoe eval` (a model's greedy agent on random
-// valid scenarios, against the exact optimum).
+// random valid scenarios), `scoe eval` (a model's greedy agent on random
+// valid scenarios, against the exact optimum) and `scoe version` (the
+// identity of the network's arithmetic).
 #include <chrono>
 #include <cstdio>
 #include <deque>
@@ -15,6 +16,7 @@
 #include "common/cli_flags.h"
 #include "common/dqn.h"
 #include "common/evaluation.h"
+#include "common/nn/numerics.h"
 #include "common/text_proto.h"
 
 namespace scoe::cli {
@@ -228,6 +230,16 @@ void AddLearnCommands(CLI::App& app) {
     flags::AddNumber(cmd, "--batch", &a->batch, 1, 10000,
                      "Episodes stepped in lockstep, 1..10000 (default 500)");
     SetRunner(cmd, [a]() { return RunEval(*a); });
+  }
+  {
+    auto* cmd = app.add_subcommand(
+        "version",
+        "Print this binary's numerics fingerprint and kernel path (what "
+        "scoe-server pins a job to; see docs/distributed.md)");
+    SetRunner(cmd, []() {
+      std::printf("scoe %s\n", nn::NumericsDescription().c_str());
+      return 0;
+    });
   }
   AddSuiteCommands(app);
 }

@@ -71,14 +71,26 @@ std::string LastTest(const v1::JobStatus& st) {
       100 * st.last_test().success_rate(), st.last_test().mean_gap());
 }
 
+// JobStatus.numerics_fingerprint, or "-" while the job is not pinned.
+const char* Numerics(const v1::JobStatus& st) {
+  return st.numerics_fingerprint().empty() ? "-"
+                                           : st.numerics_fingerprint().c_str();
+}
+
 void PrintStatus(const v1::JobStatus& st) {
+  const std::string numerics =
+      st.numerics_fingerprint().empty()
+          ? "not pinned yet (no worker with a fingerprint has taken a unit)"
+          : absl::StrCat(st.numerics_fingerprint(),
+                         " (only workers with this fingerprint get its units)");
   std::printf(
       "job %s (%s, seed %llu%s%s): %s%s%s\n"
       "  phase %s, episodes %lld/%lld, generation %d, model version %lld\n"
       "  last test: %s\n"
       "  units: %d queued, %d leased, %lld completed, %lld duplicates ignored, "
       "%lld leases "
-      "expired\n  evaluations %lld, cache hits %lld; wall %.1fs; restarts %d\n",
+      "expired\n  evaluations %lld, cache hits %lld; wall %.1fs; restarts %d\n"
+      "  numerics: %s\n",
       st.job_id().c_str(), st.mode().c_str(),
       static_cast<unsigned long long>(st.seed()), st.name().empty() ? "" : ", ",
       st.name().c_str(), rpc::JobStateName(st.state()),
@@ -92,7 +104,7 @@ void PrintStatus(const v1::JobStatus& st) {
       static_cast<long long>(st.leases_expired()),
       static_cast<long long>(st.time().evaluations()),
       static_cast<long long>(st.time().cache_hits()), st.wall_seconds(),
-      st.restarts());
+      st.restarts(), numerics.c_str());
 }
 
 struct SubmitArgs {
@@ -136,15 +148,16 @@ int RunList(const JobArgs& a) {
   auto ctx = rpc::MakeContext(token, absl::Seconds(10));
   grpc::Status s = (*stub)->List(ctx.get(), v1::ListRequest(), &resp);
   if (!s.ok()) return RpcFail(a.remote, s);
-  std::printf("%-6s %-10s %-7s %-6s %-11s %-17s %-9s %s\n", "job", "state",
-              "mode", "seed", "phase", "episodes", "wall s", "name");
+  std::printf("%-6s %-10s %-7s %-6s %-11s %-17s %-9s %-18s %s\n", "job",
+              "state", "mode", "seed", "phase", "episodes", "wall s",
+              "numerics", "name");
   for (const v1::JobStatus& j : resp.jobs()) {
-    std::printf("%-6s %-10s %-7s %-6llu %-11s %7lld/%-9lld %-9.1f %s\n",
+    std::printf("%-6s %-10s %-7s %-6llu %-11s %7lld/%-9lld %-9.1f %-18s %s\n",
                 j.job_id().c_str(), rpc::JobStateName(j.state()),
                 j.mode().c_str(), static_cast<unsigned long long>(j.seed()),
                 j.phase().c_str(), static_cast<long long>(j.episodes()),
                 static_cast<long long>(j.total_episodes()), j.wall_seconds(),
-                j.name().c_str());
+                Numerics(j), j.name().c_str());
   }
   return 0;
 }

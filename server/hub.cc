@@ -207,8 +207,7 @@ void Hub::UpdateServerMetrics() {
   const absl::Time now = absl::Now();
   std::array<int, 2> connected{};
   for (const auto& [id, w] : workers_) {
-    if (now - w.last_seen > options_.lease + absl::Seconds(10)) continue;
-    connected[ServerMetrics::RoleIndex(w.role)]++;
+    if (Connected(w, now)) connected[ServerMetrics::RoleIndex(w.role)]++;
   }
   // Queue gauges here, not on every change: counting costs O(units
   // outstanding), and a snapshot of units of 1 has thousands.
@@ -386,6 +385,7 @@ v1::JobStatus Hub::StatusOf(const Job& job) const {
   st.set_submitted_unix(job.meta.submitted_unix());
   *st.mutable_time() = c.time();
   st.set_restarts(job.meta.restarts());
+  st.set_numerics_fingerprint(job.meta.numerics_fingerprint());
   return st;
 }
 
@@ -401,12 +401,26 @@ absl::StatusOr<v1::RegisterResponse> Hub::Register(
     return absl::InvalidArgumentError(
         absl::StrCat("name is ", req.name().size(), " bytes (at most 256)"));
   }
+  if (req.numerics_fingerprint().size() > 256) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "numerics_fingerprint is ", req.numerics_fingerprint().size(),
+        " bytes (at most 256)"));
+  }
   absl::MutexLock lock(&mu_);
   const std::string id = absl::StrCat("w", next_worker_++, "-", incarnation_);
-  workers_[id] = Worker{req.role(), req.name(), absl::Now()};
-  Log("worker %s registered: %s %s from %s", id,
+  Worker& w = workers_[id];
+  w.role = req.role();
+  w.name = req.name();
+  w.numerics = req.numerics_fingerprint();
+  w.last_seen = absl::Now();
+  Log("worker %s registered: %s %s from %s, %s", id,
       req.role() == v1::ROLE_LEARNER ? "learner" : "evaluator", req.name(),
-      peer);
+      peer,
+      w.numerics.empty() ? "no numerics fingerprint (an old worker)"
+                         : absl::StrCat("numerics ", w.numerics));
+  // A new learner's fingerprint can admit waiting evaluators to jobs not
+  // pinned yet.
+  if (w.role == v1::ROLE_LEARNER) work_cv_.SignalAll();
   v1::RegisterResponse resp;
   resp.set_worker_id(id);
   resp.set_lease_ms(absl::ToInt64Milliseconds(options_.lease));
@@ -437,13 +451,25 @@ absl::StatusOr<v1::LeaseUnitResponse> Hub::LeaseUnit(
   const int max_units = role == v1::ROLE_EVALUATOR
                             ? std::clamp(req.max_units(), 1, kMaxUnitsPerLease)
                             : 1;
+  Worker& me = w->second;
   v1::LeaseUnitResponse resp;
+  // Job id -> why `me` may not serve it (numerics), from the latest pass.
+  std::map<std::string, std::string> refused;
   while (true) {
-    workers_[req.worker_id()].last_seen = absl::Now();
+    const absl::Time now = absl::Now();
+    me.last_seen = now;
+    refused.clear();
     const size_t n = job_order_.size();
     for (size_t k = 0; k < n; ++k) {
       Job& job = *jobs_[job_order_[(round_robin_ + k) % n]];
       if (job.meta.state() != v1::JOB_STATE_RUNNING) continue;
+      if (std::string why = NumericsRefusal(job, me, now); !why.empty()) {
+        if (me.refusals_logged.insert(why).second) {
+          Log("worker %s (%s): %s", req.worker_id(), me.name, why);
+        }
+        refused[job.id] = std::move(why);
+        continue;
+      }
       int units = 0;
       int64_t scenarios = 0;
       for (auto it = job.queue.begin(); it != job.queue.end();) {
@@ -476,6 +502,16 @@ absl::StatusOr<v1::LeaseUnitResponse> Hub::LeaseUnit(
         if (++units == max_units) break;
       }
       if (units > 0) {
+        if (job.meta.numerics_fingerprint().empty() && !me.numerics.empty()) {
+          job.meta.set_numerics_fingerprint(me.numerics);
+          Log("job %s: pinned to numerics %s (its first unit went to %s %s, "
+              "%s)",
+              job.id, me.numerics,
+              role == v1::ROLE_LEARNER ? "learner" : "evaluator",
+              req.worker_id(), me.name);
+          if (auto s = SaveMeta(job); !s.ok())
+            Log("job %s: cannot save meta: %s", job.id, s.ToString());
+        }
         round_robin_ = (round_robin_ + k + 1) % n;
         resp.set_lease_ms(absl::ToInt64Milliseconds(options_.lease));
         Touch(job);
@@ -487,7 +523,42 @@ absl::StatusOr<v1::LeaseUnitResponse> Hub::LeaseUnit(
     if (shutdown_ || absl::Now() >= give_up) break;
     work_cv_.WaitWithDeadline(&mu_, give_up);
   }
+  for (const std::string& id : job_order_) {
+    if (auto it = refused.find(id); it != refused.end())
+      resp.add_refusals(it->second);
+  }
   return resp;
+}
+
+bool Hub::Connected(const Worker& w, absl::Time now) const {
+  return now - w.last_seen <= options_.lease + absl::Seconds(10);
+}
+
+std::string Hub::NumericsRefusal(const Job& job, const Worker& w,
+                                 absl::Time now) const {
+  const std::string& pin = job.meta.numerics_fingerprint();
+  if (!pin.empty()) {
+    if (w.numerics == pin) return "";
+    return absl::StrCat(
+        "job ", job.id, " is pinned to numerics ", pin, "; this worker ",
+        w.numerics.empty()
+            ? "sent no numerics fingerprint (it predates them): upgrade it"
+            : absl::StrCat("has ", w.numerics));
+  }
+  // An old worker serves jobs no fingerprinted worker has touched, as before
+  // fingerprints, and never pins one; a learner can always pin.
+  if (w.numerics.empty() || w.role == v1::ROLE_LEARNER) return "";
+  bool any_learner = false;
+  for (const auto& [id, other] : workers_) {
+    if (other.role != v1::ROLE_LEARNER || !Connected(other, now)) continue;
+    if (other.numerics == w.numerics) return "";
+    any_learner = true;
+  }
+  if (!any_learner) return "";
+  return absl::StrCat("job ", job.id,
+                      " is not pinned to a numerics fingerprint yet and no "
+                      "connected learner has this worker's (",
+                      w.numerics, "): a job takes its learner's numerics");
 }
 
 absl::StatusOr<v1::ExtendLeaseResponse> Hub::ExtendLease(

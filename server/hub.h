@@ -5,11 +5,12 @@
 // token and convert statuses. Thread-safe.
 //
 // Data directory layout (<data-dir>/jobs/<job id>/):
-//   meta.pb            JobMeta: state, error, submission time, wall seconds
+//   meta.pb            JobMeta: state, error, submission time, wall seconds,
+//                      the numerics fingerprint the job is pinned to
 //   checkpoint.pb      JobCheckpoint at the last phase boundary, learner
-//   removed learner-<v>.pb     the LearnerState of model version v (written
-//   only when
-//                      the version changes; the checkpoint names v)
+//                      removed
+//   learner-<v>.pb     the LearnerState of model version v (written only
+//                      when the version changes; the checkpoint names v)
 //   results/           WriteResults output once the job has succeeded
 #ifndef SCOE_SERVER_HUB_H_
 #define SCOE_SERVER_HUB_H_
@@ -115,7 +116,11 @@ class Hub final {
   struct Worker {
     v1::Role role = v1::ROLE_UNSPECIFIED;
     std::string name;
+    // RegisterRequest.numerics_fingerprint; empty for old workers.
+    std::string numerics;
     absl::Time last_seen;
+    // Jobs whose refusal of this worker the server has logged (once each).
+    absl::flat_hash_set<std::string> refusals_logged;
   };
 
   Job* FindJob(const std::string& id) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
@@ -149,6 +154,17 @@ class Hub final {
   // Waits (releasing mu_) until everything queued so far is on disk.
   void WaitForWrites() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   void ExpireLeases(absl::Time now) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // Whether the worker has called in recently enough to count as connected.
+  bool Connected(const Worker& w, absl::Time now) const;
+  // Why `w` may not take units of the running `job` because of its numerics
+  // fingerprint (docs/distributed.md, "Mixed fleets"), or "" if it may: a
+  // pinned job takes only its own fingerprint; a job not pinned yet takes
+  // learners, old workers without a fingerprint, and evaluators unless
+  // learners are connected and none shares the evaluator's fingerprint (a
+  // job is not pinned to numerics the connected learners lack).
+  std::string NumericsRefusal(const Job& job, const Worker& w,
+                              absl::Time now) const
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
 
   const HubOptions options_;
   absl::Mutex mu_;

@@ -27,6 +27,11 @@ scoe_test(learn_test SOURCES
   job_spec_test.cc
   LIBS scoe_learn)
 
+# The server's Hub in process (its numerics guard).
+if(TARGET scoe_server_lib)
+  scoe_test(hub_test SOURCES server/hub_test.cc LIBS scoe_server_lib)
+endif()
+
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt)
   add_subdirectory(nn)
 endif()

@@ -22,6 +22,7 @@
 #include <memory>
 #include <optional>
 #include <random>
+#include <set>
 #include <string>
 #include <thread>
 #include <utility>
@@ -35,6 +36,7 @@
 #include "absl/time/clock.h"
 #include "common/cli_flags.h"
 #include "common/local_runner.h"
+#include "common/nn/numerics.h"
 #include "proto/rpc_common.h"
 #include "proto/scoe_service.grpc.pb.h"
 
@@ -95,6 +97,10 @@ struct WorkerOptions {
   // round trip).
   std::optional<int> lease_units;
   std::optional<int> lease_scenarios;
+  // Test hook: the fingerprint sent in Register instead of this binary's own
+  // (nn::NumericsFingerprint()), to play a worker with other numerics. The
+  // arithmetic itself is unchanged. Empty: the real one.
+  std::string numerics_override;
 };
 
 // One leased unit, from the lease to its completion.
@@ -116,7 +122,9 @@ class Worker {
         stub_(v1::WorkerService::NewStub(channel)),
         token_(std::move(token)),
         role_(o_.role == "learner" ? v1::ROLE_LEARNER : v1::ROLE_EVALUATOR),
-        depth_(o_.depth.value_or(role_ == v1::ROLE_EVALUATOR ? 1 : 0)) {}
+        depth_(o_.depth.value_or(role_ == v1::ROLE_EVALUATOR ? 1 : 0)),
+        numerics_(o_.numerics_override.empty() ? nn::NumericsFingerprint()
+                                               : o_.numerics_override) {}
 
   int Run() {
     std::thread leaser([this]() { LeaseLoop(); });
@@ -174,6 +182,7 @@ class Worker {
       v1::RegisterRequest req;
       req.set_role(role_);
       req.set_name(o_.name);
+      req.set_numerics_fingerprint(numerics_);
       v1::RegisterResponse resp;
       auto ctx = rpc::MakeContext(token_, absl::Seconds(10));
       absl::Status s = rpc::FromGrpc(stub_->Register(ctx.get(), req, &resp));
@@ -181,8 +190,12 @@ class Worker {
         absl::MutexLock lock(&mu_);
         worker_id_ = resp.worker_id();
         if (resp.lease_ms() > 0) lease_ms_ = resp.lease_ms();
-        Log(o_.name, "registered with %s as %s (%s, depth %d)",
-            o_.client.server, worker_id_, o_.role, depth_);
+        Log(o_.name, "registered with %s as %s (%s, depth %d, numerics %s%s)",
+            o_.client.server, worker_id_, o_.role, depth_, numerics_,
+            o_.numerics_override.empty()
+                ? ""
+                : absl::StrCat(", overridden for a test; this binary has ",
+                               nn::NumericsFingerprint()));
         lease_backoff_.Reset();
         return true;
       }
@@ -254,7 +267,14 @@ class Worker {
         continue;
       }
       lease_backoff_.Reset();
-      if (!resp.has_unit()) continue;
+      if (!resp.has_unit()) {
+        // The server repeats its reasons with every empty answer.
+        for (const std::string& why : resp.refusals()) {
+          if (refusals_logged_.insert(why).second)
+            Log(o_.name, "not served: %s", why);
+        }
+        continue;
+      }
       std::vector<Held> got;
       got.push_back(Held{std::move(*resp.mutable_unit()), resp.lease_id()});
       for (v1::LeasedUnit& m : *resp.mutable_more()) {
@@ -438,7 +458,10 @@ class Worker {
   const std::string token_;
   const v1::Role role_;
   const int depth_;
-  Backoff lease_backoff_;  // the leaser's
+  const std::string numerics_;  // sent in Register
+  Backoff lease_backoff_;       // the leaser's
+  // LeaseUnitResponse.refusals already logged (the leaser's).
+  std::set<std::string> refusals_logged_;
 
   absl::Mutex mu_;
   std::string worker_id_ ABSL_GUARDED_BY(mu_);
@@ -519,6 +542,17 @@ int main(int argc, char** argv) {
       &app, "--lease-scenarios", &o.lease_scenarios, 1, 1000000,
       "Evaluators: scenarios per lease response, about, 1..1000000 (default "
       "1000; the first unit is always whole)");
+  // A test hook, not for production: hidden from --help (empty group).
+  app.add_option("--numerics-fingerprint-override", o.numerics_override,
+                 "Test hook: register with this numerics fingerprint instead "
+                 "of this binary's own")
+      ->group("");
+  app.set_version_flag(
+      "--version",
+      [] {
+        return absl::StrCat("scoe-worker ", scoe::nn::NumericsDescription());
+      },
+      "Print this binary's numerics fingerprint and kernel path, and exit");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

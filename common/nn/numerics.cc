@@ -12,6 +12,7 @@
 #include "absl/base/internal/raw_logging.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
 #include "common/nn/network.h"
 #include "common/rng.h"
 
@@ -145,6 +146,18 @@ std::string NumericsFingerprint() {
   const int p = static_cast<int>(ActiveKernelPath());
   std::call_once(once[p], [p] { cache[p] = ComputeFingerprint(); });
   return cache[p];
+}
+
+std::string NumericsDescription() {
+  std::vector<std::string> supported;
+  for (KernelPath p :
+       {KernelPath::kGeneric, KernelPath::kAvx2, KernelPath::kAvx512}) {
+    if (KernelPathSupported(p)) supported.push_back(KernelPathName(p));
+  }
+  return absl::StrCat("numerics ", NumericsFingerprint(), " (kernel path ",
+                      KernelPathName(ActiveKernelPath()),
+                      "; this CPU supports ", absl::StrJoin(supported, ", "),
+                      ")");
 }
 
 }  // namespace scoe::nn

@@ -36,6 +36,12 @@ inline constexpr const char kNumericsVersion[] = "scoe-nn-1";
 // today, which the test suite checks. Computed on first call (~1 ms).
 std::string NumericsFingerprint();
 
+// One line for `scoe version` and `scoe-worker --version`: the fingerprint,
+// the active path and the paths this CPU supports, e.g. "numerics
+// scoe-nn-1/5d2c81f0 (kernel path avx512; this CPU supports generic, avx2,
+// avx512)".
+std::string NumericsDescription();
+
 }  // namespace scoe::nn
 
 #endif  // SCOE_COMMON_NN_NUMERICS_H_

@@ -399,6 +399,99 @@ TEST_F(Distributed, DepthTwoEvaluatorsGiveTheReferenceResult) {
   EXPECT_EQ(Status(job).leases_expired(), 0);
 }
 
+// Mixed fleets: a job is pinned to the numerics fingerprint of the worker that
+// takes its first unit, and workers with another fingerprint (played here with
+// the test hook --numerics-fingerprint-override) get none of its units,
+// before the pin or after, and say why in their log, once. The result is the
+// reference's.
+TEST_F(Distributed, WorkersWithOtherNumericsGetNoUnitsOfAPinnedJob) {
+  std::string out;
+  ASSERT_EQ(Cli({"version"}, &out), 0) << out;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(
+      out, m, std::regex(R"(^scoe numerics (scoe-nn-[0-9]+/[0-9a-f]{8}) )")))
+      << out;
+  const std::string numerics = m[1];
+  EXPECT_EQ(
+      WaitFor(Spawn({Bin("worker/scoe-worker"), "--version"}, "version.log"),
+              milliseconds(10000)),
+      0);
+  EXPECT_NE(Slurp(dir_ + "/version.log")
+                .find(absl::StrCat("scoe-worker numerics ", numerics, " ")),
+            std::string::npos)
+      << Slurp(dir_ + "/version.log");
+
+  const std::string other = "scoe-nn-0/00000000";
+  auto odd_worker = [&](const std::string& role) {
+    return Spawn({Bin("worker/scoe-worker"), "--server", addr_, "--role", role,
+                  "--numerics-fingerprint-override", other},
+                 absl::StrCat(role, "-other.log"));
+  };
+  StartServer(0);
+  // There before the job: it competes for the job's first units, but the
+  // connected learner has other numerics than it.
+  const pid_t odd_evaluator = odd_worker("evaluator");
+  const pid_t learner = StartWorker("learner");
+  const std::string learner_log =
+      absl::StrCat(dir_, "/learner-", workers_started_, ".log");
+  StartWorker("evaluator");
+  // The learner must be connected before the job exists, or the odd
+  // evaluator, alone with its numerics, could pin it.
+  const auto registered_by = steady_clock::now() + milliseconds(20000);
+  while (Slurp(learner_log).find("registered with") == std::string::npos &&
+         steady_clock::now() < registered_by) {
+    std::this_thread::sleep_for(milliseconds(20));
+  }
+  ASSERT_NE(Slurp(learner_log).find("registered with"), std::string::npos);
+  const std::string job = Submit();
+  WaitUntil(job, [](const v1::JobStatus& s) {
+    return !s.numerics_fingerprint().empty() ||
+           s.state() != v1::JOB_STATE_RUNNING;
+  });
+  EXPECT_EQ(Status(job).numerics_fingerprint(), numerics);
+  // With the job's learner stopped, the job waits for a learner with its
+  // numerics: a learner with other numerics is there but gets nothing.
+  kill(learner, SIGSTOP);
+  const pid_t odd_learner = odd_worker("learner");
+  const std::string why =
+      absl::StrCat("not served: job ", job, " is pinned to numerics ", numerics,
+                   "; this worker has ", other);
+  for (const std::string log : {"learner-other.log", "evaluator-other.log"}) {
+    const auto end = steady_clock::now() + milliseconds(30000);
+    while (Slurp(dir_ + "/" + log).find(why) == std::string::npos &&
+           steady_clock::now() < end) {
+      std::this_thread::sleep_for(milliseconds(20));
+    }
+    EXPECT_NE(Slurp(dir_ + "/" + log).find(why), std::string::npos)
+        << log << ":\n"
+        << Slurp(dir_ + "/" + log);
+  }
+  EXPECT_EQ(Status(job).state(), v1::JOB_STATE_RUNNING);
+  kill(learner, SIGCONT);
+  ExpectSameAsReference(job);
+
+  EXPECT_EQ(Cli(Remote({"status", job}), &out), 0) << out;
+  EXPECT_NE(out.find(absl::StrCat("numerics: ", numerics)), std::string::npos)
+      << out;
+  EXPECT_EQ(Cli(Remote({"list"}), &out), 0) << out;
+  EXPECT_NE(out.find(numerics), std::string::npos) << out;
+  // The odd workers ran nothing and said why once (the server repeats the
+  // reason with every empty answer).
+  kill(odd_learner, SIGTERM);
+  kill(odd_evaluator, SIGTERM);
+  EXPECT_EQ(WaitFor(odd_learner, milliseconds(10000)), 0);
+  EXPECT_EQ(WaitFor(odd_evaluator, milliseconds(10000)), 0);
+  for (const std::string log : {"learner-other.log", "evaluator-other.log"}) {
+    const std::string text = Slurp(dir_ + "/" + log);
+    EXPECT_NE(text.find("stopping after 0 units"), std::string::npos) << text;
+    EXPECT_EQ(text.find(why), text.rfind(why)) << text;
+  }
+  EXPECT_NE(
+      Slurp(dir_ + "/server.log")
+          .find(absl::StrCat("job ", job, ": pinned to numerics ", numerics)),
+      std::string::npos);
+}
+
 // The bytes of a reflection request with one string field set.
 std::string ReflectionRequest(int field, const std::string& value) {
   std::string out;

@@ -33,6 +33,7 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "common/local_runner.h"
+#include "common/nn/numerics.h"
 #include "common/text_proto.h"
 #include "gtest/gtest.h"
 #include "proto/rpc_common.h"
@@ -140,6 +141,9 @@ void Evaluator(const std::string& addr, int index, std::atomic<bool>* stop,
   v1::RegisterRequest reg;
   reg.set_role(v1::ROLE_EVALUATOR);
   reg.set_name(absl::StrCat("load-", index));
+  // The same arithmetic as the learner (UnitRunner runs in this process): a
+  // worker without a fingerprint gets no units of a pinned job.
+  reg.set_numerics_fingerprint(nn::NumericsFingerprint());
   v1::RegisterResponse me;
   {
     auto ctx = rpc::MakeContext("", absl::Seconds(10));

@@ -1,0 +1,326 @@
+// The numerics guard of the Hub, in process: a job is pinned to the numerics
+// fingerprint of the worker that takes its first unit, only workers with that
+// fingerprint get its units, the others are told why, and the pin survives a
+// server restart. Workers are driven by hand (UnitRunner) and registered
+// with made-up fingerprints.
+#include "server/hub.h"
+
+#include <stdlib.h>
+
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <set>
+#include <string>
+
+#include "common/local_runner.h"
+#include "common/text_proto.h"
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+
+namespace scoe {
+namespace {
+
+using ::testing::ElementsAre;
+using ::testing::HasSubstr;
+using ::testing::IsEmpty;
+
+// Runs in well under a second: 4 test scenarios, a population of 4, a tiny
+// network.
+constexpr char kTinySpec[] = R"(preset: "quick"
+episodes: 12
+eval_unit_size: 2
+ga { mu: 4 lambda: 4 generations: 1 tournament: 2 }
+eval { test_count: 4 snapshot_every: 4 hardest_count: 2 }
+dqn {
+  network { filters: 4 dense_units: 8 }
+  replay_capacity: 64 warmup: 8 batch_size: 4 target_sync: 10
+}
+)";
+
+JobSpec TinySpec() {
+  JobSpec spec;
+  EXPECT_TRUE(ParseTextProto(kTinySpec, "tiny spec", &spec).ok());
+  return spec;
+}
+
+class HubNumerics : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string tmpl = ::testing::TempDir() + "scoe-hub-test-XXXXXX";
+    ASSERT_NE(mkdtemp(tmpl.data()), nullptr);
+    dir_ = tmpl;
+    options_.data_dir = dir_ + "/data";
+    options_.lease = absl::Seconds(3600);  // no lease expires in a test
+    StartHub();
+  }
+  void TearDown() override {
+    hub_.reset();
+    std::filesystem::remove_all(dir_);
+  }
+  void StartHub() {
+    hub_ = std::make_unique<Hub>(options_);
+    ASSERT_TRUE(hub_->Start().ok());
+  }
+  // A new server process on the same data directory: workers must register
+  // again.
+  void Restart() {
+    hub_.reset();  // drains the queued writes
+    StartHub();
+  }
+
+  std::string Submit() {
+    v1::SubmitRequest req;
+    *req.mutable_spec() = TinySpec();
+    auto r = hub_->Submit(req);
+    EXPECT_TRUE(r.ok()) << r.status();
+    return r.ok() ? r->job_id() : "";
+  }
+  std::string Register(v1::Role role, const std::string& numerics) {
+    v1::RegisterRequest req;
+    req.set_role(role);
+    req.set_name(numerics.empty() ? "old" : numerics);
+    req.set_numerics_fingerprint(numerics);
+    auto r = hub_->Register(req, "test");
+    EXPECT_TRUE(r.ok()) << r.status();
+    return r.ok() ? r->worker_id() : "";
+  }
+  v1::LeaseUnitResponse Lease(const std::string& worker) {
+    v1::LeaseUnitRequest req;
+    req.set_worker_id(worker);
+    req.set_wait_ms(0);
+    auto r = hub_->LeaseUnit(req);
+    EXPECT_TRUE(r.ok()) << r.status();
+    return r.ok() ? *r : v1::LeaseUnitResponse();
+  }
+  // Runs the leased unit and hands in its result, which must be accepted.
+  void RunAndComplete(const std::string& worker,
+                      const v1::LeaseUnitResponse& lease) {
+    const WorkUnit& u = lease.unit();
+    std::unique_ptr<UnitRunner>& runner = runners_[u.job_id()];
+    if (!runner) runner = std::make_unique<UnitRunner>();
+    v1::CompleteUnitRequest req;
+    req.set_worker_id(worker);
+    req.set_lease_id(lease.lease_id());
+    req.mutable_result()->set_job_id(u.job_id());
+    req.mutable_result()->set_unit_id(u.unit_id());
+    if (u.has_train()) {
+      auto t = runner->RunTrain(u.train());
+      ASSERT_TRUE(t.ok()) << t.status();
+      *req.mutable_result()->mutable_train() = *t;
+    } else {
+      v1::GetModelRequest m;
+      m.set_job_id(u.job_id());
+      m.set_version(u.eval().model_version());
+      auto model = hub_->GetModel(m);
+      ASSERT_TRUE(model.ok()) << model.status();
+      auto e = runner->RunEval(u.eval(), model->model());
+      ASSERT_TRUE(e.ok()) << e.status();
+      *req.mutable_result()->mutable_eval() = *e;
+    }
+    auto r = hub_->CompleteUnit(req);
+    ASSERT_TRUE(r.ok()) << r.status();
+    EXPECT_TRUE(r->accepted());
+  }
+  v1::JobStatus Status(const std::string& job) {
+    auto st = hub_->Get(job);
+    EXPECT_TRUE(st.ok()) << st.status();
+    return st.ok() ? *st : v1::JobStatus();
+  }
+
+  std::string dir_;
+  HubOptions options_;
+  std::unique_ptr<Hub> hub_;
+  // One per job: UnitRunner caches its network by model version only.
+  std::map<std::string, std::unique_ptr<UnitRunner>> runners_;
+};
+
+TEST_F(HubNumerics, APinnedJobIsServedOnlyToItsNumericsAndGivesTheSameBytes) {
+  const std::string job = Submit();
+  const std::string learner_a = Register(v1::ROLE_LEARNER, "fp-a");
+  const std::string eval_a = Register(v1::ROLE_EVALUATOR, "fp-a");
+  const std::string eval_b = Register(v1::ROLE_EVALUATOR, "fp-b");
+  // Not pinned yet, but no learner has fp-b: the job would end up with two
+  // numerics.
+  v1::LeaseUnitResponse lease = Lease(eval_b);
+  EXPECT_FALSE(lease.has_unit());
+  EXPECT_THAT(lease.refusals(),
+              ElementsAre(absl::StrCat(
+                  "job ", job,
+                  " is not pinned to a numerics fingerprint yet and no "
+                  "connected learner has this worker's (fp-b): a job takes "
+                  "its learner's numerics")));
+  EXPECT_EQ(Status(job).numerics_fingerprint(), "");
+
+  lease = Lease(eval_a);
+  ASSERT_TRUE(lease.has_unit());
+  EXPECT_THAT(lease.refusals(), IsEmpty());
+  EXPECT_EQ(Status(job).numerics_fingerprint(), "fp-a");
+  EXPECT_EQ(hub_->List().jobs(0).numerics_fingerprint(), "fp-a");
+  RunAndComplete(eval_a, lease);
+
+  // Now a learner with fp-b does not help: the job is pinned.
+  const std::string learner_b = Register(v1::ROLE_LEARNER, "fp-b");
+  const std::string old_eval = Register(v1::ROLE_EVALUATOR, "");
+  const std::string pinned =
+      absl::StrCat("job ", job, " is pinned to numerics fp-a; this worker ");
+  int served = 0;
+  while (Status(job).state() == v1::JOB_STATE_RUNNING) {
+    ASSERT_LT(served, 10000) << "the job does not end";
+    for (const std::string& w : {eval_b, learner_b}) {
+      lease = Lease(w);
+      ASSERT_FALSE(lease.has_unit()) << w << " got a unit";
+      EXPECT_THAT(lease.refusals(),
+                  ElementsAre(absl::StrCat(pinned, "has fp-b")));
+    }
+    lease = Lease(old_eval);
+    ASSERT_FALSE(lease.has_unit()) << "a worker without fingerprint got a unit";
+    EXPECT_THAT(lease.refusals(),
+                ElementsAre(absl::StrCat(pinned,
+                                         "sent no numerics fingerprint (it "
+                                         "predates them): upgrade it")));
+    bool any = false;
+    for (const std::string& w : {learner_a, eval_a}) {
+      lease = Lease(w);
+      if (!lease.has_unit()) continue;
+      any = true;
+      ++served;
+      RunAndComplete(w, lease);
+      if (HasFatalFailure()) return;
+    }
+    ASSERT_TRUE(any) << "the job is running but has no unit for fp-a";
+  }
+  ASSERT_EQ(Status(job).state(), v1::JOB_STATE_SUCCEEDED)
+      << Status(job).error();
+  EXPECT_GT(served, 10);
+
+  // The same bytes as the job run in-process.
+  auto reference = RunJob(TinySpec(), 1, nullptr);
+  ASSERT_TRUE(reference.ok()) << reference.status();
+  const std::string ref_dir = dir_ + "/reference";
+  ASSERT_TRUE(WriteResults(**reference, ref_dir).ok());
+  auto results = hub_->FetchResults(job);
+  ASSERT_TRUE(results.ok()) << results.status();
+  int compared = 0;
+  for (const v1::ResultFile& f : results->files()) {
+    if (f.name() != "model.pb" && f.name() != "hardest.csv") continue;
+    auto want = ReadFile(ref_dir + "/" + f.name());
+    ASSERT_TRUE(want.ok()) << want.status();
+    EXPECT_EQ(f.content(), *want) << f.name();
+    ++compared;
+  }
+  EXPECT_EQ(compared, 2);
+
+  // A finished job keeps its pin across a restart.
+  Restart();
+  EXPECT_EQ(Status(job).numerics_fingerprint(), "fp-a");
+}
+
+TEST_F(HubNumerics, ThePinSurvivesARestartOfARunningJob) {
+  const std::string job = Submit();
+  Register(v1::ROLE_LEARNER, "fp-a");
+  const v1::LeaseUnitResponse first =
+      Lease(Register(v1::ROLE_EVALUATOR, "fp-a"));
+  ASSERT_TRUE(first.has_unit());
+  ASSERT_EQ(Status(job).numerics_fingerprint(), "fp-a");
+  Restart();
+  const v1::JobStatus st = Status(job);
+  EXPECT_EQ(st.state(), v1::JOB_STATE_RUNNING);
+  EXPECT_EQ(st.restarts(), 1);
+  EXPECT_EQ(st.numerics_fingerprint(), "fp-a");
+  // Even with a learner of its own numerics, fp-b stays out.
+  Register(v1::ROLE_LEARNER, "fp-b");
+  v1::LeaseUnitResponse lease = Lease(Register(v1::ROLE_EVALUATOR, "fp-b"));
+  EXPECT_FALSE(lease.has_unit());
+  EXPECT_THAT(lease.refusals(),
+              ElementsAre(absl::StrCat("job ", job,
+                                       " is pinned to numerics fp-a; this "
+                                       "worker has fp-b")));
+  // The unit in flight before the restart is issued again, to fp-a.
+  lease = Lease(Register(v1::ROLE_EVALUATOR, "fp-a"));
+  ASSERT_TRUE(lease.has_unit());
+  EXPECT_EQ(lease.unit().unit_id(), first.unit().unit_id());
+}
+
+// Old workers (no fingerprint) keep a server with old workers only working
+// as before: they serve jobs not pinned yet and never pin one. The first
+// worker with a fingerprint to take a unit pins the job, here a learner after
+// an old evaluator did the first snapshot.
+TEST_F(HubNumerics, OldWorkersServeOnlyJobsNotPinnedAndALearnerPins) {
+  const std::string job = Submit();
+  const std::string old_eval = Register(v1::ROLE_EVALUATOR, "");
+  int snapshot_units = 0;
+  for (v1::LeaseUnitResponse l = Lease(old_eval); l.has_unit();
+       l = Lease(old_eval)) {
+    RunAndComplete(old_eval, l);
+    if (HasFatalFailure()) return;
+    ++snapshot_units;
+  }
+  EXPECT_EQ(snapshot_units, 2);  // 4 test scenarios in units of 2
+  EXPECT_EQ(Status(job).numerics_fingerprint(), "");
+  EXPECT_EQ(Status(job).phase(), "train");
+
+  const std::string learner_b = Register(v1::ROLE_LEARNER, "fp-b");
+  v1::LeaseUnitResponse lease = Lease(learner_b);
+  ASSERT_TRUE(lease.has_unit());
+  ASSERT_TRUE(lease.unit().has_train());
+  EXPECT_EQ(Status(job).numerics_fingerprint(), "fp-b");
+  RunAndComplete(learner_b, lease);
+
+  const std::string pinned =
+      absl::StrCat("job ", job, " is pinned to numerics fp-b; this worker ");
+  lease = Lease(old_eval);
+  EXPECT_FALSE(lease.has_unit());
+  EXPECT_THAT(lease.refusals(),
+              ElementsAre(absl::StrCat(pinned,
+                                       "sent no numerics fingerprint (it "
+                                       "predates them): upgrade it")));
+  lease = Lease(Register(v1::ROLE_EVALUATOR, "fp-a"));
+  EXPECT_FALSE(lease.has_unit());
+  EXPECT_THAT(lease.refusals(), ElementsAre(absl::StrCat(pinned, "has fp-a")));
+  lease = Lease(Register(v1::ROLE_EVALUATOR, "fp-b"));
+  EXPECT_TRUE(lease.has_unit());
+}
+
+TEST_F(HubNumerics, RefusalsNameEveryJobThatRefuses) {
+  const std::string a = Submit();
+  const std::string b = Submit();
+  const std::string learner_a = Register(v1::ROLE_LEARNER, "fp-a");
+  const std::string eval_a = Register(v1::ROLE_EVALUATOR, "fp-a");
+  // Pin both jobs: the first lease of each.
+  std::set<std::string> pinned_jobs;
+  for (int i = 0; i < 8 && pinned_jobs.size() < 2; ++i) {
+    const v1::LeaseUnitResponse l = Lease(eval_a);
+    ASSERT_TRUE(l.has_unit());
+    pinned_jobs.insert(l.unit().job_id());
+  }
+  ASSERT_EQ(pinned_jobs.size(), 2u);
+  Register(v1::ROLE_LEARNER, "fp-b");
+  const v1::LeaseUnitResponse lease =
+      Lease(Register(v1::ROLE_EVALUATOR, "fp-b"));
+  EXPECT_FALSE(lease.has_unit());
+  EXPECT_THAT(
+      lease.refusals(),
+      ElementsAre(absl::StrCat("job ", a,
+                               " is pinned to numerics fp-a; this worker "
+                               "has fp-b"),
+                  absl::StrCat("job ", b,
+                               " is pinned to numerics fp-a; this worker "
+                               "has fp-b")));
+  (void)learner_a;
+}
+
+TEST_F(HubNumerics, RegisterRefusesAnOversizedFingerprint) {
+  v1::RegisterRequest req;
+  req.set_role(v1::ROLE_EVALUATOR);
+  req.set_numerics_fingerprint(std::string(257, 'x'));
+  auto r = hub_->Register(req, "test");
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(r.status().message(),
+              HasSubstr("numerics_fingerprint is 257 bytes (at most 256)"));
+  req.set_numerics_fingerprint(std::string(256, 'x'));
+  EXPECT_TRUE(hub_->Register(req, "test").ok());
+}
+
+}  // namespace
+}  // namespace scoe
