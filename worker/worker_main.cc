@@ -9,7 +9,9 @@
 // a second thread; a third keeps every held lease extended. Learners default
 // to depth 0 (a training unit exists only once the previous one is in).
 // While the server is unreachable it retries with exponential backoff, and
-// registers again when the server no longer knows it. The first
+// registers again when the server no longer knows it. It registers with its
+// numerics fingerprint, and logs once why a job refuses it (a job serves one
+// fingerprint only; docs/distributed.md, "Mixed fleets"). The first
 // SIGTERM/SIGINT stops leasing and lets the units in hand finish and be handed
 // in; a second one abandons them (their leases simply expire on the server).
 #include <unistd.h>
