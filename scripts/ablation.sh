@@ -10,7 +10,8 @@
 # Usage: scripts/ablation.sh [variant ...]   (default: all)
 #   SEEDS="1 2 3" EPISODES=5000 EVERY=1000 COUNT=1000 OUT=out/ablation.csv
 #   SCOE_BIN=path/to/scoe (default build/client/scoe) BASE="field: value"
-#   NICE=10
+#   NICE=10 EVAL_SEED=999 (the test set; tuning candidates are compared on a
+#   validation set, EVAL_SEED=777, so that the test set stays held out)
 # Runs are niced; wall times are what this machine gave (shared or not).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -41,6 +42,16 @@ declare -A overrides=(
   # Not an ablation: the fast preset with twice the gradient steps per action.
   [train-every-2]="train_every: 2"
   [standard]="STANDARD"
+  # Tuning candidates (not ablations): the fast preset with one change.
+  [eps-end-0.01]="epsilon_end: 0.01"
+  [eps-end-0.02-decay-100k]="epsilon_end: 0.02 epsilon_decay_actions: 100000"
+  [gamma-0.99]="gamma: 0.99"
+  [lr-0.001]="learning_rate: 0.001"
+  [tau-0.01]="target_tau: 0.01"
+  [batch-64]="batch_size: 64"
+  [train-every-1]="train_every: 1"
+  [eps-end-0.2]="epsilon_end: 0.2"
+  [same-padding]="network { padding: \"same\" }"
 )
 variants=("$@")
 [ ${#variants[@]} -gt 0 ] || variants=(fast no-double no-huber no-reward-scale no-dueling no-per no-clip no-soft-target plus-nstep3)
@@ -63,7 +74,7 @@ for v in "${variants[@]}"; do
       m="$model.$e"
       t=$(sed -n "s|^saved: $m after \([0-9.]*\)s|\1|p" "$work/$v-s$s.log")
       if [ "$e" -eq "$episodes" ]; then m="$model"; t=$wall; fi
-      nice -n "${NICE:-10}" "$scoe" eval --model "$m" --count "$count" --seed 999 --json |
+      nice -n "${NICE:-10}" "$scoe" eval --model "$m" --count "$count" --seed "${EVAL_SEED:-999}" --json |
         python3 -c 'import json,sys; r=json.load(sys.stdin); print("%s,%s,%s,%.4f,%.2f,%.2f,%s" % (sys.argv[1], sys.argv[2], sys.argv[3], r["success_rate"], r["mean_score"], r["mean_optimality_gap"], sys.argv[4]))' \
           "$v" "$s" "$e" "$t" >>"$out"
     done
