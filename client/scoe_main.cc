@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   scoe::cli::AddDomainCommands(app);
   scoe::cli::AddLearnCommands(app);
+  scoe::cli::AddCertifyCommands(app);
   scoe::cli::AddRunCommands(app);
   scoe::cli::AddRemoteCommands(app);
   try {

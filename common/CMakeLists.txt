@@ -20,6 +20,8 @@ target_link_libraries(scoe_domain PUBLIC scoe_proto absl::status absl::statusor
   absl::strings absl::str_format absl::span absl::flat_hash_map absl::raw_logging_internal)
 
 add_library(scoe_learn
+  certify.cc
+  optima_cache.cc
   coordinator.cc
   ga.cc
   job_spec.cc

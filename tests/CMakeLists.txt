@@ -26,6 +26,7 @@ scoe_test(learn_test SOURCES
   dqn_test.cc dqn_golden_test.cc dqn_options_test.cc evaluator_test.cc ga_test.cc coordinator_test.cc
   job_spec_test.cc
   LIBS scoe_learn)
+scoe_test(certify_test SOURCES certify_test.cc LIBS scoe_learn)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt)
   add_subdirectory(nn)

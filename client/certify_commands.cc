@@ -1,0 +1,247 @@
+// `scoe certify`: a model's greedy agent on every valid scenario of its
+// layout against the exact optimum (common/certify.h), with the optima cached
+// per layout (common/optima_cache.h), and optionally where a job's
+// hardest.csv falls in the whole space.
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "client/cli_common.h"
+#include "common/certify.h"
+#include "common/cli_flags.h"
+#include "common/dqn.h"
+#include "common/optima_cache.h"
+#include "common/scenario.h"
+#include "common/text_proto.h"
+#include "google/protobuf/util/json_util.h"
+#include "google/protobuf/util/message_differencer.h"
+
+namespace scoe::cli {
+namespace {
+
+struct CertifyArgs {
+  std::string model;
+  LayoutOptions layout;
+  bool json = false;
+  std::optional<int> worst;    // default 10
+  std::optional<int> threads;  // default: all cores
+  std::optional<int> batch;    // default 500
+  std::string hardest;
+  std::optional<std::string> cache_dir;  // default DefaultCacheDir()
+  bool no_cache = false;
+};
+
+double Since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t)
+      .count();
+}
+
+// The model's layout, or an error when --layout names another one.
+absl::StatusOr<FactoryLayout> ModelLayout(const CertifyArgs& a,
+                                          const Model& model) {
+  auto own = LayoutFromProto(model.layout());
+  if (!own.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "model '", a.model, "': its layout: ", own.status().message()));
+  }
+  if (a.layout.layout_path.empty()) return own;
+  auto given = a.layout.Load();
+  if (!given.ok()) return given.status();
+  google::protobuf::util::MessageDifferencer diff;
+  std::string report;
+  diff.ReportDifferencesToString(&report);
+  if (!diff.Compare(own->source, given->source)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "--layout ", a.layout.layout_path, " is not the layout model '",
+        a.model,
+        "' was trained on (certify plays the agent on its own domain; leave "
+        "out --layout to use the model's); model -> file:\n",
+        report));
+  }
+  return own;
+}
+
+// A one-line progress display on a terminal; nothing otherwise.
+CertifyProgress ProgressDisplay() {
+  if (!isatty(fileno(stderr))) return nullptr;
+  return [](absl::string_view stage, int64_t done, int64_t total) {
+    std::fprintf(stderr, "\r\033[K%s %lld/%lld (%.0f%%)",
+                 std::string(stage).c_str(), static_cast<long long>(done),
+                 static_cast<long long>(total),
+                 total > 0 ? 100.0 * done / total : 100.0);
+    if (done == total) std::fprintf(stderr, "\r\033[K");
+    std::fflush(stderr);
+  };
+}
+
+void Note(const std::string& text) {
+  std::fprintf(stderr, "scoe: %s\n", text.c_str());
+}
+
+// The optima of `masks`: from the cache when it checks out, else computed
+// (and saved). `source` says which.
+absl::StatusOr<std::vector<int>> Optima(const CertifyArgs& a,
+                                        const FactoryLayout& layout,
+                                        const std::vector<uint64_t>& masks,
+                                        int threads, std::string* source) {
+  const std::string dir = a.cache_dir.value_or(DefaultCacheDir());
+  const bool cached = !a.no_cache && !dir.empty();
+  const std::string path = cached ? OptimaCachePath(dir, layout) : "";
+  if (cached) {
+    auto hit = LoadOptimaCache(path, layout, masks);
+    if (hit.ok()) {
+      *source = absl::StrCat("the cache ", path);
+      return hit;
+    }
+    if (absl::IsNotFound(hit.status())) {
+      Note(absl::StrCat("no optima cached for this layout yet; computing the ",
+                        masks.size(), " optima (saved to ", path, ")"));
+    } else {
+      Note(
+          absl::StrCat(hit.status().message(), "; computing the optima again"));
+    }
+  }
+  auto optima = SolveAll(layout, masks, threads, ProgressDisplay());
+  if (!optima.ok()) return optima.status();
+  *source = "the planner";
+  if (cached) {
+    if (auto s = SaveOptimaCache(path, layout, masks, *optima); !s.ok()) {
+      Note(absl::StrCat("cannot save the optima cache: ", s.message(),
+                        " (continuing without it)"));
+      *source = "the planner, not cached";
+    } else {
+      *source = absl::StrCat("the planner, saved to ", path);
+    }
+  }
+  return optima;
+}
+
+int RunCertify(const CertifyArgs& a) {
+  const auto start = std::chrono::steady_clock::now();
+  Model model;
+  if (auto s = ReadBinaryProto(a.model, &model); !s.ok()) return Fail(s);
+  auto layout = ModelLayout(a, model);
+  if (!layout.ok()) return Fail(layout.status());
+  auto net = NetworkFromModel(model, *layout);
+  if (!net.ok()) {
+    return Fail(absl::InvalidArgumentError(
+        absl::StrCat("model '", a.model, "': ", net.status().message())));
+  }
+  const int threads = a.threads.value_or(
+      std::max(1, static_cast<int>(std::thread::hardware_concurrency())));
+
+  // The hardest.csv is read first: a bad file fails fast.
+  std::vector<uint64_t> hardest;
+  std::string hardest_path = a.hardest;
+  if (!hardest_path.empty()) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(hardest_path, ec)) {
+      hardest_path += "/hardest.csv";
+    }
+    auto text = ReadFile(hardest_path);
+    if (!text.ok()) return Fail(text.status());
+    auto parsed = ParseHardestCsv(*layout, *text, hardest_path);
+    if (!parsed.ok()) return Fail(parsed.status());
+    hardest = std::move(*parsed);
+  }
+
+  auto t = std::chrono::steady_clock::now();
+  const std::vector<uint64_t> masks = ScenarioSpace(*layout).EnumerateMasks();
+  const double enumerate_seconds = Since(t);
+  if (masks.empty()) {
+    return Fail(absl::InvalidArgumentError(
+        "the model's layout has no valid scenario to certify on"));
+  }
+  t = std::chrono::steady_clock::now();
+  std::string optima_source;
+  auto optima = Optima(a, *layout, masks, threads, &optima_source);
+  if (!optima.ok()) return Fail(optima.status());
+  const double optima_seconds = Since(t);
+  t = std::chrono::steady_clock::now();
+  const std::vector<EpisodeOutcome> outcomes = EvaluateAll(
+      *layout, *net, masks, threads, a.batch.value_or(500), ProgressDisplay());
+  const double agent_seconds = Since(t);
+
+  CertifyReport report =
+      BuildReport(*layout, masks, *optima, outcomes, a.worst.value_or(10));
+  report.set_model(a.model);
+  report.set_model_version(model.version());
+  report.set_model_episodes(model.episodes());
+  if (!hardest.empty()) {
+    auto check = CheckHardest(*layout, masks, *optima, outcomes, hardest);
+    if (!check.ok()) return Fail(check.status());
+    check->set_source(hardest_path);
+    *report.mutable_hardest() = std::move(*check);
+  }
+  CertifyTiming* timing = report.mutable_timing();
+  timing->set_enumerate_seconds(enumerate_seconds);
+  timing->set_optima_seconds(optima_seconds);
+  timing->set_agent_seconds(agent_seconds);
+  timing->set_optima_source(optima_source);
+  timing->set_threads(threads);
+  timing->set_total_seconds(Since(start));
+  if (a.json) {
+    google::protobuf::util::JsonPrintOptions options;
+    options.add_whitespace = true;
+    options.always_print_primitive_fields = true;
+    options.preserve_proto_field_names = true;
+    std::string json;
+    if (auto s =
+            google::protobuf::util::MessageToJsonString(report, &json, options);
+        !s.ok()) {
+      return Fail(absl::InternalError(
+          absl::StrCat("cannot print the report as JSON: ", s.ToString())));
+    }
+    std::fputs(json.c_str(), stdout);
+  } else {
+    std::fputs(FormatReport(report).c_str(), stdout);
+  }
+  return 0;
+}
+
+}  // namespace
+
+void AddCertifyCommands(CLI::App& app) {
+  auto a = std::make_shared<CertifyArgs>();
+  auto* cmd = app.add_subcommand(
+      "certify",
+      "Play a model's greedy agent on every valid scenario of its layout "
+      "against the exact optimum: success rate, score and optimality-gap "
+      "distributions, the worst scenarios");
+  cmd->add_option("--model", a->model, "Model file (scoe.Model)")->required();
+  cmd->add_option("--layout", a->layout.layout_path,
+                  "Layout textproto; must be the model's own (default: the "
+                  "model's)");
+  cmd->add_flag("--json", a->json,
+                "Print the report as JSON (a scoe.CertifyReport) instead of a "
+                "table");
+  flags::AddNumber(cmd, "--worst", &a->worst, 0, 100000,
+                   "How many of the worst scenarios to list, 0..100000 "
+                   "(default 10)");
+  flags::AddNumber(cmd, "--threads", &a->threads, 1, 1024,
+                   "Worker threads, 1..1024 (default: all cores)");
+  flags::AddNumber(cmd, "--batch", &a->batch, 1, 10000,
+                   "Episodes stepped in lockstep per thread, 1..10000 "
+                   "(default 500)");
+  cmd->add_option("--hardest", a->hardest,
+                  "A results directory's hardest.csv (or the directory): "
+                  "how many of its scenarios are among the worst 1%, and "
+                  "the rank of each");
+  cmd->add_option_function<std::string>(
+      "--cache-dir", [a](const std::string& dir) { a->cache_dir = dir; },
+      "Where the optima of each layout are cached (default "
+      "$XDG_CACHE_HOME/scoe, else ~/.cache/scoe)");
+  cmd->add_flag("--no-cache", a->no_cache,
+                "Neither read nor write the optima cache");
+  SetRunner(cmd, [a]() { return RunCertify(*a); });
+}
+
+}  // namespace scoe::cli
