@@ -12,8 +12,12 @@
 #include <string>
 #include <thread>
 
+#include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
+#include "absl/strings/strip.h"
 #include "client/cli_common.h"
 #include "common/certify.h"
 #include "common/cli_flags.h"
@@ -59,6 +63,16 @@ absl::StatusOr<FactoryLayout> ModelLayout(const CertifyArgs& a,
   std::string report;
   diff.ReportDifferencesToString(&report);
   if (!diff.Compare(own->source, given->source)) {
+    // The first differences name the problem; a whole other layout would
+    // fill the screen.
+    constexpr int kShown = 6;
+    std::vector<absl::string_view> lines =
+        absl::StrSplit(absl::StripTrailingAsciiWhitespace(report), '\n');
+    if (static_cast<int>(lines.size()) > kShown) {
+      lines.resize(kShown);
+      lines.push_back("...");
+    }
+    report = absl::StrJoin(lines, "\n");
     return absl::InvalidArgumentError(absl::StrCat(
         "--layout ", a.layout.layout_path, " is not the layout model '",
         a.model,

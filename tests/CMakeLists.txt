@@ -13,6 +13,9 @@ scoe_test(domain_test SOURCES
 # Runs the built `scoe` binary end to end ($SCOE_BIN_DIR/client/scoe).
 scoe_test(cli_domain_test SOURCES cli_domain_test.cc LIBS scoe_domain)
 add_dependencies(cli_domain_test scoe)
+# `scoe certify` end to end on a small layout.
+scoe_test(cli_certify_test SOURCES cli_certify_test.cc LIBS scoe_learn)
+add_dependencies(cli_certify_test scoe)
 # Every numeric flag of scoe, scoe-server and scoe-worker, run as processes.
 scoe_test(cli_flags_test SOURCES cli_flags_test.cc LIBS absl::strings absl::str_format)
 add_dependencies(cli_flags_test scoe)

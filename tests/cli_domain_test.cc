@@ -23,75 +23,23 @@
 #include "common/scenario.h"
 #include "common/smart_factory.h"
 #include "common/solver.h"
+#include "tests/cli_run.h"
 
 namespace scoe {
 namespace {
 
+using cli_test::Binary;
+using cli_test::Result;
+using cli_test::RunScoe;
+using cli_test::TempPath;
+using cli_test::WriteFile;
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
-
-struct Result {
-  std::string out, err;
-  int code = -1;
-};
-
-std::string Binary() {
-  const char* dir = std::getenv("SCOE_BIN_DIR");
-  return absl::StrCat(dir != nullptr ? dir : ".", "/client/scoe");
-}
-
-std::string TempPath(const std::string& name) {
-  const char* tmp = std::getenv("TEST_TMPDIR");
-  return absl::StrCat(tmp != nullptr ? tmp : "/tmp", "/scoe_cli_test_",
-                      getpid(), "_", name);
-}
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-// fork + exec of the binary with `args`; stdout and stderr go to files.
-Result RunScoe(const std::vector<std::string>& args) {
-  const std::string out_path = TempPath("stdout"),
-                    err_path = TempPath("stderr");
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int out =
-        ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int err =
-        ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(out, 1);
-    dup2(err, 2);
-    const std::string bin = Binary();
-    std::vector<char*> argv = {const_cast<char*>(bin.c_str())};
-    for (const std::string& a : args)
-      argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(bin.c_str(), argv.data());
-    _exit(127);
-  }
-  Result r;
-  int status = 0;
-  waitpid(pid, &status, 0);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = Slurp(out_path);
-  r.err = Slurp(err_path);
-  unlink(out_path.c_str());
-  unlink(err_path.c_str());
-  return r;
-}
 
 std::vector<std::string> Lines(const std::string& text) {
   std::vector<std::string> lines = absl::StrSplit(text, '\n');
   if (!lines.empty() && lines.back().empty()) lines.pop_back();
   return lines;
-}
-
-void WriteFile(const std::string& path, const std::string& text) {
-  std::ofstream(path) << text;
 }
 
 constexpr char kScenario[] = "0,0;0,1;0,2;0,3";

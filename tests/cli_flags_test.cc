@@ -110,6 +110,7 @@ std::vector<FlagCase> Table() {
   const std::vector<std::string> train = {
       "train", "--layout", kMissing, "--out", kMissing, "--episodes", "1"};
   const std::vector<std::string> eval = {"eval", "--model", kMissing};
+  const std::vector<std::string> certify = {"certify", "--model", kMissing};
   const std::vector<std::string> run = {"run", "--config", kMissing, "--out",
                                         TempPath("out")};
   const std::vector<std::string> compare = {"compare", "--config", kMissing,
@@ -135,6 +136,9 @@ std::vector<FlagCase> Table() {
       {scoe, eval, "--count", Kind::kInt, 1, 1000000},
       {scoe, eval, "--seed", Kind::kUint64, 0, u64max},
       {scoe, eval, "--batch", Kind::kInt, 1, 10000},
+      {scoe, certify, "--worst", Kind::kInt, 0, 100000},
+      {scoe, certify, "--threads", Kind::kInt, 1, 1024},
+      {scoe, certify, "--batch", Kind::kInt, 1, 10000},
       {scoe, compare, "--seeds", Kind::kUint64, 0, u64max},
       {scoe, compare, "--threads", Kind::kInt, 1, 1024},
       {scoe, watch, "--reconnect-seconds", Kind::kDouble, 0, 86400},
