@@ -22,40 +22,30 @@
 #include "common/text_proto.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/small_layout.h"
 
 namespace scoe {
 namespace {
 
 using ::testing::HasSubstr;
 
-// 3x5, two obstacles, two items: 48 valid scenarios; with max_steps 12 some
-// of them have no plan that fits.
-constexpr char kSmall[] =
-    "rows: 3 cols: 5 start { x: 1 y: 1 } num_obstacles: 2 max_steps: 30\n"
-    "workstations { type: 'A' cell { x: 0 y: 0 } }\n"
-    "workstations { type: 'B' cell { x: 2 y: 4 } }\n"
-    "workstations { type: 'B' cell { x: 0 y: 3 } }\n"
-    "items { start_workstation: 0 sequence: 'B' }\n"
-    "items { start_workstation: 1 sequence: 'A' }\n";
-
 FactoryLayout Small(int max_steps = 30) {
-  auto l = ParseLayout(kSmall, "small");
+  auto l = ParseLayout(kSmallLayout, "small");
   EXPECT_TRUE(l.ok()) << l.status();
   FactoryLayout out = *l;
   EXPECT_TRUE(SetMaxSteps(max_steps, &out).ok());
   return out;
 }
 
-// The `fast` learner with a small network.
+// The `fast` learner with a small network (what `scoe train --preset fast
+// --config` with the overrides gives).
 DqnConfig SmallConfig() {
   auto c = DqnPreset("fast");
   EXPECT_TRUE(c.ok());
-  c->mutable_network()->set_conv_layers(1);
-  c->mutable_network()->set_filters(16);
-  c->mutable_network()->set_padding("same");
-  c->mutable_network()->set_dense_units(32);
-  c->set_epsilon_decay_actions(3000);
-  c->set_warmup(200);
+  DqnConfig overrides;
+  EXPECT_TRUE(
+      ParseTextProto(kSmallFastOverrides, "overrides", &overrides).ok());
+  c->MergeFrom(overrides);
   return *c;
 }
 

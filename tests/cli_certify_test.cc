@@ -20,6 +20,7 @@
 #include "google/protobuf/util/json_util.h"
 #include "proto/certify.pb.h"
 #include "tests/cli_run.h"
+#include "tests/small_layout.h"
 
 namespace scoe {
 namespace {
@@ -31,26 +32,13 @@ using cli_test::WriteFile;
 using ::testing::HasSubstr;
 using ::testing::Not;
 
-// 3x5, two obstacles, two items: 48 valid scenarios.
-constexpr char kLayout[] =
-    "rows: 3 cols: 5 start { x: 1 y: 1 } num_obstacles: 2 max_steps: 30\n"
-    "workstations { type: 'A' cell { x: 0 y: 0 } }\n"
-    "workstations { type: 'B' cell { x: 2 y: 4 } }\n"
-    "workstations { type: 'B' cell { x: 0 y: 3 } }\n"
-    "items { start_workstation: 0 sequence: 'B' }\n"
-    "items { start_workstation: 1 sequence: 'A' }\n";
-// The `fast` learner with a small network.
-constexpr char kConfig[] =
-    "network { conv_layers: 1 filters: 16 padding: 'same' dense_units: 32 }\n"
-    "epsilon_decay_actions: 3000 warmup: 200\n";
-
 class CliCertifyTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new std::string(TempPath("certify"));
     std::filesystem::create_directories(*dir_);
-    WriteFile(Path("layout.textproto"), kLayout);
-    WriteFile(Path("dqn.textproto"), kConfig);
+    WriteFile(Path("layout.textproto"), kSmallLayout);
+    WriteFile(Path("dqn.textproto"), kSmallFastOverrides);
     const Result r =
         RunScoe({"train", "--layout", Path("layout.textproto"), "--preset",
                  "fast", "--config", Path("dqn.textproto"), "--episodes", "300",
@@ -155,7 +143,7 @@ TEST_F(CliCertifyTest, JsonEqualsTheLibraryAndTheCacheIsReused) {
 
 TEST_F(CliCertifyTest, TableAndHardest) {
   // Three scenarios of the layout in a results directory's format.
-  const FactoryLayout layout = *ParseLayout(kLayout, "layout");
+  const FactoryLayout layout = *ParseLayout(kSmallLayout, "layout");
   const std::vector<uint64_t> masks = ScenarioSpace(layout).EnumerateMasks();
   std::string csv = "rank,scenario,fitness,success\n";
   for (int i : {0, 20, 47}) {
@@ -208,7 +196,7 @@ TEST_F(CliCertifyTest, BadInputExits2NamingTheProblem) {
   };
   const std::string model = Path("model.pb");
   const std::string missing = Path("no-such-model.pb");
-  std::string other = kLayout;
+  std::string other = kSmallLayout;
   other.replace(other.find("max_steps: 30"), 13, "max_steps: 29");
   WriteFile(Path("other.textproto"), other);
   WriteFile(Path("bad.csv"),

@@ -23,6 +23,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "tests/cli_run.h"
 
 namespace scoe {
 namespace {
@@ -30,51 +31,14 @@ namespace {
 using ::testing::HasSubstr;
 using ::testing::Not;
 
-struct Result {
-  std::string err;
-  int code = -1;
-};
-
 std::string TempPath(const std::string& name) {
   const char* tmp = std::getenv("TEST_TMPDIR");
   return absl::StrCat(tmp != nullptr ? tmp : "/tmp", "/scoe_flags_test_",
                       getpid(), "_", name);
 }
 
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-// fork + exec of $SCOE_BIN_DIR/<binary>; stdout is dropped, stderr kept.
-Result RunBinary(const std::string& binary,
-                 const std::vector<std::string>& args) {
-  const char* dir = std::getenv("SCOE_BIN_DIR");
-  const std::string bin = absl::StrCat(dir != nullptr ? dir : ".", "/", binary);
-  const std::string err_path = TempPath("stderr");
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int out = ::open("/dev/null", O_WRONLY);
-    const int err =
-        ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(out, 1);
-    dup2(err, 2);
-    std::vector<char*> argv = {const_cast<char*>(bin.c_str())};
-    for (const std::string& a : args)
-      argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(bin.c_str(), argv.data());
-    _exit(127);
-  }
-  Result r;
-  int status = 0;
-  waitpid(pid, &status, 0);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.err = Slurp(err_path);
-  return r;
-}
+using cli_test::Result;
+using cli_test::RunBinary;
 
 const std::string kMissing = "/nonexistent/scoe-flags-test";
 

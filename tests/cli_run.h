@@ -1,5 +1,5 @@
-// Runs the built `scoe` binary ($SCOE_BIN_DIR/client/scoe) as a child
-// process for the end-to-end CLI tests: its stdout, stderr and exit code.
+// Runs the built binaries ($SCOE_BIN_DIR/client/scoe and the others) as child
+// processes for the end-to-end CLI tests: their stdout, stderr and exit code.
 #ifndef SCOE_TESTS_CLI_RUN_H_
 #define SCOE_TESTS_CLI_RUN_H_
 
@@ -40,10 +40,14 @@ inline std::string Slurp(const std::string& path) {
   return ss.str();
 }
 
-// fork + exec of the binary with `args`; stdout and stderr go to files.
-inline Result RunScoe(const std::vector<std::string>& args) {
+// fork + exec of $SCOE_BIN_DIR/`binary` (e.g. "client/scoe") with `args`;
+// stdout and stderr go to files.
+inline Result RunBinary(const std::string& binary,
+                        const std::vector<std::string>& args) {
   const std::string out_path = TempPath("stdout"),
                     err_path = TempPath("stderr");
+  const char* dir = std::getenv("SCOE_BIN_DIR");
+  const std::string bin = absl::StrCat(dir != nullptr ? dir : ".", "/", binary);
   const pid_t pid = fork();
   if (pid == 0) {
     const int out =
@@ -52,7 +56,6 @@ inline Result RunScoe(const std::vector<std::string>& args) {
         ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     dup2(out, 1);
     dup2(err, 2);
-    const std::string bin = Binary();
     std::vector<char*> argv = {const_cast<char*>(bin.c_str())};
     for (const std::string& a : args)
       argv.push_back(const_cast<char*>(a.c_str()));
@@ -69,6 +72,10 @@ inline Result RunScoe(const std::vector<std::string>& args) {
   unlink(out_path.c_str());
   unlink(err_path.c_str());
   return r;
+}
+
+inline Result RunScoe(const std::vector<std::string>& args) {
+  return RunBinary("client/scoe", args);
 }
 
 inline void WriteFile(const std::string& path, const std::string& text) {
