@@ -7,6 +7,7 @@
 #include <stdlib.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -22,6 +23,7 @@
 #include "google/protobuf/text_format.h"
 #include "google/protobuf/util/message_differencer.h"
 #include "gtest/gtest.h"
+#include "tests/golden_hash.h"
 
 namespace scoe {
 namespace {
@@ -148,6 +150,31 @@ std::string Outcome(const Coordinator& c) {
   absl::StrAppend(&out, c.model().SerializeAsString());
   absl::StrAppend(&out, c.learner().SerializeAsString());
   return out;
+}
+
+uint64_t OutcomeHash(const JobSpec& spec) {
+  auto c = MustCreate(spec);
+  Trace t;
+  Drive(*c, &t);
+  EXPECT_TRUE(c->done());
+  const uint64_t h = Fnv1a(Outcome(*c));
+  std::printf("[ info ] outcome hash 0x%016llx\n",
+              static_cast<unsigned long long>(h));
+  return h;
+}
+
+// Golden: the tiny jobs' outcomes (curve scores, hardest scenarios, training
+// returns, model and learner bytes) as they were before fitness functions,
+// curricula and survivor distance existed. The defaults (fitness score,
+// replay fraction 1, population share 1, no minimum distance) must keep them.
+TEST(CoordinatorGoldenTest, DefaultJobsUnchanged) {
+  EXPECT_EQ(OutcomeHash(Tiny("scoe")), 0xabefdb569a557051ull);
+  EXPECT_EQ(OutcomeHash(Tiny("random")), 0x50c6fa81cae7e91bull);
+  EXPECT_EQ(OutcomeHash(Tiny("scoe", "ga { distinct: false }")),
+            0xfce7812c13c5dd82ull);
+  EXPECT_EQ(
+      OutcomeHash(Tiny("scoe", "episodes: 10 eval { snapshot_every: 3 }")),
+      0x04d115d5d9456b74ull);
 }
 
 TEST(CoordinatorTest, ScoePhaseOrder) {

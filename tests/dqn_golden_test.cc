@@ -13,18 +13,10 @@
 #include "common/layout.h"
 #include "common/scenario.h"
 #include "gtest/gtest.h"
+#include "tests/golden_hash.h"
 
 namespace scoe {
 namespace {
-
-uint64_t Fnv1a(const std::string& bytes) {
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : bytes) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
-}
 
 // 14 episodes from seed 5: about 2,000 actions, so a few hundred gradient
 // steps after the 1,000-transition warm-up, one target copy at most.
