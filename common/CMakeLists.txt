@@ -21,6 +21,7 @@ target_link_libraries(scoe_domain PUBLIC scoe_proto absl::status absl::statusor
 
 add_library(scoe_learn
   coordinator.cc
+  fitness.cc
   ga.cc
   job_spec.cc
   local_runner.cc

@@ -1,6 +1,7 @@
 #include "common/coordinator.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
@@ -49,9 +50,17 @@ Coordinator::Coordinator(const JobSpec& spec, const FactoryLayout& layout)
     : spec_(spec), layout_(layout), scoe_mode_(spec.mode() == "scoe") {
   space_ = std::make_unique<ScenarioSpace>(layout_);
   ops_ = std::make_unique<GeneticOps>(*space_, spec_.ga());
+  round_episodes_ = std::max<int>(
+      1, static_cast<int>(std::lround(spec_.curriculum().population_share() *
+                                      spec_.ga().mu())));
 }
 
 absl::Status Coordinator::Init() {
+  auto fitness = MakeFitness(spec_.ga().fitness(), layout_);
+  if (!fitness.ok()) return fitness.status();
+  fitness_fn_ = std::move(*fitness);
+  if (fitness_fn_->needs_optimum())
+    optima_ = std::make_unique<OptimumCache>(layout_);
   test_set_ =
       TestSet(layout_, spec_.eval().test_seed(), spec_.eval().test_count());
   auto optimum = OptimalScores(layout_, test_set_);
@@ -75,6 +84,7 @@ absl::StatusOr<std::unique_ptr<Coordinator>> Coordinator::Create(
   c->SetModelFromLearner();
   c->ga_rng_ = Rng::Derive(spec->seed(), "ga");
   c->train_rng_ = Rng::Derive(spec->seed(), "train-scenarios");
+  c->curriculum_rng_ = Rng::Derive(spec->seed(), "curriculum");
   if (c->scoe_mode_) {
     Rng pop = Rng::Derive(spec->seed(), "population");
     for (int i = 0; i < spec->ga().mu(); ++i) {
@@ -100,6 +110,19 @@ absl::StatusOr<std::unique_ptr<Coordinator>> Coordinator::Restore(
   if (auto s = c->Init(); !s.ok()) return s;
   c->episodes_ = cp.episodes();
   c->round_position_ = cp.round_position();
+  // Before curricula existed every SCoE episode replayed a member.
+  c->replay_position_ =
+      cp.has_curriculum_rng() ? cp.replay_position() : cp.round_position();
+  if (c->scoe_mode_ &&
+      (cp.population_size() != spec->ga().mu() || c->replay_position_ < 0 ||
+       c->replay_position_ > c->round_position_ ||
+       c->round_position_ > c->round_episodes_)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "checkpoint: a population of ", cp.population_size(), " (ga.mu ",
+        spec->ga().mu(), "), replay_position ", c->replay_position_,
+        " and round_position ", c->round_position_, " (rounds of ",
+        c->round_episodes_, " episodes) do not fit together"));
+  }
   c->generation_ = cp.generation();
   c->model_version_ = cp.model_version();
   c->next_unit_id_ = cp.next_unit_id();
@@ -107,7 +130,13 @@ absl::StatusOr<std::unique_ptr<Coordinator>> Coordinator::Restore(
   c->fitness_.assign(cp.fitness().begin(), cp.fitness().end());
   c->ga_rng_ = LoadRng(cp.ga_rng());
   c->train_rng_ = LoadRng(cp.train_rng());
+  // A checkpoint from before curricula existed resolves to replay fraction
+  // 1, where the stream decides nothing.
+  c->curriculum_rng_ = cp.has_curriculum_rng()
+                           ? LoadRng(cp.curriculum_rng())
+                           : Rng::Derive(spec->seed(), "curriculum");
   c->curve_.assign(cp.curve().begin(), cp.curve().end());
+  c->rounds_.assign(cp.rounds().begin(), cp.rounds().end());
   c->hardest_.assign(cp.hardest().begin(), cp.hardest().end());
   c->time_ = cp.time();
   c->train_episodes_.assign(cp.train_episodes().begin(),
@@ -128,6 +157,7 @@ void Coordinator::Save(JobCheckpoint* out) const {
   out->set_phase(static_cast<int>(phase_));
   out->set_episodes(episodes_);
   out->set_round_position(round_position_);
+  out->set_replay_position(replay_position_);
   out->set_generation(generation_);
   out->set_model_version(model_version_);
   out->set_next_unit_id(entry_next_unit_id_);
@@ -135,7 +165,9 @@ void Coordinator::Save(JobCheckpoint* out) const {
   out->mutable_fitness()->Add(fitness_.begin(), fitness_.end());
   SaveRng(entry_ga_rng_, out->mutable_ga_rng());
   SaveRng(entry_train_rng_, out->mutable_train_rng());
+  SaveRng(entry_curriculum_rng_, out->mutable_curriculum_rng());
   for (const auto& p : curve_) *out->add_curve() = p;
+  for (const auto& r : rounds_) *out->add_rounds() = r;
   for (const auto& h : hardest_) *out->add_hardest() = h;
   *out->mutable_time() = time_;
   for (const auto& e : train_episodes_) *out->add_train_episodes() = e;
@@ -153,7 +185,48 @@ void Coordinator::SetModelFromLearner() {
 }
 
 bool Coordinator::RoundDone() const {
-  return scoe_mode_ && round_position_ >= spec_.ga().mu();
+  return scoe_mode_ && round_position_ >= round_episodes_;
+}
+
+void Coordinator::EndRound() {
+  const Diversity d = MeasureDiversity(population_);
+  RoundPoint r;
+  r.set_round(static_cast<int>(rounds_.size()));
+  r.set_first_episode(episodes_ - round_position_);
+  r.set_episodes(round_position_);
+  r.set_replayed(replay_position_);
+  r.set_distinct(d.distinct);
+  r.set_mean_distance(d.mean_distance);
+  rounds_.push_back(r);
+}
+
+void Coordinator::StartRound() {
+  round_position_ = 0;
+  replay_position_ = 0;
+}
+
+bool Coordinator::FitnessOf(const std::vector<uint64_t>& masks,
+                            std::vector<int>* out) {
+  out->clear();
+  for (uint64_t m : masks) {
+    int optimum = 0;
+    if (optima_ != nullptr) {
+      auto o = optima_->Get(m);
+      if (!o.ok()) {
+        status_ = absl::FailedPreconditionError(absl::StrCat(
+            "ga.fitness '", fitness_fn_->name(),
+            "' needs the exact optimum of "
+            "every scenario the GA meets, and scenario ",
+            FormatScenario(layout_, ScenarioFromMask(m)),
+            " has none: ", o.status().message(),
+            " (raise layout.max_steps, or use ga.fitness 'score')"));
+        return false;
+      }
+      optimum = *o;
+    }
+    out->push_back(fitness_fn_->Of(cache_.at(m), optimum));
+  }
+  return true;
 }
 
 void Coordinator::QueueEvaluations(const std::vector<uint64_t>& masks) {
@@ -190,6 +263,7 @@ void Coordinator::Enter(Phase p) {
   phase_start_ = absl::Now();
   entry_ga_rng_ = ga_rng_;
   entry_train_rng_ = train_rng_;
+  entry_curriculum_rng_ = curriculum_rng_;
   entry_next_unit_id_ = next_unit_id_;
   ready_.clear();
   pending_.clear();
@@ -202,15 +276,22 @@ void Coordinator::Enter(Phase p) {
       int64_t chunk =
           std::min(every - episodes_ % every, spec_.episodes() - episodes_);
       if (scoe_mode_)
-        chunk = std::min<int64_t>(chunk, spec_.ga().mu() - round_position_);
+        chunk = std::min<int64_t>(chunk, round_episodes_ - round_position_);
       train_chunk_ = chunk;
+      train_replays_ = 0;
       WorkUnit u;
       u.set_unit_id(next_unit_id_++);
       TrainUnit* t = u.mutable_train();
       t->set_new_model_version(model_version_ + 1);
+      const double replay = spec_.curriculum().replay_fraction();
       for (int64_t i = 0; i < chunk; ++i) {
-        t->add_scenarios(scoe_mode_ ? population_[round_position_ + i]
-                                    : space_->Sample(train_rng_).Mask());
+        // The coin is drawn for every SCoE episode, so the stream's position
+        // depends only on the episode count.
+        if (scoe_mode_ && curriculum_rng_.Bernoulli(replay)) {
+          t->add_scenarios(population_[replay_position_ + train_replays_++]);
+        } else {
+          t->add_scenarios(space_->Sample(train_rng_).Mask());
+        }
       }
       *t->mutable_learner() = learner_;
       ready_.push_back(std::move(u));
@@ -235,12 +316,17 @@ void Coordinator::Enter(Phase p) {
 }
 
 void Coordinator::Advance() {
-  while (phase_ != Phase::kDone && ready_.empty() && pending_.empty()) {
+  while (phase_ != Phase::kDone && status_.ok() && ready_.empty() &&
+         pending_.empty()) {
     FinishPhase();
   }
 }
 
 void Coordinator::NextAfterTraining() {
+  if (scoe_mode_ && round_position_ > 0 &&
+      (RoundDone() || episodes_ >= spec_.episodes())) {
+    EndRound();
+  }
   if (RoundDone()) {
     Enter(episodes_ >= spec_.episodes() ? Phase::kFinal : Phase::kReevaluate);
   } else if (episodes_ >= spec_.episodes()) {
@@ -252,7 +338,6 @@ void Coordinator::NextAfterTraining() {
 
 void Coordinator::FinishPhase() {
   const double secs = absl::ToDoubleSeconds(absl::Now() - phase_start_);
-  auto fitness_of = [&](uint64_t m) { return cache_.at(m).score(); };
   switch (phase_) {
     case Phase::kSnapshot: {
       time_.set_snapshot_seconds(time_.snapshot_seconds() + secs);
@@ -272,6 +357,11 @@ void Coordinator::FinishPhase() {
       p.set_mean_score(score);
       p.set_success_rate(success);
       p.set_mean_gap(gap);
+      if (scoe_mode_) {
+        const Diversity d = MeasureDiversity(population_);
+        p.set_distinct(d.distinct);
+        p.set_mean_distance(d.mean_distance);
+      }
       curve_.push_back(p);
       NextAfterTraining();
       break;
@@ -287,11 +377,10 @@ void Coordinator::FinishPhase() {
       break;
     case Phase::kReevaluate:
       time_.set_reevaluate_seconds(time_.reevaluate_seconds() + secs);
-      fitness_.clear();
-      for (uint64_t m : population_) fitness_.push_back(fitness_of(m));
+      if (!FitnessOf(population_, &fitness_)) return;
       generation_ = 0;
       if (spec_.ga().generations() == 0) {
-        round_position_ = 0;
+        StartRound();
         Enter(Phase::kTrain);
       } else {
         Enter(Phase::kGeneration);
@@ -301,8 +390,9 @@ void Coordinator::FinishPhase() {
       time_.set_generation_seconds(time_.generation_seconds() + secs);
       std::vector<uint64_t> all = population_;
       all.insert(all.end(), candidates_.begin(), candidates_.end());
-      std::vector<int> fit = fitness_;
-      for (uint64_t m : candidates_) fit.push_back(fitness_of(m));
+      std::vector<int> fit;
+      if (!FitnessOf(candidates_, &fit)) return;
+      fit.insert(fit.begin(), fitness_.begin(), fitness_.end());
       const std::vector<int> best =
           ops_->SelectSurvivors(all, fit, spec_.ga().mu());
       population_.clear();
@@ -315,7 +405,7 @@ void Coordinator::FinishPhase() {
       ++generation_;
       time_.set_generations(time_.generations() + 1);
       if (generation_ >= spec_.ga().generations()) {
-        round_position_ = 0;
+        StartRound();
         Enter(Phase::kTrain);
       } else {
         Enter(Phase::kGeneration);
@@ -325,8 +415,7 @@ void Coordinator::FinishPhase() {
     case Phase::kFinal: {
       time_.set_reevaluate_seconds(time_.reevaluate_seconds() + secs);
       if (scoe_mode_) {
-        fitness_.clear();
-        for (uint64_t m : population_) fitness_.push_back(fitness_of(m));
+        if (!FitnessOf(population_, &fitness_)) return;
         const std::vector<int> order =
             ops_->SelectBest(fitness_, population_.size());
         absl::flat_hash_set<uint64_t> seen;
@@ -379,11 +468,8 @@ absl::Status Coordinator::Complete(const UnitResult& r) {
           absl::StrCat("unit ", r.unit_id(), ": ", r.eval().outcomes_size(),
                        " outcomes for ", e.scenarios_size(), " scenarios"));
     }
-    const int max_score = layout_.total_valid_actions * layout_.reward_valid;
-    const int min_score =
-        layout_.max_steps *
-        std::min({layout_.reward_move, layout_.reward_collision,
-                  layout_.reward_invalid});
+    const ScoreBounds bounds = ScoreBoundsOf(layout_);
+    const int64_t max_score = bounds.hi, min_score = bounds.lo;
     for (int i = 0; i < e.scenarios_size(); ++i) {
       const EpisodeSummary& o = r.eval().outcomes(i);
       if (o.steps() < 1 || o.steps() > layout_.max_steps ||
@@ -425,7 +511,10 @@ absl::Status Coordinator::Complete(const UnitResult& r) {
     model_version_ = t.new_model_version();
     SetModelFromLearner();
     episodes_ += t.scenarios_size();
-    if (scoe_mode_) round_position_ += t.scenarios_size();
+    if (scoe_mode_) {
+      round_position_ += t.scenarios_size();
+      replay_position_ += train_replays_;
+    }
     for (const auto& e : r.train().episodes()) train_episodes_.push_back(e);
   }
   pending_.erase(it);

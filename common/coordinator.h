@@ -13,6 +13,9 @@
 // Every phase draws its randomness when it starts, so Save() at any moment
 // records the state as of the start of the current phase; a restored
 // coordinator re-issues that phase's units and ends with the same result.
+// The exact optima that the regret and failure fitness functions need are
+// cached per job but not saved: they are a function of the scenario, so a
+// restored coordinator solves them again and computes the same fitness.
 #ifndef SCOE_COMMON_COORDINATOR_H_
 #define SCOE_COMMON_COORDINATOR_H_
 
@@ -25,6 +28,7 @@
 #include "absl/container/flat_hash_map.h"
 #include "absl/status/statusor.h"
 #include "absl/time/clock.h"
+#include "common/fitness.h"
 #include "common/ga.h"
 #include "common/layout.h"
 #include "common/rng.h"
@@ -59,6 +63,9 @@ class Coordinator {
   absl::Status Complete(const UnitResult& result);
 
   bool done() const { return phase_ == Phase::kDone; }
+  // Not OK once the job cannot go on (the fitness function met a scenario
+  // without an exact optimum): no further units, never done.
+  const absl::Status& status() const { return status_; }
   Phase phase() const { return phase_; }
   // Bumped at every phase boundary: the moments worth checkpointing.
   int64_t boundaries() const { return boundaries_; }
@@ -81,6 +88,11 @@ class Coordinator {
     return train_episodes_;
   }
   const std::vector<uint64_t>& test_set() const { return test_set_; }
+  // SCoE: the current population, in order, and every finished round.
+  const std::vector<uint64_t>& population() const { return population_; }
+  const std::vector<RoundPoint>& rounds() const { return rounds_; }
+  // Training episodes per round (curriculum.population_share of mu).
+  int round_episodes() const { return round_episodes_; }
 
  private:
   Coordinator(const JobSpec& spec, const FactoryLayout& layout);
@@ -97,17 +109,31 @@ class Coordinator {
   void QueueEvaluations(const std::vector<uint64_t>& masks);
   void SetModelFromLearner();
   bool RoundDone() const;
+  // Records the round that just finished training (SCoE).
+  void EndRound();
+  void StartRound();
+  // The fitness of each mask (whose outcome is in cache_); false, with
+  // status_ set, if an exact optimum it needs cannot be had.
+  bool FitnessOf(const std::vector<uint64_t>& masks, std::vector<int>* out);
 
   JobSpec spec_;
   FactoryLayout layout_;
   std::unique_ptr<ScenarioSpace> space_;
   std::unique_ptr<GeneticOps> ops_;
   bool scoe_mode_ = true;
+  int round_episodes_ = 0;
+  std::unique_ptr<FitnessFunction> fitness_fn_;
+  std::unique_ptr<OptimumCache> optima_;  // only if fitness_fn_ needs it
+  absl::Status status_;
 
   Phase phase_ = Phase::kSnapshot;
   int64_t boundaries_ = 0;
   int64_t episodes_ = 0;
+  // Episodes trained in the current round, and how many of them replayed a
+  // population member (the next one to replay is
+  // population_[replay_position_]).
   int round_position_ = 0;
+  int replay_position_ = 0;
   int generation_ = 0;
   int64_t model_version_ = 0;
   int64_t next_unit_id_ = 1;
@@ -115,7 +141,9 @@ class Coordinator {
   std::vector<int> fitness_;
   Rng ga_rng_;
   Rng train_rng_;
+  Rng curriculum_rng_;
   std::vector<CurvePoint> curve_;
+  std::vector<RoundPoint> rounds_;
   std::vector<ScoredScenario> hardest_;
   TimeBreakdown time_;
   std::vector<EpisodeSummary> train_episodes_;
@@ -132,6 +160,7 @@ class Coordinator {
   std::vector<WorkUnit> ready_;
   std::map<int64_t, WorkUnit> pending_;
   int64_t train_chunk_ = 0;
+  int train_replays_ = 0;  // population members in the training unit
   absl::flat_hash_map<uint64_t, EpisodeSummary> cache_;
   int64_t cache_version_ = -1;
   absl::Time phase_start_;
@@ -139,6 +168,7 @@ class Coordinator {
   // writes these so a restore redraws the same units.
   Rng entry_ga_rng_;
   Rng entry_train_rng_;
+  Rng entry_curriculum_rng_;
   int64_t entry_next_unit_id_ = 1;
 };
 

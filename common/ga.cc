@@ -1,6 +1,7 @@
 #include "common/ga.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
 
@@ -87,25 +88,60 @@ std::vector<int> GeneticOps::SelectBest(absl::Span<const int> fitness,
 
 namespace scoe {
 
+Diversity MeasureDiversity(absl::Span<const uint64_t> population) {
+  Diversity d;
+  d.distinct = static_cast<int>(
+      absl::flat_hash_set<uint64_t>(population.begin(), population.end())
+          .size());
+  const size_t n = population.size();
+  if (n < 2) return d;
+  // The distance adds one per cell that exactly one of the pair has, so the
+  // sum over pairs is, per cell, (members with it) * (members without it):
+  // O(n) instead of O(n^2), the same integer.
+  std::array<int64_t, 64> with{};
+  for (uint64_t m : population) {
+    for (uint64_t bits = m; bits != 0; bits &= bits - 1)
+      ++with[__builtin_ctzll(bits)];
+  }
+  int64_t sum = 0;
+  for (int64_t k : with) sum += k * (static_cast<int64_t>(n) - k);
+  d.mean_distance =
+      static_cast<double>(sum) / (static_cast<double>(n) * (n - 1) / 2);
+  return d;
+}
+
+int GeneticOps::clearing_radius() const {
+  return std::max(config_.min_distance(), config_.distinct() ? 1 : 0);
+}
+
 std::vector<int> GeneticOps::SelectSurvivors(absl::Span<const uint64_t> masks,
                                              absl::Span<const int> fitness,
                                              int mu) const {
-  if (!config_.distinct()) return SelectBest(fitness, mu);
+  const int radius = clearing_radius();
+  if (radius == 0) return SelectBest(fitness, mu);
   const std::vector<int> order =
       SelectBest(fitness, static_cast<int>(fitness.size()));
-  std::vector<int> out, duplicates;
+  std::vector<int> out, cleared;
+  // Radius 1 only rejects equal masks: a set answers that in O(1).
   absl::flat_hash_set<uint64_t> seen;
+  auto far_enough = [&](uint64_t m) {
+    if (radius == 1) return seen.insert(m).second;
+    for (int k : out) {
+      if (ScenarioDistance(masks[k], m) < radius) return false;
+    }
+    return true;
+  };
   for (int i : order) {
     if (static_cast<int>(out.size()) >= mu) break;
-    if (seen.insert(masks[i]).second) {
+    if (far_enough(masks[i])) {
       out.push_back(i);
     } else {
-      duplicates.push_back(i);
+      cleared.push_back(i);
     }
   }
-  for (size_t k = 0; k < duplicates.size() && static_cast<int>(out.size()) < mu;
+  for (size_t k = 0; k < cleared.size() && static_cast<int>(out.size()) < mu;
        ++k) {
-    out.push_back(duplicates[k]);
+    out.push_back(cleared[k]);
   }
   return out;
 }

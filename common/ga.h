@@ -1,8 +1,10 @@
 // The genetic operators of SPEC section 4 on scenarios: tournament parent
 // selection, uniform crossover per obstacle, mutation by one cell, migration
-// of fresh random valid scenarios, and (mu + lambda) truncation selection.
-// Fitness is the greedy agent's score; lower is fitter (harder). All draws come
-// from the caller's Rng, so a generation is a function of its inputs.
+// of fresh random valid scenarios, (mu + lambda) truncation selection with
+// optional clearing by distance, and the population's diversity measures.
+// Fitness is an integer, lower is fitter (harder); common/fitness.h computes
+// it. All draws come from the caller's Rng, so a generation is a function of
+// its inputs.
 #ifndef SCOE_COMMON_GA_H_
 #define SCOE_COMMON_GA_H_
 
@@ -15,6 +17,19 @@
 #include "proto/job.pb.h"
 
 namespace scoe {
+
+// The Hamming distance between two scenarios' obstacle masks: how many cells
+// are in one obstacle set and not the other (the symmetric difference). Two
+// scenarios of n obstacles that share k cells are 2 * (n - k) apart.
+inline int ScenarioDistance(uint64_t a, uint64_t b) {
+  return __builtin_popcountll(a ^ b);
+}
+
+struct Diversity {
+  int distinct = 0;          // distinct masks
+  double mean_distance = 0;  // over all unordered pairs of members; 0 if < 2
+};
+Diversity MeasureDiversity(absl::Span<const uint64_t> population);
 
 class GeneticOps {
  public:
@@ -39,11 +54,15 @@ class GeneticOps {
   int num_migrants() const;
   // Indices of the mu fittest of `fitness` (stable: earlier wins ties).
   std::vector<int> SelectBest(absl::Span<const int> fitness, int mu) const;
-  // The survivor selection of a generation: SelectBest, or with
-  // config.distinct() the best mu distinct masks (stable), topped up with the
-  // best duplicates when fewer than mu are distinct.
+  // The survivor selection of a generation: SelectBest, or clearing with
+  // radius r = max(config.min_distance(), config.distinct() ? 1 : 0) > 0:
+  // in SelectBest order, a member survives if its distance to every member
+  // that survived before it is at least r; when fewer than mu do, the
+  // fittest of the rest (in the same order) fill the gap. r = 1 keeps the
+  // best mu distinct masks.
   std::vector<int> SelectSurvivors(absl::Span<const uint64_t> masks,
                                    absl::Span<const int> fitness, int mu) const;
+  int clearing_radius() const;
 
  private:
   const ScenarioSpace* space_;

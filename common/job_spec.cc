@@ -5,6 +5,7 @@
 #include "absl/strings/str_join.h"
 #include "common/dqn_config.h"
 #include "common/field_checker.h"
+#include "common/fitness.h"
 #include "common/layout.h"
 #include "common/text_proto.h"
 
@@ -72,6 +73,11 @@ absl::StatusOr<JobSpec> ResolveJobSpec(const JobSpec& overrides) {
   if (!ga->has_mutation_rate()) ga->set_mutation_rate(0.01);
   if (!ga->has_migration_rate()) ga->set_migration_rate(0.03);
   if (!ga->has_distinct()) ga->set_distinct(true);
+  if (!ga->has_fitness()) ga->set_fitness("score");
+  if (!ga->has_min_distance()) ga->set_min_distance(0);
+  Curriculum* cur = s.mutable_curriculum();
+  if (!cur->has_replay_fraction()) cur->set_replay_fraction(1.0);
+  if (!cur->has_population_share()) cur->set_population_share(1.0);
   EvalProtocol* ev = s.mutable_eval();
   if (!ev->has_test_seed()) ev->set_test_seed(12345);
   if (!ev->has_test_count()) ev->set_test_count(1000);
@@ -91,6 +97,13 @@ absl::StatusOr<JobSpec> ResolveJobSpec(const JobSpec& overrides) {
   check.Range("ga.tournament", ga->tournament(), 1, ga->mu());
   check.Range("ga.mutation_rate", ga->mutation_rate(), 0, 1);
   check.Range("ga.migration_rate", ga->migration_rate(), 0, 1);
+  check.Range("curriculum.replay_fraction", cur->replay_fraction(), 0, 1);
+  if (!(cur->population_share() > 0 && cur->population_share() <= 1)) {
+    check.Add(absl::InvalidArgumentError(absl::StrFormat(
+        "curriculum.population_share: %g is out of range (allowed more than 0, "
+        "up to 1)",
+        cur->population_share())));
+  }
   check.Range("eval.test_count", ev->test_count(), 1, 100000);
   check.Range("eval.snapshot_every", ev->snapshot_every(), 1, 1e7);
   check.Range("eval.hardest_count", ev->hardest_count(), 0, 100000);
@@ -100,6 +113,21 @@ absl::StatusOr<JobSpec> ResolveJobSpec(const JobSpec& overrides) {
   auto layout = LayoutFromProto(s.layout());
   if (!layout.ok()) return layout.status();
   *s.mutable_layout() = layout->source;
+
+  if (auto f = MakeFitness(ga->fitness(), *layout); !f.ok()) return f.status();
+  const int max_distance = 2 * layout->num_obstacles;
+  if (ga->min_distance() < 0 || ga->min_distance() > max_distance) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "ga.min_distance: %d is out of range (allowed 0 to %d: twice the "
+        "layout's %d obstacles)",
+        ga->min_distance(), max_distance, layout->num_obstacles));
+  }
+  if (ga->min_distance() > 0 && !ga->distinct()) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "ga.min_distance: %d keeps survivors apart, which needs ga.distinct "
+        "(set ga.distinct: true, or ga.min_distance: 0 for plain truncation)",
+        ga->min_distance()));
+  }
 
   auto dqn = ResolveDqnConfig(s.dqn());
   if (!dqn.ok()) return dqn.status();

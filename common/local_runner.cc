@@ -113,6 +113,7 @@ absl::StatusOr<std::unique_ptr<Coordinator>> RunJob(
   while (!c.done()) {
     std::vector<WorkUnit> units = c.TakeUnits();
     if (units.empty()) {
+      if (!c.status().ok()) return c.status();
       return absl::InternalError("coordinator has no work but is not done");
     }
     std::vector<absl::StatusOr<UnitResult>> results(
@@ -171,13 +172,26 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
     return s;
   }
   std::string curve =
-      "episodes,train_seconds,mean_score,success_rate,mean_gap,model_version\n";
+      "episodes,train_seconds,mean_score,success_rate,mean_gap,model_version,"
+      "distinct,mean_distance\n";
   for (const CurvePoint& p : job.curve()) {
-    absl::StrAppendFormat(&curve, "%d,%.3f,%.3f,%.4f,%.3f,%d\n", p.episodes(),
-                          p.train_seconds(), p.mean_score(), p.success_rate(),
-                          p.mean_gap(), p.model_version());
+    absl::StrAppendFormat(&curve, "%d,%.3f,%.3f,%.4f,%.3f,%d,%d,%.4f\n",
+                          p.episodes(), p.train_seconds(), p.mean_score(),
+                          p.success_rate(), p.mean_gap(), p.model_version(),
+                          p.distinct(), p.mean_distance());
   }
   if (auto s = WriteFileAtomic(dir + "/curve.csv", curve); !s.ok()) return s;
+  if (job.spec().mode() == "scoe") {
+    std::string rounds =
+        "round,first_episode,episodes,replayed,distinct,mean_distance\n";
+    for (const RoundPoint& r : job.rounds()) {
+      absl::StrAppendFormat(&rounds, "%d,%d,%d,%d,%d,%.4f\n", r.round(),
+                            r.first_episode(), r.episodes(), r.replayed(),
+                            r.distinct(), r.mean_distance());
+    }
+    if (auto s = WriteFileAtomic(dir + "/rounds.csv", rounds); !s.ok())
+      return s;
+  }
   std::string train = "episode,score,success,steps\n";
   int64_t i = 0;
   for (const EpisodeSummary& e : job.train_episodes()) {

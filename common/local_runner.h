@@ -53,8 +53,8 @@ absl::StatusOr<std::unique_ptr<Coordinator>> RunJob(const JobSpec& spec,
                                                     const ProgressFn& progress);
 
 // Results directory: spec.textproto (resolved), curve.csv, train.csv,
-// hardest.csv and hardest.txt, suite.textproto (SCoE mode), model.pb,
-// learner.pb, summary.txt.
+// hardest.csv and hardest.txt, rounds.csv and suite.textproto (SCoE mode),
+// model.pb, learner.pb, summary.txt.
 absl::Status WriteResults(const Coordinator& job, const std::string& dir);
 
 }  // namespace scoe

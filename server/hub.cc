@@ -325,7 +325,8 @@ void Hub::Pump(Job& job) {
   if (!units.empty()) work_cv_.SignalAll();
   if (job.out.empty()) {
     Finish(job, v1::JOB_STATE_FAILED,
-           "coordinator has no work but is not done");
+           c.status().ok() ? "coordinator has no work but is not done"
+                           : std::string(c.status().message()));
   }
 }
 

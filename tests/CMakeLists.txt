@@ -24,7 +24,7 @@ endforeach()
 
 scoe_test(learn_test SOURCES
   dqn_test.cc dqn_golden_test.cc dqn_options_test.cc evaluator_test.cc ga_test.cc coordinator_test.cc
-  job_spec_test.cc
+  fitness_test.cc job_spec_test.cc
   LIBS scoe_learn)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt)

@@ -7,8 +7,10 @@
 #include <stdlib.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <set>
 #include <sstream>
 #include <string>
@@ -16,9 +18,11 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "common/local_runner.h"
+#include "common/solver.h"
 #include "gmock/gmock.h"
 #include "google/protobuf/text_format.h"
 #include "google/protobuf/util/message_differencer.h"
@@ -84,11 +88,18 @@ struct Trace {
   int duplicate_evaluations = 0;
 };
 
-void Drive(Coordinator& c, Trace* trace, int max_batches = 1 << 30) {
+// Sees every unit when it is handed out.
+using UnitObserver = std::function<void(const Coordinator&, const WorkUnit&)>;
+
+void Drive(Coordinator& c, Trace* trace, int max_batches = 1 << 30,
+           const UnitObserver& observe = nullptr) {
   UnitRunner runner;
   for (int batch = 0; batch < max_batches && !c.done(); ++batch) {
     std::vector<WorkUnit> units = c.TakeUnits();
     ASSERT_FALSE(units.empty()) << "no work but not done";
+    if (observe) {
+      for (const WorkUnit& u : units) observe(c, u);
+    }
     std::string event = Coordinator::PhaseName(c.phase());
     std::vector<std::string> sizes;
     for (const WorkUnit& u : units) {
@@ -152,6 +163,18 @@ std::string Outcome(const Coordinator& c) {
   return out;
 }
 
+std::string RoundsText(const Coordinator& c) {
+  std::string out;
+  for (const CurvePoint& p : c.curve())
+    absl::StrAppend(&out, "curve ", p.distinct(), " ", p.mean_distance(), "\n");
+  for (const RoundPoint& r : c.rounds()) {
+    absl::StrAppend(&out, r.round(), " ", r.first_episode(), " ", r.episodes(),
+                    " ", r.replayed(), " ", r.distinct(), " ",
+                    r.mean_distance(), "\n");
+  }
+  return out;
+}
+
 uint64_t OutcomeHash(const JobSpec& spec) {
   auto c = MustCreate(spec);
   Trace t;
@@ -175,6 +198,19 @@ TEST(CoordinatorGoldenTest, DefaultJobsUnchanged) {
   EXPECT_EQ(
       OutcomeHash(Tiny("scoe", "episodes: 10 eval { snapshot_every: 3 }")),
       0x04d115d5d9456b74ull);
+}
+
+// The fields that select the paper's behaviour, spelled out, give the
+// golden bytes too.
+TEST(CoordinatorGoldenTest, ExplicitDefaultsUnchanged) {
+  EXPECT_EQ(OutcomeHash(Tiny("scoe",
+                             "ga { fitness: 'score' min_distance: 0 } "
+                             "curriculum { replay_fraction: 1 "
+                             "population_share: 1 }")),
+            0xabefdb569a557051ull);
+  // min_distance 1 is distinct selection.
+  EXPECT_EQ(OutcomeHash(Tiny("scoe", "ga { min_distance: 1 }")),
+            0xabefdb569a557051ull);
 }
 
 TEST(CoordinatorTest, ScoePhaseOrder) {
@@ -352,8 +388,7 @@ TEST(CoordinatorTest, CompleteRejectsBadResultsAndChangesNothing) {
   EXPECT_EQ(c->episodes(), 4);
 }
 
-TEST(CoordinatorTest, RestoreMidPhaseFinishesLikeAnUninterruptedRun) {
-  const JobSpec spec = Tiny("scoe", "eval_unit_size: 6");
+void ExpectRestoresLikeAnUninterruptedRun(const JobSpec& spec) {
   auto ref = MustCreate(spec);
   Trace rt;
   Drive(*ref, &rt);
@@ -385,8 +420,23 @@ TEST(CoordinatorTest, RestoreMidPhaseFinishesLikeAnUninterruptedRun) {
       Drive(**restored, &t);
       ASSERT_TRUE((*restored)->done());
       EXPECT_EQ(Outcome(**restored), expected);
+      EXPECT_EQ(RoundsText(**restored), RoundsText(*ref));
     }
   }
+}
+
+TEST(CoordinatorTest, RestoreMidPhaseFinishesLikeAnUninterruptedRun) {
+  ExpectRestoresLikeAnUninterruptedRun(Tiny("scoe", "eval_unit_size: 6"));
+}
+
+// The regret fitness (its optima are not checkpointed, only recomputed), a
+// mixed curriculum with half-population rounds (the coin stream and the replay
+// position are), and clearing.
+TEST(CoordinatorTest, RestoreWithFitnessCurriculumAndClearing) {
+  ExpectRestoresLikeAnUninterruptedRun(
+      Tiny("scoe",
+           "eval_unit_size: 6 ga { fitness: 'regret' min_distance: 4 } "
+           "curriculum { replay_fraction: 0.5 population_share: 0.5 }"));
 }
 
 TEST(CoordinatorTest, RestoreRejectsABadCheckpoint) {
@@ -398,6 +448,17 @@ TEST(CoordinatorTest, RestoreRejectsABadCheckpoint) {
   EXPECT_FALSE(Coordinator::Restore(bad).ok());
   bad = cp;
   bad.clear_learner();
+  EXPECT_FALSE(Coordinator::Restore(bad).ok());
+  bad = cp;
+  bad.mutable_population()->RemoveLast();
+  EXPECT_THAT(std::string(Coordinator::Restore(bad).status().message()),
+              HasSubstr("do not fit together"));
+  bad = cp;
+  bad.set_round_position(5);  // rounds of mu = 4
+  EXPECT_FALSE(Coordinator::Restore(bad).ok());
+  bad = cp;
+  bad.set_round_position(2);
+  bad.set_replay_position(3);
   EXPECT_FALSE(Coordinator::Restore(bad).ok());
   EXPECT_TRUE(Coordinator::Restore(cp).ok());
 }
@@ -450,11 +511,23 @@ TEST(LocalRunnerTest, WriteResultsWritesTheResultsDirectory) {
   ASSERT_TRUE(WriteResults(c, dir).ok());
 
   const std::string curve = ReadAll(dir + "/curve.csv");
-  EXPECT_EQ(
-      curve.substr(0, curve.find('\n')),
-      "episodes,train_seconds,mean_score,success_rate,mean_gap,model_version");
+  EXPECT_EQ(curve.substr(0, curve.find('\n')),
+            "episodes,train_seconds,mean_score,success_rate,mean_gap,model_"
+            "version,distinct,mean_distance");
   EXPECT_EQ(Lines(curve), 1 + static_cast<int>(c.curve().size()));
   EXPECT_THAT(curve, HasSubstr("\n12,"));
+  // The population's measures close each row: the last row is the last
+  // round's.
+  const RoundPoint& last = c.rounds().back();
+  EXPECT_THAT(curve, HasSubstr(absl::StrFormat(",%d,%.4f\n", last.distinct(),
+                                               last.mean_distance())));
+  const std::string rounds = ReadAll(dir + "/rounds.csv");
+  EXPECT_EQ(rounds.substr(0, rounds.find('\n')),
+            "round,first_episode,episodes,replayed,distinct,mean_distance");
+  EXPECT_EQ(Lines(rounds), 1 + 3);
+  EXPECT_THAT(rounds,
+              HasSubstr(absl::StrFormat("\n2,8,4,4,%d,%.4f\n", last.distinct(),
+                                        last.mean_distance())));
   const std::string train = ReadAll(dir + "/train.csv");
   EXPECT_EQ(Lines(train), 1 + 12);
   EXPECT_EQ(Lines(ReadAll(dir + "/hardest.csv")), 1 + 3);
@@ -482,6 +555,315 @@ TEST(LocalRunnerTest, WriteResultsWritesTheResultsDirectory) {
   const std::string file = std::string(tmpl) + "/file";
   std::ofstream(file) << "x";
   EXPECT_FALSE(WriteResults(c, file + "/sub").ok());
+}
+
+// ---- Mixed curricula (curriculum.*) ----
+
+// Drives a SCoE job with replay fraction `p` and checks every training
+// episode against the streams: the `curriculum` coin says replay or fresh, a
+// replay is the next member of the round's population, a fresh scenario the
+// next draw of `train-scenarios`. Returns how many episodes replayed.
+int CheckCurriculum(double p, int episodes, const std::string& extra = "",
+                    double share = 1) {
+  const JobSpec spec =
+      Tiny("scoe", absl::StrCat("episodes: ", episodes,
+                                " curriculum { replay_fraction: ", p,
+                                " population_share: ", share, " } ", extra));
+  auto c = MustCreate(spec);
+  if (c == nullptr) return -1;
+  Rng coin = Rng::Derive(spec.seed(), "curriculum");
+  Rng fresh = Rng::Derive(spec.seed(), "train-scenarios");
+  ScenarioSpace space(c->layout());
+  const int round = c->round_episodes();
+  int trained = 0, replay_position = 0, replays = 0;
+  Trace t;
+  Drive(*c, &t, 1 << 30, [&](const Coordinator& c, const WorkUnit& u) {
+    if (!u.has_train()) return;
+    for (uint64_t m : u.train().scenarios()) {
+      if (trained % round == 0) replay_position = 0;
+      uint64_t expected;
+      if (coin.Bernoulli(p)) {
+        expected = c.population()[replay_position++];
+        ++replays;
+      } else {
+        expected = space.Sample(fresh).Mask();
+      }
+      EXPECT_EQ(m, expected) << "episode " << trained;
+      ++trained;
+    }
+  });
+  EXPECT_TRUE(c->done());
+  EXPECT_EQ(trained, episodes);
+  int logged = 0, logged_episodes = 0;
+  for (const RoundPoint& r : c->rounds()) {
+    EXPECT_EQ(r.first_episode(), logged_episodes);
+    logged += r.replayed();
+    logged_episodes += r.episodes();
+  }
+  EXPECT_EQ(logged, replays);
+  EXPECT_EQ(logged_episodes, episodes);
+  return replays;
+}
+
+TEST(CurriculumTest, EachEpisodeReplaysOrDrawsFreshAsTheStreamsSay) {
+  EXPECT_EQ(CheckCurriculum(1.0, 12), 12);
+  EXPECT_EQ(CheckCurriculum(0.0, 12), 0);
+  const int mixed = CheckCurriculum(0.5, 12);
+  EXPECT_GT(mixed, 0);
+  EXPECT_LT(mixed, 12);
+  // Rounds of 2 episodes (half of mu 4), a snapshot every 3: chunks cut by
+  // both, the replay position carried across chunks of a round.
+  const int half = CheckCurriculum(0.5, 10, "eval { snapshot_every: 3 }", 0.5);
+  EXPECT_GT(half, 0);
+  EXPECT_LT(half, 10);
+}
+
+TEST(CurriculumTest, TheReplayedShareIsTheFraction) {
+  // 300 episodes per fraction; the count is Binomial(300, p): within four
+  // standard deviations (the seed is fixed, so this is exact, not flaky).
+  for (double p : {0.25, 0.5}) {
+    SCOPED_TRACE(p);
+    const int n = 300;
+    const int replays = CheckCurriculum(
+        p, n,
+        "ga { generations: 1 } eval { snapshot_every: 300 test_count: 5 }");
+    const double sd = std::sqrt(n * p * (1 - p));
+    EXPECT_NEAR(replays, n * p, 4 * sd);
+  }
+}
+
+// With replay fraction 0 every episode is the random baseline's: the same
+// `train-scenarios` draws in the same order, so the learner trains on exactly
+// what mode random trains on. Only the model version numbers (SCoE's rounds
+// cut training into more units) and the time spent on evolution differ.
+TEST(CurriculumTest, ReplayFractionZeroTrainsWhatRandomModeTrains) {
+  const std::string extra = "episodes: 10 eval { snapshot_every: 3 }";
+  auto scoe = MustCreate(
+      Tiny("scoe", absl::StrCat(extra, " curriculum { replay_fraction: 0 }")));
+  auto random = MustCreate(Tiny("random", extra));
+  Trace ts, tr;
+  Drive(*scoe, &ts);
+  Drive(*random, &tr);
+  ASSERT_TRUE(scoe->done() && random->done());
+  EXPECT_GT(scoe->time().generations(), 0);
+  EXPECT_GT(scoe->model_version(), random->model_version());
+  LearnerState a = scoe->learner(), b = random->learner();
+  a.clear_model_version();
+  b.clear_model_version();
+  EXPECT_EQ(a.SerializeAsString(), b.SerializeAsString());
+  ASSERT_EQ(scoe->train_episodes().size(), random->train_episodes().size());
+  for (size_t i = 0; i < scoe->train_episodes().size(); ++i) {
+    EXPECT_EQ(scoe->train_episodes()[i].SerializeAsString(),
+              random->train_episodes()[i].SerializeAsString());
+  }
+  ASSERT_EQ(scoe->curve().size(), random->curve().size());
+  for (size_t i = 0; i < scoe->curve().size(); ++i) {
+    EXPECT_EQ(scoe->curve()[i].episodes(), random->curve()[i].episodes());
+    EXPECT_EQ(scoe->curve()[i].mean_score(), random->curve()[i].mean_score());
+    EXPECT_EQ(scoe->curve()[i].success_rate(),
+              random->curve()[i].success_rate());
+  }
+}
+
+TEST(CurriculumTest, PopulationShareTrainsTheFittestShareEachRound) {
+  auto c = MustCreate(Tiny("scoe", "curriculum { population_share: 0.5 }"));
+  EXPECT_EQ(c->round_episodes(), 2);
+  Trace t;
+  std::vector<std::vector<uint64_t>> trained, populations;
+  Drive(*c, &t, 1 << 30, [&](const Coordinator& c, const WorkUnit& u) {
+    if (!u.has_train()) return;
+    trained.emplace_back(u.train().scenarios().begin(),
+                         u.train().scenarios().end());
+    populations.push_back(c.population());
+  });
+  ASSERT_TRUE(c->done());
+  EXPECT_THAT(Phases(t),
+              ElementsAre("snapshot", "train 2", "reevaluate", "generation",
+                          "generation", "train 2", "snapshot", "reevaluate",
+                          "generation", "generation", "train 2", "reevaluate",
+                          "generation", "generation", "train 2", "snapshot",
+                          "reevaluate", "generation", "generation", "train 2",
+                          "reevaluate", "generation", "generation", "train 2",
+                          "snapshot", "final"));
+  ASSERT_EQ(c->rounds().size(), 6u);
+  for (size_t r = 0; r < trained.size(); ++r) {
+    // The first two members: after a generation, the two fittest.
+    EXPECT_THAT(trained[r], ElementsAre(populations[r][0], populations[r][1]));
+    EXPECT_EQ(c->rounds()[r].round(), static_cast<int>(r));
+    EXPECT_EQ(c->rounds()[r].first_episode(), static_cast<int64_t>(2 * r));
+    EXPECT_EQ(c->rounds()[r].episodes(), 2);
+    EXPECT_EQ(c->rounds()[r].replayed(), 2);
+  }
+  EXPECT_EQ(MustCreate(Tiny("scoe", "curriculum { population_share: 0.01 }"))
+                ->round_episodes(),
+            1);
+  EXPECT_EQ(MustCreate(Tiny("scoe", "curriculum { population_share: 0.3 }"))
+                ->round_episodes(),
+            1);
+  EXPECT_EQ(MustCreate(Tiny("scoe", "curriculum { population_share: 0.4 }"))
+                ->round_episodes(),
+            2);
+}
+
+// ---- Diversity measures and clearing ----
+
+int NaiveDistinct(const std::vector<uint64_t>& pop) {
+  return static_cast<int>(std::set<uint64_t>(pop.begin(), pop.end()).size());
+}
+
+double NaiveMeanDistance(const std::vector<uint64_t>& pop) {
+  double sum = 0;
+  int pairs = 0;
+  for (size_t i = 0; i < pop.size(); ++i) {
+    for (size_t j = i + 1; j < pop.size(); ++j) {
+      const Scenario a = ScenarioFromMask(pop[i]), b = ScenarioFromMask(pop[j]);
+      int shared = 0;
+      for (int x = 0; x < a.size; ++x) {
+        for (int y = 0; y < b.size; ++y) shared += a.cells[x] == b.cells[y];
+      }
+      sum += a.size + b.size - 2 * shared;
+      ++pairs;
+    }
+  }
+  return pairs == 0 ? 0 : sum / pairs;
+}
+
+TEST(DiversityTest, RoundsAndCurveMeasureTheTrainedPopulation) {
+  for (const std::string& extra :
+       {std::string(""), std::string("ga { distinct: false }"),
+        std::string("ga { min_distance: 4 }")}) {
+    SCOPED_TRACE(extra);
+    auto c = MustCreate(Tiny("scoe", extra));
+    std::vector<std::vector<uint64_t>> populations;
+    Trace t;
+    Drive(*c, &t, 1 << 30, [&](const Coordinator& c, const WorkUnit& u) {
+      if (u.has_train()) populations.push_back(c.population());
+    });
+    ASSERT_TRUE(c->done());
+    ASSERT_EQ(c->rounds().size(), populations.size());
+    for (size_t r = 0; r < populations.size(); ++r) {
+      EXPECT_EQ(c->rounds()[r].distinct(), NaiveDistinct(populations[r]));
+      EXPECT_DOUBLE_EQ(c->rounds()[r].mean_distance(),
+                       NaiveMeanDistance(populations[r]));
+      // A snapshot after round r's training measures round r's population.
+      EXPECT_EQ(c->curve()[r + 1].distinct(), c->rounds()[r].distinct());
+      EXPECT_EQ(c->curve()[r + 1].mean_distance(),
+                c->rounds()[r].mean_distance());
+    }
+    EXPECT_EQ(c->curve()[0].distinct(), NaiveDistinct(populations[0]));
+    if (extra.find("min_distance") != std::string::npos) {
+      // Evolved populations (rounds 1, 2) keep survivors 4 apart.
+      for (size_t r = 1; r < populations.size(); ++r) {
+        for (size_t i = 0; i < populations[r].size(); ++i) {
+          for (size_t j = i + 1; j < populations[r].size(); ++j) {
+            EXPECT_GE(ScenarioDistance(populations[r][i], populations[r][j]),
+                      4);
+          }
+        }
+      }
+    }
+  }
+  auto random = MustCreate(Tiny("random"));
+  Trace t;
+  Drive(*random, &t);
+  EXPECT_TRUE(random->rounds().empty());
+  for (const CurvePoint& p : random->curve()) EXPECT_EQ(p.distinct(), 0);
+}
+
+// ---- Fitness functions (ga.fitness) ----
+
+// Every hardest scenario's fitness, recomputed from the final greedy agent's
+// outcome and the solver's optimum.
+void ExpectHardestFitness(const Coordinator& c) {
+  ASSERT_FALSE(c.hardest().empty());
+  EvalUnit unit;
+  unit.set_model_version(c.model_version());
+  for (const ScoredScenario& h : c.hardest()) unit.add_scenarios(h.scenario());
+  UnitRunner runner;
+  auto outcomes = runner.RunEval(unit, c.model());
+  ASSERT_TRUE(outcomes.ok()) << outcomes.status();
+  Solver solver(c.layout());
+  const ScoreBounds b = ScoreBoundsOf(c.layout());
+  const int span = static_cast<int>(b.hi - b.lo + 1);
+  bool seen_success = false;
+  for (int i = 0; i < unit.scenarios_size(); ++i) {
+    const EpisodeSummary& o = outcomes->outcomes(i);
+    auto optimum = solver.OptimalScore(ScenarioFromMask(unit.scenarios(i)));
+    ASSERT_TRUE(optimum.ok());
+    const int regret = *optimum - o.score();
+    EXPECT_GE(regret, 0);
+    EXPECT_EQ(c.hardest()[i].success(), o.success());
+    if (c.spec().ga().fitness() == "regret") {
+      EXPECT_EQ(c.hardest()[i].fitness(), -regret);
+    } else {
+      ASSERT_EQ(c.spec().ga().fitness(), "failure");
+      EXPECT_EQ(c.hardest()[i].fitness(), (o.success() ? span : 0) - regret);
+      // Unsolved first.
+      if (o.success()) seen_success = true;
+      if (seen_success) EXPECT_TRUE(o.success());
+    }
+  }
+}
+
+TEST(FitnessJobTest, RegretAndFailureAreMeasuredAgainstTheExactOptimum) {
+  const std::string more = "episodes: 8 eval { hardest_count: 4 }";
+  auto score = MustCreate(Tiny("scoe", more));
+  auto regret =
+      MustCreate(Tiny("scoe", absl::StrCat(more, " ga { fitness: 'regret' }")));
+  auto failure = MustCreate(
+      Tiny("scoe", absl::StrCat(more, " ga { fitness: 'failure' }")));
+  Trace t1, t2, t3;
+  Drive(*score, &t1);
+  Drive(*regret, &t2);
+  Drive(*failure, &t3);
+  ExpectHardestFitness(*regret);
+  ExpectHardestFitness(*failure);
+  // The fitness steers the GA: other populations, other training. (This
+  // agent solves nothing yet, so failure ranks as regret does.)
+  EXPECT_NE(Fnv1a(Outcome(*regret)), Fnv1a(Outcome(*score)));
+}
+
+// A 2x5 layout with one obstacle (tests/solver_test.cc's kTwoRows) and
+// max_steps 8: an obstacle at (0,1) forces a 9-step plan, so that scenario
+// has no exact optimum within the episode; every other one has.
+JobSpec TwoRows(const std::string& fitness, uint64_t seed, uint64_t test_seed) {
+  return Tiny(
+      "scoe",
+      absl::StrCat("seed: ", seed, " ga { fitness: '", fitness,
+                   "' } eval { test_count: 1 test_seed: ", test_seed,
+                   " } layout { rows: 2 cols: 5 start { x: 0 y: 2 } "
+                   "num_obstacles: 1 max_steps: 8 "
+                   "workstations { type: 'A' cell { x: 0 y: 0 } } "
+                   "workstations { type: 'B' cell { x: 0 y: 4 } } "
+                   "items { start_workstation: 0 sequence: 'B' } } "
+                   "dqn { network { conv_layers: 1 padding: 'same' } }"));
+}
+
+TEST(FitnessJobTest, AScenarioWithoutAnOptimumStopsTheJobWithAClearError) {
+  // A test seed whose one test scenario has a plan (else creation fails).
+  uint64_t test_seed = 0;
+  for (uint64_t s = 1; s < 50 && test_seed == 0; ++s) {
+    if (Coordinator::Create(TwoRows("regret", 1, s)).ok()) test_seed = s;
+  }
+  ASSERT_NE(test_seed, 0u);
+  int failed = 0;
+  for (uint64_t seed = 1; seed <= 5; ++seed) {
+    SCOPED_TRACE(seed);
+    auto job = RunJob(TwoRows("regret", seed, test_seed), 1, nullptr);
+    if (job.ok()) continue;  // this GA never met (0,1)
+    ++failed;
+    EXPECT_EQ(job.status().code(), absl::StatusCode::kFailedPrecondition);
+    EXPECT_THAT(std::string(job.status().message()),
+                HasSubstr("ga.fitness 'regret' needs the exact optimum"));
+    EXPECT_THAT(std::string(job.status().message()), HasSubstr("0,1"));
+    EXPECT_THAT(std::string(job.status().message()),
+                HasSubstr("raise layout.max_steps"));
+    // The paper's fitness needs no optimum: the same job runs to the end.
+    auto score = RunJob(TwoRows("score", seed, test_seed), 1, nullptr);
+    ASSERT_TRUE(score.ok()) << score.status();
+    EXPECT_TRUE((*score)->done());
+  }
+  EXPECT_GT(failed, 0);
 }
 
 }  // namespace

@@ -1,12 +1,16 @@
-// The genetic operators (common/ga.h) on the default layout.
+// The genetic operators, survivor clearing and diversity measures
+// (common/ga.h) on the default layout.
 #include "common/ga.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <iterator>
 #include <set>
+#include <string>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "common/layout.h"
 #include "common/rng.h"
 #include "common/scenario.h"
@@ -221,6 +225,188 @@ TEST(GaSurvivorsTest, DistinctSelectionSkipsClonesAndTopsUp) {
   GeneticOps plain(space, c);
   EXPECT_EQ(plain.SelectSurvivors(masks, fitness, 3),
             (std::vector<int>{0, 1, 2}));
+}
+
+}  // namespace
+}  // namespace scoe
+
+namespace scoe {
+namespace {
+
+// The distance from its definition: cells in one obstacle set, not the other.
+int NaiveDistance(uint64_t a, uint64_t b) {
+  const Scenario x = ScenarioFromMask(a), y = ScenarioFromMask(b);
+  std::set<int> sx(x.cells.begin(), x.cells.begin() + x.size);
+  std::set<int> sy(y.cells.begin(), y.cells.begin() + y.size);
+  std::vector<int> diff;
+  std::set_symmetric_difference(sx.begin(), sx.end(), sy.begin(), sy.end(),
+                                std::back_inserter(diff));
+  return static_cast<int>(diff.size());
+}
+
+Scenario Parse(const std::string& text) {
+  auto s = ParseScenario(DefaultLayout(), text);
+  EXPECT_TRUE(s.ok()) << s.status();
+  return s->Canonical();
+}
+
+TEST(GaDiversityTest, DistanceCountsCellsInOneSetOnly) {
+  const uint64_t a = Parse("0,0;2,2;4,4;5,5").Mask();
+  EXPECT_EQ(ScenarioDistance(a, a), 0);
+  EXPECT_EQ(ScenarioDistance(a, Parse("0,1;2,2;4,4;5,5").Mask()), 2);
+  EXPECT_EQ(ScenarioDistance(a, Parse("5,5;4,4;0,1;2,3").Mask()), 4);
+  EXPECT_EQ(ScenarioDistance(a, Parse("6,7;6,6;6,5;6,4").Mask()), 8);
+}
+
+TEST(GaDiversityTest, MeasuresMatchANaiveComputation) {
+  ScenarioSpace space(DefaultLayout());
+  Rng rng(11);
+  for (int n : {0, 1, 2, 3, 17, 60}) {
+    SCOPED_TRACE(n);
+    std::vector<uint64_t> pop;
+    for (int i = 0; i < n; ++i) {
+      // A third of the members repeat an earlier one, some are one move away.
+      if (i > 0 && rng.Uniform(3) == 0) {
+        pop.push_back(pop[rng.Uniform(i)]);
+      } else if (i > 0 && rng.Uniform(2) == 0) {
+        Scenario s = ScenarioFromMask(pop[rng.Uniform(i)]);
+        GeneticOps(space, Config(2, 2, 1)).Mutate(s, rng);
+        pop.push_back(s.Mask());
+      } else {
+        pop.push_back(space.Sample(rng).Mask());
+      }
+    }
+    std::set<uint64_t> distinct(pop.begin(), pop.end());
+    double sum = 0;
+    int pairs = 0;
+    for (int i = 0; i < n; ++i) {
+      for (int j = i + 1; j < n; ++j) {
+        EXPECT_EQ(ScenarioDistance(pop[i], pop[j]),
+                  NaiveDistance(pop[i], pop[j]));
+        sum += NaiveDistance(pop[i], pop[j]);
+        ++pairs;
+      }
+    }
+    const Diversity d = MeasureDiversity(pop);
+    EXPECT_EQ(d.distinct, static_cast<int>(distinct.size()));
+    EXPECT_DOUBLE_EQ(d.mean_distance, pairs == 0 ? 0.0 : sum / pairs);
+  }
+  // Clones only: one distinct, distance 0.
+  const std::vector<uint64_t> clones(5, Parse("0,0;2,2;4,4;5,5").Mask());
+  EXPECT_EQ(MeasureDiversity(clones).distinct, 1);
+  EXPECT_EQ(MeasureDiversity(clones).mean_distance, 0.0);
+}
+
+GaConfig Clearing(int mu, int min_distance, bool distinct = true) {
+  GaConfig c = Config(mu, mu, 2);
+  c.set_distinct(distinct);
+  c.set_min_distance(min_distance);
+  return c;
+}
+
+TEST(GaClearingTest, RadiusOneIsDistinctSelection) {
+  ScenarioSpace space(DefaultLayout());
+  GeneticOps distinct(space, Clearing(8, 0, true));
+  GeneticOps radius1(space, Clearing(8, 1, true));
+  EXPECT_EQ(distinct.clearing_radius(), 1);
+  EXPECT_EQ(radius1.clearing_radius(), 1);
+  EXPECT_EQ(GeneticOps(space, Clearing(8, 0, false)).clearing_radius(), 0);
+  Rng rng(5);
+  for (int trial = 0; trial < 20; ++trial) {
+    std::vector<uint64_t> masks;
+    std::vector<int> fitness;
+    for (int i = 0; i < 30; ++i) {
+      masks.push_back(i > 0 && rng.Uniform(2) ? masks[rng.Uniform(i)]
+                                              : space.Sample(rng).Mask());
+      fitness.push_back(static_cast<int>(rng.Uniform(5)));
+    }
+    EXPECT_EQ(radius1.SelectSurvivors(masks, fitness, 8),
+              distinct.SelectSurvivors(masks, fitness, 8));
+  }
+}
+
+TEST(GaClearingTest, SurvivorsKeepTheirDistanceAndClearTheRest) {
+  ScenarioSpace space(DefaultLayout());
+  Rng rng(9);
+  for (int k : {2, 4, 6, 8}) {
+    for (int trial = 0; trial < 10; ++trial) {
+      SCOPED_TRACE(absl::StrCat("k ", k, " trial ", trial));
+      const int mu = 10;
+      GeneticOps ops(space, Clearing(mu, k));
+      // Random scenarios and their one-move mutants (2 apart): plenty of
+      // near neighbours to clear.
+      std::vector<uint64_t> masks;
+      std::vector<int> fitness;
+      for (int i = 0; i < 80; ++i) {
+        if (i > 0 && rng.Uniform(2)) {
+          Scenario s = ScenarioFromMask(masks[rng.Uniform(i)]);
+          ops.Mutate(s, rng);
+          masks.push_back(s.Mask());
+        } else {
+          masks.push_back(space.Sample(rng).Mask());
+        }
+        fitness.push_back(static_cast<int>(rng.Uniform(40)) - 20);
+      }
+      const std::vector<int> out = ops.SelectSurvivors(masks, fitness, mu);
+      ASSERT_EQ(static_cast<int>(out.size()), mu);
+      const std::vector<int> order = ops.SelectBest(fitness, 80);
+      EXPECT_EQ(out[0], order[0]);  // the fittest always survives
+      // Winners: the survivors in fitness order up to the first top-up.
+      std::set<int> chosen(out.begin(), out.end());
+      std::vector<int> winners;
+      for (int i : order) {
+        bool far = true;
+        for (int w : winners)
+          far = far && ScenarioDistance(masks[i], masks[w]) >= k;
+        if (far) winners.push_back(i);
+      }
+      if (static_cast<int>(winners.size()) >= mu) {
+        // The population allows it: no two survivors closer than k, and
+        // every member fitter than the last survivor that did not survive
+        // is within k of a fitter survivor.
+        for (int a = 0; a < mu; ++a) {
+          for (int b = a + 1; b < mu; ++b)
+            EXPECT_GE(ScenarioDistance(masks[out[a]], masks[out[b]]), k);
+        }
+        const auto last = std::find(order.begin(), order.end(), out.back());
+        for (auto it = order.begin(); it != last; ++it) {
+          if (chosen.count(*it)) continue;
+          bool covered = false;
+          for (auto w = order.begin(); w != it; ++w) {
+            covered = covered || (chosen.count(*w) &&
+                                  ScenarioDistance(masks[*w], masks[*it]) < k);
+          }
+          EXPECT_TRUE(covered) << "member " << *it << " was cleared by nobody";
+        }
+      } else {
+        // Too few far-apart members: all of them, then the fittest of the
+        // rest in fitness order.
+        std::vector<int> expected = winners;
+        for (int i : order) {
+          if (static_cast<int>(expected.size()) >= mu) break;
+          if (std::find(winners.begin(), winners.end(), i) == winners.end())
+            expected.push_back(i);
+        }
+        EXPECT_EQ(out, expected);
+      }
+    }
+  }
+}
+
+TEST(GaClearingTest, TopsUpWhenThePoolIsTooClose) {
+  ScenarioSpace space(DefaultLayout());
+  GeneticOps ops(space, Clearing(4, 4));
+  // A, its clone, and two scenarios one move from A: all within 2 of A.
+  const uint64_t a = Parse("0,0;2,2;4,4;5,5").Mask();
+  const uint64_t b = Parse("0,1;2,2;4,4;5,5").Mask();
+  const uint64_t c = Parse("0,0;2,3;4,4;5,5").Mask();
+  const uint64_t far = Parse("6,7;6,6;6,5;6,4").Mask();
+  const std::vector<uint64_t> masks = {b, a, a, c, far};
+  const std::vector<int> fitness = {-5, -9, -9, -7, 0};
+  // a (fittest) wins, far wins (8 from a); b, c and the clone are cleared
+  // and top up in fitness order (clone -9, c -7).
+  EXPECT_EQ(ops.SelectSurvivors(masks, fitness, 4),
+            (std::vector<int>{1, 4, 2, 3}));
 }
 
 }  // namespace

@@ -36,7 +36,17 @@ TEST(JobSpecTest, EveryPresetResolvesCompletely) {
                 s->has_eval_unit_size());
     EXPECT_TRUE(s->ga().has_mu() && s->ga().has_lambda() &&
                 s->ga().has_generations() && s->ga().has_tournament() &&
-                s->ga().has_mutation_rate() && s->ga().has_migration_rate());
+                s->ga().has_mutation_rate() && s->ga().has_migration_rate() &&
+                s->ga().has_distinct() && s->ga().has_fitness() &&
+                s->ga().has_min_distance());
+    EXPECT_TRUE(s->curriculum().has_replay_fraction() &&
+                s->curriculum().has_population_share());
+    // The paper's co-evolution unless a field says otherwise.
+    EXPECT_EQ(s->ga().fitness(), "score");
+    EXPECT_EQ(s->ga().min_distance(), 0);
+    EXPECT_TRUE(s->ga().distinct());
+    EXPECT_EQ(s->curriculum().replay_fraction(), 1.0);
+    EXPECT_EQ(s->curriculum().population_share(), 1.0);
     EXPECT_TRUE(s->eval().has_test_seed() && s->eval().has_test_count() &&
                 s->eval().has_snapshot_every() &&
                 s->eval().has_hardest_count());
@@ -120,6 +130,29 @@ TEST(JobSpecTest, SmallPopulationCapsTheDefaultTournament) {
               HasSubstr("ga.tournament"));
 }
 
+TEST(JobSpecTest, FitnessCurriculumAndDistanceAccepted) {
+  auto s = ResolveJobSpec(
+      Spec("ga { fitness: 'failure' min_distance: 8 } "
+           "curriculum { replay_fraction: 0 population_share: 0.01 }"));
+  ASSERT_TRUE(s.ok()) << s.status();
+  EXPECT_EQ(s->ga().fitness(), "failure");
+  EXPECT_EQ(s->ga().min_distance(), 8);
+  EXPECT_EQ(s->curriculum().replay_fraction(), 0.0);
+  EXPECT_EQ(s->curriculum().population_share(), 0.01);
+  // The distance range follows the layout's obstacle count: 2 obstacles, at
+  // most 4 apart.
+  const std::string two =
+      "layout { rows: 7 cols: 8 start { x: 1 y: 1 } num_obstacles: 2 "
+      "workstations { type: 'A' cell { x: 0 y: 5 } } "
+      "workstations { type: 'B' cell { x: 3 y: 0 } } "
+      "items { start_workstation: 0 sequence: 'B' } } ";
+  EXPECT_TRUE(ResolveJobSpec(Spec(two + "ga { min_distance: 4 }")).ok());
+  EXPECT_THAT(ResolveError(two + "ga { min_distance: 5 }"),
+              HasSubstr("allowed 0 to 4: twice the layout's 2 obstacles"));
+  // Plain truncation without a distance is fine.
+  EXPECT_TRUE(ResolveJobSpec(Spec("ga { distinct: false }")).ok());
+}
+
 TEST(JobSpecTest, EveryValidatedFieldErrorsWithItsName) {
   const struct {
     const char* text;
@@ -136,6 +169,23 @@ TEST(JobSpecTest, EveryValidatedFieldErrorsWithItsName) {
       {"ga { tournament: 501 }", "ga.tournament"},
       {"ga { mutation_rate: 1.5 }", "ga.mutation_rate"},
       {"ga { migration_rate: -0.1 }", "ga.migration_rate"},
+      {"ga { fitness: 'best' }",
+       "ga.fitness: 'best' (allowed: score, regret, failure)"},
+      {"ga { fitness: '' }",
+       "ga.fitness: '' (allowed: score, regret, failure)"},
+      {"ga { min_distance: -1 }",
+       "ga.min_distance: -1 is out of range (allowed 0 to 8"},
+      {"ga { min_distance: 9 }",
+       "ga.min_distance: 9 is out of range (allowed 0 to 8"},
+      {"ga { min_distance: 4 distinct: false }", "needs ga.distinct"},
+      {"curriculum { replay_fraction: 1.5 }",
+       "curriculum.replay_fraction: 1.5 is out of range (allowed 0 to 1)"},
+      {"curriculum { replay_fraction: -0.1 }", "curriculum.replay_fraction"},
+      {"curriculum { replay_fraction: nan }", "curriculum.replay_fraction"},
+      {"curriculum { population_share: 0 }",
+       "curriculum.population_share: 0 is out of range (allowed more than 0"},
+      {"curriculum { population_share: 1.01 }", "curriculum.population_share"},
+      {"curriculum { population_share: nan }", "curriculum.population_share"},
       {"eval { test_count: 0 }", "eval.test_count"},
       {"eval { snapshot_every: 0 }", "eval.snapshot_every"},
       {"eval { hardest_count: -1 }", "eval.hardest_count"},
