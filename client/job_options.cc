@@ -32,6 +32,15 @@ void JobOptions::Add(CLI::App* cmd, bool with_mode_and_seed) {
                    "Generations per resume, 0..100000");
   flags::AddNumber(cmd, "--learning-rate", &learning_rate, 1e-8, 1.0,
                    "Adam learning rate, 1e-8..1");
+  cmd->add_option("--fitness", fitness,
+                  "What the GA minimises: score (default), regret or failure");
+  flags::AddNumber(cmd, "--replay-fraction", &replay_fraction, 0.0, 1.0,
+                   "Share of SCoE training episodes that replay the population "
+                   "(the rest are fresh random scenarios), 0..1 (default 1)");
+  flags::AddNumber(cmd, "--min-distance", &min_distance, 0, 2 * kMaxObstacles,
+                   "Minimum distance between survivors (cells in one obstacle "
+                   "set only), 0..16, at most twice the layout's obstacles "
+                   "(default 0: distinct survivors)");
   cmd->add_option("--layout", layout,
                   "Layout textproto (default: the shipped layout)");
   flags::AddNumber(cmd, "--max-steps", &max_steps, 1, 10000,
@@ -59,6 +68,10 @@ absl::StatusOr<JobSpec> JobOptions::Build() const {
   if (generations) spec.mutable_ga()->set_generations(*generations);
   if (learning_rate)
     spec.mutable_dqn()->set_learning_rate(static_cast<float>(*learning_rate));
+  if (!fitness.empty()) spec.mutable_ga()->set_fitness(fitness);
+  if (replay_fraction)
+    spec.mutable_curriculum()->set_replay_fraction(*replay_fraction);
+  if (min_distance) spec.mutable_ga()->set_min_distance(*min_distance);
   if (!name.empty()) spec.set_name(name);
   if (!layout.empty() || max_steps) {
     auto l = LoadLayout(layout);

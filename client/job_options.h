@@ -24,6 +24,9 @@ struct JobOptions {
   std::optional<int> mu;
   std::optional<int> generations;
   std::optional<double> learning_rate;
+  std::string fitness;  // ga.fitness; empty: not given
+  std::optional<double> replay_fraction;
+  std::optional<int> min_distance;
   std::string layout;
   std::optional<int> max_steps;
   std::string name;

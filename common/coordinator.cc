@@ -427,6 +427,7 @@ void Coordinator::FinishPhase() {
           s.set_scenario(population_[i]);
           s.set_fitness(fitness_[i]);
           s.set_success(cache_.at(population_[i]).success());
+          s.set_score(cache_.at(population_[i]).score());
           hardest_.push_back(s);
         }
       }

@@ -48,7 +48,7 @@ absl::StatusOr<TestSuite> SuiteFromJob(const Coordinator& job) {
   for (size_t i = 0; i < masks.size(); ++i) {
     SuiteCase* c = suite.add_cases();
     c->set_scenario(FormatScenario(job.layout(), ScenarioFromMask(masks[i])));
-    c->set_fitness(job.hardest()[i].fitness());
+    c->set_fitness(job.hardest()[i].score());
     c->set_optimum((*optimum)[i]);
   }
   return suite;

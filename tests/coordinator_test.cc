@@ -23,6 +23,7 @@
 #include "absl/strings/str_split.h"
 #include "common/local_runner.h"
 #include "common/solver.h"
+#include "common/suite.h"
 #include "gmock/gmock.h"
 #include "google/protobuf/text_format.h"
 #include "google/protobuf/util/message_differencer.h"
@@ -783,6 +784,9 @@ void ExpectHardestFitness(const Coordinator& c) {
   auto outcomes = runner.RunEval(unit, c.model());
   ASSERT_TRUE(outcomes.ok()) << outcomes.status();
   Solver solver(c.layout());
+  auto suite = SuiteFromJob(c);
+  ASSERT_TRUE(suite.ok()) << suite.status();
+  ASSERT_EQ(suite->cases_size(), unit.scenarios_size());
   const ScoreBounds b = ScoreBoundsOf(c.layout());
   const int span = static_cast<int>(b.hi - b.lo + 1);
   bool seen_success = false;
@@ -793,6 +797,10 @@ void ExpectHardestFitness(const Coordinator& c) {
     const int regret = *optimum - o.score();
     EXPECT_GE(regret, 0);
     EXPECT_EQ(c.hardest()[i].success(), o.success());
+    EXPECT_EQ(c.hardest()[i].score(), o.score());
+    // The suite keeps the greedy score, whatever the GA minimised.
+    EXPECT_EQ(suite->cases(i).fitness(), o.score());
+    EXPECT_EQ(suite->cases(i).optimum(), *optimum);
     if (c.spec().ga().fitness() == "regret") {
       EXPECT_EQ(c.hardest()[i].fitness(), -regret);
     } else {

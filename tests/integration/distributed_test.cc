@@ -10,6 +10,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -48,6 +49,16 @@ using std::chrono::steady_clock;
 constexpr char kTinySpec[] = R"(preset: "quick"
 episodes: 40
 ga { mu: 10 generations: 3 tournament: 5 }
+eval { test_count: 50 snapshot_every: 20 hardest_count: 5 }
+eval_unit_size: 10
+)";
+
+// kTinySpec beyond the paper: regret fitness, a mixed curriculum on
+// half-population rounds, clearing by distance.
+constexpr char kVariantSpec[] = R"(preset: "quick"
+episodes: 40
+ga { mu: 10 generations: 3 tournament: 5 fitness: "regret" min_distance: 4 }
+curriculum { replay_fraction: 0.5 population_share: 0.5 }
 eval { test_count: 50 snapshot_every: 20 hardest_count: 5 }
 eval_unit_size: 10
 )";
@@ -231,6 +242,26 @@ class Distributed : public ::testing::Test {
     return false;
   }
   // Watches to the end, fetches the results and compares with the reference.
+  // A server, a learner and an evaluator; submits spec_ and kills the server
+  // once the job has trained 20 episodes, then starts it again (`*server`).
+  // Returns the job id, or "" (with a test failure) if it finished first.
+  std::string SubmitAndRestartServerMidJob(pid_t* server) {
+    *server = StartServer(FreePort());
+    StartWorker("learner");
+    StartWorker("evaluator");
+    const std::string job = Submit();
+    WaitUntil(job, [](const v1::JobStatus& s) {
+      return s.episodes() >= 20 || s.state() != 1;
+    });
+    if (Status(job).state() != v1::JOB_STATE_RUNNING) {
+      ADD_FAILURE() << "job finished before the kill";
+      return "";
+    }
+    Kill(*server);
+    *server = StartServer(port_);
+    return job;
+  }
+
   void ExpectSameAsReference(const std::string& job,
                              const std::string& ref_name = "reference") {
     std::string out;
@@ -344,17 +375,9 @@ TEST_F(Distributed, KilledWorkersLoseNothing) {
 }
 
 TEST_F(Distributed, ServerRestartResumesTheJob) {
-  pid_t server = StartServer(FreePort());
-  StartWorker("learner");
-  StartWorker("evaluator");
-  const std::string job = Submit();
-  WaitUntil(job, [](const v1::JobStatus& s) {
-    return s.episodes() >= 20 || s.state() != 1;
-  });
-  ASSERT_EQ(Status(job).state(), v1::JOB_STATE_RUNNING)
-      << "job finished before the kill";
-  Kill(server);
-  server = StartServer(port_);
+  pid_t server = -1;
+  const std::string job = SubmitAndRestartServerMidJob(&server);
+  ASSERT_FALSE(job.empty());
   ExpectSameAsReference(job);
   EXPECT_EQ(Status(job).restarts(), 1);
   // Finished jobs keep their results across a further restart.
@@ -368,6 +391,24 @@ TEST_F(Distributed, ServerRestartResumesTheJob) {
       << out;
   EXPECT_EQ(Slurp(dir_ + "/again/model.pb"),
             Slurp(dir_ + "/reference/model.pb"));
+}
+
+// The server checkpoints the curriculum's coin stream, replay position and
+// rounds, and solves the regret fitness's optima again after the restart.
+TEST_F(Distributed, ServerRestartResumesAVariantJob) {
+  std::ofstream(spec_, std::ios::trunc) << kVariantSpec;
+  ASSERT_EQ(Cli({"run", "--config", spec_, "--seed", "7", "--threads", "1",
+                 "--out", dir_ + "/variant"}),
+            0);
+  pid_t server = -1;
+  const std::string job = SubmitAndRestartServerMidJob(&server);
+  ASSERT_FALSE(job.empty());
+  ExpectSameAsReference(job, "variant");
+  EXPECT_EQ(Status(job).restarts(), 1);
+  const std::string res = absl::StrCat(dir_, "/results-", job, "-1");
+  const std::string rounds = Slurp(res + "/rounds.csv");
+  EXPECT_EQ(rounds, Slurp(dir_ + "/variant/rounds.csv"));
+  EXPECT_EQ(std::count(rounds.begin(), rounds.end(), '\n'), 1 + 8);
 }
 
 TEST_F(Distributed, WorkerStartedBeforeTheServerConnects) {

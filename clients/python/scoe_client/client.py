@@ -183,9 +183,10 @@ class Client:
 
     def curve(self, job_id):
         """The finished job's test curve (curve.csv): one row per snapshot
-        with episodes, train_seconds, mean_score, success_rate, mean_gap and
-        model_version. A pandas DataFrame when pandas is installed, else a
-        list of dicts."""
+        with episodes, train_seconds, mean_score, success_rate, mean_gap,
+        model_version, distinct and mean_distance (the population's
+        diversity; 0 in random mode). A pandas DataFrame when pandas is
+        installed, else a list of dicts."""
         text = self._files(job_id)["curve.csv"].decode()
         rows = [{k: _number(v) for k, v in row.items()}
                 for row in csv.DictReader(io.StringIO(text))]
