@@ -23,6 +23,7 @@ add_library(scoe_learn
   certify.cc
   optima_cache.cc
   coordinator.cc
+  fitness.cc
   ga.cc
   job_spec.cc
   local_runner.cc
