@@ -38,6 +38,7 @@ void AddDomainCommands(CLI::App& app);
 void AddLearnCommands(CLI::App& app);
 void AddRunCommands(CLI::App& app);
 void AddSuiteCommands(CLI::App& app);
+void AddSweepCommands(CLI::App& app);
 
 }  // namespace scoe::cli
 

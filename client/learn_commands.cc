@@ -46,11 +46,8 @@ int RunTrain(const TrainArgs& a) {
   auto config = DqnPreset(a.preset);
   if (!config.ok()) return Fail(config.status());
   if (!a.config.empty()) {
-    auto text = ReadFile(a.config);
-    if (!text.ok()) return Fail(text.status());
     DqnConfig overrides;
-    if (auto s = ParseTextProto(*text, a.config, &overrides); !s.ok())
-      return Fail(s);
+    if (auto s = ReadTextProto(a.config, &overrides); !s.ok()) return Fail(s);
     config->MergeFrom(overrides);
   }
   auto learner = DqnLearner::Create(*config, *layout, seed);

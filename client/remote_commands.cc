@@ -15,6 +15,7 @@
 #include "absl/time/clock.h"
 #include "client/cli_common.h"
 #include "client/job_options.h"
+#include "client/remote.h"
 #include "common/cli_flags.h"
 #include "common/text_proto.h"
 #include "proto/health.grpc.pb.h"
@@ -23,46 +24,6 @@
 
 namespace scoe::cli {
 namespace {
-
-struct Remote {
-  rpc::ClientOptions client;
-  void Add(CLI::App* cmd) {
-    // The environment variables let a container or a shell session set the
-    // server once (docker-compose's cli service does).
-    cmd->add_option("--server", client.server,
-                    "scoe-server address (default 127.0.0.1:50051)")
-        ->envname("SCOE_SERVER");
-    cmd->add_option("--tls-ca", client.tls_ca,
-                    "PEM CA of the server's certificate (enables TLS)")
-        ->envname("SCOE_TLS_CA");
-    cmd->add_option(
-        "--tls-cert", client.tls_cert,
-        "PEM client certificate, for a server with --tls-client-ca");
-    cmd->add_option("--tls-key", client.tls_key, "PEM key of --tls-cert");
-    cmd->add_option("--token", client.token,
-                    "Bearer token the server requires");
-    cmd->add_option("--token-file", client.token_file,
-                    "Read the token from this file")
-        ->envname("SCOE_TOKEN_FILE");
-  }
-  // Connects lazily; errors name the server.
-  absl::StatusOr<std::unique_ptr<v1::JobService::Stub>> Stub(
-      std::string* token) const {
-    auto t = rpc::LoadToken(client.token, client.token_file);
-    if (!t.ok()) return t.status();
-    *token = *t;
-    auto ch = rpc::MakeChannel(client);
-    if (!ch.ok()) return ch.status();
-    return v1::JobService::NewStub(*ch);
-  }
-};
-
-int RpcFail(const Remote& r, const grpc::Status& s) {
-  const auto code = static_cast<absl::StatusCode>(s.error_code());
-  return Fail(absl::Status(
-      code, absl::StrCat(r.client.server, ": ", absl::StatusCodeToString(code),
-                         ": ", s.error_message())));
-}
 
 std::string LastTest(const v1::JobStatus& st) {
   if (!st.has_last_test()) return "-";
@@ -198,7 +159,7 @@ int RunWatch(const JobArgs& a) {
       lost_since = absl::InfinitePast();
       backoff = absl::Milliseconds(200);
       const absl::Time now = absl::Now();
-      const bool end = st.state() != v1::JOB_STATE_RUNNING;
+      const bool end = rpc::JobEnded(st.state());
       if (end || now - last_print >=
                      (tty ? absl::Milliseconds(200) : absl::Seconds(5))) {
         last_print = now;
@@ -259,16 +220,7 @@ int RunResults(const JobArgs& a) {
   auto ctx = rpc::MakeContext(token, absl::Seconds(60));
   grpc::Status s = (*stub)->FetchResults(ctx.get(), req, &resp);
   if (!s.ok()) return RpcFail(a.remote, s);
-  if (auto m = MakeDirs(a.out); !m.ok()) return Fail(m);
-  for (const v1::ResultFile& f : resp.files()) {
-    if (f.name().empty() || f.name().find('/') != std::string::npos ||
-        f.name()[0] == '.') {
-      return Fail(absl::InvalidArgumentError(
-          absl::StrCat("server sent a file named '", f.name(), "'")));
-    }
-    if (auto w = WriteFileAtomic(a.out + "/" + f.name(), f.content()); !w.ok())
-      return Fail(w);
-  }
+  if (auto w = WriteFetchedResults(resp, a.out); !w.ok()) return Fail(w);
   std::printf("%d files of job %s in %s\n", resp.files_size(), a.job_id.c_str(),
               a.out.c_str());
   return 0;

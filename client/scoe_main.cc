@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   scoe::cli::AddLearnCommands(app);
   scoe::cli::AddRunCommands(app);
   scoe::cli::AddRemoteCommands(app);
+  scoe::cli::AddSweepCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

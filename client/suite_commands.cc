@@ -19,10 +19,8 @@ struct SuiteArgs {
 };
 
 int RunSuiteCommand(const SuiteArgs& a) {
-  auto text = ReadFile(a.suite);
-  if (!text.ok()) return Fail(text.status());
   TestSuite suite;
-  if (auto s = ParseTextProto(*text, a.suite, &suite); !s.ok()) return Fail(s);
+  if (auto s = ReadTextProto(a.suite, &suite); !s.ok()) return Fail(s);
   Model model;
   if (auto s = ReadBinaryProto(a.model, &model); !s.ok()) return Fail(s);
   auto results = RunSuite(suite, model);

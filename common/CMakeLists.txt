@@ -31,6 +31,12 @@ add_library(scoe_learn
   evaluator.cc
   replay_buffer.cc
   suite.cc
-  sum_tree.cc)
+  sum_tree.cc
+  sweep.cc
+  sweep_results.cc
+  content_hash.cc)
+# libcrypto for SHA-256 (content_hash.cc): Debian's libssl-dev, which gRPC
+# already depends on.
+find_package(OpenSSL REQUIRED)
 target_link_libraries(scoe_learn PUBLIC scoe_domain scoe_nn absl::time absl::flat_hash_set
-  absl::synchronization Threads::Threads)
+  absl::synchronization Threads::Threads OpenSSL::Crypto)

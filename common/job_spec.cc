@@ -108,10 +108,8 @@ absl::StatusOr<JobSpec> ResolveJobSpec(const JobSpec& overrides) {
 }
 
 absl::StatusOr<JobSpec> ReadJobSpec(const std::string& path) {
-  auto text = ReadFile(path);
-  if (!text.ok()) return text.status();
   JobSpec spec;
-  if (auto s = ParseTextProto(*text, path, &spec); !s.ok()) return s;
+  if (auto s = ReadTextProto(path, &spec); !s.ok()) return s;
   return spec;
 }
 

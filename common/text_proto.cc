@@ -95,6 +95,13 @@ std::string ToTextProto(const google::protobuf::Message& message) {
   return out;
 }
 
+absl::Status ReadTextProto(const std::string& path,
+                           google::protobuf::Message* message) {
+  auto text = ReadFile(path);
+  if (!text.ok()) return text.status();
+  return ParseTextProto(*text, path, message);
+}
+
 absl::Status ReadBinaryProto(const std::string& path,
                              google::protobuf::Message* message) {
   auto data = ReadFile(path);

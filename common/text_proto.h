@@ -21,6 +21,9 @@ absl::Status ParseTextProto(absl::string_view text,
                             absl::string_view source_name,
                             google::protobuf::Message* message);
 std::string ToTextProto(const google::protobuf::Message& message);
+// ReadFile + ParseTextProto, errors naming the file.
+absl::Status ReadTextProto(const std::string& path,
+                           google::protobuf::Message* message);
 
 absl::Status ReadBinaryProto(const std::string& path,
                              google::protobuf::Message* message);

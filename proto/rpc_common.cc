@@ -33,9 +33,16 @@ const char* JobStateName(v1::JobState s) {
       return "failed";
     case v1::JOB_STATE_CANCELLED:
       return "cancelled";
+    case v1::JOB_STATE_QUEUED:
+      return "queued";
     default:
       return "unknown";
   }
+}
+
+bool JobEnded(v1::JobState s) {
+  return s == v1::JOB_STATE_SUCCEEDED || s == v1::JOB_STATE_FAILED ||
+         s == v1::JOB_STATE_CANCELLED;
 }
 
 absl::StatusOr<std::string> ReadPem(const std::string& path) {

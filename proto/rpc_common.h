@@ -24,8 +24,10 @@ inline constexpr int kMaxMessageBytes = 64 << 20;
 absl::Status FromGrpc(const grpc::Status& s);
 grpc::Status ToGrpc(const absl::Status& s);
 
-// "running", "succeeded", "failed", "cancelled" or "unknown".
+// "running", "succeeded", "failed", "cancelled", "queued" or "unknown".
 const char* JobStateName(v1::JobState s);
+// True for the states a job does not leave: succeeded, failed, cancelled.
+bool JobEnded(v1::JobState s);
 
 // How a client reaches the server.
 struct ClientOptions {

@@ -16,6 +16,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
 #include "common/local_runner.h"
+#include "common/sweep.h"
 #include "common/text_proto.h"
 #include "proto/rpc_common.h"
 
@@ -78,6 +79,7 @@ Hub::Hub(HubOptions options)
 Hub::~Hub() {
   Shutdown();
   if (reaper_.joinable()) reaper_.join();
+  if (starter_.joinable()) starter_.join();
   if (writer_.joinable()) writer_.join();
 }
 
@@ -86,6 +88,7 @@ absl::Status Hub::Start() {
     return absl::InvalidArgumentError("--data-dir is required");
   if (auto s = MakeDir(options_.data_dir); !s.ok()) return s;
   if (auto s = MakeDir(options_.data_dir + "/jobs"); !s.ok()) return s;
+  if (auto s = MakeDir(options_.data_dir + "/sweeps"); !s.ok()) return s;
   {
     absl::MutexLock lock(&mu_);
     for (const std::string& id : ListDir(options_.data_dir + "/jobs")) {
@@ -96,13 +99,48 @@ absl::Status Hub::Start() {
       if (auto s = LoadJob(id); !s.ok())
         Log("job %s: cannot load: %s", id, s.ToString());
     }
+    // Submission order; jobs from before it was recorded (order 0) first,
+    // j2 before j10.
     std::sort(job_order_.begin(), job_order_.end(),
-              [](const std::string& a, const std::string& b) {
+              [this](const std::string& a, const std::string& b) {
+                mu_.AssertHeld();
+                const int64_t oa = jobs_[a]->meta.order();
+                const int64_t ob = jobs_[b]->meta.order();
+                if (oa != ob) return oa < ob;
                 return a.size() != b.size() ? a.size() < b.size() : a < b;
+              });
+    for (const std::string& id : job_order_) {
+      next_order_ = std::max(next_order_, jobs_[id]->meta.order() + 1);
+    }
+    for (const std::string& name : ListDir(options_.data_dir + "/sweeps")) {
+      if (name.size() < 4 || name.substr(name.size() - 3) != ".pb") continue;
+      const std::string path = options_.data_dir + "/sweeps/" + name;
+      if (auto s = LoadSweep(path); !s.ok())
+        Log("sweep %s: cannot load: %s", name, s.ToString());
+    }
+    std::sort(sweep_order_.begin(), sweep_order_.end(),
+              [this](const std::string& a, const std::string& b) {
+                mu_.AssertHeld();
+                const int64_t ta = sweeps_[a].submitted_unix();
+                const int64_t tb = sweeps_[b].submitted_unix();
+                return ta != tb ? ta < tb : a < b;
               });
   }
   reaper_ = std::thread([this]() { ReapLoop(); });
   writer_ = std::thread([this]() { WriteLoop(); });
+  starter_ = std::thread([this]() { StartLoop(); });
+  return absl::OkStatus();
+}
+
+absl::Status Hub::LoadSweep(const std::string& path) {
+  SweepRecord rec;
+  if (auto s = ReadBinaryProto(path, &rec); !s.ok()) return s;
+  if (rec.sweep_id().empty() || sweeps_.count(rec.sweep_id())) {
+    return absl::DataLossError(absl::StrCat(
+        "'", path, "' names sweep '", rec.sweep_id(), "' (empty or twice)"));
+  }
+  sweep_order_.push_back(rec.sweep_id());
+  sweeps_[rec.sweep_id()] = std::move(rec);
   return absl::OkStatus();
 }
 
@@ -134,6 +172,7 @@ absl::Status Hub::LoadJob(const std::string& id) {
       job->learner_saved = cp.model_version();
       job->meta.set_restarts(job->meta.restarts() + 1);
       job->model = std::make_shared<const Model>(job->coord->model());
+      job->ran_here = true;
       Log("job %s: resumed from checkpoint (phase %s, episodes %d, model "
           "version %d, "
           "restart %d)",
@@ -144,7 +183,9 @@ absl::Status Hub::LoadJob(const std::string& id) {
   }
   Job& ref = *job;
   ref.metrics = metrics_.ForJob(id, ref.coord ? ref.coord->spec().mode()
-                                              : ref.meta.final_status().mode());
+                                    : ref.meta.has_spec()
+                                        ? ref.meta.spec().mode()
+                                        : ref.meta.final_status().mode());
   if (ref.coord) {
     ref.episodes_counted = ref.coord->episodes();
     ref.evals_counted = ref.coord->time().evaluations();
@@ -163,6 +204,7 @@ void Hub::Shutdown() {
   shutdown_ = true;
   work_cv_.SignalAll();
   progress_cv_.SignalAll();
+  start_cv_.SignalAll();
   write_cv_.SignalAll();  // the writer drains what is queued, then exits
 }
 
@@ -203,13 +245,17 @@ void Hub::UpdateJobMetrics(Job& job) {
       t.cache_hits() / std::max(1.0, 1.0 * t.cache_hits() + t.evaluations()));
 }
 
+int Hub::ConnectedWorkers(v1::Role role, absl::Time now) const {
+  int n = 0;
+  for (const auto& [id, w] : workers_) {
+    n += w.role == role &&
+         now - w.last_seen <= options_.lease + absl::Seconds(10);
+  }
+  return n;
+}
+
 void Hub::UpdateServerMetrics() {
   const absl::Time now = absl::Now();
-  std::array<int, 2> connected{};
-  for (const auto& [id, w] : workers_) {
-    if (now - w.last_seen > options_.lease + absl::Seconds(10)) continue;
-    connected[ServerMetrics::RoleIndex(w.role)]++;
-  }
   // Queue gauges here, not on every change: counting costs O(units
   // outstanding), and a snapshot of units of 1 has thousands.
   for (const auto& [id, job] : jobs_) {
@@ -222,12 +268,15 @@ void Hub::UpdateServerMetrics() {
       job->metrics.units_leased[r]->Set(leased[r]);
     }
   }
-  metrics_.connected_workers(v1::ROLE_LEARNER).Set(connected[0]);
-  metrics_.connected_workers(v1::ROLE_EVALUATOR).Set(connected[1]);
+  metrics_.connected_workers(v1::ROLE_LEARNER)
+      .Set(ConnectedWorkers(v1::ROLE_LEARNER, now));
+  metrics_.connected_workers(v1::ROLE_EVALUATOR)
+      .Set(ConnectedWorkers(v1::ROLE_EVALUATOR, now));
   std::map<v1::JobState, int> by_state;
   for (const auto& [id, j] : jobs_) by_state[j->meta.state()]++;
-  for (v1::JobState s : {v1::JOB_STATE_RUNNING, v1::JOB_STATE_SUCCEEDED,
-                         v1::JOB_STATE_FAILED, v1::JOB_STATE_CANCELLED}) {
+  for (v1::JobState s :
+       {v1::JOB_STATE_RUNNING, v1::JOB_STATE_SUCCEEDED, v1::JOB_STATE_FAILED,
+        v1::JOB_STATE_CANCELLED, v1::JOB_STATE_QUEUED}) {
     metrics_.jobs(s).Set(by_state[s]);
   }
 }
@@ -342,21 +391,57 @@ void Hub::DropWork(Job& job) {
 }
 
 void Hub::Finish(Job& job, v1::JobState state, const std::string& error) {
+  const bool was_running = job.meta.state() == v1::JOB_STATE_RUNNING;
   DropWork(job);
   job.meta.set_state(state);
   job.meta.set_error(error);
-  job.meta.set_wall_seconds(job.meta.wall_seconds() +
-                            absl::ToDoubleSeconds(absl::Now() - job.run_start));
+  if (was_running) {
+    job.meta.set_wall_seconds(
+        job.meta.wall_seconds() +
+        absl::ToDoubleSeconds(absl::Now() - job.run_start));
+  }
   *job.meta.mutable_final_status() = StatusOf(job);
   if (auto s = SaveMeta(job); !s.ok())
     Log("job %s: cannot save meta: %s", job.id, s.ToString());
   Log("job %s: %s%s%s (%.1f s wall)", job.id, rpc::JobStateName(state),
       error.empty() ? "" : ": ", error, job.meta.wall_seconds());
   Touch(job);
+  // A finished job is served from its meta and its results directory; its
+  // coordinator (learner state, replay buffer, test set) is freed, so a long
+  // sweep does not hold every finished job in memory.
+  job.coord.reset();
+  start_cv_.Signal();
+}
+
+v1::JobStatus Hub::StatusFromMeta(const Job& job) const {
+  const bool queued = job.meta.state() == v1::JOB_STATE_QUEUED;
+  if (!queued && !job.meta.final_status().job_id().empty()) {
+    v1::JobStatus st = job.meta.final_status();
+    if (job.ran_here) {
+      st.set_units_completed(job.completed);
+      st.set_duplicate_completions(job.duplicates);
+      st.set_leases_expired(job.expired);
+    }
+    return st;
+  }
+  const JobSpec& spec = job.meta.spec();
+  v1::JobStatus st;
+  st.set_job_id(job.id);
+  st.set_name(spec.name());
+  st.set_mode(spec.mode());
+  st.set_seed(spec.seed());
+  st.set_state(job.meta.state());
+  st.set_error(job.meta.error());
+  st.set_phase(queued ? "queued" : "");
+  st.set_total_episodes(spec.episodes());
+  st.set_wall_seconds(job.meta.wall_seconds());
+  st.set_submitted_unix(job.meta.submitted_unix());
+  st.set_restarts(job.meta.restarts());
+  return st;
 }
 
 v1::JobStatus Hub::StatusOf(const Job& job) const {
-  if (!job.coord) return job.meta.final_status();
+  if (!job.coord) return StatusFromMeta(job);
   const Coordinator& c = *job.coord;
   v1::JobStatus st;
   st.set_job_id(job.id);
@@ -404,6 +489,7 @@ absl::StatusOr<v1::RegisterResponse> Hub::Register(
   absl::MutexLock lock(&mu_);
   const std::string id = absl::StrCat("w", next_worker_++, "-", incarnation_);
   workers_[id] = Worker{req.role(), req.name(), absl::Now()};
+  if (req.role() == v1::ROLE_LEARNER) start_cv_.Signal();
   Log("worker %s registered: %s %s from %s", id,
       req.role() == v1::ROLE_LEARNER ? "learner" : "evaluator", req.name(),
       peer);
@@ -645,9 +731,11 @@ absl::StatusOr<v1::SubmitResponse> Hub::Submit(const v1::SubmitRequest& req) {
   job->dir = absl::StrCat(options_.data_dir, "/jobs/", job->id);
   if (auto s = MakeDir(job->dir); !s.ok()) return s;
   job->coord = std::move(*c);
+  job->ran_here = true;
   job->meta.set_job_id(job->id);
   job->meta.set_state(v1::JOB_STATE_RUNNING);
   job->meta.set_submitted_unix(absl::ToUnixSeconds(absl::Now()));
+  job->meta.set_order(next_order_++);
   job->run_start = absl::Now();
   QueueWrite(job->dir + "/spec.textproto", ToTextProto(job->coord->spec()));
   if (auto s = SaveCheckpoint(*job); !s.ok()) return s;
@@ -703,7 +791,8 @@ absl::StatusOr<v1::JobStatus> Hub::Cancel(const std::string& job_id) {
   auto found = FindJobOrError(job_id);
   if (!found.ok()) return found.status();
   Job& job = **found;
-  if (job.meta.state() == v1::JOB_STATE_RUNNING) {
+  if (job.meta.state() == v1::JOB_STATE_RUNNING ||
+      job.meta.state() == v1::JOB_STATE_QUEUED) {
     Finish(job, v1::JOB_STATE_CANCELLED, "cancelled by request");
   }
   return StatusOf(job);
@@ -735,6 +824,207 @@ absl::StatusOr<v1::FetchResultsResponse> Hub::FetchResults(
     f->set_name(name);
     f->set_content(std::move(*content));
   }
+  return resp;
+}
+
+// ---- sweeps ----
+
+Hub::Job* Hub::NextToStart(absl::Time now) {
+  int running = 0;
+  Job* next = nullptr;
+  for (const std::string& id : job_order_) {
+    Job& j = *jobs_[id];
+    if (j.meta.state() == v1::JOB_STATE_RUNNING || j.starting) {
+      ++running;
+    } else if (next == nullptr && j.meta.state() == v1::JOB_STATE_QUEUED) {
+      next = &j;
+    }
+  }
+  const int limit = std::max(1, ConnectedWorkers(v1::ROLE_LEARNER, now));
+  return running < limit ? next : nullptr;
+}
+
+void Hub::StartLoop() {
+  absl::MutexLock lock(&mu_);
+  while (!shutdown_) {
+    Job* next = NextToStart(absl::Now());
+    if (next == nullptr) {
+      // Also woken by SubmitSweep, Finish and a learner's Register; the
+      // timeout notices learners that went quiet.
+      start_cv_.WaitWithTimeout(&mu_, absl::Milliseconds(200));
+      continue;
+    }
+    Job& job = *next;  // jobs are never removed: the reference stays valid
+    job.starting = true;
+    const JobSpec spec = job.meta.spec();
+    mu_.Unlock();
+    auto c = Coordinator::Create(spec);
+    mu_.Lock();
+    job.starting = false;
+    if (job.meta.state() != v1::JOB_STATE_QUEUED) continue;  // cancelled
+    if (!c.ok()) {
+      Finish(job, v1::JOB_STATE_FAILED,
+             absl::StrCat("cannot start: ", c.status().message()));
+      continue;
+    }
+    job.coord = std::move(*c);
+    job.ran_here = true;
+    job.boundary_saved = -1;
+    job.learner_saved = -1;
+    job.episodes_counted = 0;
+    job.evals_counted = 0;
+    job.meta.set_state(v1::JOB_STATE_RUNNING);
+    job.run_start = absl::Now();
+    QueueWrite(job.dir + "/spec.textproto", ToTextProto(job.coord->spec()));
+    if (auto s = SaveCheckpoint(job); !s.ok()) {
+      Log("job %s: checkpoint failed: %s", job.id, s.ToString());
+    }
+    int running = 0;
+    for (const auto& [id, j] : jobs_)
+      running += j->meta.state() == v1::JOB_STATE_RUNNING;
+    Log("job %s: started from the queue (%s, seed %d, %d episodes, name "
+        "'%s'); %d running, %d learners connected",
+        job.id, spec.mode(), spec.seed(), spec.episodes(), spec.name(), running,
+        ConnectedWorkers(v1::ROLE_LEARNER, absl::Now()));
+    Pump(job);
+    Touch(job);
+  }
+}
+
+void Hub::Requeue(Job& job, const JobSpec& spec) {
+  DropWork(job);
+  job.coord.reset();
+  job.model.reset();
+  job.issued.clear();
+  job.meta.set_state(v1::JOB_STATE_QUEUED);
+  job.meta.clear_error();
+  job.meta.clear_final_status();
+  job.meta.set_wall_seconds(0);
+  job.meta.set_restarts(0);
+  *job.meta.mutable_spec() = spec;
+  // The earlier run's checkpoint and learner files would only mislead.
+  for (const std::string& name : ListDir(job.dir)) {
+    if (name == "checkpoint.pb" || name.rfind("learner-", 0) == 0) {
+      ::unlink((job.dir + "/" + name).c_str());
+    }
+  }
+  SaveMeta(job).IgnoreError();
+  Log("job %s: queued again", job.id);
+  Touch(job);
+}
+
+absl::StatusOr<v1::SubmitSweepResponse> Hub::SubmitSweep(
+    const v1::SubmitSweepRequest& req) {
+  // Resolving every job's spec: outside the lock.
+  auto sweep = ExpandSweep(req.sweep());
+  if (!sweep.ok()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("invalid sweep: ", sweep.status().message()));
+  }
+  absl::MutexLock lock(&mu_);
+  // A job id names one computation: check them all before changing anything.
+  for (const SweepJob& sj : sweep->jobs) {
+    const Job* j = FindJob(sj.id);
+    if (j == nullptr) continue;
+    const JobSpec& have = j->coord ? j->coord->spec() : j->meta.spec();
+    if (JobIdentityBytes(have) != JobIdentityBytes(sj.spec)) {
+      return absl::InternalError(
+          absl::StrCat("job ", sj.id, " (", sj.label,
+                       ") exists with a different spec: a hash collision"));
+    }
+  }
+  v1::SubmitSweepResponse resp;
+  resp.set_sweep_id(sweep->id);
+  for (const SweepJob& sj : sweep->jobs) {
+    if (Job* j = FindJob(sj.id); j != nullptr) {
+      const v1::JobState st = j->meta.state();
+      if (st == v1::JOB_STATE_FAILED || st == v1::JOB_STATE_CANCELLED) {
+        Requeue(*j, sj.spec);
+        resp.set_requeued(resp.requeued() + 1);
+      } else {
+        resp.set_kept(resp.kept() + 1);
+      }
+      continue;
+    }
+    auto job = std::make_unique<Job>();
+    job->id = sj.id;
+    job->dir = absl::StrCat(options_.data_dir, "/jobs/", job->id);
+    if (auto s = MakeDir(job->dir); !s.ok()) return s;
+    job->meta.set_job_id(job->id);
+    job->meta.set_state(v1::JOB_STATE_QUEUED);
+    job->meta.set_submitted_unix(absl::ToUnixSeconds(absl::Now()));
+    job->meta.set_order(next_order_++);
+    *job->meta.mutable_spec() = sj.spec;
+    SaveMeta(*job).IgnoreError();
+    job->metrics = metrics_.ForJob(job->id, sj.spec.mode());
+    job_order_.push_back(job->id);
+    Job& ref = *job;
+    jobs_[job->id] = std::move(job);
+    Touch(ref);
+    resp.set_created(resp.created() + 1);
+  }
+  SweepRecord* rec;
+  if (auto it = sweeps_.find(sweep->id); it != sweeps_.end()) {
+    rec = &it->second;
+    rec->set_resubmissions(rec->resubmissions() + 1);
+    resp.set_known(true);
+  } else {
+    rec = &sweeps_[sweep->id];
+    rec->set_sweep_id(sweep->id);
+    *rec->mutable_spec() = req.sweep();
+    for (const std::string& f : sweep->fields) rec->add_fields(f);
+    for (const SweepJob& sj : sweep->jobs) {
+      SweepJobRecord* r = rec->add_jobs();
+      for (const std::string& v : sj.values) r->add_values(v);
+      r->set_label(sj.label);
+      r->set_job_id(sj.id);
+    }
+    rec->set_submitted_unix(absl::ToUnixSeconds(absl::Now()));
+    sweep_order_.push_back(sweep->id);
+  }
+  // After the jobs' metas: a sweep record never names a job not on disk.
+  QueueWrite(absl::StrCat(options_.data_dir, "/sweeps/", sweep->id, ".pb"),
+             rec->SerializeAsString());
+  Log("sweep %s: %s (%d jobs: %d created, %d kept, %d queued again)", sweep->id,
+      resp.known() ? "submitted again" : "submitted", sweep->jobs.size(),
+      resp.created(), resp.kept(), resp.requeued());
+  start_cv_.Signal();
+  WaitForWrites();
+  return resp;
+}
+
+v1::SweepStatus Hub::SweepStatusOf(const SweepRecord& rec) const {
+  v1::SweepStatus st;
+  *st.mutable_sweep() = rec;
+  for (const SweepJobRecord& r : rec.jobs()) {
+    v1::JobStatus* j = st.add_jobs();
+    auto it = jobs_.find(r.job_id());
+    if (it != jobs_.end()) {
+      *j = StatusOf(*it->second);
+    } else {
+      j->set_job_id(r.job_id());
+      j->set_error("not in the data directory");
+    }
+  }
+  return st;
+}
+
+absl::StatusOr<v1::SweepStatus> Hub::GetSweep(const std::string& sweep_id) {
+  if (sweep_id.empty()) return absl::InvalidArgumentError("sweep_id is empty");
+  absl::MutexLock lock(&mu_);
+  auto it = sweeps_.find(sweep_id);
+  if (it == sweeps_.end()) {
+    return absl::NotFoundError(
+        absl::StrCat("sweep '", sweep_id, "' not found"));
+  }
+  return SweepStatusOf(it->second);
+}
+
+v1::ListSweepsResponse Hub::ListSweeps() {
+  absl::MutexLock lock(&mu_);
+  v1::ListSweepsResponse resp;
+  for (const std::string& id : sweep_order_)
+    *resp.add_sweeps() = SweepStatusOf(sweeps_.at(id));
   return resp;
 }
 

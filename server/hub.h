@@ -4,13 +4,21 @@
 // mutex; the gRPC services (services.h) are thin wrappers that check the
 // token and convert statuses. Thread-safe.
 //
-// Data directory layout (<data-dir>/jobs/<job id>/):
-//   meta.pb            JobMeta: state, error, submission time, wall seconds
-//   checkpoint.pb      JobCheckpoint at the last phase boundary, learner
-//   removed learner-<v>.pb     the LearnerState of model version v (written
-//   only when
-//                      the version changes; the checkpoint names v)
-//   results/           WriteResults output once the job has succeeded
+// Data directory layout:
+//   jobs/<job id>/meta.pb          JobMeta: state, error, submission time,
+//                                  wall seconds (and the spec of a sweep job)
+//   jobs/<job id>/checkpoint.pb    JobCheckpoint at the last phase boundary,
+//                                  learner removed
+//   jobs/<job id>/learner-<v>.pb   the LearnerState of model version v
+//                                  (written only when the version changes;
+//                                  the checkpoint names v)
+//   jobs/<job id>/results/         WriteResults output once the job has
+//                                  succeeded
+//   sweeps/<sweep id>.pb           SweepRecord: the sweep file, its axes and
+//                                  its jobs' ids
+// Sweep jobs are named by a hash of their resolved spec (common/sweep.h),
+// other jobs "j1", "j2", ...; a sweep job waits in state QUEUED until fewer
+// jobs run than learners are connected (StartLoop).
 #ifndef SCOE_SERVER_HUB_H_
 #define SCOE_SERVER_HUB_H_
 
@@ -29,6 +37,7 @@
 #include "absl/time/time.h"
 #include "common/coordinator.h"
 #include "proto/scoe_service.pb.h"
+#include "proto/sweep.pb.h"
 #include "server/metrics.h"
 
 namespace scoe {
@@ -76,6 +85,10 @@ class Hub final {
   absl::StatusOr<v1::JobStatus> Cancel(const std::string& job_id);
   absl::StatusOr<v1::FetchResultsResponse> FetchResults(
       const std::string& job_id);
+  absl::StatusOr<v1::SubmitSweepResponse> SubmitSweep(
+      const v1::SubmitSweepRequest& req);
+  absl::StatusOr<v1::SweepStatus> GetSweep(const std::string& sweep_id);
+  v1::ListSweepsResponse ListSweeps();
 
   // The Prometheus metrics (metrics.h), for an exposer to serve.
   std::shared_ptr<prometheus::Registry> metrics_registry() const {
@@ -91,9 +104,14 @@ class Hub final {
     std::string id;
     std::string dir;
     v1::JobMeta meta;
-    std::unique_ptr<Coordinator>
-        coord;                  // null for jobs finished before this run
-    std::deque<int64_t> queue;  // unit ids waiting for a worker
+    // Null while queued and once finished.
+    std::unique_ptr<Coordinator> coord;
+    // A queued job whose coordinator StartLoop is creating.
+    bool starting = false;
+    // The job ran in this server process: its live counters (completed,
+    // duplicates, expired) are the ones to report.
+    bool ran_here = false;
+    std::deque<int64_t> queue;            // unit ids waiting for a worker
     std::map<int64_t, Outstanding> out;   // taken from coord, not yet completed
     absl::flat_hash_set<int64_t> issued;  // every unit id seen in this run
     int64_t boundary_saved = -1;
@@ -131,6 +149,23 @@ class Hub final {
   void DropWork(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   v1::JobStatus StatusOf(const Job& job) const
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // The status of a job without a coordinator, from its meta.
+  v1::JobStatus StatusFromMeta(const Job& job) const
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  v1::SweepStatus SweepStatusOf(const SweepRecord& sweep) const
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // Workers of `role` seen within the last lease period + 10 s.
+  int ConnectedWorkers(v1::Role role, absl::Time now) const
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // The queued job to start now, if fewer jobs run (or are starting) than
+  // learners are connected (at least one may always run); else null.
+  Job* NextToStart(absl::Time now) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // Starts queued jobs as learners free up; creating a coordinator solves
+  // the test set, so that happens outside the lock.
+  void StartLoop();
+  // A failed or cancelled sweep job, queued to run again from the start.
+  void Requeue(Job& job, const JobSpec& spec)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // Bumps the job's sequence number (waking Watch) and brings its metrics up
   // to date.
   void Touch(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
@@ -139,6 +174,8 @@ class Hub final {
   // gauges; from the reaper, every 100 ms.
   void UpdateServerMetrics() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::Status LoadJob(const std::string& id)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  absl::Status LoadSweep(const std::string& path)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   void ReapLoop();
   // Files are written by one thread, in order, outside the lock.
@@ -156,7 +193,12 @@ class Hub final {
   absl::CondVar progress_cv_;  // some job changed
   bool shutdown_ ABSL_GUARDED_BY(mu_) = false;
   std::map<std::string, std::unique_ptr<Job>> jobs_ ABSL_GUARDED_BY(mu_);
+  // Submission order (JobMeta.order).
   std::vector<std::string> job_order_ ABSL_GUARDED_BY(mu_);
+  int64_t next_order_ ABSL_GUARDED_BY(mu_) = 1;
+  std::map<std::string, SweepRecord> sweeps_ ABSL_GUARDED_BY(mu_);
+  std::vector<std::string> sweep_order_ ABSL_GUARDED_BY(mu_);
+  absl::CondVar start_cv_;  // a job may start (queued, finished, learner)
   size_t round_robin_ ABSL_GUARDED_BY(mu_) = 0;
   int64_t next_job_ ABSL_GUARDED_BY(mu_) = 1;
   std::map<int64_t, Lease> leases_ ABSL_GUARDED_BY(mu_);
@@ -178,6 +220,7 @@ class Hub final {
   absl::CondVar write_cv_;
   std::thread reaper_;
   std::thread writer_;
+  std::thread starter_;
 };
 
 }  // namespace scoe

@@ -79,8 +79,9 @@ ServerMetrics::ServerMetrics()
                    .Name("scoe_jobs")
                    .Help("Jobs by state.")
                    .Register(*registry_);
-  const char* states[4] = {"running", "succeeded", "failed", "cancelled"};
-  for (int i = 0; i < 4; ++i) jobs_[i] = &jobs.Add({{"state", states[i]}});
+  const char* states[5] = {"running", "succeeded", "failed", "cancelled",
+                           "queued"};
+  for (int i = 0; i < 5; ++i) jobs_[i] = &jobs.Add({{"state", states[i]}});
   auto& run = BuildHistogram()
                   .Name("scoe_unit_run_seconds")
                   .Help("Time a worker spent running a unit, as it reports.")
@@ -117,6 +118,8 @@ prometheus::Gauge& ServerMetrics::jobs(v1::JobState state) {
       return *jobs_[2];
     case v1::JOB_STATE_CANCELLED:
       return *jobs_[3];
+    case v1::JOB_STATE_QUEUED:
+      return *jobs_[4];
     default:
       return *jobs_[0];
   }

@@ -54,7 +54,7 @@ class ServerMetrics {
   prometheus::Gauge& connected_workers(v1::Role role) {
     return *connected_workers_[RoleIndex(role)];
   }
-  // Jobs by state: running, succeeded, failed, cancelled.
+  // Jobs by state: running, succeeded, failed, cancelled, queued.
   prometheus::Gauge& jobs(v1::JobState state);
   // Seconds a worker spent running a unit (as it reports).
   prometheus::Histogram& unit_run_seconds(v1::Role role) {
@@ -85,7 +85,7 @@ class ServerMetrics {
   prometheus::Family<prometheus::Gauge>& cache_hit_ratio_;
   prometheus::Counter* model_fetches_;
   std::array<prometheus::Gauge*, 2> connected_workers_;
-  std::array<prometheus::Gauge*, 4> jobs_;
+  std::array<prometheus::Gauge*, 5> jobs_;
   std::array<prometheus::Histogram*, 2> unit_run_;
   std::array<prometheus::Histogram*, 2> lease_latency_;
   std::array<prometheus::Histogram*, 2> complete_latency_;

@@ -109,7 +109,7 @@ grpc::Status JobServiceImpl::Watch(grpc::ServerContext* ctx,
     if (!st.ok()) return rpc::ToGrpc(st.status());
     if (!writer->Write(*st)) return grpc::Status::OK;  // the client went away
     last_sent = absl::Now();
-    if (st->state() != v1::JOB_STATE_RUNNING) return grpc::Status::OK;
+    if (rpc::JobEnded(st->state())) return grpc::Status::OK;
   }
   return grpc::Status(grpc::StatusCode::CANCELLED, "watch cancelled");
 }
@@ -127,6 +127,28 @@ grpc::Status JobServiceImpl::Cancel(grpc::ServerContext* ctx,
                                     v1::JobStatus* resp) {
   SCOE_CHECK_TOKEN(ctx);
   return Reply(hub_->Cancel(req->job_id()), resp);
+}
+
+grpc::Status JobServiceImpl::SubmitSweep(grpc::ServerContext* ctx,
+                                         const v1::SubmitSweepRequest* req,
+                                         v1::SubmitSweepResponse* resp) {
+  SCOE_CHECK_TOKEN(ctx);
+  return Reply(hub_->SubmitSweep(*req), resp);
+}
+
+grpc::Status JobServiceImpl::GetSweep(grpc::ServerContext* ctx,
+                                      const v1::GetSweepRequest* req,
+                                      v1::SweepStatus* resp) {
+  SCOE_CHECK_TOKEN(ctx);
+  return Reply(hub_->GetSweep(req->sweep_id()), resp);
+}
+
+grpc::Status JobServiceImpl::ListSweeps(grpc::ServerContext* ctx,
+                                        const v1::ListSweepsRequest* req,
+                                        v1::ListSweepsResponse* resp) {
+  SCOE_CHECK_TOKEN(ctx);
+  *resp = hub_->ListSweeps();
+  return grpc::Status::OK;
 }
 
 grpc::Status JobServiceImpl::FetchResults(grpc::ServerContext* ctx,

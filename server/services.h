@@ -58,6 +58,15 @@ class JobServiceImpl final : public v1::JobService::Service {
   grpc::Status FetchResults(grpc::ServerContext* ctx,
                             const v1::FetchResultsRequest* req,
                             v1::FetchResultsResponse* resp) override;
+  grpc::Status SubmitSweep(grpc::ServerContext* ctx,
+                           const v1::SubmitSweepRequest* req,
+                           v1::SubmitSweepResponse* resp) override;
+  grpc::Status GetSweep(grpc::ServerContext* ctx,
+                        const v1::GetSweepRequest* req,
+                        v1::SweepStatus* resp) override;
+  grpc::Status ListSweeps(grpc::ServerContext* ctx,
+                          const v1::ListSweepsRequest* req,
+                          v1::ListSweepsResponse* resp) override;
 
  private:
   Hub* const hub_;

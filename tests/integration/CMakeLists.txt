@@ -7,6 +7,15 @@ add_dependencies(integration_test scoe scoe-server scoe-worker)
 gtest_discover_tests(integration_test TEST_PREFIX "integration." DISCOVERY_TIMEOUT 60
   PROPERTIES ENVIRONMENT "SCOE_BIN_DIR=${CMAKE_BINARY_DIR}" TIMEOUT 120)
 
+# Sweeps (docs/sweeps.md): `scoe sweep run` and a sweep on a real server
+# with two learners, against `scoe run` of every job. Longer than the others
+# (four reference jobs, then the sweep twice over).
+add_executable(sweep_integration_test sweep_test.cc)
+target_link_libraries(sweep_integration_test PRIVATE scoe_grpc scoe_domain GTest::gtest GTest::gtest_main)
+add_dependencies(sweep_integration_test scoe scoe-server scoe-worker)
+gtest_discover_tests(sweep_integration_test TEST_PREFIX "integration." DISCOVERY_TIMEOUT 60
+  PROPERTIES ENVIRONMENT "SCOE_BIN_DIR=${CMAKE_BINARY_DIR}" TIMEOUT 300)
+
 # The load test (label `load`): 64 evaluator connections in this process
 # against a real server and learner, about 1,700 small units.
 add_executable(load_test load_test.cc)

@@ -37,6 +37,7 @@
 #include "gtest/gtest.h"
 #include "proto/rpc_common.h"
 #include "proto/scoe_service.grpc.pb.h"
+#include "tests/integration/harness.h"
 
 namespace scoe {
 namespace {
@@ -63,30 +64,9 @@ eval_unit_size: )",
                       unit_size, "\n");
 }
 
-std::string Bin(const std::string& rel) {
-  const char* dir = std::getenv("SCOE_BIN_DIR");
-  return absl::StrCat(dir ? dir : ".", "/", rel);
-}
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-// curve.csv without the wall-clock column (train_seconds).
-std::string CurveScores(const std::string& dir) {
-  std::string out;
-  for (absl::string_view line :
-       absl::StrSplit(Slurp(dir + "/curve.csv"), '\n')) {
-    std::vector<std::string> f = absl::StrSplit(line, ',');
-    if (f.size() < 2) continue;
-    f.erase(f.begin() + 1);
-    absl::StrAppend(&out, absl::StrJoin(f, ","), "\n");
-  }
-  return out;
-}
+using it::Bin;
+using it::CurveScores;
+using it::Slurp;
 
 // utime + stime of a process, in seconds.
 double CpuSeconds(pid_t pid) {
@@ -256,57 +236,12 @@ void Evaluator(const std::string& addr, int index, std::atomic<bool>* stop,
                             complete_ms.end());
 }
 
-class Load : public ::testing::Test {
+class Load : public it::ProcessTest {
  protected:
-  void SetUp() override {
-    char tmpl[] = "/tmp/scoe-load-XXXXXX";
-    ASSERT_NE(mkdtemp(tmpl), nullptr);
-    dir_ = tmpl;
-  }
-  void TearDown() override {
-    for (pid_t p : procs_) kill(p, SIGKILL);
-    for (pid_t p : procs_) waitpid(p, nullptr, 0);
-    if (!HasFailure())
-      std::system(absl::StrCat("rm -rf ", dir_).c_str());
-    else
-      std::fprintf(stderr, "logs kept in %s\n", dir_.c_str());
-  }
-  pid_t Spawn(const std::vector<std::string>& args, const std::string& log) {
-    pid_t pid = fork();
-    if (pid == 0) {
-      int fd =
-          open((dir_ + "/" + log).c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-      dup2(fd, 1);
-      dup2(fd, 2);
-      std::vector<char*> argv;
-      for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-      argv.push_back(nullptr);
-      execv(argv[0], argv.data());
-      _exit(127);
-    }
-    procs_.push_back(pid);
-    return pid;
-  }
   int Run(const std::vector<std::string>& args, const std::string& log,
           milliseconds timeout = milliseconds(120000)) {
-    const pid_t pid = Spawn(args, log);
-    const auto end = steady_clock::now() + timeout;
-    int status = 0;
-    while (waitpid(pid, &status, WNOHANG) == 0) {
-      if (steady_clock::now() > end) {
-        kill(pid, SIGKILL);
-        waitpid(pid, &status, 0);
-        ADD_FAILURE() << args[0] << " timed out";
-        break;
-      }
-      std::this_thread::sleep_for(milliseconds(20));
-    }
-    procs_.erase(std::remove(procs_.begin(), procs_.end(), pid), procs_.end());
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return WaitFor(Spawn(args, log), timeout);
   }
-
-  std::string dir_;
-  std::vector<pid_t> procs_;
 };
 
 TEST_F(Load, SixtyFourEvaluatorsSmallUnitsExactlyOnce) {

@@ -23,11 +23,17 @@ _STATE_NAMES = {
     scoe_service_pb2.JOB_STATE_SUCCEEDED: "succeeded",
     scoe_service_pb2.JOB_STATE_FAILED: "failed",
     scoe_service_pb2.JOB_STATE_CANCELLED: "cancelled",
+    scoe_service_pb2.JOB_STATE_QUEUED: "queued",
 }
+
+# The states a job does not leave.
+_ENDED = (scoe_service_pb2.JOB_STATE_SUCCEEDED,
+          scoe_service_pb2.JOB_STATE_FAILED,
+          scoe_service_pb2.JOB_STATE_CANCELLED)
 
 
 def state_name(status):
-    """"running", "succeeded", "failed", "cancelled" for a JobStatus."""
+    """The name of a JobStatus's state: "running", "queued", "succeeded", ..."""
     return _STATE_NAMES.get(status.state, "unknown")
 
 
@@ -154,14 +160,13 @@ class Client:
                         timeout=stream_timeout, metadata=self._metadata):
                     last = st
                     yield st
-                    if st.state != scoe_service_pb2.JOB_STATE_RUNNING:
+                    if st.state in _ENDED:
                         return
             except grpc.RpcError as e:
                 if e.code() not in (grpc.StatusCode.DEADLINE_EXCEEDED,
                                     grpc.StatusCode.UNAVAILABLE):
                     raise
-            if last is not None and \
-                    last.state != scoe_service_pb2.JOB_STATE_RUNNING:
+            if last is not None and last.state in _ENDED:
                 return
 
     def _files(self, job_id):

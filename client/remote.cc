@@ -1,0 +1,69 @@
+#include "client/remote.h"
+
+#include "absl/strings/str_cat.h"
+#include "client/cli_common.h"
+#include "client/job_options.h"
+#include "common/text_proto.h"
+
+namespace scoe::cli {
+
+void Remote::Add(CLI::App* cmd) {
+  // The environment variables let a container or a shell session set the
+  // server once (docker-compose's cli service does).
+  cmd->add_option("--server", client.server,
+                  "scoe-server address (default 127.0.0.1:50051)")
+      ->envname("SCOE_SERVER");
+  cmd->add_option("--tls-ca", client.tls_ca,
+                  "PEM CA of the server's certificate (enables TLS)")
+      ->envname("SCOE_TLS_CA");
+  cmd->add_option("--tls-cert", client.tls_cert,
+                  "PEM client certificate, for a server with --tls-client-ca");
+  cmd->add_option("--tls-key", client.tls_key, "PEM key of --tls-cert");
+  cmd->add_option("--token", client.token, "Bearer token the server requires");
+  cmd->add_option("--token-file", client.token_file,
+                  "Read the token from this file")
+      ->envname("SCOE_TOKEN_FILE");
+}
+
+absl::StatusOr<std::unique_ptr<v1::JobService::Stub>> Remote::Stub(
+    std::string* token) const {
+  auto t = rpc::LoadToken(client.token, client.token_file);
+  if (!t.ok()) return t.status();
+  *token = *t;
+  auto ch = rpc::MakeChannel(client);
+  if (!ch.ok()) return ch.status();
+  return v1::JobService::NewStub(*ch);
+}
+
+int RpcFail(const Remote& r, const grpc::Status& s) {
+  const auto code = static_cast<absl::StatusCode>(s.error_code());
+  return Fail(absl::Status(
+      code, absl::StrCat(r.client.server, ": ", absl::StatusCodeToString(code),
+                         ": ", s.error_message())));
+}
+
+absl::Status WriteFetchedResults(const v1::FetchResultsResponse& resp,
+                                 const std::string& dir) {
+  for (const v1::ResultFile& f : resp.files()) {
+    if (f.name().empty() || f.name().find('/') != std::string::npos ||
+        f.name()[0] == '.') {
+      return absl::InvalidArgumentError(
+          absl::StrCat("server sent a file named '", f.name(), "'"));
+    }
+  }
+  if (auto m = MakeDirs(dir); !m.ok()) return m;
+  const v1::ResultFile* summary = nullptr;
+  for (const v1::ResultFile& f : resp.files()) {
+    if (f.name() == "summary.txt") {
+      summary = &f;
+      continue;
+    }
+    if (auto w = WriteFileAtomic(dir + "/" + f.name(), f.content()); !w.ok())
+      return w;
+  }
+  if (summary != nullptr)
+    return WriteFileAtomic(dir + "/summary.txt", summary->content());
+  return absl::OkStatus();
+}
+
+}  // namespace scoe::cli
