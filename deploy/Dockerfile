@@ -12,7 +12,7 @@ RUN apt-get update -q \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
       cmake make g++ pkg-config ca-certificates \
       libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler \
-      libabsl-dev libeigen3-dev libcli11-dev prometheus-cpp-dev \
+      libabsl-dev libeigen3-dev libcli11-dev prometheus-cpp-dev libssl-dev \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 # Only what the three binaries are built from, so that edits to tests or docs
@@ -35,7 +35,7 @@ RUN cmake -S . -B /build -DCMAKE_BUILD_TYPE=Release -DSCOE_ARCH=portable \
 FROM debian:bookworm-slim
 RUN apt-get update -q \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
-      libgrpc++1.51 libprotobuf32 libabsl20220623 \
+      libgrpc++1.51 libprotobuf32 libabsl20220623 libssl3 \
       libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 ca-certificates \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --uid 10001 --user-group --home-dir /data --no-create-home scoe \
@@ -43,6 +43,7 @@ RUN apt-get update -q \
  && chown scoe:scoe /data
 COPY --from=build /build/server/scoe-server /build/worker/scoe-worker /build/client/scoe /usr/local/bin/
 COPY layouts /usr/share/scoe/layouts
+COPY sweeps /usr/share/scoe/sweeps
 USER scoe:scoe
 WORKDIR /data
 VOLUME /data

@@ -5,7 +5,7 @@ set -euo pipefail
 packages=(cmake make g++ pkg-config git ca-certificates
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libabsl-dev libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev
-  libcli11-dev openssl prometheus-cpp-dev python3 python3-grpcio python3-protobuf
+  libcli11-dev openssl libssl-dev prometheus-cpp-dev python3 python3-grpcio python3-protobuf
   clang libfuzzer-14-dev libclang-rt-14-dev
   python3-yaml iproute2)
 # kubectl for the manifest checks: Debian's kubernetes-client, unless some

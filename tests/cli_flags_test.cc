@@ -115,6 +115,8 @@ std::vector<FlagCase> Table() {
   const std::vector<std::string> compare = {"compare", "--config", kMissing,
                                             "--out", TempPath("out")};
   const std::vector<std::string> submit = {"submit", "--config", kMissing};
+  const std::vector<std::string> sweep_run = {"sweep", "run", kMissing,
+                                              "--out", TempPath("out")};
   const std::vector<std::string> watch = {"watch", "j1", "--token-file",
                                           kMissing};
   const std::vector<std::string> health = {"health", "--tls-ca", kMissing};
@@ -161,6 +163,8 @@ std::vector<FlagCase> Table() {
     t.push_back({scoe, *job, "--max-steps", Kind::kInt, 1, 10000});
   }
   t.push_back({scoe, run, "--threads", Kind::kInt, 1, 1024});
+  t.push_back({scoe, sweep_run, "--parallel", Kind::kInt, 1, 64});
+  t.push_back({scoe, sweep_run, "--threads", Kind::kInt, 1, 1024});
   return t;
 }
 
