@@ -115,8 +115,8 @@ std::vector<FlagCase> Table() {
   const std::vector<std::string> compare = {"compare", "--config", kMissing,
                                             "--out", TempPath("out")};
   const std::vector<std::string> submit = {"submit", "--config", kMissing};
-  const std::vector<std::string> sweep_run = {"sweep", "run", kMissing,
-                                              "--out", TempPath("out")};
+  const std::vector<std::string> sweep_run = {"sweep", "run", kMissing, "--out",
+                                              TempPath("out")};
   const std::vector<std::string> watch = {"watch", "j1", "--token-file",
                                           kMissing};
   const std::vector<std::string> health = {"health", "--tls-ca", kMissing};
