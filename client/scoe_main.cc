@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   scoe::cli::AddCertifyCommands(app);
   scoe::cli::AddRunCommands(app);
   scoe::cli::AddRemoteCommands(app);
+  scoe::cli::AddSweepCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
