@@ -1,5 +1,6 @@
 #include "common/evaluation.h"
 
+#include "absl/strings/str_cat.h"
 #include "common/scenario.h"
 #include "common/solver.h"
 
@@ -22,7 +23,12 @@ absl::StatusOr<std::vector<int>> OptimalScores(
   out.reserve(masks.size());
   for (uint64_t m : masks) {
     auto s = solver.OptimalScore(ScenarioFromMask(m));
-    if (!s.ok()) return s.status();
+    if (!s.ok()) {
+      return absl::Status(
+          s.status().code(),
+          absl::StrCat("scenario ", FormatScenario(layout, ScenarioFromMask(m)),
+                       ": ", s.status().message()));
+    }
     out.push_back(*s);
   }
   return out;

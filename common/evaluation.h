@@ -19,7 +19,8 @@ namespace scoe {
 std::vector<uint64_t> TestSet(const FactoryLayout& layout, uint64_t seed,
                               int count);
 
-// The exact optimal score of each scenario.
+// The exact optimal score of each scenario; the error names the first
+// scenario without one.
 absl::StatusOr<std::vector<int>> OptimalScores(
     const FactoryLayout& layout, const std::vector<uint64_t>& masks);
 

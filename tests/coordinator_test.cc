@@ -849,11 +849,23 @@ JobSpec TwoRows(const std::string& fitness, uint64_t seed, uint64_t test_seed) {
 
 TEST(FitnessJobTest, AScenarioWithoutAnOptimumStopsTheJobWithAClearError) {
   // A test seed whose one test scenario has a plan (else creation fails).
+  // Other test seeds draw (0,1), and the job cannot be created.
   uint64_t test_seed = 0;
-  for (uint64_t s = 1; s < 50 && test_seed == 0; ++s) {
-    if (Coordinator::Create(TwoRows("regret", 1, s)).ok()) test_seed = s;
+  int refused = 0;
+  for (uint64_t s = 1; s <= 10; ++s) {
+    auto c = Coordinator::Create(TwoRows("regret", 1, s));
+    if (c.ok()) {
+      if (test_seed == 0) test_seed = s;
+    } else {
+      ++refused;
+      EXPECT_THAT(
+          std::string(c.status().message()),
+          HasSubstr("scenario 0,1: the shortest plan takes 9 actions, more "
+                    "than max_steps 8"));
+    }
   }
   ASSERT_NE(test_seed, 0u);
+  EXPECT_GT(refused, 0);
   int failed = 0;
   for (uint64_t seed = 1; seed <= 5; ++seed) {
     SCOPED_TRACE(seed);
