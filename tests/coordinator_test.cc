@@ -663,6 +663,7 @@ TEST(CurriculumTest, ReplayFractionZeroTrainsWhatRandomModeTrains) {
     EXPECT_EQ(scoe->curve()[i].mean_score(), random->curve()[i].mean_score());
     EXPECT_EQ(scoe->curve()[i].success_rate(),
               random->curve()[i].success_rate());
+    EXPECT_EQ(scoe->curve()[i].mean_gap(), random->curve()[i].mean_gap());
   }
 }
 
