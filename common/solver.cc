@@ -5,6 +5,7 @@
 #include <cstring>
 #include <limits>
 
+#include "absl/base/optimization.h"
 #include "absl/container/flat_hash_map.h"
 #include "absl/strings/ascii.h"
 #include "absl/strings/escaping.h"
@@ -16,6 +17,8 @@ namespace scoe {
 namespace {
 
 constexpr int kUnreached = std::numeric_limits<int16_t>::max();
+// LowerBound's "unreachable": sums of a few stay far from overflow.
+constexpr int kFar = 1 << 20;
 // Above this many states the per-layer index is a hash map (memory).
 constexpr int64_t kMaxDenseStates = int64_t{1} << 21;
 
@@ -96,20 +99,40 @@ Solver::Solver(const FactoryLayout& layout) : layout_(&layout), space_(layout) {
   }
 }
 
-absl::StatusOr<Solution> Solver::Solve(const Scenario& scenario) {
-  return Run(scenario, /*want_plan=*/true);
+void Solver::NewGeneration() {
+  index_.clear();
+  if (++generation_ == 0) {  // wrapped: forget every stamp
+    std::fill(slots_.begin(), slots_.end(), Slot{});
+    generation_ = 1;
+  }
 }
 
-absl::StatusOr<int> Solver::OptimalScore(const Scenario& scenario) {
-  auto s = Run(scenario, /*want_plan=*/false);
-  if (!s.ok()) return s.status();
-  return s->score;
+std::pair<int*, bool> Solver::ClaimHashed(const FactoryState& s, int node) {
+  auto [it, fresh] = index_.try_emplace(Key(s, layout_->num_items), node);
+  return {&it->second, fresh};
 }
 
-absl::StatusOr<Solution> Solver::Run(const Scenario& scenario, bool want_plan) {
+inline std::pair<int*, bool> Solver::Claim(const FactoryState& s, int node) {
+  const FactoryLayout& l = *layout_;
+  if (ABSL_PREDICT_FALSE(dense_size_ == 0)) return ClaimHashed(s, node);
+  int64_t items = 0;
+  for (int i = 0; i < l.num_items; ++i) {
+    items += sub_index_[i][s.items[i]] * stride_[i];
+  }
+  const int64_t state =
+      (items * (l.num_items + 1) + (s.carried + 1)) * l.num_cells + s.agent;
+  Slot& entry = slots_[state];
+  const bool fresh = entry.stamp != generation_;
+  if (fresh) {
+    entry.stamp = generation_;
+    entry.node = node;
+  }
+  return {&entry.node, fresh};
+}
+
+absl::Status Solver::Prepare(const Scenario& scenario, const Factory& factory) {
   if (auto st = space_.Check(scenario); !st.ok()) return st;
   const FactoryLayout& l = *layout_;
-  const Factory factory(l, scenario);
   const uint64_t free = l.AllCells() & ~factory.blocked();
 
   // Service cells: free, reachable cells next to a workstation. Only there can
@@ -127,11 +150,10 @@ absl::StatusOr<Solution> Solver::Run(const Scenario& scenario, bool want_plan) {
   const int ns = static_cast<int>(service_.size());
   // Service cells next to a workstation of each type, and next to each
   // workstation: the only cells where a place / pick-up there can be valid.
-  std::array<uint64_t, 26> type_cells{};
-  std::array<uint64_t, kMaxWorkstations> ws_cells{};
+  type_cells_.fill(0);
   for (int w = 0; w < l.num_workstations; ++w) {
-    ws_cells[w] = reach & l.ws_adjacent[w];
-    type_cells[l.ws_type[w]] |= ws_cells[w];
+    ws_cells_[w] = reach & l.ws_adjacent[w];
+    type_cells_[l.ws_type[w]] |= ws_cells_[w];
   }
   // dist_[j][c]: grid distance between service cell j and cell c (BFS from
   // j; the grid is undirected, so it is symmetric). Row ns is the start's.
@@ -155,119 +177,96 @@ absl::StatusOr<Solution> Solver::Run(const Scenario& scenario, bool want_plan) {
       }
     }
   }
+  return absl::OkStatus();
+}
 
+template <typename Visit>
+void Solver::ForEachSuccessor(const Factory& factory, const FactoryState& from,
+                              Visit&& visit) const {
+  const FactoryLayout& l = *layout_;
+  const bool picking = from.carried < 0;
+  const int row = service_index_[from.agent];
+  const auto& dist_from_agent =
+      dist_[row >= 0 ? row : static_cast<int>(service_.size())];
+  // Factory::TryPickUp / TryPlace, unrolled for this state: the item a
+  // pick-up at each workstation takes (lowest index with steps left), or
+  // the type the carried item needs. Debug builds check the two agree.
+  std::array<int, kMaxWorkstations> first_item;
+  int carried_type = -1;
+  uint64_t targets = 0;
+  if (picking) {
+    first_item.fill(-1);
+    for (int i = l.num_items - 1; i >= 0; --i) {
+      const uint8_t item = from.items[i];
+      if (FactoryState::Progress(item) < l.item_length[i]) {
+        first_item[FactoryState::Location(item)] = i;
+        targets |= ws_cells_[FactoryState::Location(item)];
+      }
+    }
+  } else {
+    const int i = from.carried;
+    carried_type = l.item_sequence[i][FactoryState::Progress(from.items[i])];
+    targets = type_cells_[carried_type];
+  }
+  // Increasing cell order is increasing service index order.
+  for (; targets != 0; targets &= targets - 1) {
+    const int cell = __builtin_ctzll(targets);
+    const int d = dist_from_agent[cell];
+    if (d == kUnreached) continue;
+    FactoryState s = from;
+    s.agent = static_cast<uint8_t>(cell);
+    bool valid = false;
+    for (int w : adjacent_ws_[cell]) {
+      if (w < 0) break;
+      if (picking ? first_item[w] >= 0 : l.ws_type[w] == carried_type) {
+        if (picking) {
+          s.carried = static_cast<int8_t>(first_item[w]);
+        } else {
+          const int i = s.carried;
+          s.items[i] =
+              FactoryState::Item(FactoryState::Progress(s.items[i]) + 1, w);
+          s.carried = -1;
+        }
+        valid = true;
+        break;
+      }
+    }
+#ifndef NDEBUG
+    {
+      FactoryState check = from;
+      check.agent = static_cast<uint8_t>(cell);
+      const bool ok =
+          picking ? factory.TryPickUp(check) : factory.TryPlace(check);
+      assert(ok == valid && (!ok || check == s));
+    }
+#else
+    (void)factory;
+#endif
+    if (valid) visit(s, d, picking ? kPickUp : kPlace);
+  }
+}
+
+int Solver::LayeredSearch(const Factory& factory) {
   // Layer k holds the states right after the k-th valid pick-up or place.
   nodes_.clear();
   nodes_.push_back({factory.Initial(), 0, -1, -1});
   layer_.assign(1, 0);
-  const int nc = l.num_cells;
-  const int carried_radix = l.num_items + 1;
-  for (int k = 0; k < l.total_valid_actions; ++k) {
+  for (int k = 0; k < layout_->total_valid_actions; ++k) {
     next_.clear();
-    index_.clear();
-    if (++generation_ == 0) {  // wrapped: forget every stamp
-      std::fill(slots_.begin(), slots_.end(), Slot{});
-      generation_ = 1;
-    }
+    NewGeneration();
     for (int id : layer_) {
       const Node node = nodes_[id];
-      const bool picking = node.state.carried < 0;
-      const int row = service_index_[node.state.agent];
-      const auto& dist_from_agent = dist_[row >= 0 ? row : ns];
-      // The node's item digits; one pick-up or place changes at most one.
-      int64_t node_items = 0;
-      if (dense_size_ > 0) {
-        for (int i = 0; i < l.num_items; ++i) {
-          node_items += sub_index_[i][node.state.items[i]] * stride_[i];
-        }
-      }
-      // Factory::TryPickUp / TryPlace, unrolled for this node: the item a
-      // pick-up at each workstation takes (lowest index with steps left), or
-      // the type the carried item needs. Debug builds check the two agree.
-      std::array<int, kMaxWorkstations> first_item;
-      int carried_type = -1;
-      uint64_t targets = 0;
-      if (picking) {
-        first_item.fill(-1);
-        for (int i = l.num_items - 1; i >= 0; --i) {
-          const uint8_t item = node.state.items[i];
-          if (FactoryState::Progress(item) < l.item_length[i]) {
-            first_item[FactoryState::Location(item)] = i;
-            targets |= ws_cells[FactoryState::Location(item)];
-          }
-        }
-      } else {
-        const int i = node.state.carried;
-        carried_type =
-            l.item_sequence[i][FactoryState::Progress(node.state.items[i])];
-        targets = type_cells[carried_type];
-      }
-      // Increasing cell order is increasing service index order.
-      for (; targets != 0; targets &= targets - 1) {
-        const int cell = __builtin_ctzll(targets);
-        const int d = dist_from_agent[cell];
-        if (d == kUnreached) continue;
-        FactoryState s = node.state;
-        s.agent = static_cast<uint8_t>(cell);
-        bool valid = false;
-        for (int w : adjacent_ws_[cell]) {
-          if (w < 0) break;
-          if (picking ? first_item[w] >= 0 : l.ws_type[w] == carried_type) {
-            if (picking) {
-              s.carried = static_cast<int8_t>(first_item[w]);
-            } else {
-              const int i = s.carried;
-              s.items[i] =
-                  FactoryState::Item(FactoryState::Progress(s.items[i]) + 1, w);
-              s.carried = -1;
+      ForEachSuccessor(
+          factory, node.state, [&](const FactoryState& s, int d, int action) {
+            const int cost = node.cost + d;
+            auto [slot, fresh] = Claim(s, static_cast<int>(nodes_.size()));
+            if (fresh) {
+              nodes_.push_back({s, cost, id, action});
+              next_.push_back(*slot);
+            } else if (cost < nodes_[*slot].cost) {
+              nodes_[*slot] = {s, cost, id, action};
             }
-            valid = true;
-            break;
-          }
-        }
-#ifndef NDEBUG
-        {
-          FactoryState check = node.state;
-          check.agent = static_cast<uint8_t>(cell);
-          const bool ok =
-              picking ? factory.TryPickUp(check) : factory.TryPlace(check);
-          assert(ok == valid && (!ok || check == s));
-        }
-#endif
-        if (!valid) continue;
-        const int cost = node.cost + d;
-        int* slot;
-        bool inserted;
-        if (dense_size_ > 0) {
-          int64_t items = node_items;
-          if (!picking) {
-            const int i = node.state.carried;
-            items += (sub_index_[i][s.items[i]] -
-                      sub_index_[i][node.state.items[i]]) *
-                     stride_[i];
-          }
-          const int64_t state =
-              (items * carried_radix + (s.carried + 1)) * nc + s.agent;
-          Slot& entry = slots_[state];
-          slot = &entry.node;
-          inserted = entry.stamp != generation_;
-          if (inserted) {
-            entry.stamp = generation_;
-            entry.node = static_cast<int>(nodes_.size());
-          }
-        } else {
-          auto [it, fresh] = index_.try_emplace(
-              Key(s, l.num_items), static_cast<int>(nodes_.size()));
-          slot = &it->second;
-          inserted = fresh;
-        }
-        if (inserted) {
-          nodes_.push_back({s, cost, id, picking ? kPickUp : kPlace});
-          next_.push_back(*slot);
-        } else if (cost < nodes_[*slot].cost) {
-          nodes_[*slot] = {s, cost, id, picking ? kPickUp : kPlace};
-        }
-      }
+          });
     }
     layer_.swap(next_);
     if (layer_.empty()) break;
@@ -279,21 +278,154 @@ absl::StatusOr<Solution> Solver::Run(const Scenario& scenario, bool want_plan) {
       best = id;
     }
   }
-  if (best < 0) {
-    return absl::NotFoundError("no plan finishes every item");
+  return best;
+}
+
+void Solver::PrepareBounds() {
+  const FactoryLayout& l = *layout_;
+  const int rows = static_cast<int>(service_.size()) + 1;
+  auto nearest = [](const std::array<int16_t, kMaxCells>& d, uint64_t cells) {
+    int best = kFar;
+    for (; cells != 0; cells &= cells - 1) {
+      best = std::min<int>(best, d[__builtin_ctzll(cells)]);
+    }
+    return best >= kUnreached ? kFar : best;
+  };
+  to_ws_.resize(rows);
+  to_type_.resize(rows);
+  for (int j = 0; j < rows; ++j) {
+    for (int w = 0; w < l.num_workstations; ++w) {
+      to_ws_[j][w] = nearest(dist_[j], ws_cells_[w]);
+      to_type_[j][l.ws_type[w]] = nearest(dist_[j], type_cells_[l.ws_type[w]]);
+    }
   }
-  Solution sol;
-  sol.moves = nodes_[best].cost;
-  const int actions = sol.moves + l.total_valid_actions;
+  for (auto& row : type_to_type_) row.fill(kFar);
+  for (int w = 0; w < l.num_workstations; ++w) {
+    for (int v = 0; v < l.num_workstations; ++v) {
+      const int t = l.ws_type[v];
+      int best = kFar;
+      for (uint64_t c = ws_cells_[w]; c != 0; c &= c - 1) {
+        best = std::min(best, to_type_[service_index_[__builtin_ctzll(c)]][t]);
+      }
+      ws_to_type_[w][t] = best;
+      int& tt = type_to_type_[l.ws_type[w]][t];
+      tt = std::min(tt, best);
+    }
+  }
+  for (int i = 0; i < l.num_items; ++i) {
+    const int len = l.item_length[i];
+    later_carries_[i][len - 1] = 0;
+    for (int p = len - 2; p >= 0; --p) {
+      later_carries_[i][p] = std::min(
+          kFar,
+          later_carries_[i][p + 1] +
+              type_to_type_[l.item_sequence[i][p]][l.item_sequence[i][p + 1]]);
+    }
+  }
+}
+
+// Every remaining step of an item is a carry: from (next to) where the item
+// sits to (next to) a workstation of the step's type, while no other item is
+// carried, so the carries' shortest lengths add up. When the agent carries
+// nothing, it also has to walk to some item first.
+inline int Solver::LowerBound(const FactoryState& s) const {
+  const FactoryLayout& l = *layout_;
+  const int row = service_index_[s.agent] >= 0
+                      ? service_index_[s.agent]
+                      : static_cast<int>(service_.size());
+  int bound = 0;
+  int walk = 0;
+  bool waiting = false;
+  for (int i = 0; i < l.num_items; ++i) {
+    const int p = FactoryState::Progress(s.items[i]);
+    if (p >= l.item_length[i]) continue;
+    const int t = l.item_sequence[i][p];
+    if (i == s.carried) {
+      bound += to_type_[row][t] + later_carries_[i][p];
+      continue;
+    }
+    const int w = FactoryState::Location(s.items[i]);
+    bound += ws_to_type_[w][t] + later_carries_[i][p];
+    walk = waiting ? std::min(walk, to_ws_[row][w]) : to_ws_[row][w];
+    waiting = true;
+  }
+  return s.carried < 0 ? bound + walk : bound;
+}
+
+int Solver::BestFirstSearch(const Factory& factory) {
+  // A*: nodes are expanded in increasing moves + LowerBound, so the first
+  // finished state taken out has the fewest moves. Buckets by that sum (small
+  // integers); a node superseded by a shorter path to its state is skipped.
+  PrepareBounds();
+  nodes_.clear();
+  NewGeneration();
+  for (auto& b : buckets_) b.clear();
+  auto push = [&](int priority, int id) {
+    if (priority >= static_cast<int>(buckets_.size())) {
+      buckets_.resize(priority + 1);
+    }
+    buckets_[priority].push_back(id);
+  };
+  nodes_.push_back({factory.Initial(), 0, -1, -1});
+  Claim(nodes_[0].state, 0);
+  push(LowerBound(nodes_[0].state), 0);
+  for (size_t f = 0; f < buckets_.size(); ++f) {
+    // The bucket may grow while it is read (a step of length 0).
+    for (size_t b = 0; b < buckets_[f].size(); ++b) {
+      const int id = buckets_[f][b];
+      const Node node = nodes_[id];
+      if (*Claim(node.state, id).first != id) continue;  // superseded
+      if (factory.AllFinished(node.state)) return id;
+      ForEachSuccessor(factory, node.state,
+                       [&](const FactoryState& s, int d, int action) {
+                         const int cost = node.cost + d;
+                         const int priority = cost + LowerBound(s);
+                         if (priority >= kFar)
+                           return;  // some carry is impossible
+                         const int fresh_id = static_cast<int>(nodes_.size());
+                         auto [slot, fresh] = Claim(s, fresh_id);
+                         if (!fresh && nodes_[*slot].cost <= cost) return;
+                         *slot = fresh_id;
+                         nodes_.push_back({s, cost, id, action});
+                         push(priority, fresh_id);
+                       });
+    }
+  }
+  return -1;
+}
+
+absl::StatusOr<int> Solver::CheckFits(int moves) const {
+  const FactoryLayout& l = *layout_;
+  const int actions = moves + l.total_valid_actions;
   if (actions > l.max_steps) {
     return absl::NotFoundError(absl::StrCat("the shortest plan takes ", actions,
                                             " actions, more than max_steps ",
                                             l.max_steps));
   }
-  sol.score =
-      l.total_valid_actions * l.reward_valid + sol.moves * l.reward_move;
-  if (!want_plan) return sol;
+  return l.total_valid_actions * l.reward_valid + moves * l.reward_move;
+}
 
+absl::StatusOr<int> Solver::OptimalScore(const Scenario& scenario) {
+  const Factory factory(*layout_, scenario);
+  if (auto st = Prepare(scenario, factory); !st.ok()) return st;
+  const int best = BestFirstSearch(factory);
+  if (best < 0) return absl::NotFoundError("no plan finishes every item");
+  return CheckFits(nodes_[best].cost);
+}
+
+absl::StatusOr<Solution> Solver::Solve(const Scenario& scenario) {
+  const FactoryLayout& l = *layout_;
+  const Factory factory(l, scenario);
+  if (auto st = Prepare(scenario, factory); !st.ok()) return st;
+  const int best = LayeredSearch(factory);
+  if (best < 0) return absl::NotFoundError("no plan finishes every item");
+  auto score = CheckFits(nodes_[best].cost);
+  if (!score.ok()) return score.status();
+  Solution sol;
+  sol.moves = nodes_[best].cost;
+  sol.score = *score;
+
+  const uint64_t free = l.AllCells() & ~factory.blocked();
   std::vector<int> chain;
   for (int id = best; nodes_[id].parent >= 0; id = nodes_[id].parent) {
     chain.push_back(id);

@@ -212,6 +212,9 @@ TEST(SolverTest, MaxStepsTooSmallIsNotFound) {
   ASSERT_FALSE(sol.ok());
   EXPECT_TRUE(absl::IsNotFound(sol.status()));
   EXPECT_THAT(std::string(sol.status().message()), HasSubstr("max_steps 2"));
+  auto score = Solver(two).OptimalScore(Scenario{});
+  ASSERT_FALSE(score.ok());
+  EXPECT_EQ(score.status(), sol.status());
 }
 
 TEST(SolverTest, TieRulesAreFollowed) {
@@ -366,9 +369,10 @@ TEST(SolverTest, ValidPerCheckIsExactlyPlannerFindsAPlan) {
   }
 }
 
-// Every valid scenario of the default layout fits in max_steps 150: checked
-// on every 16th of the enumeration (all of them take about a minute; a run
-// over all found 30 to 46 moves).
+// Every valid scenario of the default layout fits in max_steps 150, and the
+// best-first search (OptimalScore) finds the layered programme's optimum:
+// checked on every 16th of the enumeration (all of them take about a minute;
+// a run over all found 30 to 46 moves, and the same optimum both ways).
 TEST(SolverTest, ValidDefaultScenariosHaveAPlan) {
   const FactoryLayout& l = DefaultLayout();
   Solver solver(l);
@@ -378,6 +382,9 @@ TEST(SolverTest, ValidDefaultScenariosHaveAPlan) {
     const uint64_t m = all[i];
     auto sol = solver.Solve(ScenarioFromMask(m));
     ASSERT_TRUE(sol.ok()) << sol.status();
+    auto score = solver.OptimalScore(ScenarioFromMask(m));
+    ASSERT_TRUE(score.ok()) << score.status();
+    ASSERT_EQ(*score, sol->score) << FormatScenario(l, ScenarioFromMask(m));
     worst = std::max(worst, sol->moves);
     best = std::min(best, sol->moves);
   }
