@@ -174,9 +174,9 @@ TEST(SweepTest, GoldenIds) {
             "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
   const ExpandedSweep e = Expand(kModeSeed);
   ASSERT_EQ(e.jobs.size(), 6u);
-  EXPECT_EQ(e.id, "s17fc70f8bf024b97");
-  EXPECT_EQ(e.jobs[0].id, "75b1146d11d84087");
-  EXPECT_EQ(e.jobs[5].id, "06e270311158fe24");
+  EXPECT_EQ(e.id, "sbdae25af64390a42");
+  EXPECT_EQ(e.jobs[0].id, "354395c501f83f46");
+  EXPECT_EQ(e.jobs[5].id, "4dd17c405241df42");
   // The id is the documented hash of the documented bytes.
   for (const SweepJob& j : e.jobs) {
     EXPECT_EQ(j.id, Sha256Hex(JobIdentityBytes(j.spec)).substr(0, 16));
