@@ -11,8 +11,10 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   scoe::cli::AddDomainCommands(app);
   scoe::cli::AddLearnCommands(app);
+  scoe::cli::AddCertifyCommands(app);
   scoe::cli::AddRunCommands(app);
   scoe::cli::AddRemoteCommands(app);
+  scoe::cli::AddSweepCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

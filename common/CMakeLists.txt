@@ -20,7 +20,10 @@ target_link_libraries(scoe_domain PUBLIC scoe_proto absl::status absl::statusor
   absl::strings absl::str_format absl::span absl::flat_hash_map absl::raw_logging_internal)
 
 add_library(scoe_learn
+  certify.cc
+  optima_cache.cc
   coordinator.cc
+  fitness.cc
   ga.cc
   job_spec.cc
   local_runner.cc
@@ -31,6 +34,12 @@ add_library(scoe_learn
   evaluator.cc
   replay_buffer.cc
   suite.cc
-  sum_tree.cc)
+  sum_tree.cc
+  sweep.cc
+  sweep_results.cc
+  content_hash.cc)
+# libcrypto for SHA-256 (content_hash.cc): Debian's libssl-dev, which gRPC
+# already depends on.
+find_package(OpenSSL REQUIRED)
 target_link_libraries(scoe_learn PUBLIC scoe_domain scoe_nn absl::time absl::flat_hash_set
-  absl::synchronization Threads::Threads)
+  absl::synchronization Threads::Threads OpenSSL::Crypto)

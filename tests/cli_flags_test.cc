@@ -23,6 +23,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "tests/cli_run.h"
 
 namespace scoe {
 namespace {
@@ -30,51 +31,14 @@ namespace {
 using ::testing::HasSubstr;
 using ::testing::Not;
 
-struct Result {
-  std::string err;
-  int code = -1;
-};
-
 std::string TempPath(const std::string& name) {
   const char* tmp = std::getenv("TEST_TMPDIR");
   return absl::StrCat(tmp != nullptr ? tmp : "/tmp", "/scoe_flags_test_",
                       getpid(), "_", name);
 }
 
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-// fork + exec of $SCOE_BIN_DIR/<binary>; stdout is dropped, stderr kept.
-Result RunBinary(const std::string& binary,
-                 const std::vector<std::string>& args) {
-  const char* dir = std::getenv("SCOE_BIN_DIR");
-  const std::string bin = absl::StrCat(dir != nullptr ? dir : ".", "/", binary);
-  const std::string err_path = TempPath("stderr");
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int out = ::open("/dev/null", O_WRONLY);
-    const int err =
-        ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(out, 1);
-    dup2(err, 2);
-    std::vector<char*> argv = {const_cast<char*>(bin.c_str())};
-    for (const std::string& a : args)
-      argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(bin.c_str(), argv.data());
-    _exit(127);
-  }
-  Result r;
-  int status = 0;
-  waitpid(pid, &status, 0);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.err = Slurp(err_path);
-  return r;
-}
+using cli_test::Result;
+using cli_test::RunBinary;
 
 const std::string kMissing = "/nonexistent/scoe-flags-test";
 
@@ -110,11 +74,14 @@ std::vector<FlagCase> Table() {
   const std::vector<std::string> train = {
       "train", "--layout", kMissing, "--out", kMissing, "--episodes", "1"};
   const std::vector<std::string> eval = {"eval", "--model", kMissing};
+  const std::vector<std::string> certify = {"certify", "--model", kMissing};
   const std::vector<std::string> run = {"run", "--config", kMissing, "--out",
                                         TempPath("out")};
   const std::vector<std::string> compare = {"compare", "--config", kMissing,
                                             "--out", TempPath("out")};
   const std::vector<std::string> submit = {"submit", "--config", kMissing};
+  const std::vector<std::string> sweep_run = {"sweep", "run", kMissing, "--out",
+                                              TempPath("out")};
   const std::vector<std::string> watch = {"watch", "j1", "--token-file",
                                           kMissing};
   const std::vector<std::string> health = {"health", "--tls-ca", kMissing};
@@ -135,6 +102,9 @@ std::vector<FlagCase> Table() {
       {scoe, eval, "--count", Kind::kInt, 1, 1000000},
       {scoe, eval, "--seed", Kind::kUint64, 0, u64max},
       {scoe, eval, "--batch", Kind::kInt, 1, 10000},
+      {scoe, certify, "--worst", Kind::kInt, 0, 100000},
+      {scoe, certify, "--threads", Kind::kInt, 1, 1024},
+      {scoe, certify, "--batch", Kind::kInt, 1, 10000},
       {scoe, compare, "--seeds", Kind::kUint64, 0, u64max},
       {scoe, compare, "--threads", Kind::kInt, 1, 1024},
       {scoe, watch, "--reconnect-seconds", Kind::kDouble, 0, 86400},
@@ -158,9 +128,13 @@ std::vector<FlagCase> Table() {
     t.push_back({scoe, *job, "--mu", Kind::kInt, 2, 100000});
     t.push_back({scoe, *job, "--generations", Kind::kInt, 0, 100000});
     t.push_back({scoe, *job, "--learning-rate", Kind::kDouble, 1e-8, 1});
+    t.push_back({scoe, *job, "--replay-fraction", Kind::kDouble, 0, 1});
+    t.push_back({scoe, *job, "--min-distance", Kind::kInt, 0, 16});
     t.push_back({scoe, *job, "--max-steps", Kind::kInt, 1, 10000});
   }
   t.push_back({scoe, run, "--threads", Kind::kInt, 1, 1024});
+  t.push_back({scoe, sweep_run, "--parallel", Kind::kInt, 1, 64});
+  t.push_back({scoe, sweep_run, "--threads", Kind::kInt, 1, 1024});
   return t;
 }
 
