@@ -74,17 +74,11 @@ uint64_t OptimaDigest(absl::Span<const int> optima) {
   return h;
 }
 
-absl::StatusOr<std::vector<int>> LoadOptimaCache(
-    const std::string& path, const FactoryLayout& layout,
-    absl::Span<const uint64_t> masks) {
-  if (::access(path.c_str(), F_OK) != 0) {
-    return absl::NotFoundError(absl::StrCat("no optima cache at '", path, "'"));
-  }
-  OptimaCache cache;
-  if (auto s = ReadBinaryProto(path, &cache); !s.ok()) return s;
+absl::StatusOr<std::vector<int>> OptimaFromCache(
+    const OptimaCache& cache, const FactoryLayout& layout,
+    absl::Span<const uint64_t> masks, absl::string_view name) {
   auto bad = [&](const std::string& what) {
-    return absl::DataLossError(
-        absl::StrCat("optima cache '", path, "' ", what));
+    return absl::DataLossError(absl::StrCat(name, " ", what));
   };
   if (cache.format_version() != kOptimaCacheFormatVersion) {
     return bad(absl::StrCat("has format_version ", cache.format_version(),
@@ -108,7 +102,8 @@ absl::StatusOr<std::vector<int>> LoadOptimaCache(
   if (cache.optimum_digest() != OptimaDigest(optima)) {
     return bad("fails its digest (corrupt)");
   }
-  // Every optimum is 18 valid actions less some moves (docs/domain.md).
+  // Every optimum is the valid actions' reward less some moves
+  // (docs/domain.md).
   const int best = layout.total_valid_actions * layout.reward_valid;
   const int worst = best + layout.max_steps * layout.reward_move;
   for (size_t i = 0; i < optima.size(); ++i) {
@@ -118,6 +113,18 @@ absl::StatusOr<std::vector<int>> LoadOptimaCache(
     }
   }
   return optima;
+}
+
+absl::StatusOr<std::vector<int>> LoadOptimaCache(
+    const std::string& path, const FactoryLayout& layout,
+    absl::Span<const uint64_t> masks) {
+  if (::access(path.c_str(), F_OK) != 0) {
+    return absl::NotFoundError(absl::StrCat("no optima cache at '", path, "'"));
+  }
+  OptimaCache cache;
+  if (auto s = ReadBinaryProto(path, &cache); !s.ok()) return s;
+  return OptimaFromCache(cache, layout, masks,
+                         absl::StrCat("optima cache '", path, "'"));
 }
 
 absl::Status SaveOptimaCache(const std::string& path,

@@ -12,8 +12,10 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 #include "absl/types/span.h"
 #include "common/layout.h"
+#include "proto/certify.pb.h"
 
 namespace scoe {
 
@@ -32,6 +34,12 @@ uint64_t MasksDigest(absl::Span<const uint64_t> masks);
 // FNV-1a (64 bit) of the optima, each as 4 little-endian bytes.
 uint64_t OptimaDigest(absl::Span<const int> optima);
 
+// The optima of a parsed cache for `layout` and `masks` (its enumeration), or
+// DataLoss naming (as `name`) what does not check out. The digests catch
+// accidental damage, not deliberate edits.
+absl::StatusOr<std::vector<int>> OptimaFromCache(
+    const OptimaCache& cache, const FactoryLayout& layout,
+    absl::Span<const uint64_t> masks, absl::string_view name);
 // The optima stored at `path` for `layout` and `masks` (its enumeration).
 // NotFound when there is no file; otherwise an error naming what does not
 // check out (not an OptimaCache, another format version or layout, another

@@ -42,7 +42,8 @@ endif()
 # in <build>/fuzz (tests/fuzz/run_fuzz.sh), then runs each on its seed
 # corpus for SCOE_FUZZ_SECONDS.
 set(SCOE_FUZZ_SECONDS 25 CACHE STRING "Seconds each fuzz target runs in ctest")
-set(SCOE_FUZZ_TARGETS scenario actions layout job_spec suite model learner_state hub)
+set(SCOE_FUZZ_TARGETS scenario actions layout job_spec suite model learner_state hub
+  hardest optima_cache)
 set(fuzz_driver ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh)
 add_test(NAME fuzz_build
   COMMAND ${fuzz_driver} build ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/fuzz)

@@ -204,7 +204,20 @@ TEST_F(CliCertifyTest, BadInputExits2NamingTheProblem) {
   WriteFile(Path("invalid.csv"),
             "rank,scenario,fitness,success\n1,\"0,0;0,1\",5,0\n");
   WriteFile(Path("empty.csv"), "rank,scenario,fitness,success\n");
+  // A layout whose space is too large to hold whole: 8 obstacles on 7x8.
+  std::string big = kSmallLayout;
+  big.replace(big.find("rows: 3 cols: 5"), 15, "rows: 7 cols: 8");
+  big.replace(big.find("num_obstacles: 2"), 16, "num_obstacles: 8");
+  WriteFile(Path("big.textproto"), big);
+  const Result trained =
+      RunScoe({"train", "--layout", Path("big.textproto"), "--preset", "fast",
+               "--config", Path("dqn.textproto"), "--episodes", "1", "--out",
+               Path("big.pb")});
+  ASSERT_EQ(trained.code, 0) << trained.err;
   const std::vector<Case> cases = {
+      {{"certify", "--model", Path("big.pb")},
+       {"752538150 obstacle sets to check (52 candidate cells choose 8)",
+        "at most 20000000"}},
       {{"certify", "--model", missing}, {missing, "cannot open"}},
       {{"certify", "--model", Path("layout.textproto")},
        {"is not a valid scoe.Model file"}},

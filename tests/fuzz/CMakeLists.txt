@@ -2,7 +2,8 @@
 # the whole build is then instrumented with ASan + UBSan, see the top-level
 # CMakeLists.txt). tests/fuzz/run_fuzz.sh builds and runs them for the `fuzz`
 # ctest label of the normal build.
-set(SCOE_FUZZ_TARGETS scenario actions layout job_spec suite model learner_state hub)
+set(SCOE_FUZZ_TARGETS scenario actions layout job_spec suite model learner_state hub
+  hardest optima_cache)
 set(fuzz_scenario_src scenario_fuzz.cc)
 set(fuzz_actions_src plan_fuzz.cc)
 set(fuzz_layout_src layout_fuzz.cc)
@@ -11,6 +12,8 @@ set(fuzz_suite_src suite_fuzz.cc)
 set(fuzz_model_src model_fuzz.cc)
 set(fuzz_learner_state_src learner_state_fuzz.cc)
 set(fuzz_hub_src hub_fuzz.cc)
+set(fuzz_hardest_src hardest_fuzz.cc)
+set(fuzz_optima_cache_src optima_cache_fuzz.cc)
 add_custom_target(scoe_fuzz_all)
 foreach(t ${SCOE_FUZZ_TARGETS})
   add_executable(fuzz_${t} ${fuzz_${t}_src})

@@ -3,7 +3,8 @@
 // accepted scenario has its cells on the grid and round-trips through
 // FormatScenario; its canonical form is sorted with the same cells; the
 // validity check agrees with the exact planner, and the planner's plan,
-// replayed, finishes the task with the score it claims.
+// replayed, finishes the task with the score it claims, which OptimalScore's
+// best-first search finds too.
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
@@ -53,5 +54,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     success = r.success;
   }
   FUZZ_CHECK(success && score == solution->score);
+  // The best-first search finds the layered programme's optimum.
+  auto best = solver->OptimalScore(*s);
+  FUZZ_CHECK(best.ok() && *best == solution->score);
   return 0;
 }

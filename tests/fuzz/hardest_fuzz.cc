@@ -1,0 +1,42 @@
+// Fuzzes ParseHardestCsv (`scoe certify --hardest`, a results directory's
+// hardest.csv) on the default layout. Invariants: a refusal is
+// InvalidArgument with a message naming the file; an accepted file has at
+// least one row, every row a valid scenario of the layout, and writing the
+// rows back in the format `scoe run` writes parses to the same scenarios.
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/string_view.h"
+#include "common/certify.h"
+#include "common/layout.h"
+#include "common/scenario.h"
+#include "tests/fuzz/fuzz_check.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  using namespace scoe;
+  static const FactoryLayout& layout = DefaultLayout();
+  static const ScenarioSpace* space = new ScenarioSpace(layout);
+  const absl::string_view text(reinterpret_cast<const char*>(data), size);
+  auto rows = ParseHardestCsv(layout, text, "fuzz.csv");
+  if (!rows.ok()) {
+    fuzz::ExpectRefusal(rows.status(), {absl::StatusCode::kInvalidArgument});
+    FUZZ_CHECK(absl::StrContains(rows.status().message(), "fuzz.csv"));
+    return 0;
+  }
+  FUZZ_CHECK(!rows->empty());
+  std::string again = "rank,scenario,fitness,success\n";
+  int rank = 0;
+  for (uint64_t m : *rows) {
+    FUZZ_CHECK((m & ~layout.AllCells()) == 0);
+    FUZZ_CHECK(__builtin_popcountll(m) == layout.num_obstacles);
+    FUZZ_CHECK(space->IsValid(ScenarioFromMask(m)));
+    absl::StrAppend(&again, ++rank, ",\"",
+                    FormatScenario(layout, ScenarioFromMask(m)), "\",-1,0\n");
+  }
+  auto reparsed = ParseHardestCsv(layout, again, "again.csv");
+  FUZZ_CHECK(reparsed.ok() && *reparsed == *rows);
+  return 0;
+}
