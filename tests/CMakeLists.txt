@@ -48,7 +48,7 @@ endif()
 # corpus for SCOE_FUZZ_SECONDS.
 set(SCOE_FUZZ_SECONDS 25 CACHE STRING "Seconds each fuzz target runs in ctest")
 set(SCOE_FUZZ_TARGETS scenario actions layout job_spec suite model learner_state hub
-  sweep)
+  sweep hardest optima_cache)
 set(fuzz_driver ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh)
 add_test(NAME fuzz_build
   COMMAND ${fuzz_driver} build ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/fuzz)
