@@ -99,11 +99,15 @@ status() { client status "$job"; }
 expired() { status | sed -n 's/.* \([0-9]*\) leases expired.*/\1/p'; }
 evaluating() { status | grep -Eq 'phase (snapshot|generation|reevaluate)' && grep -q 'ev1' "$work/server.log"; }
 # Cut ev1's link until the server gives one of its leases up. If ev1 held no
-# unit at that moment, restore, let it take one, and cut again (bounded).
+# unit at that moment, restore, give it 5 s to reconnect and take one, and
+# cut again (bounded). The server creates a job's coordinator after Submit
+# returns, so the first units appear a moment after the job id: the first
+# cut waits 2 s for ev1 to hold some.
 cut_ok=""
 for attempt in 1 2 3 4 5 6 7 8; do
   # Phases change within a second: poll fast.
   for _ in $(seq 6000); do evaluating && break; sleep 0.1; done
+  [ "$attempt" -gt 1 ] || sleep 2
   before=$(expired)
   ip -n "$srv" link set "sv${tag}2" down
   log "cut ev1's link (attempt $attempt, $before leases expired so far)"
@@ -114,6 +118,7 @@ for attempt in 1 2 3 4 5 6 7 8; do
   ip -n "$srv" link set "sv${tag}2" up
   [ -n "$cut_ok" ] && break
   status | grep -q 'succeeded' && break
+  sleep 5
 done
 [ -n "$cut_ok" ] || fail "no lease expired while ev1's link was down"
 log "restored ev1's link; $(expired) leases expired"
