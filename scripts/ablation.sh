@@ -52,6 +52,19 @@ declare -A overrides=(
   [train-every-1]="train_every: 1"
   [eps-end-0.2]="epsilon_end: 0.2"
   [same-padding]="network { padding: \"same\" }"
+  # Second tuning round (on an idle machine, where a run takes ~90 s).
+  [nstep3]="n_step: 3"
+  [nstep2]="n_step: 2"
+  [train-every-2-lr-half]="train_every: 2 learning_rate: 0.00025"
+  [train-every-1-lr-quarter]="train_every: 1 learning_rate: 0.000125"
+  [lr-0.00025]="learning_rate: 0.00025"
+  [dense-256]="network { dense_units: 256 }"
+  [filters-128]="network { filters: 128 }"
+  [gamma-0.9]="gamma: 0.9"
+  [replay-200k]="replay_capacity: 200000"
+  [alpha-0.4]="priority_alpha: 0.4"
+  [eps-decay-20k]="epsilon_decay_actions: 20000"
+  [eps-end-0.3]="epsilon_end: 0.3"
 )
 variants=("$@")
 [ ${#variants[@]} -gt 0 ] || variants=(fast no-double no-huber no-reward-scale no-dueling no-per no-clip no-soft-target plus-nstep3)
