@@ -4,7 +4,11 @@
 // 1 and 2 scoe-worker evaluator processes on loopback, timed by the job's own
 // snapshot clock (Coordinator TimeBreakdown.snapshot_seconds), without and
 // with pipelined leases. Prints episodes/s (medians of --repeats runs), the
-// ratio to the baseline, and two evaluators against one.
+// ratio to the baseline, and two evaluators against one; for each
+// distributed row also the CPU time the server and the evaluators spent
+// during the snapshot (from /proc/PID/stat, sampled when the job is first
+// seen in its snapshot phase and when it leaves it) and the cores that adds
+// up to, so that a ratio short of its target shows where the CPU went.
 //
 // Usage: server_bench [--scenarios N] [--unit-size U] [--repeats R]
 // (binaries from $SCOE_BIN_DIR, default: the build directory of this program).
@@ -18,6 +22,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -53,6 +58,33 @@ pid_t Spawn(const std::vector<std::string>& args, const std::string& log) {
   return pid;
 }
 
+// User + system CPU seconds of a live process, from /proc/PID/stat.
+double CpuSeconds(pid_t pid) {
+  std::ifstream in(absl::StrCat("/proc/", pid, "/stat"));
+  std::string text((std::istreambuf_iterator<char>(in)),
+                   std::istreambuf_iterator<char>());
+  // Fields after the command name, which is in parentheses and may hold
+  // spaces: state is field 3, utime 14, stime 15.
+  const size_t close = text.rfind(')');
+  if (close == std::string::npos) return 0;
+  std::istringstream rest(text.substr(close + 2));
+  std::string field;
+  double ticks = 0;
+  for (int f = 3; f <= 15 && rest >> field; ++f) {
+    if (f >= 14) ticks += std::atof(field.c_str());
+  }
+  return ticks / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
+// One distributed snapshot: its rate and the CPU seconds the server and all
+// evaluators spent while it ran.
+struct Snapshot {
+  double rate = 0;
+  double seconds = 0;
+  double server_cpu = 0;
+  double evaluator_cpu = 0;
+};
+
 scoe::JobSpec Spec(int scenarios, int unit_size) {
   auto s = scoe::JobPreset("quick");
   scoe::JobSpec spec = *s;
@@ -83,10 +115,10 @@ double InProcess(const scoe::JobSpec& spec, bool warm) {
   return episodes / absl::ToDoubleSeconds(absl::Now() - start);
 }
 
-// Episodes/s of a snapshot through the server with `evaluators` workers.
-double Distributed(const scoe::JobSpec& spec, int evaluators,
-                   const std::string& dir,
-                   const std::vector<std::string>& worker_flags) {
+// A snapshot through the server with `evaluators` workers.
+Snapshot Distributed(const scoe::JobSpec& spec, int evaluators,
+                     const std::string& dir,
+                     const std::vector<std::string>& worker_flags) {
   const std::string port_file = dir + "/port";
   unlink(port_file.c_str());
   std::vector<pid_t> pids;
@@ -116,7 +148,9 @@ double Distributed(const scoe::JobSpec& spec, int evaluators,
   scoe::v1::SubmitResponse sub;
   auto ctx = scoe::rpc::MakeContext("", absl::Seconds(120));
   grpc::Status s = stub->Submit(ctx.get(), req, &sub);
-  double rate = 0;
+  Snapshot out;
+  // CPU seconds of every process when the snapshot phase was first seen.
+  std::vector<double> cpu_start;
   if (!s.ok()) {
     std::fprintf(stderr, "submit: %s\n", s.error_message().c_str());
   } else {
@@ -127,8 +161,16 @@ double Distributed(const scoe::JobSpec& spec, int evaluators,
       scoe::v1::JobStatus st;
       auto c2 = scoe::rpc::MakeContext("", absl::Seconds(5));
       stub->Get(c2.get(), g, &st);
-      if (st.phase() != "snapshot") {
-        rate = st.time().evaluations() / st.time().snapshot_seconds();
+      if (st.phase() == "snapshot" && cpu_start.empty()) {
+        for (pid_t p : pids) cpu_start.push_back(CpuSeconds(p));
+      }
+      if (st.phase() != "snapshot" && !cpu_start.empty()) {
+        out.seconds = st.time().snapshot_seconds();
+        out.rate = st.time().evaluations() / out.seconds;
+        out.server_cpu = CpuSeconds(pids[0]) - cpu_start[0];
+        for (size_t p = 1; p < pids.size(); ++p) {
+          out.evaluator_cpu += CpuSeconds(pids[p]) - cpu_start[p];
+        }
         break;
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -136,7 +178,7 @@ double Distributed(const scoe::JobSpec& spec, int evaluators,
   }
   for (pid_t p : pids) kill(p, SIGTERM);
   for (pid_t p : pids) waitpid(p, nullptr, 0);
-  return rate;
+  return out;
 }
 
 }  // namespace
@@ -184,12 +226,26 @@ int main(int argc, char** argv) {
   };
   double rate[3];
   for (int i = 0; i < 3; ++i) {
-    rate[i] = median([&]() {
+    std::vector<Snapshot> runs;
+    for (int r = 0; r < repeats; ++r) {
       std::system(absl::StrCat("rm -rf ", dir, "/data").c_str());
-      return Distributed(spec, rows[i].evaluators, dir, rows[i].flags);
-    });
+      runs.push_back(Distributed(spec, rows[i].evaluators, dir, rows[i].flags));
+    }
+    std::sort(
+        runs.begin(), runs.end(),
+        [](const Snapshot& a, const Snapshot& b) { return a.rate < b.rate; });
+    const Snapshot& m = runs[runs.size() / 2];
+    rate[i] = m.rate;
     std::printf("%-44s %10.0f episodes/s  %.2fx\n", rows[i].name, rate[i],
                 rate[i] / local);
+    // The CPU of the median run: per 1,000 episodes, and in cores (CPU
+    // seconds over the snapshot's wall seconds).
+    const double k = m.rate * m.seconds / 1000.0;
+    std::printf(
+        "    cpu per 1000 episodes: server %.1f ms, evaluators %.1f ms;"
+        " cores busy: server %.2f, evaluators %.2f\n",
+        1000 * m.server_cpu / k, 1000 * m.evaluator_cpu / k,
+        m.server_cpu / m.seconds, m.evaluator_cpu / m.seconds);
   }
   std::printf("%-44s %21.2fx\n", "2 evaluators / 1 evaluator",
               rate[2] / rate[1]);
