@@ -10,6 +10,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "common/certify.h"
+#include "common/fnv1a.h"
 #include "common/text_proto.h"
 #include "google/protobuf/io/coded_stream.h"
 #include "google/protobuf/io/zero_copy_stream_impl_lite.h"
@@ -18,17 +19,6 @@
 
 namespace scoe {
 namespace {
-
-constexpr uint64_t kFnvOffset = 0xcbf29ce484222325ULL;
-constexpr uint64_t kFnvPrime = 0x100000001b3ULL;
-
-uint64_t FnvBytes(uint64_t h, uint64_t value, int bytes) {
-  for (int b = 0; b < bytes; ++b) {
-    h ^= (value >> (8 * b)) & 0xff;
-    h *= kFnvPrime;
-  }
-  return h;
-}
 
 std::string DeterministicBytes(const google::protobuf::Message& m) {
   std::string out;
@@ -55,23 +45,20 @@ std::string DefaultCacheDir() {
 
 std::string OptimaCachePath(const std::string& dir,
                             const FactoryLayout& layout) {
-  uint64_t h = kFnvOffset;
-  for (unsigned char c : DeterministicBytes(layout.source)) {
-    h = FnvBytes(h, c, 1);
-  }
-  return absl::StrFormat("%s/optima-%016x.pb", dir, h);
+  return absl::StrFormat("%s/optima-%016x.pb", dir,
+                         Fnv1a64(DeterministicBytes(layout.source)));
 }
 
 uint64_t MasksDigest(absl::Span<const uint64_t> masks) {
-  uint64_t h = kFnvOffset;
-  for (uint64_t m : masks) h = FnvBytes(h, m, 8);
-  return h;
+  Fnv1a64Hasher hash;
+  for (uint64_t m : masks) hash.UpdateLittleEndian(m, 8);
+  return hash.digest();
 }
 
 uint64_t OptimaDigest(absl::Span<const int> optima) {
-  uint64_t h = kFnvOffset;
-  for (int o : optima) h = FnvBytes(h, static_cast<uint32_t>(o), 4);
-  return h;
+  Fnv1a64Hasher hash;
+  for (int o : optima) hash.UpdateLittleEndian(static_cast<uint32_t>(o), 4);
+  return hash.digest();
 }
 
 absl::StatusOr<std::vector<int>> OptimaFromCache(

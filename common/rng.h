@@ -13,6 +13,7 @@
 #include <cstdint>
 
 #include "absl/strings/string_view.h"
+#include "common/fnv1a.h"
 
 namespace scoe {
 
@@ -23,11 +24,7 @@ class Rng {
 
   // A stream for `name` under `seed`: independent of other names.
   static Rng Derive(uint64_t seed, absl::string_view name) {
-    uint64_t h = 0xcbf29ce484222325ULL;  // FNV-1a of the name
-    for (char c : name) {
-      h ^= static_cast<unsigned char>(c);
-      h *= 0x100000001b3ULL;
-    }
+    const uint64_t h = Fnv1a64(name);
     return Rng(Mix(seed) ^ Mix(h + 0x9e3779b97f4a7c15ULL));
   }
   static Rng Derive(uint64_t seed, absl::string_view name, uint64_t id) {

@@ -8,7 +8,7 @@ function(scoe_test name)
 endfunction()
 
 scoe_test(domain_test SOURCES
-  smart_factory_test.cc scenario_test.cc solver_test.cc layout_test.cc
+  smart_factory_test.cc scenario_test.cc solver_test.cc layout_test.cc fnv1a_test.cc
   LIBS scoe_domain)
 # Runs the built `scoe` binary end to end ($SCOE_BIN_DIR/client/scoe).
 scoe_test(cli_domain_test SOURCES cli_domain_test.cc LIBS scoe_domain)

@@ -181,7 +181,7 @@ uint64_t OutcomeHash(const JobSpec& spec) {
   Trace t;
   Drive(*c, &t);
   EXPECT_TRUE(c->done());
-  const uint64_t h = Fnv1a(Outcome(*c));
+  const uint64_t h = GoldenHash(Outcome(*c));
   std::printf("[ info ] outcome hash 0x%016llx\n",
               static_cast<unsigned long long>(h));
   return h;
@@ -829,7 +829,7 @@ TEST(FitnessJobTest, RegretAndFailureAreMeasuredAgainstTheExactOptimum) {
   ExpectHardestFitness(*failure);
   // The fitness steers the GA: other populations, other training. (This
   // agent solves nothing yet, so failure ranks as regret does.)
-  EXPECT_NE(Fnv1a(Outcome(*regret)), Fnv1a(Outcome(*score)));
+  EXPECT_NE(GoldenHash(Outcome(*regret)), GoldenHash(Outcome(*score)));
 }
 
 // A 2x5 layout with one obstacle (tests/solver_test.cc's kTwoRows) and

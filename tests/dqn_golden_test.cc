@@ -30,7 +30,7 @@ uint64_t ModelHash(const std::string& preset, bool parallel) {
   Rng rng = Rng::Derive(5, "golden-scenarios");
   for (int e = 0; e < 14; ++e) (*learner)->TrainEpisode(space.Sample(rng));
   EXPECT_GT((*learner)->gradient_steps(), 100);
-  const uint64_t h = Fnv1a((*learner)->ExportModel().SerializeAsString());
+  const uint64_t h = GoldenHash((*learner)->ExportModel().SerializeAsString());
   std::printf("[ info ] %s: %llu gradient steps, model hash 0x%016llx\n",
               preset.c_str(),
               static_cast<unsigned long long>((*learner)->gradient_steps()),

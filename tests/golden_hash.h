@@ -1,19 +1,19 @@
-// The hash the golden tests pin results with: 64-bit FNV-1a of the bytes.
+// The hash the golden tests pin results with: 64-bit FNV-1a of the bytes,
+// from the offset basis 1469598103934665603 (FNV's is 14695981039346656037,
+// one digit longer). Every pinned value was made with that basis, so it
+// stays; anything new should use Fnv1a64 (common/fnv1a.h).
 #ifndef SCOE_TESTS_GOLDEN_HASH_H_
 #define SCOE_TESTS_GOLDEN_HASH_H_
 
 #include <cstdint>
 #include <string>
 
+#include "common/fnv1a.h"
+
 namespace scoe {
 
-inline uint64_t Fnv1a(const std::string& bytes) {
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : bytes) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
+inline uint64_t GoldenHash(const std::string& bytes) {
+  return Fnv1a64Hasher(1469598103934665603ull).Update(bytes).digest();
 }
 
 }  // namespace scoe

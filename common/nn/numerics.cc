@@ -13,6 +13,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "common/fnv1a.h"
 #include "common/nn/network.h"
 #include "common/rng.h"
 
@@ -47,15 +48,6 @@ KernelPath InitialPath() {
   return BestPath();
 }
 
-// FNV-1a over bytes.
-void Mix(uint64_t& h, const void* data, size_t n) {
-  const unsigned char* p = static_cast<const unsigned char*>(data);
-  for (size_t i = 0; i < n; ++i) {
-    h ^= p[i];
-    h *= 0x100000001b3ULL;
-  }
-}
-
 std::string ComputeFingerprint() {
   // Small, but with every layer kind, a ragged tile in every GEMM dimension
   // and more than one k-block in none (the order does not depend on it).
@@ -72,7 +64,7 @@ std::string ComputeFingerprint() {
   net.InitParams(rng);
   AdamConfig adam_config;
   Adam adam(net.num_params(), adam_config);
-  uint64_t h = 0xcbf29ce484222325ULL;
+  Fnv1a64Hasher hash;
   for (int batch : {1, 3}) {
     std::vector<float> in(static_cast<size_t>(batch) * net.input_size());
     for (float& x : in) x = 2.0f * rng.UniformFloat() - 1.0f;
@@ -83,10 +75,11 @@ std::string ComputeFingerprint() {
     std::vector<float> din(in.size());
     net.Backward(dq, batch, absl::MakeSpan(din));
     adam.Step(net.params(), net.grads());
-    Mix(h, q.data(), q.size() * sizeof(float));
-    Mix(h, din.data(), din.size() * sizeof(float));
-    Mix(h, net.params().data(), net.params().size() * sizeof(float));
+    hash.Update(q.data(), q.size() * sizeof(float));
+    hash.Update(din.data(), din.size() * sizeof(float));
+    hash.Update(net.params().data(), net.params().size() * sizeof(float));
   }
+  const uint64_t h = hash.digest();
   return absl::StrCat(
       kNumericsVersion, "/",
       absl::StrFormat("%08x", static_cast<uint32_t>(h ^ (h >> 32))));
