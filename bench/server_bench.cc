@@ -17,6 +17,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -30,6 +31,7 @@
 #include "common/local_runner.h"
 #include "proto/rpc_common.h"
 #include "proto/scoe_service.grpc.pb.h"
+#include "tests/temp_dir.h"
 
 namespace {
 
@@ -154,8 +156,12 @@ int main(int argc, char** argv) {
       repeats = v;
   }
   const scoe::JobSpec spec = Spec(scenarios, unit_size);
-  char tmpl[] = "/tmp/scoe-bench-XXXXXX";
-  const std::string dir = mkdtemp(tmpl);
+  const scoe::TempDir tmp("scoe-bench-");
+  if (!tmp.ok()) {
+    std::fprintf(stderr, "%s\n", tmp.error().c_str());
+    return 1;
+  }
+  const std::string& dir = tmp.path();
   // The median of `repeats` runs (the machine may be shared: medians are
   // steadier than single runs).
   auto median = [&](auto fn) {
@@ -185,7 +191,7 @@ int main(int argc, char** argv) {
   double rate[3];
   for (int i = 0; i < 3; ++i) {
     rate[i] = median([&]() {
-      std::system(absl::StrCat("rm -rf ", dir, "/data").c_str());
+      std::filesystem::remove_all(dir + "/data");
       return Distributed(spec, rows[i].evaluators, dir, rows[i].flags);
     });
     std::printf("%-44s %10.0f episodes/s  %.2fx\n", rows[i].name, rate[i],
@@ -193,6 +199,5 @@ int main(int argc, char** argv) {
   }
   std::printf("%-44s %21.2fx\n", "2 evaluators / 1 evaluator",
               rate[2] / rate[1]);
-  std::system(absl::StrCat("rm -rf ", dir).c_str());
   return 0;
 }

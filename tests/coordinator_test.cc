@@ -29,6 +29,7 @@
 #include "google/protobuf/util/message_differencer.h"
 #include "gtest/gtest.h"
 #include "tests/golden_hash.h"
+#include "tests/temp_dir.h"
 
 namespace scoe {
 namespace {
@@ -506,9 +507,9 @@ TEST(LocalRunnerTest, WriteResultsWritesTheResultsDirectory) {
   auto job = RunJob(Tiny("scoe"), 2, nullptr);
   ASSERT_TRUE(job.ok()) << job.status();
   const Coordinator& c = **job;
-  char tmpl[] = "/tmp/coordinator_test_XXXXXX";
-  ASSERT_NE(mkdtemp(tmpl), nullptr);
-  const std::string dir = std::string(tmpl) + "/results";
+  TempDir tmp("coordinator_test_");
+  ASSERT_TRUE(tmp.ok()) << tmp.error();
+  const std::string dir = tmp.path() + "/results";
   ASSERT_TRUE(WriteResults(c, dir).ok());
 
   const std::string curve = ReadAll(dir + "/curve.csv");
@@ -553,7 +554,7 @@ TEST(LocalRunnerTest, WriteResultsWritesTheResultsDirectory) {
   EXPECT_THAT(summary, HasSubstr("generations 4\n"));
   EXPECT_FALSE(ReadAll(dir + "/suite.textproto").empty());  // SCoE mode
   // A file where the directory should be is an error, not a crash.
-  const std::string file = std::string(tmpl) + "/file";
+  const std::string file = tmp.path() + "/file";
   std::ofstream(file) << "x";
   EXPECT_FALSE(WriteResults(c, file + "/sub").ok());
 }

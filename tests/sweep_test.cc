@@ -22,6 +22,7 @@
 #include "google/protobuf/text_format.h"
 #include "google/protobuf/util/message_differencer.h"
 #include "gtest/gtest.h"
+#include "tests/temp_dir.h"
 
 namespace scoe {
 namespace {
@@ -320,12 +321,8 @@ TEST(SweepTest, ReadSweepSpecNamesTheFile) {
 class SweepResultsTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    char tmpl[] = "/tmp/scoe-sweep-test-XXXXXX";
-    ASSERT_NE(mkdtemp(tmpl), nullptr);
-    dir_ = tmpl;
-  }
-  void TearDown() override {
-    std::system(absl::StrCat("rm -rf ", dir_).c_str());
+    ASSERT_TRUE(tmp_.ok()) << tmp_.error();
+    dir_ = tmp_.path();
   }
   // A results directory with every file WriteResults writes (contents
   // made up) for `spec`.
@@ -341,6 +338,7 @@ class SweepResultsTest : public ::testing::Test {
     }
     ASSERT_TRUE(WriteFileAtomic(dir + "/summary.txt", summary).ok());
   }
+  TempDir tmp_{"scoe-sweep-test-"};
   std::string dir_;
 };
 

@@ -33,6 +33,7 @@
 #include "google/protobuf/util/message_differencer.h"
 #include "server/hub.h"
 #include "tests/fuzz/fuzz_check.h"
+#include "tests/temp_dir.h"
 
 namespace {
 
@@ -98,17 +99,14 @@ v1::ListResponse WithoutDuplicates(v1::ListResponse all) {
   return all;
 }
 
+// In memory where it can be (each input rewrites the data directory), and
+// removed when the fuzzer exits.
 const std::string& Root() {
-  static const std::string* const root = [] {
-    const char* base =
-        std::filesystem::is_directory("/dev/shm")
-            ? "/dev/shm"
-            : (std::getenv("TMPDIR") ? std::getenv("TMPDIR") : "/tmp");
-    std::string tmpl = std::string(base) + "/scoe-hub-fuzz-XXXXXX";
-    FUZZ_CHECK(mkdtemp(tmpl.data()) != nullptr);
-    return new std::string(tmpl);
-  }();
-  return *root;
+  static const TempDir root(
+      "scoe-hub-fuzz-",
+      std::filesystem::is_directory("/dev/shm") ? "/dev/shm" : "");
+  FUZZ_CHECK(root.ok());
+  return root.path();
 }
 
 struct Held {

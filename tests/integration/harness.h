@@ -31,6 +31,7 @@
 #include "gtest/gtest.h"
 #include "proto/rpc_common.h"
 #include "proto/scoe_service.grpc.pb.h"
+#include "tests/temp_dir.h"
 
 namespace scoe::it {
 
@@ -96,19 +97,18 @@ inline void ExpectSameResults(const std::string& res, const std::string& ref) {
 class ProcessTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    char tmpl[] = "/tmp/scoe-it-XXXXXX";
-    ASSERT_NE(mkdtemp(tmpl), nullptr);
-    dir_ = tmpl;
+    ASSERT_TRUE(tmp_.ok()) << tmp_.error();
+    dir_ = tmp_.path();
   }
   void TearDown() override {
     for (pid_t p : procs_) kill(p, SIGKILL);
     for (pid_t p : procs_) waitpid(p, nullptr, 0);
     // SCOE_IT_KEEP=1 keeps the directory (logs, data dir) of a passing test.
     const char* keep = std::getenv("SCOE_IT_KEEP");
-    if (!HasFailure() && (keep == nullptr || std::string(keep) != "1"))
-      std::system(absl::StrCat("rm -rf ", dir_).c_str());
-    else
+    if (HasFailure() || (keep != nullptr && std::string(keep) == "1")) {
+      tmp_.Keep();
       std::fprintf(stderr, "logs kept in %s\n", dir_.c_str());
+    }
   }
 
   pid_t Spawn(const std::vector<std::string>& args, const std::string& log) {
@@ -230,6 +230,7 @@ class ProcessTest : public ::testing::Test {
     return false;
   }
 
+  TempDir tmp_{"scoe-it-"};
   std::string dir_, addr_;
   std::string tls_ca_;  // non-empty: workers, CLI and channel_ use TLS
   int port_ = 0;

@@ -7,7 +7,6 @@
 
 #include <stdlib.h>
 
-#include <filesystem>
 #include <map>
 #include <memory>
 #include <set>
@@ -17,6 +16,7 @@
 #include "common/text_proto.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/temp_dir.h"
 
 namespace scoe {
 namespace {
@@ -47,16 +47,14 @@ JobSpec TinySpec() {
 class HubNumerics : public ::testing::Test {
  protected:
   void SetUp() override {
-    std::string tmpl = ::testing::TempDir() + "scoe-hub-test-XXXXXX";
-    ASSERT_NE(mkdtemp(tmpl.data()), nullptr);
-    dir_ = tmpl;
+    ASSERT_TRUE(tmp_.ok()) << tmp_.error();
+    dir_ = tmp_.path();
     options_.data_dir = dir_ + "/data";
     options_.lease = absl::Seconds(3600);  // no lease expires in a test
     StartHub();
   }
   void TearDown() override {
-    hub_.reset();
-    std::filesystem::remove_all(dir_);
+    hub_.reset();  // before tmp_ goes
   }
   void StartHub() {
     hub_ = std::make_unique<Hub>(options_);
@@ -128,6 +126,7 @@ class HubNumerics : public ::testing::Test {
     return st.ok() ? *st : v1::JobStatus();
   }
 
+  TempDir tmp_{"scoe-hub-test-", ::testing::TempDir()};
   std::string dir_;
   HubOptions options_;
   std::unique_ptr<Hub> hub_;
