@@ -10,11 +10,11 @@
 #include <cstdint>
 #include <vector>
 
-#include "common/layout.h"
+#include "common/domain/layout.h"
+#include "common/domain/scenario.h"
+#include "common/domain/smart_factory.h"
+#include "common/domain/solver.h"
 #include "common/rng.h"
-#include "common/scenario.h"
-#include "common/smart_factory.h"
-#include "common/solver.h"
 
 namespace scoe {
 namespace {

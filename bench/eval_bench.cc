@@ -24,11 +24,11 @@
 #include <vector>
 
 #include "absl/time/clock.h"
-#include "common/dqn.h"
-#include "common/evaluation.h"
-#include "common/evaluator.h"
-#include "common/layout.h"
-#include "common/scenario.h"
+#include "common/domain/layout.h"
+#include "common/domain/scenario.h"
+#include "common/evolution/evaluation.h"
+#include "common/evolution/evaluator.h"
+#include "common/learner/dqn.h"
 
 namespace scoe {
 namespace {

@@ -26,9 +26,9 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
-#include "common/coordinator.h"
-#include "common/job_spec.h"
-#include "common/local_runner.h"
+#include "common/evolution/coordinator.h"
+#include "common/evolution/job_spec.h"
+#include "common/runner/local_runner.h"
 #include "proto/rpc_common.h"
 #include "proto/scoe_service.grpc.pb.h"
 #include "tests/temp_dir.h"

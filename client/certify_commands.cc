@@ -1,7 +1,7 @@
 // `scoe certify`: a model's greedy agent on every valid scenario of its
-// layout against the exact optimum (common/certify.h), with the optima cached
-// per layout (common/optima_cache.h), and optionally where a job's
-// hardest.csv falls in the whole space.
+// layout against the exact optimum (common/evolution/certify.h), with the
+// optima cached per layout (common/evolution/optima_cache.h), and optionally
+// where a job's hardest.csv falls in the whole space.
 #include <unistd.h>
 
 #include <chrono>
@@ -19,12 +19,12 @@
 #include "absl/strings/str_split.h"
 #include "absl/strings/strip.h"
 #include "client/cli_common.h"
-#include "common/certify.h"
 #include "common/cli_flags.h"
-#include "common/dqn.h"
-#include "common/optima_cache.h"
-#include "common/scenario.h"
-#include "common/text_proto.h"
+#include "common/domain/scenario.h"
+#include "common/domain/text_proto.h"
+#include "common/evolution/certify.h"
+#include "common/evolution/optima_cache.h"
+#include "common/learner/dqn.h"
 #include "google/protobuf/util/json_util.h"
 #include "google/protobuf/util/message_differencer.h"
 

@@ -10,7 +10,7 @@
 
 #include "CLI/CLI.hpp"
 #include "absl/status/statusor.h"
-#include "common/layout.h"
+#include "common/domain/layout.h"
 
 namespace scoe::cli {
 

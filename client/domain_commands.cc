@@ -11,10 +11,10 @@
 #include "absl/strings/str_format.h"
 #include "client/cli_common.h"
 #include "common/cli_flags.h"
-#include "common/render.h"
-#include "common/scenario.h"
-#include "common/smart_factory.h"
-#include "common/solver.h"
+#include "common/domain/render.h"
+#include "common/domain/scenario.h"
+#include "common/domain/smart_factory.h"
+#include "common/domain/solver.h"
 
 namespace scoe::cli {
 namespace {

@@ -7,8 +7,8 @@
 
 #include "absl/strings/str_cat.h"
 #include "common/cli_flags.h"
-#include "common/job_spec.h"
-#include "common/layout.h"
+#include "common/domain/layout.h"
+#include "common/evolution/job_spec.h"
 
 namespace scoe::cli {
 

@@ -14,10 +14,10 @@
 #include "absl/strings/str_format.h"
 #include "client/cli_common.h"
 #include "common/cli_flags.h"
-#include "common/dqn.h"
-#include "common/evaluation.h"
+#include "common/domain/text_proto.h"
+#include "common/evolution/evaluation.h"
+#include "common/learner/dqn.h"
 #include "common/nn/numerics.h"
-#include "common/text_proto.h"
 
 namespace scoe::cli {
 namespace {

@@ -17,7 +17,7 @@
 #include "client/job_options.h"
 #include "client/remote.h"
 #include "common/cli_flags.h"
-#include "common/text_proto.h"
+#include "common/domain/text_proto.h"
 #include "proto/health.grpc.pb.h"
 #include "proto/rpc_common.h"
 #include "proto/scoe_service.grpc.pb.h"

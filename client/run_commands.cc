@@ -18,9 +18,9 @@
 #include "client/cli_common.h"
 #include "client/job_options.h"
 #include "common/cli_flags.h"
-#include "common/job_spec.h"
-#include "common/local_runner.h"
-#include "common/text_proto.h"
+#include "common/domain/text_proto.h"
+#include "common/evolution/job_spec.h"
+#include "common/runner/local_runner.h"
 
 namespace scoe::cli {
 namespace {

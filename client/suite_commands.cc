@@ -6,8 +6,8 @@
 
 #include "absl/strings/str_cat.h"
 #include "client/cli_common.h"
-#include "common/suite.h"
-#include "common/text_proto.h"
+#include "common/domain/text_proto.h"
+#include "common/evolution/suite.h"
 
 namespace scoe::cli {
 namespace {

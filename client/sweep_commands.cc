@@ -24,10 +24,10 @@
 #include "client/job_options.h"
 #include "client/remote.h"
 #include "common/cli_flags.h"
-#include "common/local_runner.h"
-#include "common/sweep.h"
-#include "common/sweep_results.h"
-#include "common/text_proto.h"
+#include "common/domain/text_proto.h"
+#include "common/evolution/sweep.h"
+#include "common/evolution/sweep_results.h"
+#include "common/runner/local_runner.h"
 #include "proto/rpc_common.h"
 
 namespace scoe::cli {

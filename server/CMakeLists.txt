@@ -2,7 +2,7 @@
 # services.
 find_package(prometheus-cpp CONFIG REQUIRED)
 add_library(scoe_server_lib hub.cc metrics.cc services.cc)
-target_link_libraries(scoe_server_lib PUBLIC scoe_learn scoe_grpc absl::synchronization
+target_link_libraries(scoe_server_lib PUBLIC scoe_runner scoe_grpc absl::synchronization
   prometheus-cpp::core)
 add_executable(scoe-server server_main.cc)
 target_link_libraries(scoe-server PRIVATE scoe_server_lib prometheus-cpp::pull

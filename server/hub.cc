@@ -15,9 +15,9 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
-#include "common/local_runner.h"
-#include "common/sweep.h"
-#include "common/text_proto.h"
+#include "common/domain/text_proto.h"
+#include "common/evolution/sweep.h"
+#include "common/runner/local_runner.h"
 #include "proto/rpc_common.h"
 
 namespace scoe {

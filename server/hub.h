@@ -18,9 +18,9 @@
 //                                  succeeded
 //   sweeps/<sweep id>.pb           SweepRecord: the sweep file, its axes and
 //                                  its jobs' ids
-// Sweep jobs are named by a hash of their resolved spec (common/sweep.h),
-// other jobs "j1", "j2", ...; a sweep job waits in state QUEUED until fewer
-// jobs run than learners are connected (StartLoop).
+// Sweep jobs are named by a hash of their resolved spec
+// (common/evolution/sweep.h), other jobs "j1", "j2", ...; a sweep job waits in
+// state QUEUED until fewer jobs run than learners are connected (StartLoop).
 #ifndef SCOE_SERVER_HUB_H_
 #define SCOE_SERVER_HUB_H_
 
@@ -37,7 +37,7 @@
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
 #include "absl/time/time.h"
-#include "common/coordinator.h"
+#include "common/evolution/coordinator.h"
 #include "proto/scoe_service.pb.h"
 #include "proto/sweep.pb.h"
 #include "server/metrics.h"

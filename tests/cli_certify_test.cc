@@ -12,11 +12,11 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
-#include "common/certify.h"
-#include "common/dqn.h"
-#include "common/scenario.h"
-#include "common/solver.h"
-#include "common/text_proto.h"
+#include "common/domain/scenario.h"
+#include "common/domain/solver.h"
+#include "common/domain/text_proto.h"
+#include "common/evolution/certify.h"
+#include "common/learner/dqn.h"
 #include "google/protobuf/util/json_util.h"
 #include "proto/certify.pb.h"
 #include "tests/cli_run.h"

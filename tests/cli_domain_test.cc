@@ -18,11 +18,11 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
-#include "common/layout.h"
-#include "common/render.h"
-#include "common/scenario.h"
-#include "common/smart_factory.h"
-#include "common/solver.h"
+#include "common/domain/layout.h"
+#include "common/domain/render.h"
+#include "common/domain/scenario.h"
+#include "common/domain/smart_factory.h"
+#include "common/domain/solver.h"
 #include "tests/cli_run.h"
 
 namespace scoe {

@@ -1,8 +1,8 @@
-// The co-evolution coordinator (common/coordinator.h) driven by hand with a
-// UnitRunner, and the in-process runner (common/local_runner.h): the order of
-// phases, the snapshot cadence, the fitness cache, result checking,
-// checkpoints and determinism. Tiny networks and jobs throughout.
-#include "common/coordinator.h"
+// The co-evolution coordinator (common/evolution/coordinator.h) driven by hand
+// with a UnitRunner, and the in-process runner (common/runner/local_runner.h):
+// the order of phases, the snapshot cadence, the fitness cache, result
+// checking, checkpoints and determinism. Tiny networks and jobs throughout.
+#include "common/evolution/coordinator.h"
 
 #include <stdlib.h>
 
@@ -21,9 +21,9 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
-#include "common/local_runner.h"
-#include "common/solver.h"
-#include "common/suite.h"
+#include "common/domain/solver.h"
+#include "common/evolution/suite.h"
+#include "common/runner/local_runner.h"
 #include "gmock/gmock.h"
 #include "google/protobuf/text_format.h"
 #include "google/protobuf/util/message_differencer.h"

@@ -8,10 +8,10 @@
 #include <cstdio>
 #include <string>
 
-#include "common/dqn.h"
-#include "common/dqn_config.h"
-#include "common/layout.h"
-#include "common/scenario.h"
+#include "common/domain/layout.h"
+#include "common/domain/scenario.h"
+#include "common/learner/dqn.h"
+#include "common/learner/dqn_config.h"
 #include "gtest/gtest.h"
 #include "tests/golden_hash.h"
 

@@ -1,7 +1,8 @@
-// The DQN learner (common/dqn.h), its configuration (common/dqn_config.h) and
-// its replay buffer (common/replay_buffer.h), on tiny layouts and networks so
-// that the whole file runs in seconds.
-#include "common/dqn.h"
+// The DQN learner (common/learner/dqn.h), its configuration
+// (common/learner/dqn_config.h) and its replay buffer
+// (common/learner/replay_buffer.h), on tiny layouts and networks so that the
+// whole file runs in seconds.
+#include "common/learner/dqn.h"
 
 #include <cmath>
 #include <cstdio>
@@ -9,12 +10,12 @@
 #include <string>
 #include <vector>
 
-#include "common/dqn_config.h"
-#include "common/evaluator.h"
-#include "common/layout.h"
-#include "common/replay_buffer.h"
-#include "common/scenario.h"
-#include "common/smart_factory.h"
+#include "common/domain/layout.h"
+#include "common/domain/scenario.h"
+#include "common/domain/smart_factory.h"
+#include "common/evolution/evaluator.h"
+#include "common/learner/dqn_config.h"
+#include "common/learner/replay_buffer.h"
 #include "gmock/gmock.h"
 #include "google/protobuf/util/message_differencer.h"
 #include "gtest/gtest.h"

@@ -1,7 +1,8 @@
-// The lockstep evaluator (common/evaluator.h) and the evaluation protocol's
-// pieces (common/evaluation.h): loop detection is exact, lockstep equals one
-// at a time at every batch size, and the test-set arithmetic.
-#include "common/evaluator.h"
+// The lockstep evaluator (common/evolution/evaluator.h) and the evaluation
+// protocol's pieces (common/evolution/evaluation.h): loop detection is exact,
+// lockstep equals one at a time at every batch size, and the test-set
+// arithmetic.
+#include "common/evolution/evaluator.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,11 +12,11 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
-#include "common/dqn.h"
-#include "common/evaluation.h"
-#include "common/layout.h"
-#include "common/local_runner.h"
-#include "common/scenario.h"
+#include "common/domain/layout.h"
+#include "common/domain/scenario.h"
+#include "common/evolution/evaluation.h"
+#include "common/learner/dqn.h"
+#include "common/runner/local_runner.h"
 #include "gtest/gtest.h"
 
 namespace scoe {

@@ -1,6 +1,7 @@
-// The GA's fitness functions and the exact-optimum cache (common/fitness.h),
-// against hand-computed values on a small layout whose optima are known.
-#include "common/fitness.h"
+// The GA's fitness functions and the exact-optimum cache
+// (common/evolution/fitness.h), against hand-computed values on a small layout
+// whose optima are known.
+#include "common/evolution/fitness.h"
 
 #include <algorithm>
 #include <numeric>
@@ -8,9 +9,9 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
-#include "common/layout.h"
-#include "common/scenario.h"
-#include "common/solver.h"
+#include "common/domain/layout.h"
+#include "common/domain/scenario.h"
+#include "common/domain/solver.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 

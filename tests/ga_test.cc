@@ -1,6 +1,6 @@
 // The genetic operators, survivor clearing and diversity measures
-// (common/ga.h) on the default layout.
-#include "common/ga.h"
+// (common/evolution/ga.h) on the default layout.
+#include "common/evolution/ga.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,9 +11,9 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
-#include "common/layout.h"
+#include "common/domain/layout.h"
+#include "common/domain/scenario.h"
 #include "common/rng.h"
-#include "common/scenario.h"
 #include "gtest/gtest.h"
 
 namespace scoe {

@@ -1,10 +1,11 @@
-// Job descriptions: presets, resolution and validation (common/job_spec.h).
-#include "common/job_spec.h"
+// Job descriptions: presets, resolution and validation
+// (common/evolution/job_spec.h).
+#include "common/evolution/job_spec.h"
 
 #include <string>
 
-#include "common/dqn_config.h"
-#include "common/layout.h"
+#include "common/domain/layout.h"
+#include "common/learner/dqn_config.h"
 #include "gmock/gmock.h"
 #include "google/protobuf/text_format.h"
 #include "gtest/gtest.h"

@@ -1,7 +1,7 @@
 // Layout loading and validation: the default layout is the one of SPEC
 // section 2, and every malformed layout is rejected with a message that names
 // the offending field.
-#include "common/layout.h"
+#include "common/domain/layout.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

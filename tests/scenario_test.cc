@@ -4,7 +4,7 @@
 // fail). Only 535 of the C(50, 4) = 230,300 candidate sets are invalid, so
 // per-cell statistics cannot tell "uniform over valid" from "uniform over
 // candidates"; SamplesAreValidCanonicalAndEnumerated covers that difference.
-#include "common/scenario.h"
+#include "common/domain/scenario.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

@@ -2,7 +2,7 @@
 // collisions, tie rules, pick-up/place validity, episode end, observation
 // planes), and a conformance test of the Environment interface: long random
 // rollouts never break an invariant.
-#include "common/smart_factory.h"
+#include "common/domain/smart_factory.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -12,9 +12,9 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "common/domain/scenario.h"
+#include "common/domain/solver.h"
 #include "common/rng.h"
-#include "common/scenario.h"
-#include "common/solver.h"
 
 namespace scoe {
 namespace {

@@ -2,7 +2,7 @@
 // exhaustive search over the full state space that uses only Factory::Step,
 // plans that replay to exactly the reported score, and "valid per Check" ==
 // "the planner finds a plan".
-#include "common/solver.h"
+#include "common/domain/solver.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -13,9 +13,9 @@
 
 #include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_cat.h"
+#include "common/domain/scenario.h"
+#include "common/domain/smart_factory.h"
 #include "common/rng.h"
-#include "common/scenario.h"
-#include "common/smart_factory.h"
 
 namespace scoe {
 namespace {

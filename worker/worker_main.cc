@@ -37,8 +37,8 @@
 #include "absl/synchronization/mutex.h"
 #include "absl/time/clock.h"
 #include "common/cli_flags.h"
-#include "common/local_runner.h"
 #include "common/nn/numerics.h"
+#include "common/runner/local_runner.h"
 #include "proto/rpc_common.h"
 #include "proto/scoe_service.grpc.pb.h"
 

@@ -10,9 +10,9 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/string_view.h"
-#include "common/certify.h"
-#include "common/layout.h"
-#include "common/scenario.h"
+#include "common/domain/layout.h"
+#include "common/domain/scenario.h"
+#include "common/evolution/certify.h"
 #include "tests/fuzz/fuzz_check.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

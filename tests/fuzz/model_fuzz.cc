@@ -8,9 +8,9 @@
 #include <cstdint>
 #include <vector>
 
-#include "common/dqn.h"
-#include "common/layout.h"
-#include "common/smart_factory.h"
+#include "common/domain/layout.h"
+#include "common/domain/smart_factory.h"
+#include "common/learner/dqn.h"
 #include "tests/fuzz/fuzz_check.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

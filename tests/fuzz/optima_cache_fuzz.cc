@@ -9,10 +9,10 @@
 #include <cstdint>
 #include <vector>
 
-#include "common/certify.h"
-#include "common/layout.h"
-#include "common/optima_cache.h"
-#include "common/scenario.h"
+#include "common/domain/layout.h"
+#include "common/domain/scenario.h"
+#include "common/evolution/certify.h"
+#include "common/evolution/optima_cache.h"
 #include "proto/certify.pb.h"
 #include "tests/fuzz/fuzz_check.h"
 #include "tests/small_layout.h"

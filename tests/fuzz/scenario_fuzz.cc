@@ -10,10 +10,10 @@
 #include <cstdint>
 
 #include "absl/strings/string_view.h"
-#include "common/layout.h"
-#include "common/scenario.h"
-#include "common/smart_factory.h"
-#include "common/solver.h"
+#include "common/domain/layout.h"
+#include "common/domain/scenario.h"
+#include "common/domain/smart_factory.h"
+#include "common/domain/solver.h"
 #include "tests/fuzz/fuzz_check.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

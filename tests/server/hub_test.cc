@@ -12,8 +12,8 @@
 #include <set>
 #include <string>
 
-#include "common/local_runner.h"
-#include "common/text_proto.h"
+#include "common/domain/text_proto.h"
+#include "common/runner/local_runner.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/temp_dir.h"

@@ -1,0 +1,67 @@
+#include "common/domain/render.h"
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+
+namespace scoe {
+namespace {
+
+std::string Remaining(const FactoryLayout& l, int item, int progress) {
+  std::string out;
+  for (int k = progress; k < l.item_length[item]; ++k) {
+    if (!out.empty()) out += ',';
+    out += static_cast<char>('A' + l.item_sequence[item][k]);
+  }
+  return out.empty() ? "done" : out;
+}
+
+}  // namespace
+
+std::string Render(const Factory& factory, const FactoryState& s) {
+  const FactoryLayout& l = factory.layout();
+  std::string out = "   y";
+  for (int y = 0; y < l.cols; ++y) absl::StrAppend(&out, " ", y % 10);
+  out += "\n x\n";
+  for (int x = 0; x < l.rows; ++x) {
+    absl::StrAppend(&out, absl::StrFormat("%2d  ", x));
+    for (int y = 0; y < l.cols; ++y) {
+      const int c = l.CellIndex(x, y);
+      char ch = '.';
+      if (l.ws_at[c] >= 0) {
+        ch = static_cast<char>('A' + l.ws_type[l.ws_at[c]]);
+      } else if ((factory.obstacles() >> c) & 1) {
+        ch = '#';
+      } else if (c == s.agent) {
+        ch = '@';
+      }
+      absl::StrAppend(&out, " ", std::string(1, ch));
+    }
+    out += "\n";
+  }
+  for (int w = 0; w < l.num_workstations; ++w) {
+    absl::StrAppend(
+        &out, absl::StrFormat("W%d %c (%d, %d):", w, 'A' + l.ws_type[w],
+                              l.CellX(l.ws_cell[w]), l.CellY(l.ws_cell[w])));
+    for (int i = 0; i < l.num_items; ++i) {
+      const int p = FactoryState::Progress(s.items[i]);
+      if (FactoryState::Location(s.items[i]) == w && i != s.carried) {
+        absl::StrAppend(&out, " I", i, "[", Remaining(l, i, p), "]");
+      }
+    }
+    out += "\n";
+  }
+  absl::StrAppend(&out, "agent (", l.CellX(s.agent), ", ", l.CellY(s.agent),
+                  ") carrying ");
+  if (s.carried >= 0) {
+    absl::StrAppend(
+        &out, "I", s.carried, "[",
+        Remaining(l, s.carried, FactoryState::Progress(s.items[s.carried])),
+        "]");
+  } else {
+    out += "nothing";
+  }
+  absl::StrAppend(&out, ", step ", s.t, " of ", l.max_steps, "\n");
+  return out;
+}
+
+}  // namespace scoe

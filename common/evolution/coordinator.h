@@ -1,0 +1,177 @@
+// The co-evolution coordinator: the loop of SPEC section 5 (SCoE and random
+// modes) with the evaluation protocol of section 6, as an explicit state
+// machine that emits work units and consumes their results. It knows nothing
+// of threads or sockets: the in-process runner and the server both drive this
+// same class. Not thread-safe; the owner serialises calls.
+//
+// Phases: kSnapshot (greedy agent on the test set) -> kTrain (a chunk of
+// training episodes, up to the next snapshot or the end of the round) ->
+// [SCoE, round done] kReevaluate (the population against the new model) ->
+// kGeneration x G -> kTrain ... -> kFinal (the final population against the
+// final model: the hardest scenarios) -> kDone.
+//
+// Every phase draws its randomness when it starts, so Save() at any moment
+// records the state as of the start of the current phase; a restored
+// coordinator re-issues that phase's units and ends with the same result.
+// The exact optima that the regret and failure fitness functions need are
+// cached per job but not saved: they are a function of the scenario, so a
+// restored coordinator solves them again and computes the same fitness.
+#ifndef SCOE_COMMON_EVOLUTION_COORDINATOR_H_
+#define SCOE_COMMON_EVOLUTION_COORDINATOR_H_
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/container/flat_hash_map.h"
+#include "absl/status/statusor.h"
+#include "absl/time/clock.h"
+#include "common/domain/layout.h"
+#include "common/domain/scenario.h"
+#include "common/evolution/fitness.h"
+#include "common/evolution/ga.h"
+#include "common/rng.h"
+#include "proto/job.pb.h"
+
+namespace scoe {
+
+class Coordinator {
+ public:
+  enum class Phase : int {
+    kSnapshot = 0,
+    kTrain = 1,
+    kReevaluate = 2,
+    kGeneration = 3,
+    kFinal = 4,
+    kDone = 5,
+  };
+  static const char* PhaseName(Phase p);
+
+  // `spec` is resolved here (ResolveJobSpec); the initial learner is created.
+  static absl::StatusOr<std::unique_ptr<Coordinator>> Create(
+      const JobSpec& spec);
+  static absl::StatusOr<std::unique_ptr<Coordinator>> Restore(
+      const JobCheckpoint& checkpoint);
+
+  // Units of the current phase not yet handed out (each exactly once; a
+  // caller that loses one re-runs the same WorkUnit).
+  std::vector<WorkUnit> TakeUnits();
+  // Consumes a result. Unknown, already completed or mismatching results are
+  // rejected with a status naming the problem, and change nothing.
+  absl::Status Complete(const UnitResult& result);
+
+  bool done() const { return phase_ == Phase::kDone; }
+  // Not OK once the job cannot go on (the fitness function met a scenario
+  // without an exact optimum): no further units, never done.
+  const absl::Status& status() const { return status_; }
+  Phase phase() const { return phase_; }
+  // Bumped at every phase boundary: the moments worth checkpointing.
+  int64_t boundaries() const { return boundaries_; }
+  int outstanding() const { return static_cast<int>(pending_.size()); }
+
+  void Save(JobCheckpoint* out) const;
+
+  const JobSpec& spec() const { return spec_; }
+  const FactoryLayout& layout() const { return layout_; }
+  int64_t episodes() const { return episodes_; }
+  int generation() const { return generation_; }
+  int64_t model_version() const { return model_version_; }
+  // The model of the current version (what eval units name).
+  const Model& model() const { return model_; }
+  const LearnerState& learner() const { return learner_; }
+  const std::vector<CurvePoint>& curve() const { return curve_; }
+  const std::vector<ScoredScenario>& hardest() const { return hardest_; }
+  const TimeBreakdown& time() const { return time_; }
+  const std::vector<EpisodeSummary>& train_episodes() const {
+    return train_episodes_;
+  }
+  const std::vector<uint64_t>& test_set() const { return test_set_; }
+  // SCoE: the current population, in order, and every finished round.
+  const std::vector<uint64_t>& population() const { return population_; }
+  const std::vector<RoundPoint>& rounds() const { return rounds_; }
+  // Training episodes per round (curriculum.population_share of mu).
+  int round_episodes() const { return round_episodes_; }
+
+ private:
+  Coordinator(const JobSpec& spec, const FactoryLayout& layout);
+  absl::Status Init();
+  // Enters `p` and prepares its units; phases with nothing to do complete at
+  // once, so this may run several phases.
+  void Enter(Phase p);
+  void FinishPhase();
+  // Finishes phases whose units are all done (or that had none).
+  void Advance();
+  // After training or a snapshot: train on, re-evaluate, or finish.
+  void NextAfterTraining();
+  // Queues eval units for the masks whose fitness is not cached.
+  void QueueEvaluations(const std::vector<uint64_t>& masks);
+  void SetModelFromLearner();
+  bool RoundDone() const;
+  // Records the round that just finished training (SCoE).
+  void EndRound();
+  void StartRound();
+  // The fitness of each mask (whose outcome is in cache_); false, with
+  // status_ set, if an exact optimum it needs cannot be had.
+  bool FitnessOf(const std::vector<uint64_t>& masks, std::vector<int>* out);
+
+  JobSpec spec_;
+  FactoryLayout layout_;
+  std::unique_ptr<ScenarioSpace> space_;
+  std::unique_ptr<GeneticOps> ops_;
+  bool scoe_mode_ = true;
+  int round_episodes_ = 0;
+  std::unique_ptr<FitnessFunction> fitness_fn_;
+  std::unique_ptr<OptimumCache> optima_;  // only if fitness_fn_ needs it
+  absl::Status status_;
+
+  Phase phase_ = Phase::kSnapshot;
+  int64_t boundaries_ = 0;
+  int64_t episodes_ = 0;
+  // Episodes trained in the current round, and how many of them replayed a
+  // population member (the next one to replay is
+  // population_[replay_position_]).
+  int round_position_ = 0;
+  int replay_position_ = 0;
+  int generation_ = 0;
+  int64_t model_version_ = 0;
+  int64_t next_unit_id_ = 1;
+  std::vector<uint64_t> population_;
+  std::vector<int> fitness_;
+  Rng ga_rng_;
+  Rng train_rng_;
+  Rng curriculum_rng_;
+  std::vector<CurvePoint> curve_;
+  std::vector<RoundPoint> rounds_;
+  std::vector<ScoredScenario> hardest_;
+  TimeBreakdown time_;
+  std::vector<EpisodeSummary> train_episodes_;
+  LearnerState learner_;
+  Model model_;
+
+  std::vector<uint64_t> test_set_;
+  std::vector<int> test_optimum_;
+
+  // Phase-local: candidates being evaluated this generation, units not yet
+  // handed out, units out and not completed, the fitness cache of the
+  // current model version.
+  std::vector<uint64_t> candidates_;
+  std::vector<WorkUnit> ready_;
+  std::map<int64_t, WorkUnit> pending_;
+  int64_t train_chunk_ = 0;
+  int train_replays_ = 0;  // population members in the training unit
+  absl::flat_hash_map<uint64_t, EpisodeSummary> cache_;
+  int64_t cache_version_ = -1;
+  absl::Time phase_start_;
+  // The state that changes when a phase starts, as it was before: Save()
+  // writes these so a restore redraws the same units.
+  Rng entry_ga_rng_;
+  Rng entry_train_rng_;
+  Rng entry_curriculum_rng_;
+  int64_t entry_next_unit_id_ = 1;
+};
+
+}  // namespace scoe
+
+#endif  // SCOE_COMMON_EVOLUTION_COORDINATOR_H_

@@ -1,0 +1,144 @@
+#include "common/evolution/job_spec.h"
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "common/domain/layout.h"
+#include "common/domain/text_proto.h"
+#include "common/evolution/fitness.h"
+#include "common/field_checker.h"
+#include "common/learner/dqn_config.h"
+
+namespace scoe {
+std::vector<std::string> JobPresetNames() {
+  return {"quick", "standard", "paper"};
+}
+
+absl::StatusOr<JobSpec> JobPreset(absl::string_view name) {
+  JobSpec s;
+  s.set_preset(std::string(name));
+  if (name == "paper" || name == "standard") {
+    auto dqn = DqnPreset(name);
+    if (!dqn.ok()) return dqn.status();
+    *s.mutable_dqn() = *dqn;
+    s.set_episodes(10000);
+    s.mutable_ga()->set_mu(500);
+    s.mutable_ga()->set_generations(500);
+    s.mutable_ga()->set_tournament(250);
+    s.mutable_eval()->set_test_count(1000);
+    s.mutable_eval()->set_snapshot_every(250);
+  } else if (name == "quick") {
+    // About five minutes for a SCoE job and its random baseline side by side
+    // on 2 cores (scripts/main.sh): the sample-efficient `fast` learner (the
+    // same in both modes, so the comparison stays fair), 1,500 episodes, a
+    // small GA.
+    auto dqn = DqnPreset("fast");
+    if (!dqn.ok()) return dqn.status();
+    *s.mutable_dqn() = *dqn;
+    s.set_episodes(1500);
+    s.mutable_ga()->set_mu(50);
+    s.mutable_ga()->set_generations(20);
+    s.mutable_ga()->set_tournament(25);
+    s.mutable_eval()->set_test_count(300);
+    s.mutable_eval()->set_snapshot_every(250);
+    s.mutable_eval()->set_hardest_count(20);
+  } else {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "unknown preset '", name,
+        "' (allowed: ", absl::StrJoin(JobPresetNames(), ", "), ")"));
+  }
+  return s;
+}
+
+absl::StatusOr<JobSpec> ResolveJobSpec(const JobSpec& overrides) {
+  auto base =
+      JobPreset(overrides.preset().empty() ? "standard" : overrides.preset());
+  if (!base.ok()) return base.status();
+  JobSpec s = *base;
+  s.MergeFrom(overrides);
+  if (!s.has_mode()) s.set_mode("scoe");
+  if (!s.has_seed()) s.set_seed(1);
+  if (!s.has_episodes()) s.set_episodes(10000);
+  if (!s.has_eval_unit_size()) s.set_eval_unit_size(500);
+  GaConfig* ga = s.mutable_ga();
+  if (!ga->has_mu()) ga->set_mu(500);
+  if (!ga->has_lambda()) ga->set_lambda(ga->mu());
+  if (!ga->has_generations()) ga->set_generations(500);
+  if (!ga->has_tournament()) ga->set_tournament(250);
+  // A preset's or the default tournament is capped at mu (job.proto); an
+  // explicit one is validated as given.
+  if (!overrides.ga().has_tournament() && ga->tournament() > ga->mu()) {
+    ga->set_tournament(ga->mu());
+  }
+  if (!ga->has_mutation_rate()) ga->set_mutation_rate(0.01);
+  if (!ga->has_migration_rate()) ga->set_migration_rate(0.03);
+  if (!ga->has_distinct()) ga->set_distinct(true);
+  if (!ga->has_fitness()) ga->set_fitness("score");
+  if (!ga->has_min_distance()) ga->set_min_distance(0);
+  Curriculum* cur = s.mutable_curriculum();
+  if (!cur->has_replay_fraction()) cur->set_replay_fraction(1.0);
+  if (!cur->has_population_share()) cur->set_population_share(1.0);
+  EvalProtocol* ev = s.mutable_eval();
+  if (!ev->has_test_seed()) ev->set_test_seed(12345);
+  if (!ev->has_test_count()) ev->set_test_count(1000);
+  if (!ev->has_snapshot_every()) ev->set_snapshot_every(250);
+  if (!ev->has_hardest_count()) ev->set_hardest_count(100);
+
+  if (s.mode() != "scoe" && s.mode() != "random") {
+    return absl::InvalidArgumentError(
+        absl::StrCat("mode: '", s.mode(), "' (allowed: scoe, random)"));
+  }
+  FieldChecker check;
+  check.Range("episodes", s.episodes(), 1, 1e7);
+  check.Range("eval_unit_size", s.eval_unit_size(), 1, 10000);
+  check.Range("ga.mu", ga->mu(), 2, 100000);
+  check.Range("ga.lambda", ga->lambda(), 1, 100000);
+  check.Range("ga.generations", ga->generations(), 0, 100000);
+  check.Range("ga.tournament", ga->tournament(), 1, ga->mu());
+  check.Range("ga.mutation_rate", ga->mutation_rate(), 0, 1);
+  check.Range("ga.migration_rate", ga->migration_rate(), 0, 1);
+  check.Range("curriculum.replay_fraction", cur->replay_fraction(), 0, 1);
+  if (!(cur->population_share() > 0 && cur->population_share() <= 1)) {
+    check.Add(absl::InvalidArgumentError(absl::StrFormat(
+        "curriculum.population_share: %g is out of range (allowed more than 0, "
+        "up to 1)",
+        cur->population_share())));
+  }
+  check.Range("eval.test_count", ev->test_count(), 1, 100000);
+  check.Range("eval.snapshot_every", ev->snapshot_every(), 1, 1e7);
+  check.Range("eval.hardest_count", ev->hardest_count(), 0, 100000);
+  if (!check.status().ok()) return check.status();
+
+  if (!s.has_layout()) *s.mutable_layout() = DefaultLayout().source;
+  auto layout = LayoutFromProto(s.layout());
+  if (!layout.ok()) return layout.status();
+  *s.mutable_layout() = layout->source;
+
+  if (auto f = MakeFitness(ga->fitness(), *layout); !f.ok()) return f.status();
+  const int max_distance = 2 * layout->num_obstacles;
+  if (ga->min_distance() < 0 || ga->min_distance() > max_distance) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "ga.min_distance: %d is out of range (allowed 0 to %d: twice the "
+        "layout's %d obstacles)",
+        ga->min_distance(), max_distance, layout->num_obstacles));
+  }
+  if (ga->min_distance() > 0 && !ga->distinct()) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "ga.min_distance: %d keeps survivors apart, which needs ga.distinct "
+        "(set ga.distinct: true, or ga.min_distance: 0 for plain truncation)",
+        ga->min_distance()));
+  }
+
+  auto dqn = ResolveDqnConfig(s.dqn());
+  if (!dqn.ok()) return dqn.status();
+  *s.mutable_dqn() = *dqn;
+  return s;
+}
+
+absl::StatusOr<JobSpec> ReadJobSpec(const std::string& path) {
+  JobSpec spec;
+  if (auto s = ReadTextProto(path, &spec); !s.ok()) return s;
+  return spec;
+}
+
+}  // namespace scoe

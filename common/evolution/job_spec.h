@@ -1,0 +1,29 @@
+// Job descriptions: the presets (`paper`, `standard`, `quick`), resolution of
+// a partial spec into a complete one, and validation of every field in one
+// place with an error that names the field and its allowed range.
+#ifndef SCOE_COMMON_EVOLUTION_JOB_SPEC_H_
+#define SCOE_COMMON_EVOLUTION_JOB_SPEC_H_
+
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+#include "proto/job.pb.h"
+
+namespace scoe {
+
+std::vector<std::string> JobPresetNames();
+// The preset as a partial spec (only the fields it sets).
+absl::StatusOr<JobSpec> JobPreset(absl::string_view name);
+
+// preset(overrides.preset or "standard") <- overrides, then every remaining
+// default, then validation. The result has every field set, the layout too.
+absl::StatusOr<JobSpec> ResolveJobSpec(const JobSpec& overrides);
+
+// Reads a JobSpec textproto file.
+absl::StatusOr<JobSpec> ReadJobSpec(const std::string& path);
+
+}  // namespace scoe
+
+#endif  // SCOE_COMMON_EVOLUTION_JOB_SPEC_H_

@@ -1,0 +1,40 @@
+// Test suites of scenarios (SPEC section 7): built from a job's hardest
+// scenarios, run against any model with a pass/fail verdict per case
+// (pass = the greedy agent finishes within max_steps), reported as JUnit XML,
+// the format CI systems read.
+#ifndef SCOE_COMMON_EVOLUTION_SUITE_H_
+#define SCOE_COMMON_EVOLUTION_SUITE_H_
+
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "common/evolution/coordinator.h"
+#include "common/evolution/evaluator.h"
+#include "proto/dqn.pb.h"
+#include "proto/suite.pb.h"
+
+namespace scoe {
+
+inline constexpr int kSuiteFormatVersion = 1;
+
+// The job's hardest scenarios as a suite (empty for random-mode jobs).
+absl::StatusOr<TestSuite> SuiteFromJob(const Coordinator& job);
+
+struct SuiteCaseResult {
+  std::string scenario;
+  EpisodeOutcome outcome;
+  int optimum = 0;
+};
+
+// Checks the suite (format version, layout equal to the model's, every case a
+// valid scenario) and plays every case greedily.
+absl::StatusOr<std::vector<SuiteCaseResult>> RunSuite(const TestSuite& suite,
+                                                      const Model& model);
+
+std::string JUnitReport(const TestSuite& suite,
+                        const std::vector<SuiteCaseResult>& results);
+
+}  // namespace scoe
+
+#endif  // SCOE_COMMON_EVOLUTION_SUITE_H_

@@ -1,0 +1,106 @@
+#include "common/evolution/sweep_results.h"
+
+#include <sys/stat.h>
+
+#include <map>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
+#include "absl/strings/strip.h"
+#include "common/domain/text_proto.h"
+#include "common/evolution/sweep.h"
+#include "proto/job.pb.h"
+
+namespace scoe {
+namespace {
+
+// The summary.txt keys copied into sweep.csv, in column order.
+constexpr const char* kFigures[] = {
+    "episodes",           "final_mean_score", "final_success_rate",
+    "final_mean_gap",     "train_seconds",    "reevaluate_seconds",
+    "generation_seconds", "snapshot_seconds", "evaluations",
+    "cache_hits",         "generations"};
+
+bool Exists(const std::string& path) {
+  struct stat st;
+  return ::stat(path.c_str(), &st) == 0;
+}
+
+std::string CsvField(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  return out + "\"";
+}
+
+}  // namespace
+
+absl::StatusOr<bool> HasCompleteResults(const std::string& dir,
+                                        const std::string& job_id) {
+  const std::string spec_path = dir + "/spec.textproto";
+  if (!Exists(spec_path)) return false;
+  JobSpec spec;
+  const absl::Status parsed = ReadTextProto(spec_path, &spec);
+  if (!parsed.ok() || JobIdOf(spec) != job_id) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "'", dir, "' holds the results of another job (its spec.textproto ",
+        parsed.ok() ? absl::StrCat("is job ", JobIdOf(spec))
+                    : std::string("does not parse"),
+        ", not ", job_id, "); move it away or choose another --out"));
+  }
+  std::vector<std::string> files = {"curve.csv",   "train.csv", "hardest.csv",
+                                    "hardest.txt", "model.pb",  "learner.pb",
+                                    "summary.txt"};
+  if (spec.mode() == "scoe") files.push_back("suite.textproto");
+  for (const std::string& f : files) {
+    if (!Exists(absl::StrCat(dir, "/", f))) return false;
+  }
+  return true;
+}
+
+absl::StatusOr<std::map<std::string, std::string>> ReadSummary(
+    const std::string& dir) {
+  auto text = ReadFile(dir + "/summary.txt");
+  if (!text.ok()) return text.status();
+  std::map<std::string, std::string> summary;
+  for (absl::string_view line :
+       absl::StrSplit(*text, '\n', absl::SkipEmpty())) {
+    std::pair<std::string, std::string> kv =
+        absl::StrSplit(line, absl::MaxSplits(' ', 1));
+    summary[kv.first] = kv.second;
+  }
+  return summary;
+}
+
+absl::StatusOr<std::string> SweepCsv(const std::vector<std::string>& fields,
+                                     const std::vector<SweepCsvRow>& rows) {
+  std::vector<std::string> header = fields;
+  header.push_back("job_id");
+  header.push_back("state");
+  for (const char* f : kFigures) header.push_back(f);
+  std::string csv = absl::StrCat(absl::StrJoin(header, ","), "\n");
+  for (const SweepCsvRow& row : rows) {
+    std::vector<std::string> cells;
+    for (const std::string& v : row.values) cells.push_back(CsvField(v));
+    cells.push_back(row.job_id);
+    cells.push_back(row.state);
+    std::map<std::string, std::string> summary;
+    if (row.state == "succeeded") {
+      auto s = ReadSummary(row.dir);
+      if (!s.ok()) return s.status();
+      summary = *std::move(s);
+    }
+    for (const char* f : kFigures) {
+      auto it = summary.find(f);
+      cells.push_back(it == summary.end() ? "" : CsvField(it->second));
+    }
+    absl::StrAppend(&csv, absl::StrJoin(cells, ","), "\n");
+  }
+  return csv;
+}
+
+}  // namespace scoe

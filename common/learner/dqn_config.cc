@@ -1,0 +1,139 @@
+#include "common/learner/dqn_config.h"
+
+#include <cmath>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "common/field_checker.h"
+
+namespace scoe {
+
+void SetFastOptions(DqnConfig* c) {
+  c->set_learning_rate(0.0005f);
+  c->set_double_dqn(true);
+  c->set_huber_delta(1.0f);
+  c->set_reward_scale(0.01f);
+  // n-step returns (n_step 3) made it slower: docs/learning.md, ablation.
+  c->set_dueling(true);
+  c->set_prioritized_replay(true);
+  c->set_grad_clip_norm(10.0f);
+  c->set_target_tau(0.005f);
+}
+
+std::vector<std::string> DqnPresetNames() {
+  return {"paper", "standard", "fast"};
+}
+
+absl::StatusOr<DqnConfig> DqnPreset(absl::string_view name) {
+  DqnConfig c;
+  if (name == "paper") {
+    c.set_learning_rate(0.01f);
+  } else if (name == "standard") {
+    c.set_learning_rate(0.0005f);
+  } else if (name == "fast") {
+    SetFastOptions(&c);
+  } else {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "unknown learner preset '", name,
+        "' (allowed: ", absl::StrJoin(DqnPresetNames(), ", "), ")"));
+  }
+  return ResolveDqnConfig(c);
+}
+
+absl::StatusOr<DqnConfig> ResolveDqnConfig(const DqnConfig& in) {
+  DqnConfig c = in;
+  NetworkSpec* n = c.mutable_network();
+  if (!n->has_conv_layers()) n->set_conv_layers(3);
+  if (!n->has_filters()) n->set_filters(64);
+  if (!n->has_kernel()) n->set_kernel(3);
+  if (!n->has_padding()) n->set_padding("valid");
+  if (!n->has_dense_units()) n->set_dense_units(128);
+  if (!c.has_learning_rate()) c.set_learning_rate(0.0005f);
+  if (!c.has_adam_epsilon()) c.set_adam_epsilon(1e-7f);
+  if (!c.has_gamma()) c.set_gamma(0.95f);
+  if (!c.has_epsilon_start()) c.set_epsilon_start(1.0f);
+  if (!c.has_epsilon_end()) c.set_epsilon_end(0.1f);
+  if (!c.has_epsilon_decay_actions()) c.set_epsilon_decay_actions(40000);
+  if (!c.has_replay_capacity()) c.set_replay_capacity(50000);
+  if (!c.has_batch_size()) c.set_batch_size(32);
+  if (!c.has_train_every()) c.set_train_every(4);
+  if (!c.has_warmup()) c.set_warmup(1000);
+  if (!c.has_target_sync()) c.set_target_sync(1000);
+  if (!c.has_double_dqn()) c.set_double_dqn(false);
+  if (!c.has_huber_delta()) c.set_huber_delta(0.0f);
+  if (!c.has_reward_scale()) c.set_reward_scale(1.0f);
+  if (!c.has_n_step()) c.set_n_step(1);
+  if (!c.has_dueling()) c.set_dueling(false);
+  if (!c.has_prioritized_replay()) c.set_prioritized_replay(false);
+  if (!c.has_priority_alpha()) c.set_priority_alpha(0.6f);
+  if (!c.has_priority_beta_start()) c.set_priority_beta_start(0.4f);
+  if (!c.has_priority_beta_actions()) c.set_priority_beta_actions(300000);
+  if (!c.has_priority_epsilon()) c.set_priority_epsilon(1e-3f);
+  if (!c.has_grad_clip_norm()) c.set_grad_clip_norm(0.0f);
+  if (!c.has_target_tau()) c.set_target_tau(0.0f);
+
+  FieldChecker check("dqn.");
+  check.Range("network.conv_layers", n->conv_layers(), 1, 6);
+  check.Range("network.filters", n->filters(), 1, 512);
+  check.Range("network.kernel", n->kernel(), 1, 7);
+  if (n->kernel() % 2 == 0) {
+    check.Add(absl::InvalidArgumentError(
+        absl::StrCat("dqn.network.kernel: ", n->kernel(),
+                     " is even (allowed: odd, 1 to 7)")));
+  }
+  if (n->padding() != "valid" && n->padding() != "same") {
+    check.Add(absl::InvalidArgumentError(absl::StrCat(
+        "dqn.network.padding: '", n->padding(), "' (allowed: valid, same)")));
+  }
+  check.Range("network.dense_units", n->dense_units(), 1, 4096);
+  check.Range("learning_rate", c.learning_rate(), 1e-8, 1.0);
+  check.Range("adam_epsilon", c.adam_epsilon(), 1e-12, 1.0);
+  check.Range("gamma", c.gamma(), 0.0, 1.0);
+  check.Range("epsilon_start", c.epsilon_start(), 0.0, 1.0);
+  check.Range("epsilon_end", c.epsilon_end(), 0.0, 1.0);
+  check.Range("epsilon_decay_actions", c.epsilon_decay_actions(), 1, 1e12);
+  check.Range("replay_capacity", c.replay_capacity(), 1, 1e7);
+  check.Range("batch_size", c.batch_size(), 1, 4096);
+  check.Range("train_every", c.train_every(), 1, 1e6);
+  check.Range("warmup", c.warmup(), 0, 1e7);
+  check.Range("target_sync", c.target_sync(), 1, 1e9);
+  check.Range("huber_delta", c.huber_delta(), 0, 1e6);
+  check.Range("reward_scale", c.reward_scale(), 1e-6, 1000);
+  check.Range("n_step", c.n_step(), 1, 100);
+  check.Range("priority_alpha", c.priority_alpha(), 0, 1);
+  check.Range("priority_beta_start", c.priority_beta_start(), 0, 1);
+  check.Range("priority_beta_actions", c.priority_beta_actions(), 1, 1e12);
+  check.Range("priority_epsilon", c.priority_epsilon(), 1e-12, 1e6);
+  check.Range("grad_clip_norm", c.grad_clip_norm(), 0, 1e9);
+  check.Range("target_tau", c.target_tau(), 0, 1);
+  if (!check.status().ok()) return check.status();
+  return c;
+}
+
+nn::NetworkConfig ToNetworkConfig(const NetworkSpec& spec,
+                                  const FactoryLayout& layout) {
+  nn::NetworkConfig n;
+  n.in_channels = 5;
+  n.height = layout.rows;
+  n.width = layout.cols;
+  n.conv_layers = spec.conv_layers();
+  n.filters = spec.filters();
+  n.kernel = spec.kernel();
+  n.padding =
+      spec.padding() == "same" ? nn::Padding::kSame : nn::Padding::kValid;
+  n.dense_units = spec.dense_units();
+  n.outputs = kNumActions;
+  return n;
+}
+
+double Epsilon(const DqnConfig& c, int64_t actions) {
+  if (actions >= c.epsilon_decay_actions()) return c.epsilon_end();
+  if (c.epsilon_start() <= 0) return c.epsilon_end();
+  const double frac = static_cast<double>(actions) / c.epsilon_decay_actions();
+  return c.epsilon_start() *
+         std::pow(static_cast<double>(c.epsilon_end()) / c.epsilon_start(),
+                  frac);
+}
+
+}  // namespace scoe

@@ -1,0 +1,122 @@
+#include "common/learner/dqn_ops.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "absl/base/internal/raw_logging.h"
+
+namespace scoe {
+
+float TdLoss(absl::Span<const float> q, int batch, int outputs,
+             absl::Span<const int> actions, absl::Span<const float> targets,
+             absl::Span<const float> weights, float huber_delta,
+             absl::Span<float> grad, absl::Span<float> abs_td) {
+  ABSL_RAW_CHECK(batch >= 1 && outputs >= 1, "TdLoss: empty batch");
+  const size_t n = static_cast<size_t>(batch) * outputs;
+  ABSL_RAW_CHECK(
+      q.size() == n && grad.size() == n &&
+          actions.size() == static_cast<size_t>(batch) &&
+          targets.size() == static_cast<size_t>(batch) &&
+          (weights.empty() || weights.size() == static_cast<size_t>(batch)) &&
+          (abs_td.empty() || abs_td.size() == static_cast<size_t>(batch)),
+      "TdLoss: span sizes do not match batch, outputs");
+  ABSL_RAW_CHECK(huber_delta >= 0, "TdLoss: negative huber_delta");
+  std::fill(grad.begin(), grad.end(), 0.0f);
+  const bool huber = huber_delta > 0;
+  // d/dd of d^2 is 2d, of the Huber loss d (inside) or +-delta (outside).
+  const float scale = (huber ? 1.0f : 2.0f) / batch;
+  double sum = 0.0;
+  for (int b = 0; b < batch; ++b) {
+    const int a = actions[b];
+    ABSL_RAW_CHECK(a >= 0 && a < outputs, "TdLoss: bad action");
+    const size_t i = static_cast<size_t>(b) * outputs + a;
+    const float d = q[i] - targets[b];
+    const float w = weights.empty() ? 1.0f : weights[b];
+    const float ad = std::fabs(d);
+    if (!abs_td.empty()) abs_td[b] = ad;
+    float l, g;
+    if (!huber) {
+      l = d * d;
+      g = d;
+    } else if (ad <= huber_delta) {
+      l = 0.5f * d * d;
+      g = d;
+    } else {
+      l = huber_delta * (ad - 0.5f * huber_delta);
+      g = d > 0 ? huber_delta : -huber_delta;
+    }
+    sum += static_cast<double>(w) * l;
+    grad[i] = scale * w * g;
+  }
+  return static_cast<float>(sum / batch);
+}
+
+void DuelingQ(absl::Span<const float> raw, int batch, int actions,
+              absl::Span<float> q) {
+  const int in = actions + 1;
+  ABSL_RAW_CHECK(raw.size() == static_cast<size_t>(batch) * in &&
+                     q.size() == static_cast<size_t>(batch) * actions,
+                 "DuelingQ: span sizes");
+  for (int b = 0; b < batch; ++b) {
+    const float* r = raw.data() + static_cast<size_t>(b) * in;
+    float sum = 0;
+    for (int a = 0; a < actions; ++a) sum += r[a];
+    const float mean = sum / actions;
+    const float v = r[actions];
+    float* out = q.data() + static_cast<size_t>(b) * actions;
+    for (int a = 0; a < actions; ++a) out[a] = v + (r[a] - mean);
+  }
+}
+
+void DuelingBackward(absl::Span<const float> dq, int batch, int actions,
+                     absl::Span<float> draw) {
+  const int in = actions + 1;
+  ABSL_RAW_CHECK(draw.size() == static_cast<size_t>(batch) * in &&
+                     dq.size() == static_cast<size_t>(batch) * actions,
+                 "DuelingBackward: span sizes");
+  for (int b = 0; b < batch; ++b) {
+    const float* g = dq.data() + static_cast<size_t>(b) * actions;
+    float sum = 0;
+    for (int a = 0; a < actions; ++a) sum += g[a];
+    const float mean = sum / actions;
+    float* out = draw.data() + static_cast<size_t>(b) * in;
+    for (int a = 0; a < actions; ++a) out[a] = g[a] - mean;
+    out[actions] = sum;
+  }
+}
+
+double L2Norm(absl::Span<const float> v) {
+  double s = 0;
+  for (float x : v) s += static_cast<double>(x) * x;
+  return std::sqrt(s);
+}
+
+double ClipByNorm(absl::Span<const float> v, double max_norm,
+                  absl::Span<float> out) {
+  ABSL_RAW_CHECK(v.size() == out.size(), "ClipByNorm: span sizes");
+  const double norm = L2Norm(v);
+  if (norm > max_norm) {
+    const float f = static_cast<float>(max_norm / norm);
+    for (size_t i = 0; i < v.size(); ++i) out[i] = v[i] * f;
+  } else {
+    std::copy(v.begin(), v.end(), out.begin());
+  }
+  return norm;
+}
+
+void PolyakUpdate(absl::Span<const float> online, float tau,
+                  absl::Span<float> target) {
+  ABSL_RAW_CHECK(online.size() == target.size(), "PolyakUpdate: span sizes");
+  const float keep = 1.0f - tau;
+  for (size_t i = 0; i < online.size(); ++i) {
+    target[i] = tau * online[i] + keep * target[i];
+  }
+}
+
+double DiscountedSum(absl::Span<const float> rewards, double gamma) {
+  double g = 0;
+  for (size_t k = rewards.size(); k-- > 0;) g = rewards[k] + gamma * g;
+  return g;
+}
+
+}  // namespace scoe

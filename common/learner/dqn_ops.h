@@ -1,0 +1,47 @@
+// The DQN learner's small numeric pieces, each testable on its own against a
+// hand computation: the TD loss (squared or Huber, optionally weighted), the
+// dueling head's aggregation and its adjoint, gradient-norm clipping, Polyak
+// averaging and the n-step return. Fixed summation orders throughout, so the
+// results do not depend on the machine.
+#ifndef SCOE_COMMON_LEARNER_DQN_OPS_H_
+#define SCOE_COMMON_LEARNER_DQN_OPS_H_
+
+#include "absl/types/span.h"
+
+namespace scoe {
+
+// loss = mean_b w_b * l(q[b][a_b] - target_b), l(d) = d^2 when
+// huber_delta == 0, else Huber: d^2 / 2 for |d| <= delta, delta (|d| -
+// delta / 2) beyond. `weights` empty means all ones. Writes grad =
+// d(loss)/d(q) (zero except at the chosen actions) and, if not empty,
+// abs_td[b] = |q[b][a_b] - target_b|. Returns the loss.
+float TdLoss(absl::Span<const float> q, int batch, int outputs,
+             absl::Span<const int> actions, absl::Span<const float> targets,
+             absl::Span<const float> weights, float huber_delta,
+             absl::Span<float> grad, absl::Span<float> abs_td);
+
+// Dueling aggregation per sample: raw = [A_0 .. A_{n-1}, V] (n + 1 values),
+// q_a = V + (A_a - mean(A)).
+void DuelingQ(absl::Span<const float> raw, int batch, int actions,
+              absl::Span<float> q);
+// Its adjoint: from d(loss)/dq (batch x n) to d(loss)/d(raw) (batch x n+1):
+// dA_k = dq_k - sum_a dq_a / n, dV = sum_a dq_a.
+void DuelingBackward(absl::Span<const float> dq, int batch, int actions,
+                     absl::Span<float> draw);
+
+// The L2 norm of `v`, summed in index order in double.
+double L2Norm(absl::Span<const float> v);
+// out = v * (max_norm / |v|) if |v| > max_norm, else out = v. Returns |v|.
+double ClipByNorm(absl::Span<const float> v, double max_norm,
+                  absl::Span<float> out);
+
+// target = tau * online + (1 - tau) * target, elementwise.
+void PolyakUpdate(absl::Span<const float> online, float tau,
+                  absl::Span<float> target);
+
+// sum_k gamma^k rewards[k], accumulated in double from the last reward back.
+double DiscountedSum(absl::Span<const float> rewards, double gamma);
+
+}  // namespace scoe
+
+#endif  // SCOE_COMMON_LEARNER_DQN_OPS_H_
