@@ -21,6 +21,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <sstream>
@@ -30,11 +31,12 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
-#include "common/coordinator.h"
-#include "common/job_spec.h"
-#include "common/local_runner.h"
+#include "common/evolution/coordinator.h"
+#include "common/evolution/job_spec.h"
+#include "common/runner/local_runner.h"
 #include "proto/rpc_common.h"
 #include "proto/scoe_service.grpc.pb.h"
+#include "tests/temp_dir.h"
 
 namespace {
 
@@ -196,8 +198,12 @@ int main(int argc, char** argv) {
       repeats = v;
   }
   const scoe::JobSpec spec = Spec(scenarios, unit_size);
-  char tmpl[] = "/tmp/scoe-bench-XXXXXX";
-  const std::string dir = mkdtemp(tmpl);
+  const scoe::TempDir tmp("scoe-bench-");
+  if (!tmp.ok()) {
+    std::fprintf(stderr, "%s\n", tmp.error().c_str());
+    return 1;
+  }
+  const std::string& dir = tmp.path();
   // The median of `repeats` runs (the machine may be shared: medians are
   // steadier than single runs).
   auto median = [&](auto fn) {
@@ -228,7 +234,7 @@ int main(int argc, char** argv) {
   for (int i = 0; i < 3; ++i) {
     std::vector<Snapshot> runs;
     for (int r = 0; r < repeats; ++r) {
-      std::system(absl::StrCat("rm -rf ", dir, "/data").c_str());
+      std::filesystem::remove_all(dir + "/data");
       runs.push_back(Distributed(spec, rows[i].evaluators, dir, rows[i].flags));
     }
     std::sort(
@@ -249,6 +255,5 @@ int main(int argc, char** argv) {
   }
   std::printf("%-44s %21.2fx\n", "2 evaluators / 1 evaluator",
               rate[2] / rate[1]);
-  std::system(absl::StrCat("rm -rf ", dir).c_str());
   return 0;
 }

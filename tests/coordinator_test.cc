@@ -1,8 +1,8 @@
-// The co-evolution coordinator (common/coordinator.h) driven by hand with a
-// UnitRunner, and the in-process runner (common/local_runner.h): the order of
-// phases, the snapshot cadence, the fitness cache, result checking,
-// checkpoints and determinism. Tiny networks and jobs throughout.
-#include "common/coordinator.h"
+// The co-evolution coordinator (common/evolution/coordinator.h) driven by hand
+// with a UnitRunner, and the in-process runner (common/runner/local_runner.h):
+// the order of phases, the snapshot cadence, the fitness cache, result
+// checking, checkpoints and determinism. Tiny networks and jobs throughout.
+#include "common/evolution/coordinator.h"
 
 #include <stdlib.h>
 
@@ -21,14 +21,15 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
-#include "common/local_runner.h"
-#include "common/solver.h"
-#include "common/suite.h"
+#include "common/domain/solver.h"
+#include "common/evolution/suite.h"
+#include "common/runner/local_runner.h"
 #include "gmock/gmock.h"
 #include "google/protobuf/text_format.h"
 #include "google/protobuf/util/message_differencer.h"
 #include "gtest/gtest.h"
 #include "tests/golden_hash.h"
+#include "tests/temp_dir.h"
 
 namespace scoe {
 namespace {
@@ -181,7 +182,7 @@ uint64_t OutcomeHash(const JobSpec& spec) {
   Trace t;
   Drive(*c, &t);
   EXPECT_TRUE(c->done());
-  const uint64_t h = Fnv1a(Outcome(*c));
+  const uint64_t h = GoldenHash(Outcome(*c));
   std::printf("[ info ] outcome hash 0x%016llx\n",
               static_cast<unsigned long long>(h));
   return h;
@@ -506,9 +507,9 @@ TEST(LocalRunnerTest, WriteResultsWritesTheResultsDirectory) {
   auto job = RunJob(Tiny("scoe"), 2, nullptr);
   ASSERT_TRUE(job.ok()) << job.status();
   const Coordinator& c = **job;
-  char tmpl[] = "/tmp/coordinator_test_XXXXXX";
-  ASSERT_NE(mkdtemp(tmpl), nullptr);
-  const std::string dir = std::string(tmpl) + "/results";
+  TempDir tmp("coordinator_test_");
+  ASSERT_TRUE(tmp.ok()) << tmp.error();
+  const std::string dir = tmp.path() + "/results";
   ASSERT_TRUE(WriteResults(c, dir).ok());
 
   const std::string curve = ReadAll(dir + "/curve.csv");
@@ -553,7 +554,7 @@ TEST(LocalRunnerTest, WriteResultsWritesTheResultsDirectory) {
   EXPECT_THAT(summary, HasSubstr("generations 4\n"));
   EXPECT_FALSE(ReadAll(dir + "/suite.textproto").empty());  // SCoE mode
   // A file where the directory should be is an error, not a crash.
-  const std::string file = std::string(tmpl) + "/file";
+  const std::string file = tmp.path() + "/file";
   std::ofstream(file) << "x";
   EXPECT_FALSE(WriteResults(c, file + "/sub").ok());
 }
@@ -829,7 +830,7 @@ TEST(FitnessJobTest, RegretAndFailureAreMeasuredAgainstTheExactOptimum) {
   ExpectHardestFitness(*failure);
   // The fitness steers the GA: other populations, other training. (This
   // agent solves nothing yet, so failure ranks as regret does.)
-  EXPECT_NE(Fnv1a(Outcome(*regret)), Fnv1a(Outcome(*score)));
+  EXPECT_NE(GoldenHash(Outcome(*regret)), GoldenHash(Outcome(*score)));
 }
 
 // A 2x5 layout with one obstacle (tests/solver_test.cc's kTwoRows) and

@@ -8,10 +8,10 @@
 #include <cstdio>
 #include <string>
 
-#include "common/dqn.h"
-#include "common/dqn_config.h"
-#include "common/layout.h"
-#include "common/scenario.h"
+#include "common/domain/layout.h"
+#include "common/domain/scenario.h"
+#include "common/learner/dqn.h"
+#include "common/learner/dqn_config.h"
 #include "gtest/gtest.h"
 #include "tests/golden_hash.h"
 
@@ -30,7 +30,7 @@ uint64_t ModelHash(const std::string& preset, bool parallel) {
   Rng rng = Rng::Derive(5, "golden-scenarios");
   for (int e = 0; e < 14; ++e) (*learner)->TrainEpisode(space.Sample(rng));
   EXPECT_GT((*learner)->gradient_steps(), 100);
-  const uint64_t h = Fnv1a((*learner)->ExportModel().SerializeAsString());
+  const uint64_t h = GoldenHash((*learner)->ExportModel().SerializeAsString());
   std::printf("[ info ] %s: %llu gradient steps, model hash 0x%016llx\n",
               preset.c_str(),
               static_cast<unsigned long long>((*learner)->gradient_steps()),

@@ -1,8 +1,8 @@
-// Sweep files (common/sweep.h, common/sweep_results.h): expansion order,
-// field paths and value types, job and sweep ids (with golden values, so an
-// accidental change of naming is caught), every refusal, and the sweep's
-// results directory helpers.
-#include "common/sweep.h"
+// Sweep files (common/evolution/sweep.h, common/evolution/sweep_results.h):
+// expansion order, field paths and value types, job and sweep ids (with golden
+// values, so an accidental change of naming is caught), every refusal, and the
+// sweep's results directory helpers.
+#include "common/evolution/sweep.h"
 
 #include <sys/stat.h>
 #include <unistd.h>
@@ -14,14 +14,15 @@
 
 #include "absl/strings/str_cat.h"
 #include "common/content_hash.h"
-#include "common/job_spec.h"
-#include "common/layout.h"
-#include "common/sweep_results.h"
-#include "common/text_proto.h"
+#include "common/domain/layout.h"
+#include "common/domain/text_proto.h"
+#include "common/evolution/job_spec.h"
+#include "common/evolution/sweep_results.h"
 #include "gmock/gmock.h"
 #include "google/protobuf/text_format.h"
 #include "google/protobuf/util/message_differencer.h"
 #include "gtest/gtest.h"
+#include "tests/temp_dir.h"
 
 namespace scoe {
 namespace {
@@ -320,12 +321,8 @@ TEST(SweepTest, ReadSweepSpecNamesTheFile) {
 class SweepResultsTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    char tmpl[] = "/tmp/scoe-sweep-test-XXXXXX";
-    ASSERT_NE(mkdtemp(tmpl), nullptr);
-    dir_ = tmpl;
-  }
-  void TearDown() override {
-    std::system(absl::StrCat("rm -rf ", dir_).c_str());
+    ASSERT_TRUE(tmp_.ok()) << tmp_.error();
+    dir_ = tmp_.path();
   }
   // A results directory with every file WriteResults writes (contents
   // made up) for `spec`.
@@ -341,6 +338,7 @@ class SweepResultsTest : public ::testing::Test {
     }
     ASSERT_TRUE(WriteFileAtomic(dir + "/summary.txt", summary).ok());
   }
+  TempDir tmp_{"scoe-sweep-test-"};
   std::string dir_;
 };
 
