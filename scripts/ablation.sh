@@ -12,6 +12,10 @@
 #   SCOE_BIN=path/to/scoe (default build/client/scoe) BASE="field: value"
 #   NICE=10 EVAL_SEED=999 (the test set; tuning candidates are compared on a
 #   validation set, EVAL_SEED=777, so that the test set stays held out)
+#   VAL_SEED=777: also evaluate every checkpoint on that validation set and
+#   append val_success_rate,val_mean_score,val_mean_gap to each row, so that
+#   choices made from an ablation can be made on the validation set while
+#   the test-set columns stay held out.
 # Runs are niced; wall times are what this machine gave (shared or not).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -24,7 +28,9 @@ count=${COUNT:-1000}
 out=${OUT:-out/ablation.csv}
 work=${WORK:-out/ablation}
 mkdir -p "$work" "$(dirname "$out")"
-[ -s "$out" ] || echo "variant,seed,episodes,success_rate,mean_score,mean_gap,train_wall_s" >"$out"
+header="variant,seed,episodes,success_rate,mean_score,mean_gap,train_wall_s"
+[ -z "${VAL_SEED:-}" ] || header="$header,val_success_rate,val_mean_score,val_mean_gap"
+[ -s "$out" ] || echo "$header" >"$out"
 
 # variant name -> DqnConfig overrides on top of the fast preset.
 declare -A overrides=(
@@ -65,6 +71,14 @@ declare -A overrides=(
   [alpha-0.4]="priority_alpha: 0.4"
   [eps-decay-20k]="epsilon_decay_actions: 20000"
   [eps-end-0.3]="epsilon_end: 0.3"
+  [alpha-0.2]="priority_alpha: 0.2"
+  [alpha-0.4-eps-end-0.2]="priority_alpha: 0.4 epsilon_end: 0.2"
+  [alpha-0.2-gamma-0.9]="priority_alpha: 0.2 gamma: 0.9"
+  [alpha-0.2-gamma-0.85]="priority_alpha: 0.2 gamma: 0.85"
+  [alpha-0.2-gamma-0.8]="priority_alpha: 0.2 gamma: 0.8"
+  [gamma-0.85]="gamma: 0.85"
+  # Not a component: the fast preset with the discount of `standard`.
+  [gamma-0.95]="gamma: 0.95"
 )
 variants=("$@")
 [ ${#variants[@]} -gt 0 ] || variants=(fast no-double no-huber no-reward-scale no-dueling no-per no-clip no-soft-target plus-nstep3)
@@ -87,9 +101,14 @@ for v in "${variants[@]}"; do
       m="$model.$e"
       t=$(sed -n "s|^saved: $m after \([0-9.]*\)s|\1|p" "$work/$v-s$s.log")
       if [ "$e" -eq "$episodes" ]; then m="$model"; t=$wall; fi
-      nice -n "${NICE:-10}" "$scoe" eval --model "$m" --count "$count" --seed "${EVAL_SEED:-999}" --json |
+      row=$(nice -n "${NICE:-10}" "$scoe" eval --model "$m" --count "$count" --seed "${EVAL_SEED:-999}" --json |
         python3 -c 'import json,sys; r=json.load(sys.stdin); print("%s,%s,%s,%.4f,%.2f,%.2f,%s" % (sys.argv[1], sys.argv[2], sys.argv[3], r["success_rate"], r["mean_score"], r["mean_optimality_gap"], sys.argv[4]))' \
-          "$v" "$s" "$e" "$t" >>"$out"
+          "$v" "$s" "$e" "$t")
+      if [ -n "${VAL_SEED:-}" ]; then
+        row="$row,$(nice -n "${NICE:-10}" "$scoe" eval --model "$m" --count "$count" --seed "$VAL_SEED" --json |
+          python3 -c 'import json,sys; r=json.load(sys.stdin); print("%.4f,%.2f,%.2f" % (r["success_rate"], r["mean_score"], r["mean_optimality_gap"]))')"
+      fi
+      echo "$row" >>"$out"
     done
     echo "$v seed $s: $(tail -n 1 "$out")"
   done

@@ -175,9 +175,9 @@ TEST(SweepTest, GoldenIds) {
             "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
   const ExpandedSweep e = Expand(kModeSeed);
   ASSERT_EQ(e.jobs.size(), 6u);
-  EXPECT_EQ(e.id, "sbdae25af64390a42");
-  EXPECT_EQ(e.jobs[0].id, "354395c501f83f46");
-  EXPECT_EQ(e.jobs[5].id, "4dd17c405241df42");
+  EXPECT_EQ(e.id, "s515cb3ef2ab119af");
+  EXPECT_EQ(e.jobs[0].id, "15411149d7f1e790");
+  EXPECT_EQ(e.jobs[5].id, "1f6460ac875356f0");
   // The id is the documented hash of the documented bytes.
   for (const SweepJob& j : e.jobs) {
     EXPECT_EQ(j.id, Sha256Hex(JobIdentityBytes(j.spec)).substr(0, 16));

@@ -11,12 +11,17 @@ namespace scoe {
 
 void SetFastOptions(DqnConfig* c) {
   c->set_learning_rate(0.0005f);
+  // A shorter horizon than the paper's 0.95 and milder prioritization than
+  // Schaul et al.'s 0.6: chosen on a validation set (docs/learning.md,
+  // "Second tuning round").
+  c->set_gamma(0.85f);
   c->set_double_dqn(true);
   c->set_huber_delta(1.0f);
   c->set_reward_scale(0.01f);
   // n-step returns (n_step 3) made it slower: docs/learning.md, ablation.
   c->set_dueling(true);
   c->set_prioritized_replay(true);
+  c->set_priority_alpha(0.2f);
   c->set_grad_clip_norm(10.0f);
   c->set_target_tau(0.005f);
 }
