@@ -298,8 +298,16 @@ TEST(SweepTest, RefusesBadSweepFiles) {
 }
 
 TEST(SweepTest, ShippedSweepFilesExpand) {
-  for (const auto& [file, jobs] : std::vector<std::pair<std::string, size_t>>{
-           {"example", 6}, {"fig456", 10}}) {
+  struct Shipped {
+    std::string file;
+    size_t jobs;
+    std::string first_label;
+  };
+  for (const auto& [file, jobs, first_label] :
+       std::vector<Shipped>{{"example", 6, "mode=scoe,seed=1"},
+                            {"fig456", 10, "mode=scoe,seed=1"},
+                            {"search-quick-base", 10, "mode=scoe,seed=1"},
+                            {"search-quick-variant", 5, "seed=1"}}) {
     SCOPED_TRACE(file);
     auto spec = ReadSweepSpec(
         absl::StrCat(SCOE_SOURCE_DIR, "/sweeps/", file, ".textproto"));
@@ -307,7 +315,7 @@ TEST(SweepTest, ShippedSweepFilesExpand) {
     auto e = ExpandSweep(*spec);
     ASSERT_TRUE(e.ok()) << e.status();
     EXPECT_EQ(e->jobs.size(), jobs);
-    EXPECT_EQ(e->jobs[0].label, "mode=scoe,seed=1");
+    EXPECT_EQ(e->jobs[0].label, first_label);
   }
 }
 
