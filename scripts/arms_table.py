@@ -1,0 +1,94 @@
+#!/usr/bin/python3
+"""Compare arms of an experiment over seeds from sweep results directories.
+
+Each ARM is NAME=DIR[:FILTER]: DIR is a `scoe sweep results`/`sweep run`
+directory (one sub-directory per job, named by its axis values, e.g.
+`mode=scoe,seed=3`, each with curve.csv); FILTER is a comma-separated list
+of axis=value pairs a job's directory name must contain (e.g. mode=random).
+The seed is read from the `seed=N` part of the name.
+
+Prints a markdown table: per arm, test success at the last snapshot and
+averaged over the last 4 snapshots, and the mean score, as mean +- sd over
+seeds (with the per-seed values); then every arm against the first one with
+Welch's t-test (scipy) and a bootstrap 95% interval (10,000 resamples,
+seed 0) of the difference.
+
+Usage: /usr/bin/python3 scripts/arms_table.py NAME=DIR[:FILTER] NAME=DIR[:FILTER] ...
+  e.g. random=out/base:mode=random scoe=out/base:mode=scoe variant=out/variant
+"""
+import csv
+import os
+import re
+import sys
+
+import numpy as np
+from scipy import stats
+
+
+def load_arm(spec):
+    name, rest = spec.split("=", 1)
+    directory, _, flt = rest.partition(":")
+    wanted = [f for f in flt.split(",") if f]
+    runs = {}
+    for job in sorted(os.listdir(directory)):
+        path = os.path.join(directory, job, "curve.csv")
+        parts = job.split(",")
+        m = re.search(r"(?:^|,)seed=(\d+)(?:,|$)", job)
+        if not os.path.isfile(path) or not m:
+            continue
+        if any(w not in parts for w in wanted):
+            continue
+        with open(path) as f:
+            rows = list(csv.DictReader(f))
+        success = [100 * float(r["success_rate"]) for r in rows]
+        score = [float(r["mean_score"]) for r in rows]
+        runs[int(m.group(1))] = {
+            "final": success[-1],
+            "last4": sum(success[-4:]) / len(success[-4:]),
+            "score": score[-1],
+        }
+    if not runs:
+        sys.exit(f"arm {name}: no job directories with curve.csv in {directory}"
+                 f" matching {wanted or 'anything'}")
+    return name, runs
+
+
+def cell(values):
+    v = np.array(values)
+    sd = v.std(ddof=1) if len(v) > 1 else float("nan")
+    return f"{v.mean():.1f} ± {sd:.1f} ({' / '.join(f'{x:.1f}' for x in v)})"
+
+
+def main(argv):
+    if len(argv) < 3:
+        print(__doc__, file=sys.stderr)
+        return 2
+    arms = [load_arm(a) for a in argv[1:]]
+    keys = [("final", "success %, final"), ("last4", "success %, last 4 snapshots"),
+            ("score", "mean score, final")]
+    print("| arm | seeds | " + " | ".join(k[1] for k in keys) + " |")
+    print("|---" * (len(keys) + 2) + "|")
+    for name, runs in arms:
+        seeds = sorted(runs)
+        print(f"| {name} | {','.join(map(str, seeds))} | " + " | ".join(
+            cell([runs[s][k] for s in seeds]) for k, _ in keys) + " |")
+    print()
+    base_name, base = arms[0]
+    rng = np.random.default_rng(0)
+    print(f"| arm − {base_name} | figure | difference, bootstrap 95% CI | Welch t, p |")
+    print("|---|---|---|---|")
+    for name, runs in arms[1:]:
+        for k, label in keys:
+            a = np.array([runs[s][k] for s in sorted(runs)])
+            b = np.array([base[s][k] for s in sorted(base)])
+            t, p = stats.ttest_ind(a, b, equal_var=False)
+            diffs = [rng.choice(a, len(a)).mean() - rng.choice(b, len(b)).mean()
+                     for _ in range(10000)]
+            lo, hi = np.percentile(diffs, [2.5, 97.5])
+            print(f"| {name} | {label} | {a.mean() - b.mean():+.1f} "
+                  f"[{lo:+.1f}, {hi:+.1f}] | {t:.2f}, {p:.3f} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
