@@ -213,8 +213,17 @@ class ProcessTest : public ::testing::Test {
     v1::GetJobRequest req;
     req.set_job_id(job);
     v1::JobStatus st;
-    auto ctx = rpc::MakeContext(token, absl::Seconds(5));
-    jobs_->Get(ctx.get(), req, &st);
+    // A generous deadline: the server shares 2 cores and the disk with the
+    // workers and, in the full suite, with other tests.
+    auto ctx = rpc::MakeContext(token, absl::Seconds(30));
+    const grpc::Status status = jobs_->Get(ctx.get(), req, &st);
+    if (!status.ok()) {
+      // No state (JOB_STATE_UNSPECIFIED); the error names the failed call,
+      // for assertions that print it.
+      st.Clear();
+      st.set_error(absl::StrCat("GetJob RPC failed: ", status.error_code(), " ",
+                                status.error_message()));
+    }
     return st;
   }
   // Polls until `pred` holds (or fails the test after `timeout`).

@@ -103,13 +103,18 @@ class Sweeps : public it::ProcessTest {
       EXPECT_EQ(cells[4], "40");
     }
   }
-  v1::SweepStatus GetSweep() {
+  // Fetches the sweep's status into `st`, which is left as it was when the
+  // call fails. The deadline is generous: in the full suite this call shares
+  // 2 cores and the disk with the workers' jobs and with other tests (an
+  // image build, for one), and the server persists every job it creates.
+  grpc::Status GetSweep(v1::SweepStatus* st) {
     v1::GetSweepRequest req;
     req.set_sweep_id(sweep_id_);
-    v1::SweepStatus st;
-    auto ctx = rpc::MakeContext("", absl::Seconds(5));
-    jobs_->GetSweep(ctx.get(), req, &st);
-    return st;
+    v1::SweepStatus fresh;
+    auto ctx = rpc::MakeContext("", absl::Seconds(30));
+    grpc::Status status = jobs_->GetSweep(ctx.get(), req, &fresh);
+    if (status.ok()) *st = std::move(fresh);
+    return status;
   }
 
   std::string file_, sweep_id_;
@@ -163,7 +168,10 @@ TEST_F(Sweeps, ServerRunsLearnersManyJobsAtOnceAndResumesAfterARestart) {
   EXPECT_NE(out.find("NOT_FOUND"), std::string::npos) << out;
 
   ASSERT_EQ(CliLastLine(Remote({"sweep", "submit", file_})), sweep_id_);
-  v1::SweepStatus st = GetSweep();
+  v1::SweepStatus st;
+  const grpc::Status got = GetSweep(&st);
+  ASSERT_TRUE(got.ok()) << "GetSweep: " << got.error_code() << " "
+                        << got.error_message();
   ASSERT_EQ(st.jobs_size(), 4);
   // The last job waits for a learner to free up: cancel it while queued.
   const std::string last = st.sweep().jobs(3).job_id();
@@ -175,7 +183,7 @@ TEST_F(Sweeps, ServerRunsLearnersManyJobsAtOnceAndResumesAfterARestart) {
   // while a job is half way.
   int max_running = 0;
   auto poll = [&]() {
-    st = GetSweep();
+    if (!GetSweep(&st).ok()) return false;  // Polled again.
     int running = 0;
     bool half_way = false;
     for (const v1::JobStatus& j : st.jobs()) {
@@ -202,7 +210,7 @@ TEST_F(Sweeps, ServerRunsLearnersManyJobsAtOnceAndResumesAfterARestart) {
   EXPECT_EQ(out.substr(out.rfind(sweep_id_)), sweep_id_ + "\n") << out;
   {
     v1::ListResponse list;
-    auto ctx = rpc::MakeContext("", absl::Seconds(5));
+    auto ctx = rpc::MakeContext("", absl::Seconds(30));
     ASSERT_TRUE(jobs_->List(ctx.get(), v1::ListRequest(), &list).ok());
     std::set<std::string> ids;
     for (const v1::JobStatus& j : list.jobs()) ids.insert(j.job_id());
