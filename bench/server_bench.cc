@@ -23,8 +23,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
-#include <sstream>
+#include <functional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -36,6 +35,7 @@
 #include "common/runner/local_runner.h"
 #include "proto/rpc_common.h"
 #include "proto/scoe_service.grpc.pb.h"
+#include "tests/process_cpu.h"
 #include "tests/temp_dir.h"
 
 namespace {
@@ -60,22 +60,11 @@ pid_t Spawn(const std::vector<std::string>& args, const std::string& log) {
   return pid;
 }
 
-// User + system CPU seconds of a live process, from /proc/PID/stat.
-double CpuSeconds(pid_t pid) {
-  std::ifstream in(absl::StrCat("/proc/", pid, "/stat"));
-  std::string text((std::istreambuf_iterator<char>(in)),
-                   std::istreambuf_iterator<char>());
-  // Fields after the command name, which is in parentheses and may hold
-  // spaces: state is field 3, utime 14, stime 15.
-  const size_t close = text.rfind(')');
-  if (close == std::string::npos) return 0;
-  std::istringstream rest(text.substr(close + 2));
-  std::string field;
-  double ticks = 0;
-  for (int f = 3; f <= 15 && rest >> field; ++f) {
-    if (f >= 14) ticks += std::atof(field.c_str());
-  }
-  return ticks / static_cast<double>(sysconf(_SC_CLK_TCK));
+// The middle element of `v` by `less` (the upper one of an even count).
+template <typename T, typename Less = std::less<T>>
+T Median(std::vector<T> v, Less less = Less()) {
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end(), less);
+  return v[v.size() / 2];
 }
 
 // One distributed snapshot: its rate and the CPU seconds the server and all
@@ -164,14 +153,14 @@ Snapshot Distributed(const scoe::JobSpec& spec, int evaluators,
       auto c2 = scoe::rpc::MakeContext("", absl::Seconds(5));
       stub->Get(c2.get(), g, &st);
       if (st.phase() == "snapshot" && cpu_start.empty()) {
-        for (pid_t p : pids) cpu_start.push_back(CpuSeconds(p));
+        for (pid_t p : pids) cpu_start.push_back(scoe::ProcessCpuSeconds(p));
       }
       if (st.phase() != "snapshot" && !cpu_start.empty()) {
         out.seconds = st.time().snapshot_seconds();
         out.rate = st.time().evaluations() / out.seconds;
-        out.server_cpu = CpuSeconds(pids[0]) - cpu_start[0];
+        out.server_cpu = scoe::ProcessCpuSeconds(pids[0]) - cpu_start[0];
         for (size_t p = 1; p < pids.size(); ++p) {
-          out.evaluator_cpu += CpuSeconds(pids[p]) - cpu_start[p];
+          out.evaluator_cpu += scoe::ProcessCpuSeconds(pids[p]) - cpu_start[p];
         }
         break;
       }
@@ -209,8 +198,7 @@ int main(int argc, char** argv) {
   auto median = [&](auto fn) {
     std::vector<double> v;
     for (int r = 0; r < repeats; ++r) v.push_back(fn());
-    std::sort(v.begin(), v.end());
-    return v[v.size() / 2];
+    return Median(v);
   };
   const double warm = median([&]() { return InProcess(spec, true); });
   const double local = median([&]() { return InProcess(spec, false); });
@@ -237,10 +225,9 @@ int main(int argc, char** argv) {
       std::filesystem::remove_all(dir + "/data");
       runs.push_back(Distributed(spec, rows[i].evaluators, dir, rows[i].flags));
     }
-    std::sort(
-        runs.begin(), runs.end(),
-        [](const Snapshot& a, const Snapshot& b) { return a.rate < b.rate; });
-    const Snapshot& m = runs[runs.size() / 2];
+    const Snapshot m = Median(runs, [](const Snapshot& a, const Snapshot& b) {
+      return a.rate < b.rate;
+    });
     rate[i] = m.rate;
     std::printf("%-44s %10.0f episodes/s  %.2fx\n", rows[i].name, rate[i],
                 rate[i] / local);

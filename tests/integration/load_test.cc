@@ -39,6 +39,7 @@
 #include "proto/rpc_common.h"
 #include "proto/scoe_service.grpc.pb.h"
 #include "tests/integration/harness.h"
+#include "tests/process_cpu.h"
 
 namespace scoe {
 namespace {
@@ -68,20 +69,6 @@ eval_unit_size: )",
 using it::Bin;
 using it::CurveScores;
 using it::Slurp;
-
-// utime + stime of a process, in seconds.
-double CpuSeconds(pid_t pid) {
-  std::string stat = Slurp(absl::StrCat("/proc/", pid, "/stat"));
-  // Fields after the parenthesised command name; utime and stime are the
-  // 14th and 15th fields of the whole line.
-  const size_t close = stat.rfind(')');
-  if (close == std::string::npos) return 0;
-  std::vector<std::string> f =
-      absl::StrSplit(stat.substr(close + 2), ' ', absl::SkipEmpty());
-  if (f.size() < 13) return 0;
-  const double ticks = sysconf(_SC_CLK_TCK);
-  return (std::atof(f[11].c_str()) + std::atof(f[12].c_str())) / ticks;
-}
 
 double Percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0;
@@ -289,7 +276,7 @@ TEST_F(Load, SixtyFourEvaluatorsSmallUnitsExactlyOnce) {
   } joiner{&stop, &evaluators};
   for (int i = 0; i < kEvaluators; ++i)
     evaluators.emplace_back(Evaluator, addr, i, &stop, &to_abandon, &tally);
-  const double cpu0 = CpuSeconds(server);
+  const double cpu0 = ProcessCpuSeconds(server);
 
   rpc::ClientOptions o;
   o.server = addr;
@@ -321,7 +308,7 @@ TEST_F(Load, SixtyFourEvaluatorsSmallUnitsExactlyOnce) {
       std::this_thread::sleep_for(milliseconds(50));
     }
   }
-  const double cpu = CpuSeconds(server) - cpu0;
+  const double cpu = ProcessCpuSeconds(server) - cpu0;
   stop = true;
   for (std::thread& t : evaluators) t.join();
   for (const std::string& e : tally.errors) ADD_FAILURE() << e;
