@@ -22,7 +22,8 @@ import re
 import sys
 
 import numpy as np
-from scipy import stats
+
+from compare import bootstrap_ci, welch
 
 
 def load_arm(spec):
@@ -81,10 +82,8 @@ def main(argv):
         for k, label in keys:
             a = np.array([runs[s][k] for s in sorted(runs)])
             b = np.array([base[s][k] for s in sorted(base)])
-            t, p = stats.ttest_ind(a, b, equal_var=False)
-            diffs = [rng.choice(a, len(a)).mean() - rng.choice(b, len(b)).mean()
-                     for _ in range(10000)]
-            lo, hi = np.percentile(diffs, [2.5, 97.5])
+            t, p = welch(a, b)
+            lo, hi = bootstrap_ci(a, b, rng)
             print(f"| {name} | {label} | {a.mean() - b.mean():+.1f} "
                   f"[{lo:+.1f}, {hi:+.1f}] | {t:.2f}, {p:.3f} |")
     return 0

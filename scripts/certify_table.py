@@ -19,7 +19,8 @@ import re
 import sys
 
 import numpy as np
-from scipy import stats
+
+from compare import bootstrap_ci, welch
 
 FIGURES = [
     ("success over the whole space, %", lambda r: 100 * r["success_rate"]),
@@ -39,12 +40,6 @@ def load(root):
         with open(path) as f:
             reports[(m.group(1), int(m.group(2)))] = json.load(f)
     return reports
-
-
-def bootstrap(a, b, rng, n=10000):
-    diffs = [rng.choice(a, len(a)).mean() - rng.choice(b, len(b)).mean()
-             for _ in range(n)]
-    return np.percentile(diffs, [2.5, 97.5])
 
 
 def main(argv):
@@ -80,8 +75,8 @@ def main(argv):
         sd = lambda x: x.std(ddof=1) if len(x) > 1 else float("nan")
         cell = lambda x: f"{x.mean():,.1f} ± {sd(x):,.1f}"
         if len(a) > 1 and len(b) > 1:
-            t, p = stats.ttest_ind(a, b, equal_var=False)
-            lo, hi = bootstrap(a, b, rng)
+            t, p = welch(a, b)
+            lo, hi = bootstrap_ci(a, b, rng)
             test = f"{t:.2f}, {p:.3f}"
             ci = f"{a.mean() - b.mean():+,.1f} [{lo:+,.1f}, {hi:+,.1f}]"
         else:

@@ -28,7 +28,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from scipy import stats  # noqa: E402
+from compare import bootstrap_ci, welch  # noqa: E402
 
 COLORS = {"scoe": "tab:red", "random": "tab:blue"}
 
@@ -96,11 +96,9 @@ def stats_table(runs):
             b = np.array([final(c, key, last) for c in runs.get("random", {}).values()]) * scale
             if len(a) == 0 or len(b) == 0:
                 continue
-            diff = [rng.choice(a, len(a)).mean() - rng.choice(b, len(b)).mean()
-                    for _ in range(10000)]
-            lo, hi = np.percentile(diff, [2.5, 97.5])
+            lo, hi = bootstrap_ci(a, b, rng)
             if len(a) > 1 and len(b) > 1:
-                t, p = stats.ttest_ind(a, b, equal_var=False)
+                t, p = welch(a, b)
                 tp = f"{t:.2f}, {p:.3f}"
             else:
                 tp = "–"
