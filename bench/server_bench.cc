@@ -11,6 +11,9 @@
 // up to, so that a ratio short of its target shows where the CPU went.
 //
 // Usage: server_bench [--scenarios N] [--unit-size U] [--repeats R]
+//                     [--evaluator-flags "FLAGS"]
+// --evaluator-flags: extra scoe-worker flags for the evaluators of the
+// pipelined rows (e.g. "--depth 2 --lease-scenarios 2000"), to try settings.
 // (binaries from $SCOE_BIN_DIR, default: the build directory of this program).
 #include <fcntl.h>
 #include <signal.h>
@@ -29,6 +32,8 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
 #include "absl/time/clock.h"
 #include "common/evolution/coordinator.h"
 #include "common/evolution/job_spec.h"
@@ -85,25 +90,85 @@ scoe::JobSpec Spec(int scenarios, int unit_size) {
   return spec;
 }
 
-// Episodes/s of the in-process engine over the first snapshot's units.
-// `warm`: one unit first, untimed (buffers touched, network built); a fresh
-// runner is what a worker has on a job's first units.
-double InProcess(const scoe::JobSpec& spec, bool warm) {
+// The first snapshot's units of a job and the model they evaluate.
+struct Work {
+  std::vector<scoe::WorkUnit> units;
+  scoe::Model model;
+};
+
+Work MakeWork(const scoe::JobSpec& spec) {
   auto c = scoe::Coordinator::Create(spec);
   if (!c.ok()) {
     std::fprintf(stderr, "%s\n", c.status().ToString().c_str());
     std::exit(2);
   }
-  std::vector<scoe::WorkUnit> units = (*c)->TakeUnits();
+  return Work{(*c)->TakeUnits(), (*c)->model()};
+}
+
+// Runs every unit of `work` on one fresh runner; returns the episodes and
+// the wall-clock interval, in seconds since the epoch. `warm`: one unit
+// first, untimed (buffers touched, network built); a fresh runner is what a
+// worker has on a job's first units.
+struct Timed {
+  double episodes = 0, start = 0, end = 0;
+};
+Timed RunUnits(const Work& work, bool warm) {
   scoe::UnitRunner runner;
-  int64_t episodes = 0;
-  if (warm) (void)runner.RunEval(units[0].eval(), (*c)->model());
-  const absl::Time start = absl::Now();
-  for (const auto& u : units) {
-    auto r = runner.RunEval(u.eval(), (*c)->model());
-    episodes += r->outcomes_size();
+  if (warm) (void)runner.RunEval(work.units[0].eval(), work.model);
+  Timed t;
+  t.start = absl::ToUnixMicros(absl::Now()) * 1e-6;
+  for (const auto& u : work.units) {
+    auto r = runner.RunEval(u.eval(), work.model);
+    t.episodes += r->outcomes_size();
   }
-  return episodes / absl::ToDoubleSeconds(absl::Now() - start);
+  t.end = absl::ToUnixMicros(absl::Now()) * 1e-6;
+  return t;
+}
+
+// Episodes/s of the in-process engine over the snapshot's units.
+double InProcess(const Work& work, bool warm) {
+  const Timed t = RunUnits(work, warm);
+  return t.episodes / (t.end - t.start);
+}
+
+// `copies` processes, each running every unit on its own fresh runner, all
+// started at once: their total episodes over the time from the first start
+// to the last end. What the machine's cores give to independent evaluation
+// processes with no server at all, the ceiling of N evaluators over one.
+double InProcessCopies(const Work& work, int copies) {
+  int go[2], back[2];
+  if (pipe(go) != 0 || pipe(back) != 0) {
+    std::perror("pipe");
+    std::exit(2);
+  }
+  std::vector<pid_t> kids;
+  for (int k = 0; k < copies; ++k) {
+    const pid_t pid = fork();
+    if (pid == 0) {
+      char c;
+      if (read(go[0], &c, 1) != 1) _exit(1);
+      const Timed t = RunUnits(work, false);
+      _exit(write(back[1], &t, sizeof(t)) == sizeof(t) ? 0 : 1);
+    }
+    kids.push_back(pid);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // all forked
+  const std::string start(copies, 'g');
+  if (write(go[1], start.data(), copies) != copies) std::exit(2);
+  double episodes = 0, first = 1e300, last = 0;
+  for (int k = 0; k < copies; ++k) {
+    Timed t;
+    if (read(back[0], &t, sizeof(t)) != sizeof(t)) {
+      std::fprintf(stderr, "a copy of the in-process run failed\n");
+      std::exit(2);
+    }
+    episodes += t.episodes;
+    first = std::min(first, t.start);
+    last = std::max(last, t.end);
+  }
+  for (pid_t p : kids) waitpid(p, nullptr, 0);
+  for (int fd : {go[0], go[1], back[0], back[1]}) close(fd);
+  return episodes / (last - first);
 }
 
 // A snapshot through the server with `evaluators` workers.
@@ -176,6 +241,7 @@ Snapshot Distributed(const scoe::JobSpec& spec, int evaluators,
 
 int main(int argc, char** argv) {
   int scenarios = 4000, unit_size = 500, repeats = 3;
+  std::vector<std::string> extra;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     const int v = std::atoi(argv[i + 1]);
@@ -185,6 +251,8 @@ int main(int argc, char** argv) {
       unit_size = v;
     else if (a == "--repeats")
       repeats = v;
+    else if (a == "--evaluator-flags")
+      extra = absl::StrSplit(argv[i + 1], ' ', absl::SkipEmpty());
   }
   const scoe::JobSpec spec = Spec(scenarios, unit_size);
   const scoe::TempDir tmp("scoe-bench-");
@@ -200,14 +268,19 @@ int main(int argc, char** argv) {
     for (int r = 0; r < repeats; ++r) v.push_back(fn());
     return Median(v);
   };
-  const double warm = median([&]() { return InProcess(spec, true); });
-  const double local = median([&]() { return InProcess(spec, false); });
-  std::printf("scenarios %d, unit size %d, median of %d\n", scenarios,
-              unit_size, repeats);
+  const Work work = MakeWork(spec);
+  const double warm = median([&]() { return InProcess(work, true); });
+  const double local = median([&]() { return InProcess(work, false); });
+  const double two = median([&]() { return InProcessCopies(work, 2); });
+  std::printf("scenarios %d, unit size %d, median of %d%s%s\n", scenarios,
+              unit_size, repeats, extra.empty() ? "" : "; evaluator flags ",
+              absl::StrJoin(extra, " ").c_str());
   std::printf("%-44s %10.0f episodes/s  %.2fx\n",
               "in-process RunEval, warm runner", warm, warm / local);
   std::printf("%-44s %10.0f episodes/s  1.00x\n",
               "in-process RunEval, fresh runner", local);
+  std::printf("%-44s %10.0f episodes/s  %.2fx\n",
+              "2 in-process copies at once (no server)", two, two / local);
   struct Row {
     const char* name;
     int evaluators;
@@ -215,8 +288,8 @@ int main(int argc, char** argv) {
   };
   const Row rows[] = {
       {"server + 1 evaluator, depth 0 (no pipeline)", 1, {"--depth", "0"}},
-      {"server + 1 evaluator (default depth 1)", 1, {}},
-      {"server + 2 evaluators (default depth 1)", 2, {}},
+      {"server + 1 evaluator (pipelined)", 1, extra},
+      {"server + 2 evaluators (pipelined)", 2, extra},
   };
   double rate[3];
   for (int i = 0; i < 3; ++i) {
@@ -242,5 +315,7 @@ int main(int argc, char** argv) {
   }
   std::printf("%-44s %21.2fx\n", "2 evaluators / 1 evaluator",
               rate[2] / rate[1]);
+  std::printf("%-44s %21.2fx\n", "2 in-process copies / 1 (the ceiling)",
+              two / local);
   return 0;
 }
