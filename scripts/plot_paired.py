@@ -49,19 +49,20 @@ def load(root):
     return runs
 
 
-def band(ax, runs, mode, x, y, label):
+def band(ax, runs, mode, x, y, label, color=None):
     curves = runs.get(mode, {})
     if not curves:
         return
+    color = color or COLORS.get(mode)
     for c in curves.values():
-        ax.plot(c[x], c[y], color=COLORS.get(mode), alpha=0.25, lw=0.8)
+        ax.plot(c[x], c[y], color=color, alpha=0.25, lw=0.8)
     n = min(len(c[y]) for c in curves.values())
     ys = np.stack([c[y][:n] for c in curves.values()])
     xs = np.stack([c[x][:n] for c in curves.values()]).mean(axis=0)
     mean, sd = ys.mean(axis=0), ys.std(axis=0, ddof=1) if len(ys) > 1 else 0
-    ax.plot(xs, mean, color=COLORS.get(mode), lw=2.2,
+    ax.plot(xs, mean, color=color, lw=2.2,
             label=f"{label} ({len(curves)} seeds)")
-    ax.fill_between(xs, mean - sd, mean + sd, color=COLORS.get(mode), alpha=0.12)
+    ax.fill_between(xs, mean - sd, mean + sd, color=color, alpha=0.12)
 
 
 def figure(runs, path, panels, title):
