@@ -5,13 +5,19 @@ Each ARM is NAME=DIR[:FILTER]: DIR is a `scoe sweep results`/`sweep run`
 directory (one sub-directory per job, named by its axis values, e.g.
 `mode=scoe,seed=3`, each with curve.csv); FILTER is a comma-separated list
 of axis=value pairs a job's directory name must contain (e.g. mode=random).
-The seed is read from the `seed=N` part of the name.
+The seed is read from the `seed=N` part of the name. A directory of
+scripts/paired_runs.sh (<mode>-s<seed>, e.g. `scoe-s3`) reads as
+`mode=scoe,seed=3`.
 
 Prints a markdown table: per arm, test success at the last snapshot and
 averaged over the last 4 snapshots, and the mean score, as mean +- sd over
 seeds (with the per-seed values); then every arm against the first one with
 Welch's t-test (scipy) and a bootstrap 95% interval (10,000 resamples,
-seed 0) of the difference.
+seed 0) of the difference. Last, the swing of each arm: the mean absolute
+change of test success from one snapshot to the next over the second half
+of training (in points; a curriculum that makes the agent forget what the
+previous round taught it swings), against the first arm the same way
+(bootstrap seed 1, so the tables above do not depend on it).
 
 Usage: /usr/bin/python3 scripts/arms_table.py NAME=DIR[:FILTER] NAME=DIR[:FILTER] ...
   e.g. random=out/base:mode=random scoe=out/base:mode=scoe variant=out/variant
@@ -33,8 +39,10 @@ def load_arm(spec):
     runs = {}
     for job in sorted(os.listdir(directory)):
         path = os.path.join(directory, job, "curve.csv")
-        parts = job.split(",")
-        m = re.search(r"(?:^|,)seed=(\d+)(?:,|$)", job)
+        # scripts/paired_runs.sh names its directories <mode>-s<seed>.
+        label = re.sub(r"^(\w+)-s(\d+)$", r"mode=\1,seed=\2", job)
+        parts = label.split(",")
+        m = re.search(r"(?:^|,)seed=(\d+)(?:,|$)", label)
         if not os.path.isfile(path) or not m:
             continue
         if any(w not in parts for w in wanted):
@@ -43,10 +51,13 @@ def load_arm(spec):
             rows = list(csv.DictReader(f))
         success = [100 * float(r["success_rate"]) for r in rows]
         score = [float(r["mean_score"]) for r in rows]
+        episodes = [float(r["episodes"]) for r in rows]
+        half = [x for e, x in zip(episodes, success) if e >= episodes[-1] / 2]
         runs[int(m.group(1))] = {
             "final": success[-1],
             "last4": sum(success[-4:]) / len(success[-4:]),
             "score": score[-1],
+            "swing": float(np.mean(np.abs(np.diff(half)))) if len(half) > 1 else 0.0,
         }
     if not runs:
         sys.exit(f"arm {name}: no job directories with curve.csv in {directory}"
@@ -86,6 +97,21 @@ def main(argv):
             lo, hi = bootstrap_ci(a, b, rng)
             print(f"| {name} | {label} | {a.mean() - b.mean():+.1f} "
                   f"[{lo:+.1f}, {hi:+.1f}] | {t:.2f}, {p:.3f} |")
+    print()
+    rng = np.random.default_rng(1)
+    print("| arm | swing, points per snapshot (second half) | "
+          f"− {base_name}, bootstrap 95% CI | Welch t, p |")
+    print("|---|---|---|---|")
+    b = np.array([base[s]["swing"] for s in sorted(base)])
+    for name, runs in arms:
+        a = np.array([runs[s]["swing"] for s in sorted(runs)])
+        if name == base_name:
+            print(f"| {name} | {cell(a)} | – | – |")
+            continue
+        t, p = welch(a, b)
+        lo, hi = bootstrap_ci(a, b, rng)
+        print(f"| {name} | {cell(a)} | {a.mean() - b.mean():+.1f} "
+              f"[{lo:+.1f}, {hi:+.1f}] | {t:.2f}, {p:.3f} |")
     return 0
 
 
