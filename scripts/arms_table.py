@@ -36,6 +36,8 @@ def load_arm(spec):
     name, rest = spec.split("=", 1)
     directory, _, flt = rest.partition(":")
     wanted = [f for f in flt.split(",") if f]
+    if not os.path.isdir(directory):
+        sys.exit(f"arm {name}: {directory} is not a directory (give NAME=DIR[:FILTER])")
     runs = {}
     for job in sorted(os.listdir(directory)):
         path = os.path.join(directory, job, "curve.csv")
