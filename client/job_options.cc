@@ -13,7 +13,8 @@
 namespace scoe::cli {
 
 void JobOptions::Add(CLI::App* cmd, bool with_mode_and_seed) {
-  cmd->add_option("--preset", preset, "quick, standard (default) or paper");
+  cmd->add_option("--preset", preset,
+                  "quick, standard (default), paper or robust");
   cmd->add_option("--config", config,
                   "JobSpec textproto; its fields override the preset");
   if (with_mode_and_seed) {

@@ -11,6 +11,11 @@ writes) and prints:
      (scipy) and a bootstrap 95% interval (10,000 resamples, seed 0).
 
 Usage: /usr/bin/python3 scripts/certify_table.py DIR
+       /usr/bin/python3 scripts/certify_table.py NAME=DIR[:FILTER] NAME=DIR[:FILTER] ...
+The second form reads arms of sweeps as scripts/arms_table.py does (job
+directories named by their axis values, FILTER a comma-separated list of
+axis=value pairs the name must contain, the seed from `seed=N`), one
+certify.json per job, and compares every arm with the first.
 """
 import glob
 import json
@@ -42,36 +47,43 @@ def load(root):
     return reports
 
 
-def main(argv):
-    if len(argv) != 2:
-        print(__doc__, file=sys.stderr)
-        return 2
-    reports = load(argv[1])
-    if not reports:
-        print(f"no */certify.json under {argv[1]}", file=sys.stderr)
-        return 1
-    print("| agent | success over the whole space | failed scenarios |"
-          " score CVaR 1% | score CVaR 5% | gap CVaR 1% | GA's hardest in the worst 1% |")
-    print("|---|---|---|---|---|---|---|")
-    for (mode, seed), r in sorted(reports.items()):
-        h = r.get("hardest")
-        hard = f"{h['in_worst1']} of {h['count']}" if h else "–"
-        print(f"| {mode}, seed {seed} | {100 * r['success_rate']:.2f}% | "
-              f"{r['failed']:,} | {r['score']['cvar1']:,.1f} | "
-              f"{r['score']['cvar5']:,.1f} | {r['gap']['cvar1']:,.1f} | {hard} |")
-    print()
-    modes = {m: [r for (mm, _), r in sorted(reports.items()) if mm == m]
-             for m in ("scoe", "random")}
-    if not modes["scoe"] or not modes["random"]:
-        return 0
-    rng = np.random.default_rng(0)
-    n = (len(modes["scoe"]), len(modes["random"]))
-    print(f"| figure (SCoE {n[0]} seeds, random {n[1]}) | SCoE (mean ± sd) |"
-          " random (mean ± sd) | SCoE − random, bootstrap 95% CI | Welch t, p |")
+def load_arms(specs):
+    """{(arm, seed): report} and the arms in order, from NAME=DIR[:FILTER]."""
+    reports, order = {}, []
+    for spec in specs:
+        name, rest = spec.split("=", 1)
+        directory, _, flt = rest.partition(":")
+        wanted = [f for f in flt.split(",") if f]
+        if not os.path.isdir(directory):
+            sys.exit(f"arm {name}: {directory} is not a directory (give NAME=DIR[:FILTER])")
+        order.append(name)
+        for job in sorted(os.listdir(directory)):
+            path = os.path.join(directory, job, "certify.json")
+            label = re.sub(r"^(\w+)-s(\d+)$", r"mode=\1,seed=\2", job)
+            m = re.search(r"(?:^|,)seed=(\d+)(?:,|$)", label)
+            if not os.path.isfile(path) or not m:
+                continue
+            if any(w not in label.split(",") for w in wanted):
+                continue
+            with open(path) as f:
+                reports[(name, int(m.group(1)))] = json.load(f)
+        if not any(arm == name for arm, _ in reports):
+            sys.exit(f"arm {name}: no certify.json in {directory} matching "
+                     f"{wanted or 'anything'}")
+    return reports, order
+
+
+def compare(reports, first, second, rng, label):
+    """The mean +- sd table of arm `first` against arm `second`."""
+    a_reports = [r for (mm, _), r in sorted(reports.items()) if mm == first]
+    b_reports = [r for (mm, _), r in sorted(reports.items()) if mm == second]
+    n = (len(a_reports), len(b_reports))
+    print(f"| figure ({label[0]} {n[0]} seeds, {label[1]} {n[1]}) | {label[0]} (mean ± sd) |"
+          f" {label[1]} (mean ± sd) | {label[0]} − {label[1]}, bootstrap 95% CI | Welch t, p |")
     print("|---|---|---|---|---|")
     for name, get in FIGURES:
-        a = np.array([get(r) for r in modes["scoe"]], dtype=float)
-        b = np.array([get(r) for r in modes["random"]], dtype=float)
+        a = np.array([get(r) for r in a_reports], dtype=float)
+        b = np.array([get(r) for r in b_reports], dtype=float)
         sd = lambda x: x.std(ddof=1) if len(x) > 1 else float("nan")
         cell = lambda x: f"{x.mean():,.1f} ± {sd(x):,.1f}"
         if len(a) > 1 and len(b) > 1:
@@ -82,6 +94,40 @@ def main(argv):
         else:
             test, ci = "–", f"{a.mean() - b.mean():+,.1f}"
         print(f"| {name} | {cell(a)} | {cell(b)} | {ci} | {test} |")
+
+
+def main(argv):
+    arms = len(argv) >= 3 and all("=" in a for a in argv[1:])
+    if len(argv) != 2 and not arms:
+        print(__doc__, file=sys.stderr)
+        return 2
+    if arms:
+        reports, order = load_arms(argv[1:])
+    else:
+        reports = load(argv[1])
+        if not reports:
+            print(f"no */certify.json under {argv[1]}", file=sys.stderr)
+            return 1
+    print("| agent | success over the whole space | failed scenarios |"
+          " score CVaR 1% | score CVaR 5% | gap CVaR 1% | GA's hardest in the worst 1% |")
+    print("|---|---|---|---|---|---|---|")
+    for (mode, seed), r in sorted(reports.items()):
+        h = r.get("hardest")
+        hard = f"{h['in_worst1']} of {h['count']}" if h else "–"
+        print(f"| {mode}, seed {seed} | {100 * r['success_rate']:.2f}% | "
+              f"{r['failed']:,} | {r['score']['cvar1']:,.1f} | "
+              f"{r['score']['cvar5']:,.1f} | {r['gap']['cvar1']:,.1f} | {hard} |")
+    print()
+    rng = np.random.default_rng(0)
+    if arms:
+        for other in order[1:]:
+            compare(reports, other, order[0], rng, (other, order[0]))
+            print()
+        return 0
+    if not any(m == "scoe" for m, _ in reports) or not any(
+            m == "random" for m, _ in reports):
+        return 0
+    compare(reports, "scoe", "random", rng, ("SCoE", "random"))
     return 0
 
 

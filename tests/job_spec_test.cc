@@ -42,6 +42,9 @@ TEST(JobSpecTest, EveryPresetResolvesCompletely) {
                 s->ga().has_min_distance());
     EXPECT_TRUE(s->curriculum().has_replay_fraction() &&
                 s->curriculum().has_population_share());
+    EXPECT_EQ(s->layout().rows(), 7);
+    EXPECT_EQ(s->layout().max_steps(), 150);
+    if (name == "robust") continue;  // RobustIsTheSearchsBestConfiguration
     // The paper's co-evolution unless a field says otherwise.
     EXPECT_EQ(s->ga().fitness(), "score");
     EXPECT_EQ(s->ga().min_distance(), 0);
@@ -53,9 +56,37 @@ TEST(JobSpecTest, EveryPresetResolvesCompletely) {
                 s->eval().has_hardest_count());
     EXPECT_TRUE(s->dqn().has_learning_rate() && s->dqn().has_gamma() &&
                 s->dqn().network().has_filters());
-    EXPECT_EQ(s->layout().rows(), 7);
-    EXPECT_EQ(s->layout().max_steps(), 150);
   }
+}
+
+// `robust` is exactly the configuration the search measured: the jobs of
+// sweeps/search-fast3k-variant.textproto at replay fraction 0.5 (the
+// `quick` job with these fields), but for the preset's name, which only
+// picks the defaults.
+TEST(JobSpecTest, RobustIsTheSearchsBestConfiguration) {
+  {
+    auto robust = ResolveJobSpec(Spec("preset: 'robust' seed: 3"));
+    ASSERT_TRUE(robust.ok()) << robust.status();
+    auto searched = ResolveJobSpec(
+        Spec("preset: 'quick' episodes: 3000 eval { test_count: 1000 } "
+             "mode: 'scoe' ga { fitness: 'regret' min_distance: 4 } "
+             "curriculum { replay_fraction: 0.5 } seed: 3"));
+    ASSERT_TRUE(searched.ok()) << searched.status();
+    JobSpec a = *robust, b = *searched;
+    EXPECT_EQ(a.preset(), "robust");
+    a.clear_preset();
+    b.clear_preset();
+    EXPECT_EQ(a.SerializeAsString(), b.SerializeAsString())
+        << a.DebugString() << "\nvs\n"
+        << b.DebugString();
+  }
+  auto robust = ResolveJobSpec(Spec("preset: 'robust'"));
+  ASSERT_TRUE(robust.ok());
+  EXPECT_EQ(robust->mode(), "scoe");
+  EXPECT_EQ(robust->episodes(), 3000);
+  EXPECT_EQ(robust->ga().fitness(), "regret");
+  EXPECT_EQ(robust->ga().min_distance(), 4);
+  EXPECT_DOUBLE_EQ(robust->curriculum().replay_fraction(), 0.5);
 }
 
 TEST(JobSpecTest, PresetValues) {

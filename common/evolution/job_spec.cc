@@ -11,7 +11,7 @@
 
 namespace scoe {
 std::vector<std::string> JobPresetNames() {
-  return {"quick", "standard", "paper"};
+  return {"quick", "standard", "paper", "robust"};
 }
 
 absl::StatusOr<JobSpec> JobPreset(absl::string_view name) {
@@ -42,6 +42,23 @@ absl::StatusOr<JobSpec> JobPreset(absl::string_view name) {
     s.mutable_eval()->set_test_count(300);
     s.mutable_eval()->set_snapshot_every(250);
     s.mutable_eval()->set_hardest_count(20);
+  } else if (name == "robust") {
+    // The best co-evolution of the curriculum search (docs/RESULTS.md, issue
+    // 12's third batch): the `quick` job's fast learner and small GA at the
+    // fast learner's own budget, 3,000 episodes, on the 1,000-scenario test
+    // set, with regret fitness, clearing at distance 4 and half of the
+    // episodes on fresh random scenarios. Its agents fail on fewer of the
+    // 229,765 scenarios than those of the same job in random mode (5 seeds).
+    auto quick = JobPreset("quick");
+    if (!quick.ok()) return quick.status();
+    s = *quick;
+    s.set_preset(std::string(name));
+    s.set_mode("scoe");
+    s.set_episodes(3000);
+    s.mutable_eval()->set_test_count(1000);
+    s.mutable_ga()->set_fitness("regret");
+    s.mutable_ga()->set_min_distance(4);
+    s.mutable_curriculum()->set_replay_fraction(0.5);
   } else {
     return absl::InvalidArgumentError(absl::StrCat(
         "unknown preset '", name,
