@@ -23,47 +23,29 @@ Usage: /usr/bin/python3 scripts/arms_table.py NAME=DIR[:FILTER] NAME=DIR[:FILTER
   e.g. random=out/base:mode=random scoe=out/base:mode=scoe variant=out/variant
 """
 import csv
-import os
-import re
 import sys
 
 import numpy as np
 
-from compare import bootstrap_ci, welch
+from compare import arm_files, bootstrap_ci, welch
 
 
 def load_arm(spec):
-    name, rest = spec.split("=", 1)
-    directory, _, flt = rest.partition(":")
-    wanted = [f for f in flt.split(",") if f]
-    if not os.path.isdir(directory):
-        sys.exit(f"arm {name}: {directory} is not a directory (give NAME=DIR[:FILTER])")
+    name, files = arm_files(spec, "curve.csv")
     runs = {}
-    for job in sorted(os.listdir(directory)):
-        path = os.path.join(directory, job, "curve.csv")
-        # scripts/paired_runs.sh names its directories <mode>-s<seed>.
-        label = re.sub(r"^(\w+)-s(\d+)$", r"mode=\1,seed=\2", job)
-        parts = label.split(",")
-        m = re.search(r"(?:^|,)seed=(\d+)(?:,|$)", label)
-        if not os.path.isfile(path) or not m:
-            continue
-        if any(w not in parts for w in wanted):
-            continue
+    for seed, path in files.items():
         with open(path) as f:
             rows = list(csv.DictReader(f))
         success = [100 * float(r["success_rate"]) for r in rows]
         score = [float(r["mean_score"]) for r in rows]
         episodes = [float(r["episodes"]) for r in rows]
         half = [x for e, x in zip(episodes, success) if e >= episodes[-1] / 2]
-        runs[int(m.group(1))] = {
+        runs[seed] = {
             "final": success[-1],
             "last4": sum(success[-4:]) / len(success[-4:]),
             "score": score[-1],
             "swing": float(np.mean(np.abs(np.diff(half)))) if len(half) > 1 else 0.0,
         }
-    if not runs:
-        sys.exit(f"arm {name}: no job directories with curve.csv in {directory}"
-                 f" matching {wanted or 'anything'}")
     return name, runs
 
 

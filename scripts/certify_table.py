@@ -25,7 +25,7 @@ import sys
 
 import numpy as np
 
-from compare import bootstrap_ci, welch
+from compare import arm_files, bootstrap_ci, welch
 
 FIGURES = [
     ("success over the whole space, %", lambda r: 100 * r["success_rate"]),
@@ -51,25 +51,11 @@ def load_arms(specs):
     """{(arm, seed): report} and the arms in order, from NAME=DIR[:FILTER]."""
     reports, order = {}, []
     for spec in specs:
-        name, rest = spec.split("=", 1)
-        directory, _, flt = rest.partition(":")
-        wanted = [f for f in flt.split(",") if f]
-        if not os.path.isdir(directory):
-            sys.exit(f"arm {name}: {directory} is not a directory (give NAME=DIR[:FILTER])")
+        name, files = arm_files(spec, "certify.json")
         order.append(name)
-        for job in sorted(os.listdir(directory)):
-            path = os.path.join(directory, job, "certify.json")
-            label = re.sub(r"^(\w+)-s(\d+)$", r"mode=\1,seed=\2", job)
-            m = re.search(r"(?:^|,)seed=(\d+)(?:,|$)", label)
-            if not os.path.isfile(path) or not m:
-                continue
-            if any(w not in label.split(",") for w in wanted):
-                continue
+        for seed, path in files.items():
             with open(path) as f:
-                reports[(name, int(m.group(1)))] = json.load(f)
-        if not any(arm == name for arm, _ in reports):
-            sys.exit(f"arm {name}: no certify.json in {directory} matching "
-                     f"{wanted or 'anything'}")
+                reports[(name, seed)] = json.load(f)
     return reports, order
 
 
