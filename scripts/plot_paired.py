@@ -33,6 +33,15 @@ from compare import bootstrap_ci, welch  # noqa: E402
 COLORS = {"scoe": "tab:red", "random": "tab:blue"}
 
 
+def read_curve(path):
+    """A curve.csv as {column: numpy array}; None when it has no rows."""
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        return None
+    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+
+
 def load(root):
     runs = {}
     for d in sorted(glob.glob(os.path.join(root, "*-s*"))):
@@ -40,11 +49,9 @@ def load(root):
         path = os.path.join(d, "curve.csv")
         if not m or not os.path.isfile(path):
             continue
-        with open(path) as f:
-            rows = list(csv.DictReader(f))
-        if not rows:
+        cols = read_curve(path)
+        if cols is None:
             continue
-        cols = {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
         runs.setdefault(m.group(1), {})[int(m.group(2))] = cols
     return runs
 

@@ -22,7 +22,6 @@ Usage: /usr/bin/python3 scripts/plot_sweep.py DIR AXIS OUT.png
          its random-s* curves are the baseline.
 """
 import argparse
-import csv
 import glob
 import os
 import re
@@ -32,16 +31,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from plot_paired import band, final  # noqa: E402
+from plot_paired import band, final, read_curve  # noqa: E402
 from plot_paired import load as load_paired  # noqa: E402
-
-
-def curve(path):
-    with open(path) as f:
-        rows = list(csv.DictReader(f))
-    if not rows:
-        return None
-    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
 
 
 def load(root, axis, adds):
@@ -54,14 +45,14 @@ def load(root, axis, adds):
         label = dict(kv.split("=", 1) for kv in os.path.basename(d).split(","))
         if axis not in label or "seed" not in label:
             continue
-        c = curve(path)
+        c = read_curve(path)
         if c is not None:
             runs.setdefault(float(label[axis]), {})[int(label["seed"])] = c
     for add in adds:
         value, d = add.split("=", 1)
         with open(os.path.join(d, "spec.textproto")) as f:
             seed = int(re.search(r"^seed: (\d+)", f.read(), re.M).group(1))
-        runs.setdefault(float(value), {})[seed] = curve(os.path.join(d, "curve.csv"))
+        runs.setdefault(float(value), {})[seed] = read_curve(os.path.join(d, "curve.csv"))
     return runs
 
 
