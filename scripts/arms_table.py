@@ -19,7 +19,18 @@ of training (in points; a curriculum that makes the agent forget what the
 previous round taught it swings), against the first arm the same way
 (bootstrap seed 1, so the tables above do not depend on it).
 
-Usage: /usr/bin/python3 scripts/arms_table.py NAME=DIR[:FILTER] NAME=DIR[:FILTER] ...
+With --equal-time, the first table also has each job's test success and
+mean score at equal wall time: at its last snapshot whose elapsed time is within the
+whole-job time of the first arm's job of the same seed, and the episodes it
+had trained there. A job's elapsed time at a snapshot is curve.csv's
+`train_seconds`: training, re-evaluation and generations so far (a SCoE
+job's generations are charged), not the test snapshots (in neither mode).
+Wall times are only comparable between jobs that ran under the same load,
+e.g. side by side; the episodes are shown, not tested. The figures at equal
+wall time are compared with the first arm's in a table of their own
+(bootstrap seed 2), so the other tables are the same with or without it.
+
+Usage: /usr/bin/python3 scripts/arms_table.py [--equal-time] NAME=DIR[:FILTER] NAME=DIR[:FILTER] ...
   e.g. random=out/base:mode=random scoe=out/base:mode=scoe variant=out/variant
 """
 import csv
@@ -45,8 +56,28 @@ def load_arm(spec):
             "last4": sum(success[-4:]) / len(success[-4:]),
             "score": score[-1],
             "swing": float(np.mean(np.abs(np.diff(half)))) if len(half) > 1 else 0.0,
+            "success": success,
+            "scores": score,
+            "episodes": episodes,
+            "elapsed": [float(r["train_seconds"]) for r in rows],
         }
     return name, runs
+
+
+def add_equal_time(arms):
+    """Each job's success at its first arm's same-seed whole-job time."""
+    base_name, base = arms[0]
+    for name, runs in arms:
+        for seed, run in runs.items():
+            if seed not in base:
+                sys.exit(f"--equal-time: arm {name} has seed {seed}, "
+                         f"arm {base_name} does not")
+            budget = base[seed]["elapsed"][-1] * (1 + 1e-9)
+            within = [i for i, t in enumerate(run["elapsed"]) if t <= budget]
+            i = within[-1] if within else 0
+            run["equal_time"] = run["success"][i]
+            run["equal_time_score"] = run["scores"][i]
+            run["equal_time_episodes"] = run["episodes"][i]
 
 
 def cell(values):
@@ -56,18 +87,26 @@ def cell(values):
 
 
 def main(argv):
-    if len(argv) < 3:
+    equal_time = "--equal-time" in argv[1:]
+    specs = [a for a in argv[1:] if a != "--equal-time"]
+    if len(specs) < 2:
         print(__doc__, file=sys.stderr)
         return 2
-    arms = [load_arm(a) for a in argv[1:]]
+    arms = [load_arm(a) for a in specs]
     keys = [("final", "success %, final"), ("last4", "success %, last 4 snapshots"),
             ("score", "mean score, final")]
-    print("| arm | seeds | " + " | ".join(k[1] for k in keys) + " |")
-    print("|---" * (len(keys) + 2) + "|")
+    shown = keys
+    if equal_time:
+        add_equal_time(arms)
+        timed = [("equal_time", "success %, equal wall time"),
+                 ("equal_time_score", "mean score, equal wall time")]
+        shown = keys + timed + [("equal_time_episodes", "episodes at equal wall time")]
+    print("| arm | seeds | " + " | ".join(k[1] for k in shown) + " |")
+    print("|---" * (len(shown) + 2) + "|")
     for name, runs in arms:
         seeds = sorted(runs)
         print(f"| {name} | {','.join(map(str, seeds))} | " + " | ".join(
-            cell([runs[s][k] for s in seeds]) for k, _ in keys) + " |")
+            cell([runs[s][k] for s in seeds]) for k, _ in shown) + " |")
     print()
     base_name, base = arms[0]
     rng = np.random.default_rng(0)
@@ -81,6 +120,20 @@ def main(argv):
             lo, hi = bootstrap_ci(a, b, rng)
             print(f"| {name} | {label} | {a.mean() - b.mean():+.1f} "
                   f"[{lo:+.1f}, {hi:+.1f}] | {t:.2f}, {p:.3f} |")
+    if equal_time:
+        print()
+        rng = np.random.default_rng(2)
+        print(f"| arm − {base_name} | figure | difference, bootstrap 95% CI "
+              "| Welch t, p |")
+        print("|---|---|---|---|")
+        for name, runs in arms[1:]:
+            for k, label in timed:
+                a = np.array([runs[s][k] for s in sorted(runs)])
+                b = np.array([base[s][k] for s in sorted(base)])
+                t, p = welch(a, b)
+                lo, hi = bootstrap_ci(a, b, rng)
+                print(f"| {name} | {label} | {a.mean() - b.mean():+.1f} "
+                      f"[{lo:+.1f}, {hi:+.1f}] | {t:.2f}, {p:.3f} |")
     print()
     rng = np.random.default_rng(1)
     print("| arm | swing, points per snapshot (second half) | "
