@@ -86,6 +86,21 @@ def cell(values):
     return f"{v.mean():.1f} ± {sd:.1f} ({' / '.join(f'{x:.1f}' for x in v)})"
 
 
+def print_differences(arms, keys, rng):
+    """A table of every arm's figures minus the first arm's, with tests."""
+    base_name, base = arms[0]
+    print(f"| arm − {base_name} | figure | difference, bootstrap 95% CI | Welch t, p |")
+    print("|---|---|---|---|")
+    for name, runs in arms[1:]:
+        for k, label in keys:
+            a = np.array([runs[s][k] for s in sorted(runs)])
+            b = np.array([base[s][k] for s in sorted(base)])
+            t, p = welch(a, b)
+            lo, hi = bootstrap_ci(a, b, rng)
+            print(f"| {name} | {label} | {a.mean() - b.mean():+.1f} "
+                  f"[{lo:+.1f}, {hi:+.1f}] | {t:.2f}, {p:.3f} |")
+
+
 def main(argv):
     equal_time = "--equal-time" in argv[1:]
     specs = [a for a in argv[1:] if a != "--equal-time"]
@@ -109,31 +124,10 @@ def main(argv):
             cell([runs[s][k] for s in seeds]) for k, _ in shown) + " |")
     print()
     base_name, base = arms[0]
-    rng = np.random.default_rng(0)
-    print(f"| arm − {base_name} | figure | difference, bootstrap 95% CI | Welch t, p |")
-    print("|---|---|---|---|")
-    for name, runs in arms[1:]:
-        for k, label in keys:
-            a = np.array([runs[s][k] for s in sorted(runs)])
-            b = np.array([base[s][k] for s in sorted(base)])
-            t, p = welch(a, b)
-            lo, hi = bootstrap_ci(a, b, rng)
-            print(f"| {name} | {label} | {a.mean() - b.mean():+.1f} "
-                  f"[{lo:+.1f}, {hi:+.1f}] | {t:.2f}, {p:.3f} |")
+    print_differences(arms, keys, np.random.default_rng(0))
     if equal_time:
         print()
-        rng = np.random.default_rng(2)
-        print(f"| arm − {base_name} | figure | difference, bootstrap 95% CI "
-              "| Welch t, p |")
-        print("|---|---|---|---|")
-        for name, runs in arms[1:]:
-            for k, label in timed:
-                a = np.array([runs[s][k] for s in sorted(runs)])
-                b = np.array([base[s][k] for s in sorted(base)])
-                t, p = welch(a, b)
-                lo, hi = bootstrap_ci(a, b, rng)
-                print(f"| {name} | {label} | {a.mean() - b.mean():+.1f} "
-                      f"[{lo:+.1f}, {hi:+.1f}] | {t:.2f}, {p:.3f} |")
+        print_differences(arms, timed, np.random.default_rng(2))
     print()
     rng = np.random.default_rng(1)
     print("| arm | swing, points per snapshot (second half) | "
