@@ -10,8 +10,10 @@ is the other axis) and draws:
   right: final test success (points: seeds; line: mean; open markers: mean
          over the last 4 snapshots) against the value, log scale;
 with the random baseline's mean (and sd) when --baseline is given. Prints a
-markdown table per value: seeds, final success per seed, mean, mean over the
-last 4 snapshots, final mean score.
+markdown table per value: seeds; final success, success over the last 4
+snapshots and final mean score, each per seed and their mean; and per seed
+the job's wall seconds of training and of generations (summary.txt's
+train_seconds and generation_seconds).
 
 Usage: /usr/bin/python3 scripts/plot_sweep.py DIR AXIS OUT.png
            [--add VALUE=RUN_DIR ...] [--baseline PAIRED_DIR] [--title TEXT]
@@ -47,13 +49,22 @@ def load(root, axis, adds):
             continue
         c = read_curve(path)
         if c is not None:
+            c["summary"] = read_summary(d)
             runs.setdefault(float(label[axis]), {})[int(label["seed"])] = c
     for add in adds:
         value, d = add.split("=", 1)
         with open(os.path.join(d, "spec.textproto")) as f:
             seed = int(re.search(r"^seed: (\d+)", f.read(), re.M).group(1))
-        runs.setdefault(float(value), {})[seed] = read_curve(os.path.join(d, "curve.csv"))
+        c = read_curve(os.path.join(d, "curve.csv"))
+        c["summary"] = read_summary(d)
+        runs.setdefault(float(value), {})[seed] = c
     return runs
+
+
+def read_summary(d):
+    """A job directory's summary.txt as {key: text}."""
+    with open(os.path.join(d, "summary.txt")) as f:
+        return dict(line.split(None, 1) for line in f if line.strip())
 
 
 def name(v):
@@ -118,17 +129,23 @@ def main():
     fig.savefig(a.out, dpi=110)
     plt.close(fig)
 
-    print(f"| {a.axis} | seeds | final success per seed | final, mean |"
-          " last 4 snapshots, mean | final mean score |")
+    print(f"| {a.axis} | seeds | final success per seed (mean) |"
+          " last 4 snapshots per seed (mean) | final mean score per seed (mean) |"
+          " wall s per seed, training / generations |")
     print("|---|---|---|---|---|---|")
     for v in values:
         seeds = sorted(runs[v])
         fin = [100 * final(runs[v][s], "success_rate", 1) for s in seeds]
         last4 = [100 * final(runs[v][s], "success_rate", 4) for s in seeds]
         score = [final(runs[v][s], "mean_score", 1) for s in seeds]
+        wall = [f"{float(runs[v][s]['summary']['train_seconds']):.0f} / "
+                f"{float(runs[v][s]['summary']['generation_seconds']):.0f}"
+                for s in seeds]
         print(f"| {name(v)} | {','.join(map(str, seeds))} | "
-              f"{' / '.join(f'{x:.1f}%' for x in fin)} | {np.mean(fin):.1f}% | "
-              f"{np.mean(last4):.1f}% | {np.mean(score):.1f} |")
+              f"{' / '.join(f'{x:.1f}%' for x in fin)} ({np.mean(fin):.1f}%) | "
+              f"{' / '.join(f'{x:.1f}%' for x in last4)} ({np.mean(last4):.1f}%) | "
+              f"{' / '.join(f'{x:.1f}' for x in score)} ({np.mean(score):.1f}) | "
+              f"{'; '.join(wall)} |")
 
 
 if __name__ == "__main__":
