@@ -30,10 +30,18 @@ e.g. side by side; the episodes are shown, not tested. The figures at equal
 wall time are compared with the first arm's in a table of their own
 (bootstrap seed 2), so the other tables are the same with or without it.
 
-Usage: /usr/bin/python3 scripts/arms_table.py [--equal-time] NAME=DIR[:FILTER] NAME=DIR[:FILTER] ...
+With --equal-steps, the same at equal experience: at the job's last
+snapshot within the first arm's same-seed total of environment steps
+(train.csv's `steps`, summed over the episodes before the snapshot). It
+does not depend on the machine's load, but charges neither generations
+nor anything else that is not a training step. Both options together give
+both; their comparisons share one table.
+
+Usage: /usr/bin/python3 scripts/arms_table.py [--equal-time] [--equal-steps] NAME=DIR[:FILTER] NAME=DIR[:FILTER] ...
   e.g. random=out/base:mode=random scoe=out/base:mode=scoe variant=out/variant
 """
 import csv
+import os
 import sys
 
 import numpy as np
@@ -59,25 +67,39 @@ def load_arm(spec):
             "success": success,
             "scores": score,
             "episodes": episodes,
-            "elapsed": [float(r["train_seconds"]) for r in rows],
+            "time": [float(r["train_seconds"]) for r in rows],
+            "steps": steps_at(os.path.join(os.path.dirname(path), "train.csv"),
+                              episodes),
         }
     return name, runs
 
 
-def add_equal_time(arms):
-    """Each job's success at its first arm's same-seed whole-job time."""
+def steps_at(train_csv, episodes):
+    """Environment steps trained on by each snapshot (train.csv's `steps`)."""
+    if not os.path.isfile(train_csv):
+        return None
+    with open(train_csv) as f:
+        cumulative = np.cumsum([0] + [int(r["steps"]) for r in csv.DictReader(f)])
+    return [float(cumulative[min(int(e), len(cumulative) - 1)]) for e in episodes]
+
+
+def add_equal(arms, clock, option):
+    """Each job's figures at its first arm's same-seed total of `clock`."""
     base_name, base = arms[0]
     for name, runs in arms:
         for seed, run in runs.items():
             if seed not in base:
-                sys.exit(f"--equal-time: arm {name} has seed {seed}, "
+                sys.exit(f"{option}: arm {name} has seed {seed}, "
                          f"arm {base_name} does not")
-            budget = base[seed]["elapsed"][-1] * (1 + 1e-9)
-            within = [i for i, t in enumerate(run["elapsed"]) if t <= budget]
+            if run[clock] is None or base[seed][clock] is None:
+                sys.exit(f"{option}: arm {name} or {base_name}, seed {seed}, "
+                         "has no train.csv")
+            budget = base[seed][clock][-1] * (1 + 1e-9)
+            within = [i for i, t in enumerate(run[clock]) if t <= budget]
             i = within[-1] if within else 0
-            run["equal_time"] = run["success"][i]
-            run["equal_time_score"] = run["scores"][i]
-            run["equal_time_episodes"] = run["episodes"][i]
+            run[f"{clock}_success"] = run["success"][i]
+            run[f"{clock}_score"] = run["scores"][i]
+            run[f"{clock}_episodes"] = run["episodes"][i]
 
 
 def cell(values):
@@ -102,20 +124,23 @@ def print_differences(arms, keys, rng):
 
 
 def main(argv):
-    equal_time = "--equal-time" in argv[1:]
-    specs = [a for a in argv[1:] if a != "--equal-time"]
+    options = {"--equal-time": ("time", "equal wall time"),
+               "--equal-steps": ("steps", "equal steps")}
+    clocks = [options[a] for a in argv[1:] if a in options]
+    specs = [a for a in argv[1:] if a not in options]
     if len(specs) < 2:
         print(__doc__, file=sys.stderr)
         return 2
     arms = [load_arm(a) for a in specs]
     keys = [("final", "success %, final"), ("last4", "success %, last 4 snapshots"),
             ("score", "mean score, final")]
-    shown = keys
-    if equal_time:
-        add_equal_time(arms)
-        timed = [("equal_time", "success %, equal wall time"),
-                 ("equal_time_score", "mean score, equal wall time")]
-        shown = keys + timed + [("equal_time_episodes", "episodes at equal wall time")]
+    shown, timed = list(keys), []
+    for clock, label in clocks:
+        add_equal(arms, clock, f"--equal-{clock}")
+        pair = [(f"{clock}_success", f"success %, {label}"),
+                (f"{clock}_score", f"mean score, {label}")]
+        timed += pair
+        shown += pair + [(f"{clock}_episodes", f"episodes at {label}")]
     print("| arm | seeds | " + " | ".join(k[1] for k in shown) + " |")
     print("|---" * (len(shown) + 2) + "|")
     for name, runs in arms:
@@ -125,7 +150,7 @@ def main(argv):
     print()
     base_name, base = arms[0]
     print_differences(arms, keys, np.random.default_rng(0))
-    if equal_time:
+    if timed:
         print()
         print_differences(arms, timed, np.random.default_rng(2))
     print()
