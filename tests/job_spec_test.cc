@@ -59,16 +59,17 @@ TEST(JobSpecTest, EveryPresetResolvesCompletely) {
   }
 }
 
-// `robust` is exactly the configuration the search measured: the jobs of
-// sweeps/search-fast3k-variant.textproto at replay fraction 0.5 (the
-// `quick` job with these fields), but for the preset's name, which only
-// picks the defaults.
+// `robust` is exactly the configuration the search measured at 10,000
+// episodes: the mode-scoe jobs of sweeps/moonshot-fast10k.textproto, which
+// are those of sweeps/search-fast3k-variant.textproto at replay fraction
+// 0.5 (the `quick` job with these fields) run to 10,000 episodes, but for
+// the preset's name, which only picks the defaults.
 TEST(JobSpecTest, RobustIsTheSearchsBestConfiguration) {
   {
     auto robust = ResolveJobSpec(Spec("preset: 'robust' seed: 3"));
     ASSERT_TRUE(robust.ok()) << robust.status();
     auto searched = ResolveJobSpec(
-        Spec("preset: 'quick' episodes: 3000 eval { test_count: 1000 } "
+        Spec("preset: 'quick' episodes: 10000 eval { test_count: 1000 } "
              "mode: 'scoe' ga { fitness: 'regret' min_distance: 4 } "
              "curriculum { replay_fraction: 0.5 } seed: 3"));
     ASSERT_TRUE(searched.ok()) << searched.status();
@@ -83,7 +84,7 @@ TEST(JobSpecTest, RobustIsTheSearchsBestConfiguration) {
   auto robust = ResolveJobSpec(Spec("preset: 'robust'"));
   ASSERT_TRUE(robust.ok());
   EXPECT_EQ(robust->mode(), "scoe");
-  EXPECT_EQ(robust->episodes(), 3000);
+  EXPECT_EQ(robust->episodes(), 10000);
   EXPECT_EQ(robust->ga().fitness(), "regret");
   EXPECT_EQ(robust->ga().min_distance(), 4);
   EXPECT_DOUBLE_EQ(robust->curriculum().replay_fraction(), 0.5);

@@ -44,17 +44,18 @@ absl::StatusOr<JobSpec> JobPreset(absl::string_view name) {
     s.mutable_eval()->set_hardest_count(20);
   } else if (name == "robust") {
     // The best co-evolution of the curriculum search (docs/RESULTS.md, issue
-    // 12's third batch): the `quick` job's fast learner and small GA at the
-    // fast learner's own budget, 3,000 episodes, on the 1,000-scenario test
-    // set, with regret fitness, clearing at distance 4 and half of the
-    // episodes on fresh random scenarios. Its agents fail on fewer of the
-    // 229,765 scenarios than those of the same job in random mode (5 seeds).
+    // 12): the `quick` job's fast learner and small GA at the paper's
+    // budget, 10,000 episodes, on the 1,000-scenario test set, with regret
+    // fitness, clearing at distance 4 and half of the episodes on fresh
+    // random scenarios. Over 5 seeds its agents succeed on more test
+    // scenarios, and fail on fewer of the 229,765, than those of the same
+    // job in random mode.
     auto quick = JobPreset("quick");
     if (!quick.ok()) return quick.status();
     s = *quick;
     s.set_preset(std::string(name));
     s.set_mode("scoe");
-    s.set_episodes(3000);
+    s.set_episodes(10000);
     s.mutable_eval()->set_test_count(1000);
     s.mutable_ga()->set_fitness("regret");
     s.mutable_ga()->set_min_distance(4);
