@@ -20,9 +20,9 @@ previous round taught it swings), against the first arm the same way
 (bootstrap seed 1, so the tables above do not depend on it).
 
 With --equal-time, the first table also has each job's test success and
-mean score at equal wall time: at its last snapshot whose elapsed time is within the
-whole-job time of the first arm's job of the same seed, and the episodes it
-had trained there. A job's elapsed time at a snapshot is curve.csv's
+mean score at equal wall time: at its last snapshot whose elapsed time is
+within the whole-job time of the first arm's job of the same seed, and the
+episodes it had trained there. A job's elapsed time at a snapshot is curve.csv's
 `train_seconds`: training, re-evaluation and generations so far (a SCoE
 job's generations are charged), not the test snapshots (in neither mode).
 Wall times are only comparable between jobs that ran under the same load,
@@ -64,8 +64,8 @@ def load_arm(spec):
             "last4": sum(success[-4:]) / len(success[-4:]),
             "score": score[-1],
             "swing": float(np.mean(np.abs(np.diff(half)))) if len(half) > 1 else 0.0,
-            "success": success,
-            "scores": score,
+            "success_curve": success,
+            "score_curve": score,
             "episodes": episodes,
             "time": [float(r["train_seconds"]) for r in rows],
             "steps": steps_at(os.path.join(os.path.dirname(path), "train.csv"),
@@ -97,8 +97,8 @@ def add_equal(arms, clock, option):
             budget = base[seed][clock][-1] * (1 + 1e-9)
             within = [i for i, t in enumerate(run[clock]) if t <= budget]
             i = within[-1] if within else 0
-            run[f"{clock}_success"] = run["success"][i]
-            run[f"{clock}_score"] = run["scores"][i]
+            run[f"{clock}_success"] = run["success_curve"][i]
+            run[f"{clock}_score"] = run["score_curve"][i]
             run[f"{clock}_episodes"] = run["episodes"][i]
 
 
