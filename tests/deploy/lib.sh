@@ -5,6 +5,12 @@ log() { printf '[%s %s] %s\n' "$(date +%H:%M:%S)" "${TEST_NAME:-test}" "$*" >&2;
 fail() { log "FAIL: $*"; exit 1; }
 # Exit code 77 is ctest's SKIP_RETURN_CODE for these tests: never a pass.
 skip() { log "SKIPPED: $*"; exit 77; }
+# Under `set -e` an unguarded command that fails ends the test with no
+# message of its own; name it (errtrace: also inside functions). Guarded
+# commands (`cmd || fail ...`, conditions) do not trigger it, nor does
+# anything run under `set +e` (the cleanup handlers).
+set -o errtrace
+trap 'rc=$?; [[ $- != *e* ]] || log "FAIL: line $LINENO: exit $rc from: $BASH_COMMAND"' ERR
 
 # wait_for SECONDS DESCRIPTION CMD...: runs CMD every second until it
 # succeeds; fails the test after SECONDS.
