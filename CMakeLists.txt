@@ -64,6 +64,8 @@ add_compile_definitions(SCOE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 add_subdirectory(proto)
 add_subdirectory(common)
+add_subdirectory(rpc)
+add_subdirectory(flags)
 add_subdirectory(client)
 if(EXISTS ${CMAKE_SOURCE_DIR}/server/CMakeLists.txt)
   add_subdirectory(server)

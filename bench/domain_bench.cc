@@ -10,11 +10,11 @@
 #include <cstdint>
 #include <vector>
 
+#include "common/base/rng.h"
 #include "common/domain/layout.h"
 #include "common/domain/scenario.h"
 #include "common/domain/smart_factory.h"
 #include "common/domain/solver.h"
-#include "common/rng.h"
 
 namespace scoe {
 namespace {

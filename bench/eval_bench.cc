@@ -26,8 +26,8 @@
 #include "absl/time/clock.h"
 #include "common/domain/layout.h"
 #include "common/domain/scenario.h"
-#include "common/evolution/evaluation.h"
-#include "common/evolution/evaluator.h"
+#include "common/eval/evaluation.h"
+#include "common/eval/evaluator.h"
 #include "common/learner/dqn.h"
 
 namespace scoe {

@@ -37,9 +37,9 @@
 #include "absl/time/clock.h"
 #include "common/evolution/coordinator.h"
 #include "common/evolution/job_spec.h"
-#include "common/runner/local_runner.h"
-#include "proto/rpc_common.h"
+#include "common/runner/unit_runner.h"
 #include "proto/scoe_service.grpc.pb.h"
+#include "rpc/transport.h"
 #include "tests/process_cpu.h"
 #include "tests/temp_dir.h"
 

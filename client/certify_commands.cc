@@ -1,6 +1,6 @@
 // `scoe certify`: a model's greedy agent on every valid scenario of its
-// layout against the exact optimum (common/evolution/certify.h), with the
-// optima cached per layout (common/evolution/optima_cache.h), and optionally
+// layout against the exact optimum (common/eval/certify.h), with the
+// optima cached per layout (common/eval/optima_cache.h), and optionally
 // where a job's hardest.csv falls in the whole space.
 #include <unistd.h>
 
@@ -19,12 +19,12 @@
 #include "absl/strings/str_split.h"
 #include "absl/strings/strip.h"
 #include "client/cli_common.h"
-#include "common/cli_flags.h"
+#include "common/base/text_proto.h"
 #include "common/domain/scenario.h"
-#include "common/domain/text_proto.h"
-#include "common/evolution/certify.h"
-#include "common/evolution/optima_cache.h"
+#include "common/eval/certify.h"
+#include "common/eval/optima_cache.h"
 #include "common/learner/dqn.h"
+#include "flags/cli_flags.h"
 #include "google/protobuf/util/json_util.h"
 #include "google/protobuf/util/message_differencer.h"
 

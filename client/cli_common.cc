@@ -3,7 +3,7 @@
 #include <cstdio>
 
 #include "absl/strings/str_cat.h"
-#include "common/cli_flags.h"
+#include "flags/cli_flags.h"
 
 namespace scoe::cli {
 

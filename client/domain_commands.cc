@@ -10,11 +10,11 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "client/cli_common.h"
-#include "common/cli_flags.h"
 #include "common/domain/render.h"
 #include "common/domain/scenario.h"
 #include "common/domain/smart_factory.h"
 #include "common/domain/solver.h"
+#include "flags/cli_flags.h"
 
 namespace scoe::cli {
 namespace {

@@ -6,9 +6,9 @@
 #include <system_error>
 
 #include "absl/strings/str_cat.h"
-#include "common/cli_flags.h"
 #include "common/domain/layout.h"
 #include "common/evolution/job_spec.h"
+#include "flags/cli_flags.h"
 
 namespace scoe::cli {
 
@@ -83,16 +83,6 @@ absl::StatusOr<JobSpec> JobOptions::Build() const {
     *spec.mutable_layout() = l->source;
   }
   return ResolveJobSpec(spec);
-}
-
-absl::Status MakeDirs(const std::string& path) {
-  std::error_code ec;
-  std::filesystem::create_directories(path, ec);
-  if (ec) {
-    return absl::PermissionDeniedError(
-        absl::StrCat("cannot create '", path, "': ", ec.message()));
-  }
-  return absl::OkStatus();
 }
 
 }  // namespace scoe::cli

@@ -9,6 +9,7 @@
 
 #include "CLI/CLI.hpp"
 #include "absl/status/statusor.h"
+#include "common/base/file_io.h"
 #include "proto/job.pb.h"
 
 namespace scoe::cli {
@@ -35,9 +36,6 @@ struct JobOptions {
   // preset <- config file <- flags, resolved and validated.
   absl::StatusOr<JobSpec> Build() const;
 };
-
-// mkdir -p (std::filesystem::create_directories), the error naming the path.
-absl::Status MakeDirs(const std::string& path);
 
 }  // namespace scoe::cli
 

@@ -13,11 +13,11 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "client/cli_common.h"
-#include "common/cli_flags.h"
-#include "common/domain/text_proto.h"
-#include "common/evolution/evaluation.h"
+#include "common/base/text_proto.h"
+#include "common/eval/evaluation.h"
 #include "common/learner/dqn.h"
 #include "common/nn/numerics.h"
+#include "flags/cli_flags.h"
 
 namespace scoe::cli {
 namespace {

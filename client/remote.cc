@@ -3,7 +3,7 @@
 #include "absl/strings/str_cat.h"
 #include "client/cli_common.h"
 #include "client/job_options.h"
-#include "common/domain/text_proto.h"
+#include "common/base/text_proto.h"
 
 namespace scoe::cli {
 

@@ -9,8 +9,8 @@
 
 #include "CLI/CLI.hpp"
 #include "absl/status/statusor.h"
-#include "proto/rpc_common.h"
 #include "proto/scoe_service.grpc.pb.h"
+#include "rpc/transport.h"
 
 namespace scoe::cli {
 

@@ -16,11 +16,12 @@
 #include "client/cli_common.h"
 #include "client/job_options.h"
 #include "client/remote.h"
-#include "common/cli_flags.h"
-#include "common/domain/text_proto.h"
+#include "common/base/text_proto.h"
+#include "flags/cli_flags.h"
 #include "proto/health.grpc.pb.h"
-#include "proto/rpc_common.h"
 #include "proto/scoe_service.grpc.pb.h"
+#include "rpc/job_state.h"
+#include "rpc/transport.h"
 
 namespace scoe::cli {
 namespace {

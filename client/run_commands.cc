@@ -17,10 +17,11 @@
 #include "absl/time/clock.h"
 #include "client/cli_common.h"
 #include "client/job_options.h"
-#include "common/cli_flags.h"
-#include "common/domain/text_proto.h"
+#include "common/base/text_proto.h"
 #include "common/evolution/job_spec.h"
 #include "common/runner/local_runner.h"
+#include "common/runner/results_dir.h"
+#include "flags/cli_flags.h"
 
 namespace scoe::cli {
 namespace {

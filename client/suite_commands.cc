@@ -6,7 +6,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "client/cli_common.h"
-#include "common/domain/text_proto.h"
+#include "common/base/text_proto.h"
 #include "common/evolution/suite.h"
 
 namespace scoe::cli {

@@ -23,12 +23,14 @@
 #include "client/cli_common.h"
 #include "client/job_options.h"
 #include "client/remote.h"
-#include "common/cli_flags.h"
-#include "common/domain/text_proto.h"
-#include "common/evolution/sweep.h"
-#include "common/evolution/sweep_results.h"
+#include "common/base/text_proto.h"
+#include "common/experiment/sweep.h"
+#include "common/experiment/sweep_results.h"
 #include "common/runner/local_runner.h"
-#include "proto/rpc_common.h"
+#include "common/runner/results_dir.h"
+#include "flags/cli_flags.h"
+#include "rpc/job_state.h"
+#include "rpc/transport.h"
 
 namespace scoe::cli {
 namespace {

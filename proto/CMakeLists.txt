@@ -21,8 +21,8 @@ add_library(scoe_proto ${SCOE_PROTO_SRCS} ${SCOE_PROTO_HDRS})
 target_link_libraries(scoe_proto PUBLIC protobuf::libprotobuf)
 
 # The wire protocol (scoe.v1) and the standard health protocol
-# (grpc.health.v1): messages and gRPC stubs, plus the transport settings shared
-# by scoe-server, scoe-worker and the CLI (rpc_common.h).
+# (grpc.health.v1): messages and gRPC stubs. The transport code around them
+# is in rpc/.
 set(SCOE_SVC_OUT)
 foreach(name scoe_service health)
   set(out
@@ -38,6 +38,5 @@ foreach(name scoe_service health)
     DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.proto gRPC::grpc_cpp_plugin)
   list(APPEND SCOE_SVC_OUT ${out})
 endforeach()
-add_library(scoe_grpc ${SCOE_SVC_OUT} rpc_common.cc)
-target_link_libraries(scoe_grpc PUBLIC scoe_proto gRPC::grpc++ absl::status
-  absl::statusor absl::strings absl::time)
+add_library(scoe_grpc ${SCOE_SVC_OUT})
+target_link_libraries(scoe_grpc PUBLIC scoe_proto gRPC::grpc++)

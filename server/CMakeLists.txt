@@ -2,8 +2,8 @@
 # services.
 find_package(prometheus-cpp CONFIG REQUIRED)
 add_library(scoe_server_lib hub.cc metrics.cc services.cc)
-target_link_libraries(scoe_server_lib PUBLIC scoe_runner scoe_grpc absl::synchronization
+target_link_libraries(scoe_server_lib PUBLIC scoe_experiment scoe_rpc absl::synchronization
   prometheus-cpp::core)
 add_executable(scoe-server server_main.cc)
 target_link_libraries(scoe-server PRIVATE scoe_server_lib prometheus-cpp::pull
-  gRPC::grpc++_reflection CLI11::CLI11 Threads::Threads)
+  gRPC::grpc++_reflection scoe_flags Threads::Threads)

@@ -15,45 +15,16 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
-#include "common/domain/text_proto.h"
-#include "common/evolution/sweep.h"
-#include "common/runner/local_runner.h"
-#include "proto/rpc_common.h"
+#include "common/base/file_io.h"
+#include "common/base/log.h"
+#include "common/base/text_proto.h"
+#include "common/experiment/sweep.h"
+#include "common/runner/results_dir.h"
+#include "rpc/job_state.h"
+#include "rpc/transport.h"
 
 namespace scoe {
 namespace {
-
-// One log line on stderr with a UTC timestamp.
-template <typename... Args>
-void Log(const absl::FormatSpec<Args...>& format, const Args&... args) {
-  std::string line = absl::StrFormat(format, args...);
-  std::fprintf(
-      stderr, "%s scoe-server: %s\n",
-      absl::FormatTime("%Y-%m-%dT%H:%M:%E3SZ", absl::Now(), absl::UTCTimeZone())
-          .c_str(),
-      line.c_str());
-}
-
-absl::Status MakeDir(const std::string& path) {
-  if (::mkdir(path.c_str(), 0755) != 0 && errno != EEXIST) {
-    return absl::PermissionDeniedError(
-        absl::StrCat("cannot create '", path, "': ", std::strerror(errno)));
-  }
-  return absl::OkStatus();
-}
-
-std::vector<std::string> ListDir(const std::string& path) {
-  std::vector<std::string> names;
-  DIR* d = ::opendir(path.c_str());
-  if (d == nullptr) return names;
-  while (dirent* e = ::readdir(d)) {
-    std::string n = e->d_name;
-    if (n != "." && n != "..") names.push_back(n);
-  }
-  ::closedir(d);
-  std::sort(names.begin(), names.end());
-  return names;
-}
 
 std::string LearnerPath(const std::string& dir, int64_t version) {
   return absl::StrCat(dir, "/learner-", version, ".pb");
@@ -86,9 +57,9 @@ Hub::~Hub() {
 absl::Status Hub::Start() {
   if (options_.data_dir.empty())
     return absl::InvalidArgumentError("--data-dir is required");
-  if (auto s = MakeDir(options_.data_dir); !s.ok()) return s;
-  if (auto s = MakeDir(options_.data_dir + "/jobs"); !s.ok()) return s;
-  if (auto s = MakeDir(options_.data_dir + "/sweeps"); !s.ok()) return s;
+  if (auto s = MakeDirs(options_.data_dir); !s.ok()) return s;
+  if (auto s = MakeDirs(options_.data_dir + "/jobs"); !s.ok()) return s;
+  if (auto s = MakeDirs(options_.data_dir + "/sweeps"); !s.ok()) return s;
   {
     absl::MutexLock lock(&mu_);
     for (const std::string& id : ListDir(options_.data_dir + "/jobs")) {
@@ -97,7 +68,7 @@ absl::Status Hub::Start() {
         next_job_ = std::max(next_job_, n + 1);
       }
       if (auto s = LoadJob(id); !s.ok())
-        Log("job %s: cannot load: %s", id, s.ToString());
+        Log("scoe-server", "job %s: cannot load: %s", id, s.ToString());
     }
     // Submission order; jobs from before it was recorded (order 0) first,
     // j2 before j10.
@@ -116,7 +87,7 @@ absl::Status Hub::Start() {
       if (name.size() < 4 || name.substr(name.size() - 3) != ".pb") continue;
       const std::string path = options_.data_dir + "/sweeps/" + name;
       if (auto s = LoadSweep(path); !s.ok())
-        Log("sweep %s: cannot load: %s", name, s.ToString());
+        Log("scoe-server", "sweep %s: cannot load: %s", name, s.ToString());
     }
     std::sort(sweep_order_.begin(), sweep_order_.end(),
               [this](const std::string& a, const std::string& b) {
@@ -164,7 +135,7 @@ absl::Status Hub::LoadJob(const std::string& id) {
       job->meta.set_state(v1::JOB_STATE_FAILED);
       job->meta.set_error(
           absl::StrCat("cannot resume: ", c.status().ToString()));
-      Log("job %s: %s", id, job->meta.error());
+      Log("scoe-server", "job %s: %s", id, job->meta.error());
       SaveMeta(*job).IgnoreError();
     } else {
       job->coord = std::move(*c);
@@ -173,7 +144,8 @@ absl::Status Hub::LoadJob(const std::string& id) {
       job->meta.set_restarts(job->meta.restarts() + 1);
       job->model = std::make_shared<const Model>(job->coord->model());
       job->ran_here = true;
-      Log("job %s: resumed from checkpoint (phase %s, episodes %d, model "
+      Log("scoe-server",
+          "job %s: resumed from checkpoint (phase %s, episodes %d, model "
           "version %d, "
           "restart %d)",
           id, Coordinator::PhaseName(job->coord->phase()),
@@ -295,7 +267,7 @@ void Hub::WriteLoop() {
     writes_.pop_front();
     mu_.Unlock();
     absl::Status s = WriteFileAtomic(w.path, w.data);
-    if (!s.ok()) Log("write failed: %s", s.ToString());
+    if (!s.ok()) Log("scoe-server", "write failed: %s", s.ToString());
     if (s.ok() && !w.unlink_after.empty()) ::unlink(w.unlink_after.c_str());
     mu_.Lock();
     ++writes_done_;
@@ -346,7 +318,7 @@ void Hub::Pump(Job& job) {
   }
   if (c.boundaries() != job.boundary_saved) {
     if (auto s = SaveCheckpoint(job); !s.ok()) {
-      Log("job %s: checkpoint failed: %s", job.id, s.ToString());
+      Log("scoe-server", "job %s: checkpoint failed: %s", job.id, s.ToString());
     }
   }
   if (c.done()) {
@@ -400,9 +372,10 @@ void Hub::Finish(Job& job, v1::JobState state, const std::string& error) {
   }
   *job.meta.mutable_final_status() = StatusOf(job);
   if (auto s = SaveMeta(job); !s.ok())
-    Log("job %s: cannot save meta: %s", job.id, s.ToString());
-  Log("job %s: %s%s%s (%.1f s wall)", job.id, rpc::JobStateName(state),
-      error.empty() ? "" : ": ", error, job.meta.wall_seconds());
+    Log("scoe-server", "job %s: cannot save meta: %s", job.id, s.ToString());
+  Log("scoe-server", "job %s: %s%s%s (%.1f s wall)", job.id,
+      rpc::JobStateName(state), error.empty() ? "" : ": ", error,
+      job.meta.wall_seconds());
   Touch(job);
   // A finished job is served from its meta and its results directory; its
   // coordinator (learner state, replay buffer, test set) is freed, so a long
@@ -498,7 +471,7 @@ absl::StatusOr<v1::RegisterResponse> Hub::Register(
   w.numerics = req.numerics_fingerprint();
   w.last_seen = absl::Now();
   if (req.role() == v1::ROLE_LEARNER) start_cv_.Signal();
-  Log("worker %s registered: %s %s from %s, %s", id,
+  Log("scoe-server", "worker %s registered: %s %s from %s, %s", id,
       req.role() == v1::ROLE_LEARNER ? "learner" : "evaluator", req.name(),
       peer,
       w.numerics.empty() ? "no numerics fingerprint (an old worker)"
@@ -550,7 +523,8 @@ absl::StatusOr<v1::LeaseUnitResponse> Hub::LeaseUnit(
       if (job.meta.state() != v1::JOB_STATE_RUNNING) continue;
       if (std::string why = NumericsRefusal(job, me, now); !why.empty()) {
         if (me.refusals_logged.insert(why).second) {
-          Log("worker %s (%s): %s", req.worker_id(), me.name, why);
+          Log("scoe-server", "worker %s (%s): %s", req.worker_id(), me.name,
+              why);
         }
         refused[job.id] = std::move(why);
         continue;
@@ -589,13 +563,15 @@ absl::StatusOr<v1::LeaseUnitResponse> Hub::LeaseUnit(
       if (units > 0) {
         if (job.meta.numerics_fingerprint().empty() && !me.numerics.empty()) {
           job.meta.set_numerics_fingerprint(me.numerics);
-          Log("job %s: pinned to numerics %s (its first unit went to %s %s, "
+          Log("scoe-server",
+              "job %s: pinned to numerics %s (its first unit went to %s %s, "
               "%s)",
               job.id, me.numerics,
               role == v1::ROLE_LEARNER ? "learner" : "evaluator",
               req.worker_id(), me.name);
           if (auto s = SaveMeta(job); !s.ok())
-            Log("job %s: cannot save meta: %s", job.id, s.ToString());
+            Log("scoe-server", "job %s: cannot save meta: %s", job.id,
+                s.ToString());
         }
         round_robin_ = (round_robin_ + k + 1) % n;
         resp.set_lease_ms(absl::ToInt64Milliseconds(options_.lease));
@@ -698,8 +674,8 @@ absl::StatusOr<v1::CompleteUnitResponse> Hub::CompleteUnit(
   }
   if (absl::Status s = job.coord->Complete(r); !s.ok()) {
     job.metrics.rejected->Increment();
-    Log("job %s: rejected result of unit %d from %s: %s", job.id, r.unit_id(),
-        req.worker_id(), s.ToString());
+    Log("scoe-server", "job %s: rejected result of unit %d from %s: %s", job.id,
+        r.unit_id(), req.worker_id(), s.ToString());
     return s;
   }
   if (it->second.lease_id != 0) {
@@ -778,7 +754,8 @@ void Hub::ExpireLeases(absl::Time now) {
         Touch(*job);
       }
     }
-    Log("lease %d expired: job %s unit %d (worker %s); unit queued again",
+    Log("scoe-server",
+        "lease %d expired: job %s unit %d (worker %s); unit queued again",
         it->first, l.job_id, l.unit_id, l.worker_id);
     it = leases_.erase(it);
     any = true;
@@ -799,7 +776,7 @@ absl::StatusOr<v1::SubmitResponse> Hub::Submit(const v1::SubmitRequest& req) {
   auto job = std::make_unique<Job>();
   job->id = absl::StrCat("j", next_job_++);
   job->dir = absl::StrCat(options_.data_dir, "/jobs/", job->id);
-  if (auto s = MakeDir(job->dir); !s.ok()) return s;
+  if (auto s = MakeDirs(job->dir); !s.ok()) return s;
   job->coord = std::move(*c);
   job->ran_here = true;
   job->meta.set_job_id(job->id);
@@ -812,8 +789,8 @@ absl::StatusOr<v1::SubmitResponse> Hub::Submit(const v1::SubmitRequest& req) {
   v1::SubmitResponse resp;
   resp.set_job_id(job->id);
   *resp.mutable_spec() = job->coord->spec();
-  Log("job %s: submitted (%s, seed %d, %d episodes, name '%s')", job->id,
-      job->coord->spec().mode(), job->coord->spec().seed(),
+  Log("scoe-server", "job %s: submitted (%s, seed %d, %d episodes, name '%s')",
+      job->id, job->coord->spec().mode(), job->coord->spec().seed(),
       job->coord->spec().episodes(), job->coord->spec().name());
   Job& ref = *job;
   ref.metrics = metrics_.ForJob(ref.id, ref.coord->spec().mode());
@@ -947,12 +924,13 @@ void Hub::StartLoop() {
     job.run_start = absl::Now();
     QueueWrite(job.dir + "/spec.textproto", ToTextProto(job.coord->spec()));
     if (auto s = SaveCheckpoint(job); !s.ok()) {
-      Log("job %s: checkpoint failed: %s", job.id, s.ToString());
+      Log("scoe-server", "job %s: checkpoint failed: %s", job.id, s.ToString());
     }
     int running = 0;
     for (const auto& [id, j] : jobs_)
       running += j->meta.state() == v1::JOB_STATE_RUNNING;
-    Log("job %s: started from the queue (%s, seed %d, %d episodes, name "
+    Log("scoe-server",
+        "job %s: started from the queue (%s, seed %d, %d episodes, name "
         "'%s'); %d running, %d learners connected",
         job.id, spec.mode(), spec.seed(), spec.episodes(), spec.name(), running,
         ConnectedWorkers(v1::ROLE_LEARNER, absl::Now()));
@@ -979,7 +957,7 @@ void Hub::Requeue(Job& job, const JobSpec& spec) {
     }
   }
   SaveMeta(job).IgnoreError();
-  Log("job %s: queued again", job.id);
+  Log("scoe-server", "job %s: queued again", job.id);
   Touch(job);
 }
 
@@ -1019,7 +997,7 @@ absl::StatusOr<v1::SubmitSweepResponse> Hub::SubmitSweep(
     auto job = std::make_unique<Job>();
     job->id = sj.id;
     job->dir = absl::StrCat(options_.data_dir, "/jobs/", job->id);
-    if (auto s = MakeDir(job->dir); !s.ok()) return s;
+    if (auto s = MakeDirs(job->dir); !s.ok()) return s;
     job->meta.set_job_id(job->id);
     job->meta.set_state(v1::JOB_STATE_QUEUED);
     job->meta.set_submitted_unix(absl::ToUnixSeconds(absl::Now()));
@@ -1055,7 +1033,8 @@ absl::StatusOr<v1::SubmitSweepResponse> Hub::SubmitSweep(
   // After the jobs' metas: a sweep record never names a job not on disk.
   QueueWrite(absl::StrCat(options_.data_dir, "/sweeps/", sweep->id, ".pb"),
              rec->SerializeAsString());
-  Log("sweep %s: %s (%d jobs: %d created, %d kept, %d queued again)", sweep->id,
+  Log("scoe-server",
+      "sweep %s: %s (%d jobs: %d created, %d kept, %d queued again)", sweep->id,
       resp.known() ? "submitted again" : "submitted", sweep->jobs.size(),
       resp.created(), resp.kept(), resp.requeued());
   start_cv_.Signal();

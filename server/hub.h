@@ -19,7 +19,7 @@
 //   sweeps/<sweep id>.pb           SweepRecord: the sweep file, its axes and
 //                                  its jobs' ids
 // Sweep jobs are named by a hash of their resolved spec
-// (common/evolution/sweep.h), other jobs "j1", "j2", ...; a sweep job waits in
+// (common/experiment/sweep.h), other jobs "j1", "j2", ...; a sweep job waits in
 // state QUEUED until fewer jobs run than learners are connected (StartLoop).
 #ifndef SCOE_SERVER_HUB_H_
 #define SCOE_SERVER_HUB_H_

@@ -2,7 +2,8 @@
 #include "server/services.h"
 
 #include "absl/time/clock.h"
-#include "proto/rpc_common.h"
+#include "rpc/job_state.h"
+#include "rpc/transport.h"
 
 namespace scoe {
 namespace {

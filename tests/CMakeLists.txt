@@ -14,7 +14,7 @@ scoe_test(domain_test SOURCES
 scoe_test(cli_domain_test SOURCES cli_domain_test.cc LIBS scoe_domain)
 add_dependencies(cli_domain_test scoe)
 # `scoe certify` end to end on a small layout.
-scoe_test(cli_certify_test SOURCES cli_certify_test.cc LIBS scoe_evolution)
+scoe_test(cli_certify_test SOURCES cli_certify_test.cc LIBS scoe_eval)
 add_dependencies(cli_certify_test scoe)
 # Every numeric flag of scoe, scoe-server and scoe-worker, run as processes.
 scoe_test(cli_flags_test SOURCES cli_flags_test.cc LIBS absl::strings absl::str_format)
@@ -28,8 +28,8 @@ endforeach()
 scoe_test(learn_test SOURCES
   dqn_test.cc dqn_golden_test.cc dqn_options_test.cc evaluator_test.cc ga_test.cc coordinator_test.cc
   fitness_test.cc job_spec_test.cc sweep_test.cc
-  LIBS scoe_runner)
-scoe_test(certify_test SOURCES certify_test.cc LIBS scoe_evolution)
+  LIBS scoe_experiment)
+scoe_test(certify_test SOURCES certify_test.cc LIBS scoe_eval)
 
 # The server's Hub in process (its numerics guard).
 if(TARGET scoe_server_lib)

@@ -1,10 +1,10 @@
-// Exhaustive certification (common/evolution/certify.h) and the optima cache
-// (common/evolution/optima_cache.h): the enumerated space is exactly the valid
+// Exhaustive certification (common/eval/certify.h) and the optima cache
+// (common/eval/optima_cache.h): the enumerated space is exactly the valid
 // scenarios; certify's figures equal a naive loop (one greedy episode at a
 // time, the planner per scenario) at every thread count and batch size; the
 // quantiles and CVaR against hand-computed values; hardest.csv parsing and
 // ranking; the cache's round trip and its refusals.
-#include "common/evolution/certify.h"
+#include "common/eval/certify.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -15,10 +15,10 @@
 
 #include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
+#include "common/base/text_proto.h"
 #include "common/domain/scenario.h"
 #include "common/domain/solver.h"
-#include "common/domain/text_proto.h"
-#include "common/evolution/optima_cache.h"
+#include "common/eval/optima_cache.h"
 #include "common/learner/dqn.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"

@@ -12,10 +12,10 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "common/base/text_proto.h"
 #include "common/domain/scenario.h"
 #include "common/domain/solver.h"
-#include "common/domain/text_proto.h"
-#include "common/evolution/certify.h"
+#include "common/eval/certify.h"
 #include "common/learner/dqn.h"
 #include "google/protobuf/util/json_util.h"
 #include "proto/certify.pb.h"

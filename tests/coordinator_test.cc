@@ -24,6 +24,8 @@
 #include "common/domain/solver.h"
 #include "common/evolution/suite.h"
 #include "common/runner/local_runner.h"
+#include "common/runner/results_dir.h"
+#include "common/runner/unit_runner.h"
 #include "gmock/gmock.h"
 #include "google/protobuf/text_format.h"
 #include "google/protobuf/util/message_differencer.h"

@@ -13,7 +13,7 @@
 #include "common/domain/layout.h"
 #include "common/domain/scenario.h"
 #include "common/domain/smart_factory.h"
-#include "common/evolution/evaluator.h"
+#include "common/eval/evaluator.h"
 #include "common/learner/dqn_config.h"
 #include "common/learner/replay_buffer.h"
 #include "gmock/gmock.h"

@@ -1,8 +1,8 @@
-// The lockstep evaluator (common/evolution/evaluator.h) and the evaluation
-// protocol's pieces (common/evolution/evaluation.h): loop detection is exact,
+// The lockstep evaluator (common/eval/evaluator.h) and the evaluation
+// protocol's pieces (common/eval/evaluation.h): loop detection is exact,
 // lockstep equals one at a time at every batch size, and the test-set
 // arithmetic.
-#include "common/evolution/evaluator.h"
+#include "common/eval/evaluator.h"
 
 #include <algorithm>
 #include <cmath>
@@ -14,9 +14,9 @@
 #include "absl/strings/str_cat.h"
 #include "common/domain/layout.h"
 #include "common/domain/scenario.h"
-#include "common/evolution/evaluation.h"
+#include "common/eval/evaluation.h"
 #include "common/learner/dqn.h"
-#include "common/runner/local_runner.h"
+#include "common/runner/unit_runner.h"
 #include "gtest/gtest.h"
 
 namespace scoe {

@@ -12,6 +12,7 @@
 #include "common/domain/layout.h"
 #include "common/domain/scenario.h"
 #include "common/domain/solver.h"
+#include "common/eval/optima_cache.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 
@@ -88,7 +89,7 @@ TEST(FitnessTest, NamesAndErrors) {
 
 TEST(FitnessTest, HandComputedValues) {
   const FactoryLayout l = MustParse(kTwoRows);
-  OptimumCache optima(l);
+  SolvedOptima optima(l);
   const uint64_t open = MaskOf(l, "1,2"), detour = MaskOf(l, "0,1");
   ASSERT_EQ(*optima.Get(open), 197);
   ASSERT_EQ(*optima.Get(detour), 193);
@@ -140,9 +141,9 @@ TEST(FitnessTest, HandComputedValues) {
             failure->Of(Outcome(-15000, true, 150), 200));
 }
 
-TEST(FitnessTest, OptimumCacheSolvesOnceAndReportsErrors) {
+TEST(FitnessTest, SolvedOptimaSolvesOnceAndReportsErrors) {
   const FactoryLayout l = MustParse(kTwoRows);
-  OptimumCache optima(l);
+  SolvedOptima optima(l);
   Solver solver(l);
   ScenarioSpace space(l);
   for (uint64_t m : space.EnumerateMasks()) {
@@ -157,7 +158,7 @@ TEST(FitnessTest, OptimumCacheSolvesOnceAndReportsErrors) {
   EXPECT_EQ(invalid.status().code(), absl::StatusCode::kInvalidArgument);
   // 9 steps needed, 8 allowed.
   const FactoryLayout eight = MustParse(absl::StrCat(kTwoRows, "max_steps: 8"));
-  OptimumCache short_steps(eight);
+  SolvedOptima short_steps(eight);
   EXPECT_EQ(short_steps.Get(MaskOf(l, "0,1")).status().code(),
             absl::StatusCode::kNotFound);
   EXPECT_EQ(*short_steps.Get(MaskOf(l, "1,2")), 197);

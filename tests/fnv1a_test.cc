@@ -1,10 +1,10 @@
 // Fnv1a64 against the reference vectors, and the values built on it pinned.
-#include "common/fnv1a.h"
+#include "common/base/fnv1a.h"
 
 #include <cstdint>
 #include <string>
 
-#include "common/rng.h"
+#include "common/base/rng.h"
 #include "gtest/gtest.h"
 #include "tests/golden_hash.h"
 

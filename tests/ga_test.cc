@@ -11,9 +11,9 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "common/base/rng.h"
 #include "common/domain/layout.h"
 #include "common/domain/scenario.h"
-#include "common/rng.h"
 #include "gtest/gtest.h"
 
 namespace scoe {

@@ -1,14 +1,14 @@
 // The hash the golden tests pin results with: 64-bit FNV-1a of the bytes,
 // from the offset basis 1469598103934665603 (FNV's is 14695981039346656037,
 // one digit longer). Every pinned value was made with that basis, so it
-// stays; anything new should use Fnv1a64 (common/fnv1a.h).
+// stays; anything new should use Fnv1a64 (common/base/fnv1a.h).
 #ifndef SCOE_TESTS_GOLDEN_HASH_H_
 #define SCOE_TESTS_GOLDEN_HASH_H_
 
 #include <cstdint>
 #include <string>
 
-#include "common/fnv1a.h"
+#include "common/base/fnv1a.h"
 
 namespace scoe {
 

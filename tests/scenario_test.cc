@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "absl/container/flat_hash_set.h"
-#include "common/rng.h"
+#include "common/base/rng.h"
 
 namespace scoe {
 namespace {

@@ -12,9 +12,9 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "common/base/rng.h"
 #include "common/domain/scenario.h"
 #include "common/domain/solver.h"
-#include "common/rng.h"
 
 namespace scoe {
 namespace {

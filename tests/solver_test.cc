@@ -13,9 +13,9 @@
 
 #include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_cat.h"
+#include "common/base/rng.h"
 #include "common/domain/scenario.h"
 #include "common/domain/smart_factory.h"
-#include "common/rng.h"
 
 namespace scoe {
 namespace {

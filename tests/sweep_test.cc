@@ -1,8 +1,8 @@
-// Sweep files (common/evolution/sweep.h, common/evolution/sweep_results.h):
+// Sweep files (common/experiment/sweep.h, common/experiment/sweep_results.h):
 // expansion order, field paths and value types, job and sweep ids (with golden
 // values, so an accidental change of naming is caught), every refusal, and the
 // sweep's results directory helpers.
-#include "common/evolution/sweep.h"
+#include "common/experiment/sweep.h"
 
 #include <sys/stat.h>
 #include <unistd.h>
@@ -13,11 +13,11 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
-#include "common/content_hash.h"
+#include "common/base/content_hash.h"
+#include "common/base/text_proto.h"
 #include "common/domain/layout.h"
-#include "common/domain/text_proto.h"
 #include "common/evolution/job_spec.h"
-#include "common/evolution/sweep_results.h"
+#include "common/experiment/sweep_results.h"
 #include "gmock/gmock.h"
 #include "google/protobuf/text_format.h"
 #include "google/protobuf/util/message_differencer.h"

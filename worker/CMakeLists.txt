@@ -1,4 +1,4 @@
 # scoe-worker: the learner and evaluator pull loops.
 add_executable(scoe-worker worker_main.cc)
-target_link_libraries(scoe-worker PRIVATE scoe_runner scoe_grpc CLI11::CLI11
+target_link_libraries(scoe-worker PRIVATE scoe_runner scoe_rpc scoe_flags
   absl::synchronization Threads::Threads)

@@ -36,11 +36,12 @@
 #include "absl/strings/str_format.h"
 #include "absl/synchronization/mutex.h"
 #include "absl/time/clock.h"
-#include "common/cli_flags.h"
+#include "common/base/log.h"
 #include "common/nn/numerics.h"
-#include "common/runner/local_runner.h"
-#include "proto/rpc_common.h"
+#include "common/runner/unit_runner.h"
+#include "flags/cli_flags.h"
 #include "proto/scoe_service.grpc.pb.h"
+#include "rpc/transport.h"
 
 namespace scoe {
 namespace {
@@ -49,13 +50,11 @@ std::atomic<int> g_signals{0};
 void OnSignal(int) { g_signals.fetch_add(1); }
 bool Stopping() { return g_signals.load() > 0; }
 
+// The service's log format (common/base/log.h), as "scoe-worker <name>".
 template <typename... Args>
 void Log(const std::string& who, const absl::FormatSpec<Args...>& format,
          const Args&... args) {
-  std::fprintf(
-      stderr, "%s scoe-worker %s: %s\n",
-      absl::FormatTime("%H:%M:%E3S", absl::Now(), absl::UTCTimeZone()).c_str(),
-      who.c_str(), absl::StrFormat(format, args...).c_str());
+  LogLine(absl::StrCat("scoe-worker ", who), absl::StrFormat(format, args...));
 }
 
 bool Retryable(const absl::Status& s) {

@@ -8,10 +8,10 @@
 
 #include "bench/nn/peak_fma.h"
 #include "benchmark/benchmark.h"
+#include "common/base/rng.h"
 #include "common/nn/gemm.h"
 #include "common/nn/network.h"
 #include "common/nn/numerics.h"
-#include "common/rng.h"
 
 namespace scoe::nn {
 namespace {

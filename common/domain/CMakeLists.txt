@@ -1,5 +1,5 @@
 # scoe_domain: the smart factory, its layouts and scenarios, the exact
-# solver, rendering and the text-format helpers.
+# solver and rendering.
 file(READ ${CMAKE_SOURCE_DIR}/layouts/default.textproto SCOE_DEFAULT_LAYOUT)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
              ${CMAKE_SOURCE_DIR}/layouts/default.textproto)
@@ -11,7 +11,6 @@ add_library(scoe_domain
   smart_factory.cc
   render.cc
   solver.cc
-  text_proto.cc
   ${CMAKE_BINARY_DIR}/common/domain/default_layout.cc)
 target_link_libraries(scoe_domain PUBLIC scoe_proto absl::status absl::statusor
-  absl::strings absl::str_format absl::span absl::flat_hash_map absl::raw_logging_internal)
+  absl::strings absl::str_format absl::span absl::flat_hash_map absl::raw_logging_internal scoe_base)

@@ -1,7 +1,12 @@
-// The small interface every domain implements (SPEC: the environment behind a
-// small interface, so another domain can be added without touching the
-// server). The smart factory is the first implementation. Environments know
-// nothing of threads; one instance is used by one thread at a time.
+// A small interface for one episode of a domain: reset, observe, step. The
+// smart factory implements it (SmartFactoryEnv) and the domain's conformance
+// tests and benchmarks drive it through it. What it is not, today: the seam
+// of the rest of the system. The learner, the evaluator, the coordinator and
+// certify take the factory's types (FactoryLayout, Scenario, the compact
+// FactoryState in the replay buffer, the solver's optimum), so a second
+// domain would need those to be abstracted too; that is future work
+// (docs/domain.md, "The domain seam"). Environments know nothing of threads;
+// one instance is used by one thread at a time.
 #ifndef SCOE_COMMON_DOMAIN_ENVIRONMENT_H_
 #define SCOE_COMMON_DOMAIN_ENVIRONMENT_H_
 

@@ -5,8 +5,8 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "common/base/text_proto.h"
 #include "common/domain/scenario.h"
-#include "common/domain/text_proto.h"
 
 namespace scoe {
 namespace {

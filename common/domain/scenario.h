@@ -14,8 +14,8 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
+#include "common/base/rng.h"
 #include "common/domain/layout.h"
-#include "common/rng.h"
 
 namespace scoe {
 

@@ -1,16 +1,10 @@
-# scoe_evolution: the GA, fitness functions, the coordinator of a job,
-# evaluation and evaluators, suites, job specs, sweeps and certification.
+# scoe_evolution: the GA, fitness functions, job specs, the coordinator of a
+# job and suites of hard scenarios.
 add_library(scoe_evolution
-  certify.cc
-  optima_cache.cc
   coordinator.cc
   fitness.cc
   ga.cc
   job_spec.cc
-  evaluation.cc
-  evaluator.cc
-  suite.cc
-  sweep.cc
-  sweep_results.cc)
-target_link_libraries(scoe_evolution PUBLIC scoe_learner scoe_common absl::time
-  absl::flat_hash_set absl::synchronization Threads::Threads)
+  suite.cc)
+target_link_libraries(scoe_evolution PUBLIC scoe_eval scoe_learner scoe_base
+  absl::time absl::flat_hash_set absl::synchronization Threads::Threads)

@@ -5,7 +5,7 @@
 
 #include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
-#include "common/evolution/evaluation.h"
+#include "common/eval/evaluation.h"
 #include "common/evolution/job_spec.h"
 #include "common/learner/dqn.h"
 
@@ -60,7 +60,7 @@ absl::Status Coordinator::Init() {
   if (!fitness.ok()) return fitness.status();
   fitness_fn_ = std::move(*fitness);
   if (fitness_fn_->needs_optimum())
-    optima_ = std::make_unique<OptimumCache>(layout_);
+    optima_ = std::make_unique<SolvedOptima>(layout_);
   test_set_ =
       TestSet(layout_, spec_.eval().test_seed(), spec_.eval().test_count());
   auto optimum = OptimalScores(layout_, test_set_);

@@ -28,11 +28,12 @@
 #include "absl/container/flat_hash_map.h"
 #include "absl/status/statusor.h"
 #include "absl/time/clock.h"
+#include "common/base/rng.h"
 #include "common/domain/layout.h"
 #include "common/domain/scenario.h"
+#include "common/eval/optima_cache.h"
 #include "common/evolution/fitness.h"
 #include "common/evolution/ga.h"
-#include "common/rng.h"
 #include "proto/job.pb.h"
 
 namespace scoe {
@@ -123,7 +124,7 @@ class Coordinator {
   bool scoe_mode_ = true;
   int round_episodes_ = 0;
   std::unique_ptr<FitnessFunction> fitness_fn_;
-  std::unique_ptr<OptimumCache> optima_;  // only if fitness_fn_ needs it
+  std::unique_ptr<SolvedOptima> optima_;  // only if fitness_fn_ needs it
   absl::Status status_;
 
   Phase phase_ = Phase::kSnapshot;

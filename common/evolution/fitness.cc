@@ -79,14 +79,4 @@ absl::StatusOr<std::unique_ptr<FitnessFunction>> MakeFitness(
                    "' (allowed: ", absl::StrJoin(FitnessNames(), ", "), ")"));
 }
 
-OptimumCache::OptimumCache(const FactoryLayout& layout) : solver_(layout) {}
-
-absl::StatusOr<int> OptimumCache::Get(uint64_t mask) {
-  if (auto it = cache_.find(mask); it != cache_.end()) return it->second;
-  auto s = solver_.OptimalScore(ScenarioFromMask(mask));
-  if (!s.ok()) return s.status();
-  cache_.emplace(mask, *s);
-  return *s;
-}
-
 }  // namespace scoe

@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "absl/types/span.h"
+#include "common/base/rng.h"
 #include "common/domain/scenario.h"
-#include "common/rng.h"
 #include "proto/job.pb.h"
 
 namespace scoe {

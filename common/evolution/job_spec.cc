@@ -3,10 +3,10 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "common/base/field_checker.h"
+#include "common/base/text_proto.h"
 #include "common/domain/layout.h"
-#include "common/domain/text_proto.h"
 #include "common/evolution/fitness.h"
-#include "common/field_checker.h"
 #include "common/learner/dqn_config.h"
 
 namespace scoe {

@@ -2,7 +2,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "common/evolution/evaluation.h"
+#include "common/eval/evaluation.h"
 #include "common/learner/dqn.h"
 #include "google/protobuf/util/message_differencer.h"
 

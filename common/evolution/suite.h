@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "common/eval/evaluator.h"
 #include "common/evolution/coordinator.h"
-#include "common/evolution/evaluator.h"
 #include "proto/dqn.pb.h"
 #include "proto/suite.pb.h"
 

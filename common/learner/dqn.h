@@ -13,13 +13,13 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "common/base/rng.h"
 #include "common/domain/layout.h"
 #include "common/domain/scenario.h"
 #include "common/learner/background_task.h"
 #include "common/learner/dqn_config.h"
 #include "common/learner/replay_buffer.h"
 #include "common/nn/network.h"
-#include "common/rng.h"
 #include "proto/dqn.pb.h"
 
 namespace scoe {

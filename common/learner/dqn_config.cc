@@ -5,7 +5,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
-#include "common/field_checker.h"
+#include "common/base/field_checker.h"
 
 namespace scoe {
 

@@ -18,11 +18,11 @@
 
 #include "absl/status/status.h"
 #include "absl/types/span.h"
+#include "common/base/rng.h"
 #include "common/nn/adam.h"
 #include "common/nn/gemm.h"
 #include "common/nn/layers.h"
 #include "common/nn/loss.h"
-#include "common/rng.h"
 
 namespace scoe::nn {
 

@@ -13,9 +13,9 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
-#include "common/fnv1a.h"
+#include "common/base/fnv1a.h"
+#include "common/base/rng.h"
 #include "common/nn/network.h"
-#include "common/rng.h"
 
 namespace scoe::nn {
 namespace {

@@ -22,7 +22,7 @@ foreach(t ${SCOE_FUZZ_TARGETS})
   if(t STREQUAL "hub")
     target_link_libraries(fuzz_${t} PRIVATE scoe_fuzz_hub)
   else()
-    target_link_libraries(fuzz_${t} PRIVATE scoe_evolution)
+    target_link_libraries(fuzz_${t} PRIVATE scoe_experiment)
   endif()
   add_dependencies(scoe_fuzz_all fuzz_${t})
 endforeach()
@@ -30,5 +30,5 @@ endforeach()
 find_package(prometheus-cpp CONFIG REQUIRED)
 add_library(scoe_fuzz_hub ${CMAKE_SOURCE_DIR}/server/hub.cc
   ${CMAKE_SOURCE_DIR}/server/metrics.cc)
-target_link_libraries(scoe_fuzz_hub PUBLIC scoe_runner scoe_grpc absl::synchronization
+target_link_libraries(scoe_fuzz_hub PUBLIC scoe_experiment scoe_rpc absl::synchronization
   prometheus-cpp::core)

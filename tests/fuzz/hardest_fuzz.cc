@@ -12,7 +12,7 @@
 #include "absl/strings/string_view.h"
 #include "common/domain/layout.h"
 #include "common/domain/scenario.h"
-#include "common/evolution/certify.h"
+#include "common/eval/certify.h"
 #include "tests/fuzz/fuzz_check.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

@@ -29,7 +29,7 @@
 #include <utility>
 #include <vector>
 
-#include "common/runner/local_runner.h"
+#include "common/runner/unit_runner.h"
 #include "google/protobuf/util/message_differencer.h"
 #include "server/hub.h"
 #include "tests/fuzz/fuzz_check.h"

@@ -8,9 +8,9 @@
 #include <cstdint>
 
 #include "absl/strings/string_view.h"
+#include "common/base/rng.h"
 #include "common/domain/layout.h"
 #include "common/domain/scenario.h"
-#include "common/rng.h"
 #include "google/protobuf/util/message_differencer.h"
 #include "tests/fuzz/fuzz_check.h"
 

@@ -9,9 +9,9 @@
 #include <cstdint>
 #include <string>
 
+#include "common/base/rng.h"
 #include "common/domain/scenario.h"
 #include "common/learner/dqn.h"
-#include "common/rng.h"
 #include "tests/fuzz/fuzz_check.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

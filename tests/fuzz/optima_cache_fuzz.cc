@@ -11,8 +11,8 @@
 
 #include "common/domain/layout.h"
 #include "common/domain/scenario.h"
-#include "common/evolution/certify.h"
-#include "common/evolution/optima_cache.h"
+#include "common/eval/certify.h"
+#include "common/eval/optima_cache.h"
 #include "proto/certify.pb.h"
 #include "tests/fuzz/fuzz_check.h"
 #include "tests/small_layout.h"

@@ -8,8 +8,8 @@
 #include <string>
 
 #include "absl/strings/string_view.h"
+#include "common/base/text_proto.h"
 #include "common/domain/layout.h"
-#include "common/domain/text_proto.h"
 #include "common/evolution/suite.h"
 #include "common/learner/dqn.h"
 #include "tests/fuzz/fuzz_check.h"

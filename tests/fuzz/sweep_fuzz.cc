@@ -10,9 +10,9 @@
 #include <set>
 
 #include "absl/strings/string_view.h"
-#include "common/domain/text_proto.h"
+#include "common/base/text_proto.h"
 #include "common/evolution/job_spec.h"
-#include "common/evolution/sweep.h"
+#include "common/experiment/sweep.h"
 #include "google/protobuf/util/message_differencer.h"
 #include "tests/fuzz/fuzz_check.h"
 

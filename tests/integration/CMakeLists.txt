@@ -2,7 +2,7 @@
 # scoe-worker and scoe processes on loopback ($SCOE_BIN_DIR), each test bounded
 # in time. `ctest -R integration` runs them.
 add_executable(integration_test distributed_test.cc)
-target_link_libraries(integration_test PRIVATE scoe_grpc scoe_domain GTest::gtest GTest::gtest_main)
+target_link_libraries(integration_test PRIVATE scoe_rpc scoe_domain GTest::gtest GTest::gtest_main)
 add_dependencies(integration_test scoe scoe-server scoe-worker)
 gtest_discover_tests(integration_test TEST_PREFIX "integration." DISCOVERY_TIMEOUT 60
   PROPERTIES ENVIRONMENT "SCOE_BIN_DIR=${CMAKE_BINARY_DIR}" TIMEOUT 120)
@@ -11,7 +11,7 @@ gtest_discover_tests(integration_test TEST_PREFIX "integration." DISCOVERY_TIMEO
 # with two learners, against `scoe run` of every job. Longer than the others
 # (four reference jobs, then the sweep twice over).
 add_executable(sweep_integration_test sweep_test.cc)
-target_link_libraries(sweep_integration_test PRIVATE scoe_grpc scoe_domain GTest::gtest GTest::gtest_main)
+target_link_libraries(sweep_integration_test PRIVATE scoe_rpc scoe_domain GTest::gtest GTest::gtest_main)
 add_dependencies(sweep_integration_test scoe scoe-server scoe-worker)
 gtest_discover_tests(sweep_integration_test TEST_PREFIX "integration." DISCOVERY_TIMEOUT 60
   PROPERTIES ENVIRONMENT "SCOE_BIN_DIR=${CMAKE_BINARY_DIR}" TIMEOUT 300)
@@ -19,7 +19,7 @@ gtest_discover_tests(sweep_integration_test TEST_PREFIX "integration." DISCOVERY
 # The load test (label `load`): 64 evaluator connections in this process
 # against a real server and learner, about 1,700 small units.
 add_executable(load_test load_test.cc)
-target_link_libraries(load_test PRIVATE scoe_runner scoe_grpc GTest::gtest GTest::gtest_main)
+target_link_libraries(load_test PRIVATE scoe_runner scoe_rpc GTest::gtest GTest::gtest_main)
 add_dependencies(load_test scoe scoe-server scoe-worker)
 gtest_discover_tests(load_test TEST_PREFIX "load." DISCOVERY_TIMEOUT 60
   PROPERTIES ENVIRONMENT "SCOE_BIN_DIR=${CMAKE_BINARY_DIR}" TIMEOUT 300 LABELS load)

@@ -37,8 +37,8 @@
 #include "grpcpp/generic/generic_stub.h"
 #include "gtest/gtest.h"
 #include "proto/health.grpc.pb.h"
-#include "proto/rpc_common.h"
 #include "proto/scoe_service.grpc.pb.h"
+#include "rpc/transport.h"
 #include "tests/integration/harness.h"
 
 namespace scoe {

@@ -29,8 +29,8 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "gtest/gtest.h"
-#include "proto/rpc_common.h"
 #include "proto/scoe_service.grpc.pb.h"
+#include "rpc/transport.h"
 #include "tests/temp_dir.h"
 
 namespace scoe::it {

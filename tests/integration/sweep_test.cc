@@ -15,8 +15,8 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "gtest/gtest.h"
-#include "proto/rpc_common.h"
 #include "proto/scoe_service.grpc.pb.h"
+#include "rpc/transport.h"
 #include "tests/integration/harness.h"
 
 namespace scoe {

@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
+#include "common/base/rng.h"
 #include "common/nn/gemm.h"
 #include "common/nn/network.h"
 #include "common/nn/numerics.h"
-#include "common/rng.h"
 #include "gtest/gtest.h"
 
 namespace scoe::nn {

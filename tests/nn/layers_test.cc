@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "common/rng.h"
+#include "common/base/rng.h"
 #include "gtest/gtest.h"
 
 namespace scoe::nn {

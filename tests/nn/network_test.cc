@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "common/rng.h"
+#include "common/base/rng.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 

@@ -12,8 +12,10 @@
 #include <set>
 #include <string>
 
-#include "common/domain/text_proto.h"
+#include "common/base/text_proto.h"
 #include "common/runner/local_runner.h"
+#include "common/runner/results_dir.h"
+#include "common/runner/unit_runner.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/temp_dir.h"

@@ -1,4 +1,4 @@
-#include "common/evolution/sweep.h"
+#include "common/experiment/sweep.h"
 
 #include <cstdint>
 #include <limits>
@@ -11,11 +11,11 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
-#include "common/content_hash.h"
+#include "common/base/content_hash.h"
+#include "common/base/number_text.h"
+#include "common/base/text_proto.h"
 #include "common/domain/layout.h"
-#include "common/domain/text_proto.h"
 #include "common/evolution/job_spec.h"
-#include "common/number_text.h"
 #include "google/protobuf/descriptor.h"
 #include "google/protobuf/io/coded_stream.h"
 #include "google/protobuf/io/zero_copy_stream_impl_lite.h"

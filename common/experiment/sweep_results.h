@@ -2,8 +2,8 @@
 // named by its label and holding exactly what `scoe run --out` writes, and
 // sweep.csv with one row per job. Shared by `scoe sweep run` (jobs run here)
 // and `scoe sweep results` (jobs fetched from a server).
-#ifndef SCOE_COMMON_EVOLUTION_SWEEP_RESULTS_H_
-#define SCOE_COMMON_EVOLUTION_SWEEP_RESULTS_H_
+#ifndef SCOE_COMMON_EXPERIMENT_SWEEP_RESULTS_H_
+#define SCOE_COMMON_EXPERIMENT_SWEEP_RESULTS_H_
 
 #include <map>
 #include <string>
@@ -45,4 +45,4 @@ absl::StatusOr<std::string> SweepCsv(const std::vector<std::string>& fields,
 
 }  // namespace scoe
 
-#endif  // SCOE_COMMON_EVOLUTION_SWEEP_RESULTS_H_
+#endif  // SCOE_COMMON_EXPERIMENT_SWEEP_RESULTS_H_

@@ -1,4 +1,4 @@
-#include "common/evolution/certify.h"
+#include "common/eval/certify.h"
 
 #include <algorithm>
 #include <atomic>

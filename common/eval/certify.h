@@ -6,8 +6,8 @@
 // scenarios, and where a job's hardest scenarios rank in the whole space.
 // Every figure is a function of the model and the layout alone: the per
 // scenario results do not depend on the thread count or batch size.
-#ifndef SCOE_COMMON_EVOLUTION_CERTIFY_H_
-#define SCOE_COMMON_EVOLUTION_CERTIFY_H_
+#ifndef SCOE_COMMON_EVAL_CERTIFY_H_
+#define SCOE_COMMON_EVAL_CERTIFY_H_
 
 #include <cstdint>
 #include <functional>
@@ -19,7 +19,7 @@
 #include "absl/strings/string_view.h"
 #include "absl/types/span.h"
 #include "common/domain/layout.h"
-#include "common/evolution/evaluator.h"
+#include "common/eval/evaluator.h"
 #include "common/nn/network.h"
 #include "proto/certify.pb.h"
 
@@ -89,4 +89,4 @@ std::string FormatReport(const CertifyReport& report);
 
 }  // namespace scoe
 
-#endif  // SCOE_COMMON_EVOLUTION_CERTIFY_H_
+#endif  // SCOE_COMMON_EVAL_CERTIFY_H_

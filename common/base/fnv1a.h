@@ -8,8 +8,8 @@
 // Header-only on purpose: rng.h is header-only and used by every library, and
 // scoe_nn must not depend on the library that holds content_hash.cc (which
 // also links libcrypto), so this sits below both.
-#ifndef SCOE_COMMON_FNV1A_H_
-#define SCOE_COMMON_FNV1A_H_
+#ifndef SCOE_COMMON_BASE_FNV1A_H_
+#define SCOE_COMMON_BASE_FNV1A_H_
 
 #include <cstddef>
 #include <cstdint>
@@ -65,4 +65,4 @@ inline uint64_t Fnv1a64(absl::string_view bytes) {
 
 }  // namespace scoe
 
-#endif  // SCOE_COMMON_FNV1A_H_
+#endif  // SCOE_COMMON_BASE_FNV1A_H_

@@ -1,21 +1,19 @@
-// File IO and textproto parsing shared by every config and data file. Errors
-// name the file and, for parse errors, the line and column.
-#ifndef SCOE_COMMON_DOMAIN_TEXT_PROTO_H_
-#define SCOE_COMMON_DOMAIN_TEXT_PROTO_H_
+// Protobuf files: textproto parsing and printing, binary proto files, for
+// every config and data file. Errors name the file and, for parse errors, the
+// line and column. File access goes through file_io.h (included here, since
+// every user of one needs the other).
+#ifndef SCOE_COMMON_BASE_TEXT_PROTO_H_
+#define SCOE_COMMON_BASE_TEXT_PROTO_H_
 
 #include <string>
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
+#include "common/base/file_io.h"
 #include "google/protobuf/message.h"
 
 namespace scoe {
-
-absl::StatusOr<std::string> ReadFile(const std::string& path);
-// Writes to `path.tmp`, fsyncs, renames over `path`: a reader sees the old or
-// the new file, never a torn one.
-absl::Status WriteFileAtomic(const std::string& path, absl::string_view data);
 
 absl::Status ParseTextProto(absl::string_view text,
                             absl::string_view source_name,
@@ -32,4 +30,4 @@ absl::Status WriteBinaryProto(const std::string& path,
 
 }  // namespace scoe
 
-#endif  // SCOE_COMMON_DOMAIN_TEXT_PROTO_H_
+#endif  // SCOE_COMMON_BASE_TEXT_PROTO_H_

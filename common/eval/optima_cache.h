@@ -1,23 +1,46 @@
-// The per-layout cache of exact optima that `scoe certify` keeps (an
+// The optima cache: exact optimal scores, solved once. In memory per job
+// (SolvedOptima, for the fitness functions and scores that need optima), and
+// on disk per layout, the cache that `scoe certify` keeps (an
 // `OptimaCache` file, proto/certify.proto): the optimum of every valid
 // scenario in enumeration order, so that certifying a second agent on the same
 // layout skips the planner. One file per layout, named by a hash of the
 // resolved layout; a file is used only if its layout, its scenario list and
 // its own digest all check out.
-#ifndef SCOE_COMMON_EVOLUTION_OPTIMA_CACHE_H_
-#define SCOE_COMMON_EVOLUTION_OPTIMA_CACHE_H_
+#ifndef SCOE_COMMON_EVAL_OPTIMA_CACHE_H_
+#define SCOE_COMMON_EVAL_OPTIMA_CACHE_H_
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "absl/container/flat_hash_map.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "absl/types/span.h"
 #include "common/domain/layout.h"
+#include "common/domain/solver.h"
 #include "proto/certify.pb.h"
 
 namespace scoe {
+
+// In memory: the exact optimal score of each scenario asked for, solved once
+// and kept for the life of the object (a job: optima do not depend on the
+// agent). Not thread-safe.
+class SolvedOptima {
+ public:
+  // `layout` must outlive the cache.
+  explicit SolvedOptima(const FactoryLayout& layout);
+  SolvedOptima(const SolvedOptima&) = delete;
+  SolvedOptima& operator=(const SolvedOptima&) = delete;
+
+  // The solver's error for an invalid or unsolvable scenario.
+  absl::StatusOr<int> Get(uint64_t mask);
+  size_t size() const { return cache_.size(); }
+
+ private:
+  Solver solver_;
+  absl::flat_hash_map<uint64_t, int> cache_;
+};
 
 inline constexpr int kOptimaCacheFormatVersion = 1;
 
@@ -56,4 +79,4 @@ absl::Status SaveOptimaCache(const std::string& path,
 
 }  // namespace scoe
 
-#endif  // SCOE_COMMON_EVOLUTION_OPTIMA_CACHE_H_
+#endif  // SCOE_COMMON_EVAL_OPTIMA_CACHE_H_

@@ -3,8 +3,8 @@
 // per step. A greedy episode in this deterministic domain that revisits a
 // state loops forever, so it is finished in closed form instead of being
 // stepped to max_steps (exactly the same score). Not thread-safe.
-#ifndef SCOE_COMMON_EVOLUTION_EVALUATOR_H_
-#define SCOE_COMMON_EVOLUTION_EVALUATOR_H_
+#ifndef SCOE_COMMON_EVAL_EVALUATOR_H_
+#define SCOE_COMMON_EVAL_EVALUATOR_H_
 
 #include <cstdint>
 #include <vector>
@@ -77,4 +77,4 @@ EpisodeOutcome EvaluateOne(nn::Network& net, const FactoryLayout& layout,
 
 }  // namespace scoe
 
-#endif  // SCOE_COMMON_EVOLUTION_EVALUATOR_H_
+#endif  // SCOE_COMMON_EVAL_EVALUATOR_H_

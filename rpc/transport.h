@@ -1,9 +1,9 @@
 // Transport settings of the SCoE protocol shared by scoe-server, scoe-worker
 // and the scoe CLI: message size limits, deadlines, TLS credentials, the
 // bearer token, and the one place where absl::Status becomes grpc::Status
-// (and back).
-#ifndef SCOE_PROTO_RPC_COMMON_H_
-#define SCOE_PROTO_RPC_COMMON_H_
+// (and back). Stateless functions, safe from any thread.
+#ifndef SCOE_RPC_TRANSPORT_H_
+#define SCOE_RPC_TRANSPORT_H_
 
 #include <memory>
 #include <string>
@@ -23,11 +23,6 @@ inline constexpr int kMaxMessageBytes = 64 << 20;
 
 absl::Status FromGrpc(const grpc::Status& s);
 grpc::Status ToGrpc(const absl::Status& s);
-
-// "running", "succeeded", "failed", "cancelled", "queued" or "unknown".
-const char* JobStateName(v1::JobState s);
-// True for the states a job does not leave: succeeded, failed, cancelled.
-bool JobEnded(v1::JobState s);
 
 // How a client reaches the server.
 struct ClientOptions {
@@ -57,4 +52,4 @@ absl::StatusOr<std::string> ReadPem(const std::string& path);
 
 }  // namespace scoe::rpc
 
-#endif  // SCOE_PROTO_RPC_COMMON_H_
+#endif  // SCOE_RPC_TRANSPORT_H_

@@ -7,13 +7,13 @@
 // standard library's distributions are not the same across implementations;
 // the draws below (Lemire's unbiased bounded integers, 24-bit floats) are.
 // Not thread-safe: give each thread its own stream.
-#ifndef SCOE_COMMON_RNG_H_
-#define SCOE_COMMON_RNG_H_
+#ifndef SCOE_COMMON_BASE_RNG_H_
+#define SCOE_COMMON_BASE_RNG_H_
 
 #include <cstdint>
 
 #include "absl/strings/string_view.h"
-#include "common/fnv1a.h"
+#include "common/base/fnv1a.h"
 
 namespace scoe {
 
@@ -106,4 +106,4 @@ class Rng {
 
 }  // namespace scoe
 
-#endif  // SCOE_COMMON_RNG_H_
+#endif  // SCOE_COMMON_BASE_RNG_H_

@@ -4,8 +4,8 @@
 // flag's type inside its documented range, else parsing fails (exit 2) with a
 // message naming the flag, the value and the allowed range. Overflowing
 // values, negative values for unsigned flags, NaN and infinities are errors.
-#ifndef SCOE_COMMON_CLI_FLAGS_H_
-#define SCOE_COMMON_CLI_FLAGS_H_
+#ifndef SCOE_FLAGS_CLI_FLAGS_H_
+#define SCOE_FLAGS_CLI_FLAGS_H_
 
 #include <optional>
 #include <string>
@@ -13,7 +13,7 @@
 
 #include "CLI/CLI.hpp"
 #include "absl/status/statusor.h"
-#include "common/number_text.h"
+#include "common/base/number_text.h"
 
 namespace scoe::flags {
 
@@ -39,4 +39,4 @@ CLI::Option* AddNumber(CLI::App* app, const std::string& name,
 
 }  // namespace scoe::flags
 
-#endif  // SCOE_COMMON_CLI_FLAGS_H_
+#endif  // SCOE_FLAGS_CLI_FLAGS_H_

@@ -1,4 +1,4 @@
-#include "common/content_hash.h"
+#include "common/base/content_hash.h"
 
 #include <openssl/evp.h>
 

@@ -1,8 +1,8 @@
 // Strict parsing of a number from text, inside a documented range, with an
 // error naming what was parsed, the text and the range. Shared by the
 // command-line flags (cli_flags.h) and the sweep files' axis values.
-#ifndef SCOE_COMMON_NUMBER_TEXT_H_
-#define SCOE_COMMON_NUMBER_TEXT_H_
+#ifndef SCOE_COMMON_BASE_NUMBER_TEXT_H_
+#define SCOE_COMMON_BASE_NUMBER_TEXT_H_
 
 #include <cmath>
 #include <limits>
@@ -84,4 +84,4 @@ absl::StatusOr<T> ParseNumber(absl::string_view flag, absl::string_view text,
 
 }  // namespace scoe::flags
 
-#endif  // SCOE_COMMON_NUMBER_TEXT_H_
+#endif  // SCOE_COMMON_BASE_NUMBER_TEXT_H_

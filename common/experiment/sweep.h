@@ -4,8 +4,8 @@
 // expansion is a pure function of the SweepSpec (and the shipped default
 // layout), so the server, `scoe sweep run` and `scoe sweep show` agree on
 // every job and every name.
-#ifndef SCOE_COMMON_EVOLUTION_SWEEP_H_
-#define SCOE_COMMON_EVOLUTION_SWEEP_H_
+#ifndef SCOE_COMMON_EXPERIMENT_SWEEP_H_
+#define SCOE_COMMON_EXPERIMENT_SWEEP_H_
 
 #include <string>
 #include <vector>
@@ -72,4 +72,4 @@ std::string SweepLabel(const std::vector<std::string>& fields,
 
 }  // namespace scoe
 
-#endif  // SCOE_COMMON_EVOLUTION_SWEEP_H_
+#endif  // SCOE_COMMON_EXPERIMENT_SWEEP_H_

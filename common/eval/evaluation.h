@@ -1,15 +1,15 @@
 // The evaluation protocol's building blocks (SPEC section 6): the fixed test
 // set drawn from its own seed, the exact optima, and the greedy agent's mean
 // score, success rate and optimality gap on it.
-#ifndef SCOE_COMMON_EVOLUTION_EVALUATION_H_
-#define SCOE_COMMON_EVOLUTION_EVALUATION_H_
+#ifndef SCOE_COMMON_EVAL_EVALUATION_H_
+#define SCOE_COMMON_EVAL_EVALUATION_H_
 
 #include <cstdint>
 #include <vector>
 
 #include "absl/status/statusor.h"
 #include "common/domain/layout.h"
-#include "common/evolution/evaluator.h"
+#include "common/eval/evaluator.h"
 #include "common/nn/network.h"
 
 namespace scoe {
@@ -38,4 +38,4 @@ TestResult EvaluateTestSet(const FactoryLayout& layout, nn::Network& net,
 
 }  // namespace scoe
 
-#endif  // SCOE_COMMON_EVOLUTION_EVALUATION_H_
+#endif  // SCOE_COMMON_EVAL_EVALUATION_H_

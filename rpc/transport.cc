@@ -1,5 +1,5 @@
-// Transport helpers of the SCoE protocol; see rpc_common.h.
-#include "proto/rpc_common.h"
+// Transport helpers of the SCoE protocol; see transport.h.
+#include "rpc/transport.h"
 
 #include <chrono>
 #include <fstream>
@@ -7,6 +7,7 @@
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
+#include "common/base/file_io.h"
 
 namespace scoe::rpc {
 
@@ -23,34 +24,8 @@ grpc::Status ToGrpc(const absl::Status& s) {
                       std::string(s.message()));
 }
 
-const char* JobStateName(v1::JobState s) {
-  switch (s) {
-    case v1::JOB_STATE_RUNNING:
-      return "running";
-    case v1::JOB_STATE_SUCCEEDED:
-      return "succeeded";
-    case v1::JOB_STATE_FAILED:
-      return "failed";
-    case v1::JOB_STATE_CANCELLED:
-      return "cancelled";
-    case v1::JOB_STATE_QUEUED:
-      return "queued";
-    default:
-      return "unknown";
-  }
-}
-
-bool JobEnded(v1::JobState s) {
-  return s == v1::JOB_STATE_SUCCEEDED || s == v1::JOB_STATE_FAILED ||
-         s == v1::JOB_STATE_CANCELLED;
-}
-
 absl::StatusOr<std::string> ReadPem(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return absl::NotFoundError(absl::StrCat("cannot read '", path, "'"));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  return ReadFile(path);
 }
 
 absl::StatusOr<std::string> LoadToken(const std::string& token,

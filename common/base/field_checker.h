@@ -1,8 +1,8 @@
 // Validation of configuration fields in one place: collects the first error,
 // each naming the field (with the message's prefix, e.g. "dqn.") and its
 // allowed range. Used by every config resolver.
-#ifndef SCOE_COMMON_FIELD_CHECKER_H_
-#define SCOE_COMMON_FIELD_CHECKER_H_
+#ifndef SCOE_COMMON_BASE_FIELD_CHECKER_H_
+#define SCOE_COMMON_BASE_FIELD_CHECKER_H_
 
 #include <string>
 #include <utility>
@@ -37,4 +37,4 @@ class FieldChecker {
 
 }  // namespace scoe
 
-#endif  // SCOE_COMMON_FIELD_CHECKER_H_
+#endif  // SCOE_COMMON_BASE_FIELD_CHECKER_H_

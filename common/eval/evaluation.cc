@@ -1,4 +1,4 @@
-#include "common/evolution/evaluation.h"
+#include "common/eval/evaluation.h"
 
 #include "absl/strings/str_cat.h"
 #include "common/domain/scenario.h"

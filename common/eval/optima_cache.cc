@@ -1,4 +1,4 @@
-#include "common/evolution/optima_cache.h"
+#include "common/eval/optima_cache.h"
 
 #include <unistd.h>
 
@@ -9,9 +9,10 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "common/domain/text_proto.h"
-#include "common/evolution/certify.h"
-#include "common/fnv1a.h"
+#include "common/base/fnv1a.h"
+#include "common/base/text_proto.h"
+#include "common/domain/scenario.h"
+#include "common/eval/certify.h"
 #include "google/protobuf/io/coded_stream.h"
 #include "google/protobuf/io/zero_copy_stream_impl_lite.h"
 #include "google/protobuf/util/message_differencer.h"
@@ -127,12 +128,7 @@ absl::Status SaveOptimaCache(const std::string& path,
   cache.set_optimum_digest(OptimaDigest(optima));
   const std::filesystem::path dir = std::filesystem::path(path).parent_path();
   if (!dir.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(dir, ec);
-    if (ec) {
-      return absl::PermissionDeniedError(
-          absl::StrCat("cannot create '", dir.string(), "': ", ec.message()));
-    }
+    if (auto s = MakeDirs(dir.string()); !s.ok()) return s;
   }
   // A name of this process's own, then one rename: concurrent writers of
   // the same layout never share a temporary file.
@@ -144,6 +140,16 @@ absl::Status SaveOptimaCache(const std::string& path,
         absl::StrCat("cannot rename '", mine, "' to '", path, "'"));
   }
   return absl::OkStatus();
+}
+
+SolvedOptima::SolvedOptima(const FactoryLayout& layout) : solver_(layout) {}
+
+absl::StatusOr<int> SolvedOptima::Get(uint64_t mask) {
+  if (auto it = cache_.find(mask); it != cache_.end()) return it->second;
+  auto s = solver_.OptimalScore(ScenarioFromMask(mask));
+  if (!s.ok()) return s.status();
+  cache_.emplace(mask, *s);
+  return *s;
 }
 
 }  // namespace scoe

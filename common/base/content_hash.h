@@ -2,8 +2,8 @@
 // same on every machine and in every run (a sweep's jobs, the sweep itself).
 // OpenSSL's libcrypto computes it, so anyone can check a name with
 // `sha256sum`.
-#ifndef SCOE_COMMON_CONTENT_HASH_H_
-#define SCOE_COMMON_CONTENT_HASH_H_
+#ifndef SCOE_COMMON_BASE_CONTENT_HASH_H_
+#define SCOE_COMMON_BASE_CONTENT_HASH_H_
 
 #include <string>
 
@@ -16,4 +16,4 @@ std::string Sha256Hex(absl::string_view data);
 
 }  // namespace scoe
 
-#endif  // SCOE_COMMON_CONTENT_HASH_H_
+#endif  // SCOE_COMMON_BASE_CONTENT_HASH_H_

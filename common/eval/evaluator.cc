@@ -1,4 +1,4 @@
-#include "common/evolution/evaluator.h"
+#include "common/eval/evaluator.h"
 
 #include <algorithm>
 #include <cstring>

@@ -1,4 +1,4 @@
-#include "common/evolution/sweep_results.h"
+#include "common/experiment/sweep_results.h"
 
 #include <sys/stat.h>
 
@@ -8,8 +8,8 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "absl/strings/strip.h"
-#include "common/domain/text_proto.h"
-#include "common/evolution/sweep.h"
+#include "common/base/text_proto.h"
+#include "common/experiment/sweep.h"
 #include "proto/job.pb.h"
 
 namespace scoe {

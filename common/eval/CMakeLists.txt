@@ -1,0 +1,9 @@
+# scoe_eval: greedy evaluation of an agent (lockstep evaluator, evaluation
+# units), certification over the whole scenario space, the optima cache.
+add_library(scoe_eval
+  certify.cc
+  evaluation.cc
+  evaluator.cc
+  optima_cache.cc)
+target_link_libraries(scoe_eval PUBLIC scoe_learner scoe_base absl::time
+  absl::flat_hash_map absl::synchronization Threads::Threads)

@@ -1,0 +1,88 @@
+#include "common/runner/results_dir.h"
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "common/base/text_proto.h"
+#include "common/evolution/suite.h"
+#include "common/learner/dqn.h"
+
+namespace scoe {
+
+absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
+  if (auto s = MakeDirs(dir); !s.ok()) return s;
+  const FactoryLayout& l = job.layout();
+  if (auto s =
+          WriteFileAtomic(dir + "/spec.textproto", ToTextProto(job.spec()));
+      !s.ok()) {
+    return s;
+  }
+  std::string curve =
+      "episodes,train_seconds,mean_score,success_rate,mean_gap,model_version,"
+      "distinct,mean_distance\n";
+  for (const CurvePoint& p : job.curve()) {
+    absl::StrAppendFormat(&curve, "%d,%.3f,%.3f,%.4f,%.3f,%d,%d,%.4f\n",
+                          p.episodes(), p.train_seconds(), p.mean_score(),
+                          p.success_rate(), p.mean_gap(), p.model_version(),
+                          p.distinct(), p.mean_distance());
+  }
+  if (auto s = WriteFileAtomic(dir + "/curve.csv", curve); !s.ok()) return s;
+  if (job.spec().mode() == "scoe") {
+    std::string rounds =
+        "round,first_episode,episodes,replayed,distinct,mean_distance\n";
+    for (const RoundPoint& r : job.rounds()) {
+      absl::StrAppendFormat(&rounds, "%d,%d,%d,%d,%d,%.4f\n", r.round(),
+                            r.first_episode(), r.episodes(), r.replayed(),
+                            r.distinct(), r.mean_distance());
+    }
+    if (auto s = WriteFileAtomic(dir + "/rounds.csv", rounds); !s.ok())
+      return s;
+  }
+  std::string train = "episode,score,success,steps\n";
+  int64_t i = 0;
+  for (const EpisodeSummary& e : job.train_episodes()) {
+    absl::StrAppendFormat(&train, "%d,%d,%d,%d\n", ++i, e.score(),
+                          e.success() ? 1 : 0, e.steps());
+  }
+  if (auto s = WriteFileAtomic(dir + "/train.csv", train); !s.ok()) return s;
+  std::string hardest_csv = "rank,scenario,fitness,success\n", hardest_txt;
+  int rank = 0;
+  for (const ScoredScenario& h : job.hardest()) {
+    const std::string sc = FormatScenario(l, ScenarioFromMask(h.scenario()));
+    absl::StrAppendFormat(&hardest_csv, "%d,\"%s\",%d,%d\n", ++rank, sc,
+                          h.fitness(), h.success() ? 1 : 0);
+    absl::StrAppend(&hardest_txt, sc, "\n");
+  }
+  if (auto s = WriteFileAtomic(dir + "/hardest.csv", hardest_csv); !s.ok())
+    return s;
+  if (auto s = WriteFileAtomic(dir + "/hardest.txt", hardest_txt); !s.ok())
+    return s;
+  if (job.spec().mode() == "scoe") {
+    auto suite = SuiteFromJob(job);
+    if (!suite.ok()) return suite.status();
+    if (auto s = WriteFileAtomic(dir + "/suite.textproto", ToTextProto(*suite));
+        !s.ok()) {
+      return s;
+    }
+  }
+  if (auto s = WriteBinaryProto(dir + "/model.pb", job.model()); !s.ok())
+    return s;
+  if (auto s = WriteBinaryProto(dir + "/learner.pb", job.learner()); !s.ok())
+    return s;
+  const TimeBreakdown& t = job.time();
+  const CurvePoint last =
+      job.curve().empty() ? CurvePoint() : job.curve().back();
+  std::string summary = absl::StrFormat(
+      "mode %s\nseed %d\nepisodes %d\nfinal_mean_score "
+      "%.3f\nfinal_success_rate %.4f\n"
+      "final_mean_gap %.3f\ntrain_seconds %.3f\nreevaluate_seconds %.3f\n"
+      "generation_seconds %.3f\nsnapshot_seconds %.3f\nevaluations "
+      "%d\ncache_hits %d\n"
+      "loop_cuts %d\ngenerations %d\n",
+      job.spec().mode(), job.spec().seed(), job.episodes(), last.mean_score(),
+      last.success_rate(), last.mean_gap(), t.train_seconds(),
+      t.reevaluate_seconds(), t.generation_seconds(), t.snapshot_seconds(),
+      t.evaluations(), t.cache_hits(), t.loop_cuts(), t.generations());
+  return WriteFileAtomic(dir + "/summary.txt", summary);
+}
+
+}  // namespace scoe
