@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # Copies results directories (curves, summaries, hardest scenarios, specs)
 # from SRC to DST without the model and learner files (*.pb), for committing.
-# Usage: scripts/collect_results.sh SRC DST
+# Usage: experiments/collect_results.sh SRC DST
 set -euo pipefail
-src=${1:?usage: scripts/collect_results.sh SRC DST}
-dst=${2:?usage: scripts/collect_results.sh SRC DST}
+src=${1:?usage: experiments/collect_results.sh SRC DST}
+dst=${2:?usage: experiments/collect_results.sh SRC DST}
 mkdir -p "$dst"
 [ -f "$src/jobs.txt" ] && cp "$src/jobs.txt" "$dst/"
 for d in "$src"/*/; do

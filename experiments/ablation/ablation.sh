@@ -7,7 +7,7 @@
 #   variant,seed,episodes,success_rate,mean_score,mean_gap,train_wall_s
 # (train_wall_s: training wall time up to that checkpoint; at the last one,
 # the whole `scoe train` process)
-# Usage: scripts/ablation.sh [variant ...]   (default: all)
+# Usage: experiments/ablation/ablation.sh [variant ...]   (default: all)
 #   SEEDS="1 2 3" EPISODES=5000 EVERY=1000 COUNT=1000 OUT=out/ablation.csv
 #   SCOE_BIN=path/to/scoe (default build/client/scoe) BASE="field: value"
 #   NICE=10 EVAL_SEED=999 (the test set; tuning candidates are compared on a
@@ -18,7 +18,7 @@
 #   the test-set columns stay held out.
 # Runs are niced; wall times are what this machine gave (shared or not).
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 build=${SCOE_BUILD_DIR:-build}
 scoe=${SCOE_BIN:-$build/client/scoe}
 seeds=${SEEDS:-"1 2 3"}

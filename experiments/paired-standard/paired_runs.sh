@@ -7,17 +7,17 @@
 # it twice (the server resumes its jobs from $DATA after a restart), and
 # skips a job whose results directory is complete.
 #
-# Usage: scripts/paired_runs.sh PRESET SEED...
-#   OUT=out/paired-PRESET   results: $OUT/<mode>-s<seed>/ (scoe results)
+# Usage: experiments/paired-standard/paired_runs.sh PRESET SEED...
+#   OUT=out/paired-PRESET   results: $OUT/mode=<mode>,seed=<seed>/ (scoe results)
 #   DATA=$OUT/data          the server's data directory
 #   BIN=build               directory with server/, worker/, client/
 #   NICE=19                 niceness of the server and the workers
 #   EVALUATORS=1            evaluator workers (plus one learner)
 set -euo pipefail
-cd "$(dirname "$0")/.."
-preset=${1:?usage: scripts/paired_runs.sh PRESET SEED...}
+cd "$(dirname "$0")/../.."
+preset=${1:?usage: experiments/paired-standard/paired_runs.sh PRESET SEED...}
 shift
-[ $# -gt 0 ] || { echo "usage: scripts/paired_runs.sh PRESET SEED..." >&2; exit 2; }
+[ $# -gt 0 ] || { echo "usage: experiments/paired-standard/paired_runs.sh PRESET SEED..." >&2; exit 2; }
 out=${OUT:-out/paired-$preset}
 data=${DATA:-$out/data}
 bin=${BIN:-build}
@@ -61,7 +61,7 @@ job_for() {
 for seed in "$@"; do
   declare -A job=()
   for mode in scoe random; do
-    [ -s "$out/$mode-s$seed/summary.txt" ] && continue
+    [ -s "$out/mode=$mode,seed=$seed/summary.txt" ] && continue
     job[$mode]=$(job_for "$mode" "$seed")
     echo "seed $seed $mode: job ${job[$mode]}"
   done
@@ -72,8 +72,8 @@ for seed in "$@"; do
   done
   for w in "${watches[@]}"; do wait "$w" || true; done
   for mode in "${!job[@]}"; do
-    "$scoe" results "${job[$mode]}" --server "$addr" --out "$out/$mode-s$seed" >/dev/null
-    echo "seed $seed $mode: $(tr '\n' ' ' <"$out/$mode-s$seed/summary.txt")"
+    "$scoe" results "${job[$mode]}" --server "$addr" --out "$out/mode=$mode,seed=$seed" >/dev/null
+    echo "seed $seed $mode: $(tr '\n' ' ' <"$out/mode=$mode,seed=$seed/summary.txt")"
   done
   unset job
 done

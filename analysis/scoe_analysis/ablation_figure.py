@@ -1,19 +1,15 @@
-#!/usr/bin/python3
 """Learning curves of the learner ablation: test success vs training episodes,
 one line per variant (mean over seeds) with the seeds' min-max band.
 
-Reads the CSV that scripts/ablation.sh writes
+Reads the CSV that experiments/ablation/ablation.sh writes
 (variant,seed,episodes,success_rate,mean_score,mean_gap,train_wall_s).
-Usage: /usr/bin/python3 scripts/plot_ablation.py out/ablation.csv docs/figures/ablation.png
+Usage: python3 -m scoe_analysis.ablation_figure out/ablation.csv docs/figures/ablation.png
 """
-import csv
 import sys
 from collections import defaultdict
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+from scoe_analysis.loader import read_rows
+from scoe_analysis.plots import plt, save
 
 
 def main(argv):
@@ -22,13 +18,11 @@ def main(argv):
         return 2
     runs = defaultdict(lambda: defaultdict(dict))  # variant -> episodes -> seed
     order = []
-    with open(argv[1]) as f:
-        for row in csv.DictReader(f):
-            v = row["variant"]
-            if v not in order:
-                order.append(v)
-            runs[v][int(row["episodes"])][row["seed"]] = 100 * float(
-                row["success_rate"])
+    for row in read_rows(argv[1]):
+        v = row["variant"]
+        if v not in order:
+            order.append(v)
+        runs[v][int(row["episodes"])][row["seed"]] = 100 * float(row["success_rate"])
     fig, ax = plt.subplots(figsize=(8, 5))
     for v in order:
         xs = sorted(runs[v])
@@ -47,8 +41,7 @@ def main(argv):
     ax.set_ylim(0, 100)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="lower right")
-    fig.tight_layout()
-    fig.savefig(argv[2], dpi=120)
+    save(fig, argv[2], dpi=120)
     print(f"wrote {argv[2]}")
     return 0
 

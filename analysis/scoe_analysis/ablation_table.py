@@ -1,13 +1,13 @@
-#!/usr/bin/python3
-"""Markdown table from the CSV rows of scripts/ablation.sh: per variant, the
+"""Markdown table from the CSV rows of experiments/ablation/ablation.sh: per variant, the
 mean (and per-seed) test success at each checkpoint with the mean training
 wall time to it, and the mean optimality gap at the last checkpoint.
 
-Usage: /usr/bin/python3 scripts/ablation_table.py out/ablation.csv
+Usage: python3 -m scoe_analysis.ablation_table out/ablation.csv
 """
-import csv
 import sys
 from collections import defaultdict
+
+from scoe_analysis.loader import read_rows
 
 
 def main(argv):
@@ -16,14 +16,13 @@ def main(argv):
         return 2
     rows = defaultdict(lambda: defaultdict(dict))
     order, checkpoints = [], set()
-    with open(argv[1]) as f:
-        for r in csv.DictReader(f):
-            v = r["variant"]
-            if v not in order:
-                order.append(v)
-            e = int(r["episodes"])
-            checkpoints.add(e)
-            rows[v][e][r["seed"]] = r
+    for r in read_rows(argv[1]):
+        v = r["variant"]
+        if v not in order:
+            order.append(v)
+        e = int(r["episodes"])
+        checkpoints.add(e)
+        rows[v][e][r["seed"]] = r
     cps = sorted(checkpoints)
     print("| variant | seeds | " + " | ".join(
         f"success at {e:,}" for e in cps) + " | mean gap at the last |")
@@ -39,7 +38,7 @@ def main(argv):
             mean = sum(vals) / len(vals)
             each = " / ".join(f"{x:.1f}" for x in vals)
             walls = [float(runs[s]["train_wall_s"]) for s in runs
-                     if runs[s]["train_wall_s"]]
+                     if runs[s].get("train_wall_s")]
             wall = (f", {sum(walls) / len(walls) / 60:.1f} min" if walls
                     else "")
             cells.append(f"**{mean:.1f}%**" + (f" ({each})" if len(vals) > 1

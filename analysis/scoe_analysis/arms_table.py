@@ -1,18 +1,15 @@
-#!/usr/bin/python3
 """Compare arms of an experiment over seeds from sweep results directories.
 
 Each ARM is NAME=DIR[:FILTER]: DIR is a `scoe sweep results`/`sweep run`
 directory (one sub-directory per job, named by its axis values, e.g.
 `mode=scoe,seed=3`, each with curve.csv); FILTER is a comma-separated list
 of axis=value pairs a job's directory name must contain (e.g. mode=random).
-The seed is read from the `seed=N` part of the name. A directory of
-scripts/paired_runs.sh (<mode>-s<seed>, e.g. `scoe-s3`) reads as
-`mode=scoe,seed=3`.
+The seed is read from the `seed=N` part of the name (scoe_analysis.loader).
 
 Prints a markdown table: per arm, test success at the last snapshot and
 averaged over the last 4 snapshots, and the mean score, as mean +- sd over
 seeds (with the per-seed values); then every arm against the first one with
-Welch's t-test (scipy) and a bootstrap 95% interval (10,000 resamples,
+Welch's t-test (scoe_analysis.stats) and a bootstrap 95% interval (10,000 resamples,
 seed 0) of the difference. Last, the swing of each arm: the mean absolute
 change of test success from one snapshot to the next over the second half
 of training (in points; a curriculum that makes the agent forget what the
@@ -37,75 +34,21 @@ does not depend on the machine's load, but charges neither generations
 nor anything else that is not a training step. Both options together give
 both; their comparisons share one table.
 
-Usage: /usr/bin/python3 scripts/arms_table.py [--equal-time] [--equal-steps] NAME=DIR[:FILTER] NAME=DIR[:FILTER] ...
+Usage: python3 -m scoe_analysis.arms_table [--equal-time] [--equal-steps] NAME=DIR[:FILTER] NAME=DIR[:FILTER] ...
   e.g. random=out/base:mode=random scoe=out/base:mode=scoe variant=out/variant
 """
-import csv
-import os
 import sys
 
 import numpy as np
 
-from compare import arm_files, bootstrap_ci, welch
-
-
-def load_arm(spec):
-    name, files = arm_files(spec, "curve.csv")
-    runs = {}
-    for seed, path in files.items():
-        with open(path) as f:
-            rows = list(csv.DictReader(f))
-        success = [100 * float(r["success_rate"]) for r in rows]
-        score = [float(r["mean_score"]) for r in rows]
-        episodes = [float(r["episodes"]) for r in rows]
-        half = [x for e, x in zip(episodes, success) if e >= episodes[-1] / 2]
-        runs[seed] = {
-            "final": success[-1],
-            "last4": sum(success[-4:]) / len(success[-4:]),
-            "score": score[-1],
-            "swing": float(np.mean(np.abs(np.diff(half)))) if len(half) > 1 else 0.0,
-            "success_curve": success,
-            "score_curve": score,
-            "episodes": episodes,
-            "time": [float(r["train_seconds"]) for r in rows],
-            "steps": steps_at(os.path.join(os.path.dirname(path), "train.csv"),
-                              episodes),
-        }
-    return name, runs
-
-
-def steps_at(train_csv, episodes):
-    """Environment steps trained on by each snapshot (train.csv's `steps`)."""
-    if not os.path.isfile(train_csv):
-        return None
-    with open(train_csv) as f:
-        cumulative = np.cumsum([0] + [int(r["steps"]) for r in csv.DictReader(f)])
-    return [float(cumulative[min(int(e), len(cumulative) - 1)]) for e in episodes]
-
-
-def add_equal(arms, clock, option):
-    """Each job's figures at its first arm's same-seed total of `clock`."""
-    base_name, base = arms[0]
-    for name, runs in arms:
-        for seed, run in runs.items():
-            if seed not in base:
-                sys.exit(f"{option}: arm {name} has seed {seed}, "
-                         f"arm {base_name} does not")
-            if run[clock] is None or base[seed][clock] is None:
-                sys.exit(f"{option}: arm {name} or {base_name}, seed {seed}, "
-                         "has no train.csv")
-            budget = base[seed][clock][-1] * (1 + 1e-9)
-            within = [i for i, t in enumerate(run[clock]) if t <= budget]
-            i = within[-1] if within else 0
-            run[f"{clock}_success"] = run["success_curve"][i]
-            run[f"{clock}_score"] = run["score_curve"][i]
-            run[f"{clock}_episodes"] = run["episodes"][i]
+from scoe_analysis.arms import add_equal, load_arm
+from scoe_analysis.loader import ArmError
+from scoe_analysis.stats import bootstrap_ci, sd, test_cell
 
 
 def cell(values):
     v = np.array(values)
-    sd = v.std(ddof=1) if len(v) > 1 else float("nan")
-    return f"{v.mean():.1f} ± {sd:.1f} ({' / '.join(f'{x:.1f}' for x in v)})"
+    return f"{v.mean():.1f} ± {sd(v):.1f} ({' / '.join(f'{x:.1f}' for x in v)})"
 
 
 def print_differences(arms, keys, rng):
@@ -117,10 +60,10 @@ def print_differences(arms, keys, rng):
         for k, label in keys:
             a = np.array([runs[s][k] for s in sorted(runs)])
             b = np.array([base[s][k] for s in sorted(base)])
-            t, p = welch(a, b)
+            test = test_cell(a, b)
             lo, hi = bootstrap_ci(a, b, rng)
             print(f"| {name} | {label} | {a.mean() - b.mean():+.1f} "
-                  f"[{lo:+.1f}, {hi:+.1f}] | {t:.2f}, {p:.3f} |")
+                  f"[{lo:+.1f}, {hi:+.1f}] | {test} |")
 
 
 def main(argv):
@@ -131,12 +74,18 @@ def main(argv):
     if len(specs) < 2:
         print(__doc__, file=sys.stderr)
         return 2
-    arms = [load_arm(a) for a in specs]
+    try:
+        arms = [load_arm(a) for a in specs]
+    except (ArmError, ValueError) as e:
+        sys.exit(str(e))
     keys = [("final", "success %, final"), ("last4", "success %, last 4 snapshots"),
             ("score", "mean score, final")]
     shown, timed = list(keys), []
     for clock, label in clocks:
-        add_equal(arms, clock, f"--equal-{clock}")
+        try:
+            add_equal(arms, clock, f"--equal-{clock}")
+        except ArmError as e:
+            sys.exit(str(e))
         pair = [(f"{clock}_success", f"success %, {label}"),
                 (f"{clock}_score", f"mean score, {label}")]
         timed += pair
@@ -164,10 +113,10 @@ def main(argv):
         if name == base_name:
             print(f"| {name} | {cell(a)} | – | – |")
             continue
-        t, p = welch(a, b)
+        test = test_cell(a, b)
         lo, hi = bootstrap_ci(a, b, rng)
         print(f"| {name} | {cell(a)} | {a.mean() - b.mean():+.1f} "
-              f"[{lo:+.1f}, {hi:+.1f}] | {t:.2f}, {p:.3f} |")
+              f"[{lo:+.1f}, {hi:+.1f}] | {test} |")
     return 0
 
 

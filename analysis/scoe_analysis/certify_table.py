@@ -1,31 +1,28 @@
-#!/usr/bin/python3
 """Markdown tables of `scoe certify --json` reports over seeds.
 
-Reads DIR/<mode>-s<seed>/certify.json (what `scoe certify --model
-<mode>-s<seed>/model.pb [--hardest <mode>-s<seed>/hardest.csv] --json`
-writes) and prints:
+Reads DIR/mode=<mode>,seed=<seed>/certify.json (what `scoe certify --model
+JOB/model.pb [--hardest JOB/hardest.csv] --json` writes) and prints:
   1. one row per agent: success over the whole space, failed scenarios,
      score CVaR 1% and 5%, gap CVaR 1%, and (SCoE) how many of the GA's
      hardest scenarios are in the agent's true worst 1%;
   2. per mode, mean +- sd over seeds, and SCoE - random with Welch's t-test
-     (scipy) and a bootstrap 95% interval (10,000 resamples, seed 0).
+     (scoe_analysis.stats) and a bootstrap 95% interval (10,000 resamples, seed 0).
 
-Usage: /usr/bin/python3 scripts/certify_table.py DIR
-       /usr/bin/python3 scripts/certify_table.py NAME=DIR[:FILTER] NAME=DIR[:FILTER] ...
-The second form reads arms of sweeps as scripts/arms_table.py does (job
-directories named by their axis values, FILTER a comma-separated list of
-axis=value pairs the name must contain, the seed from `seed=N`), one
-certify.json per job, and compares every arm with the first.
+Usage: python3 -m scoe_analysis.certify_table DIR
+       python3 -m scoe_analysis.certify_table NAME=DIR[:FILTER] NAME=DIR[:FILTER] ...
+The second form reads arms as scoe_analysis.arms_table does (FILTER a
+comma-separated list of axis=value pairs the name must contain, the seed
+from `seed=N`), one certify.json per job, and compares every arm with the
+first.
 """
-import glob
 import json
 import os
-import re
 import sys
 
 import numpy as np
 
-from compare import arm_files, bootstrap_ci, welch
+from scoe_analysis.loader import ArmError, arm_files, job_dirs
+from scoe_analysis.stats import bootstrap_ci, sd, test_cell
 
 FIGURES = [
     ("success over the whole space, %", lambda r: 100 * r["success_rate"]),
@@ -37,13 +34,13 @@ FIGURES = [
 
 
 def load(root):
+    """{(mode, seed): report} of the jobs under root with a certify.json."""
     reports = {}
-    for path in sorted(glob.glob(os.path.join(root, "*-s*", "certify.json"))):
-        m = re.fullmatch(r"(\w+)-s(\d+)", os.path.basename(os.path.dirname(path)))
-        if not m:
-            continue
-        with open(path) as f:
-            reports[(m.group(1), int(m.group(2)))] = json.load(f)
+    for labels, job in job_dirs(root):
+        path = os.path.join(job, "certify.json")
+        if "mode" in labels and "seed" in labels and os.path.isfile(path):
+            with open(path) as f:
+                reports[(labels["mode"], int(labels["seed"]))] = json.load(f)
     return reports
 
 
@@ -70,12 +67,10 @@ def compare(reports, first, second, rng, label):
     for name, get in FIGURES:
         a = np.array([get(r) for r in a_reports], dtype=float)
         b = np.array([get(r) for r in b_reports], dtype=float)
-        sd = lambda x: x.std(ddof=1) if len(x) > 1 else float("nan")
         cell = lambda x: f"{x.mean():,.1f} ± {sd(x):,.1f}"
         if len(a) > 1 and len(b) > 1:
-            t, p = welch(a, b)
+            test = test_cell(a, b)
             lo, hi = bootstrap_ci(a, b, rng)
-            test = f"{t:.2f}, {p:.3f}"
             ci = f"{a.mean() - b.mean():+,.1f} [{lo:+,.1f}, {hi:+,.1f}]"
         else:
             test, ci = "–", f"{a.mean() - b.mean():+,.1f}"
@@ -87,13 +82,16 @@ def main(argv):
     if len(argv) != 2 and not arms:
         print(__doc__, file=sys.stderr)
         return 2
-    if arms:
-        reports, order = load_arms(argv[1:])
-    else:
-        reports = load(argv[1])
-        if not reports:
-            print(f"no */certify.json under {argv[1]}", file=sys.stderr)
-            return 1
+    try:
+        if arms:
+            reports, order = load_arms(argv[1:])
+        else:
+            reports = load(argv[1])
+    except (ArmError, ValueError, FileNotFoundError) as e:
+        sys.exit(str(e))
+    if not arms and not reports:
+        print(f"no */certify.json under {argv[1]}", file=sys.stderr)
+        return 1
     print("| agent | success over the whole space | failed scenarios |"
           " score CVaR 1% | score CVaR 5% | gap CVaR 1% | GA's hardest in the worst 1% |")
     print("|---|---|---|---|---|---|---|")
