@@ -60,8 +60,9 @@ TEST(JobSpecTest, EveryPresetResolvesCompletely) {
 }
 
 // `robust` is exactly the configuration the search measured at 10,000
-// episodes: the mode-scoe jobs of sweeps/moonshot-fast10k.textproto, which
-// are those of sweeps/search-fast3k-variant.textproto at replay fraction
+// episodes: the mode-scoe jobs of
+// experiments/moonshot-fast10k/moonshot-fast10k.textproto, which are those
+// of experiments/search/search-fast3k-variant.textproto at replay fraction
 // 0.5 (the `quick` job with these fields) run to 10,000 episodes, but for
 // the preset's name, which only picks the defaults.
 TEST(JobSpecTest, RobustIsTheSearchsBestConfiguration) {

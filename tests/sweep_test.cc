@@ -310,7 +310,10 @@ TEST(SweepTest, ShippedSweepFilesExpand) {
                             {"search-quick-variant", 5, "seed=1"}}) {
     SCOPED_TRACE(file);
     auto spec = ReadSweepSpec(
-        absl::StrCat(SCOE_SOURCE_DIR, "/sweeps/", file, ".textproto"));
+        absl::StrCat(SCOE_SOURCE_DIR,
+                     file.rfind("search-", 0) == 0 ? "/experiments/search/"
+                                                   : "/sweeps/",
+                     file, ".textproto"));
     ASSERT_TRUE(spec.ok()) << spec.status();
     auto e = ExpandSweep(*spec);
     ASSERT_TRUE(e.ok()) << e.status();
