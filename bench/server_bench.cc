@@ -40,8 +40,9 @@
 #include "common/runner/unit_runner.h"
 #include "proto/scoe_service.grpc.pb.h"
 #include "rpc/transport.h"
-#include "tests/process_cpu.h"
-#include "tests/temp_dir.h"
+#include "tests/testing/process_cpu.h"
+#include "tests/testing/spawn.h"
+#include "tests/testing/temp_dir.h"
 
 namespace {
 
@@ -51,18 +52,7 @@ std::string Bin(const std::string& rel) {
 }
 
 pid_t Spawn(const std::vector<std::string>& args, const std::string& log) {
-  pid_t pid = fork();
-  if (pid == 0) {
-    int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(fd, 1);
-    dup2(fd, 2);
-    std::vector<char*> argv;
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  return pid;
+  return scoe::testing::Spawn(args, log, scoe::testing::LogMode::kTruncate);
 }
 
 // The middle element of `v` by `less` (the upper one of an even count).

@@ -25,21 +25,23 @@ void Remote::Add(CLI::App* cmd) {
       ->envname("SCOE_TOKEN_FILE");
 }
 
-absl::StatusOr<std::unique_ptr<v1::JobService::Stub>> Remote::Stub(
-    std::string* token) const {
-  auto t = rpc::LoadToken(client.token, client.token_file);
+absl::StatusOr<Connection> Connection::Open(const Remote& remote) {
+  auto t = rpc::LoadToken(remote.client.token, remote.client.token_file);
   if (!t.ok()) return t.status();
-  *token = *t;
-  auto ch = rpc::MakeChannel(client);
+  auto ch = rpc::MakeChannel(remote.client);
   if (!ch.ok()) return ch.status();
-  return v1::JobService::NewStub(*ch);
+  return Connection(&remote, *std::move(t), v1::JobService::NewStub(*ch));
+}
+
+absl::Status RpcError(const Remote& r, const grpc::Status& s) {
+  const auto code = static_cast<absl::StatusCode>(s.error_code());
+  return absl::Status(
+      code, absl::StrCat(r.client.server, ": ", absl::StatusCodeToString(code),
+                         ": ", s.error_message()));
 }
 
 int RpcFail(const Remote& r, const grpc::Status& s) {
-  const auto code = static_cast<absl::StatusCode>(s.error_code());
-  return Fail(absl::Status(
-      code, absl::StrCat(r.client.server, ": ", absl::StatusCodeToString(code),
-                         ": ", s.error_message())));
+  return Fail(RpcError(r, s));
 }
 
 absl::Status WriteFetchedResults(const v1::FetchResultsResponse& resp,

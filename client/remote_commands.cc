@@ -77,16 +77,17 @@ struct SubmitArgs {
 int RunSubmit(const SubmitArgs& a) {
   auto spec = a.job.Build();
   if (!spec.ok()) return Fail(spec.status());
-  std::string token;
-  auto stub = a.remote.Stub(&token);
-  if (!stub.ok()) return Fail(stub.status());
+  auto conn = Connection::Open(a.remote);
+  if (!conn.ok()) return Fail(conn.status());
   v1::SubmitRequest req;
   *req.mutable_spec() = *spec;
   v1::SubmitResponse resp;
   // Submission solves the test set on the server: allow a minute.
-  auto ctx = rpc::MakeContext(token, absl::Seconds(60));
-  grpc::Status s = (*stub)->Submit(ctx.get(), req, &resp);
-  if (!s.ok()) return RpcFail(a.remote, s);
+  if (auto s = conn->Call(&v1::JobService::Stub::Submit, req, &resp,
+                          absl::Seconds(60));
+      !s.ok()) {
+    return Fail(s);
+  }
   std::fprintf(stderr, "submitted %s job (seed %llu, %lld episodes)\n",
                resp.spec().mode().c_str(),
                static_cast<unsigned long long>(resp.spec().seed()),
@@ -103,13 +104,14 @@ struct JobArgs {
 };
 
 int RunList(const JobArgs& a) {
-  std::string token;
-  auto stub = a.remote.Stub(&token);
-  if (!stub.ok()) return Fail(stub.status());
+  auto conn = Connection::Open(a.remote);
+  if (!conn.ok()) return Fail(conn.status());
   v1::ListResponse resp;
-  auto ctx = rpc::MakeContext(token, absl::Seconds(10));
-  grpc::Status s = (*stub)->List(ctx.get(), v1::ListRequest(), &resp);
-  if (!s.ok()) return RpcFail(a.remote, s);
+  if (auto s = conn->Call(&v1::JobService::Stub::List, v1::ListRequest(), &resp,
+                          absl::Seconds(10));
+      !s.ok()) {
+    return Fail(s);
+  }
   std::printf("%-6s %-10s %-7s %-6s %-11s %-17s %-9s %-18s %s\n", "job",
               "state", "mode", "seed", "phase", "episodes", "wall s",
               "numerics", "name");
@@ -125,38 +127,39 @@ int RunList(const JobArgs& a) {
 }
 
 int RunStatus(const JobArgs& a) {
-  std::string token;
-  auto stub = a.remote.Stub(&token);
-  if (!stub.ok()) return Fail(stub.status());
+  auto conn = Connection::Open(a.remote);
+  if (!conn.ok()) return Fail(conn.status());
   v1::GetJobRequest req;
   req.set_job_id(a.job_id);
   v1::JobStatus st;
-  auto ctx = rpc::MakeContext(token, absl::Seconds(10));
-  grpc::Status s = (*stub)->Get(ctx.get(), req, &st);
-  if (!s.ok()) return RpcFail(a.remote, s);
+  if (auto s =
+          conn->Call(&v1::JobService::Stub::Get, req, &st, absl::Seconds(10));
+      !s.ok()) {
+    return Fail(s);
+  }
   PrintStatus(st);
   return 0;
 }
 
 int RunCancel(const JobArgs& a) {
-  std::string token;
-  auto stub = a.remote.Stub(&token);
-  if (!stub.ok()) return Fail(stub.status());
+  auto conn = Connection::Open(a.remote);
+  if (!conn.ok()) return Fail(conn.status());
   v1::CancelRequest req;
   req.set_job_id(a.job_id);
   v1::JobStatus st;
-  auto ctx = rpc::MakeContext(token, absl::Seconds(10));
-  grpc::Status s = (*stub)->Cancel(ctx.get(), req, &st);
-  if (!s.ok()) return RpcFail(a.remote, s);
+  if (auto s = conn->Call(&v1::JobService::Stub::Cancel, req, &st,
+                          absl::Seconds(10));
+      !s.ok()) {
+    return Fail(s);
+  }
   PrintStatus(st);
   return 0;
 }
 
 // Exit 0 when the job succeeds, kExitNo when it fails or is cancelled.
 int RunWatch(const JobArgs& a) {
-  std::string token;
-  auto stub = a.remote.Stub(&token);
-  if (!stub.ok()) return Fail(stub.status());
+  auto conn = Connection::Open(a.remote);
+  if (!conn.ok()) return Fail(conn.status());
   const bool tty = isatty(fileno(stderr));
   absl::Time last_print = absl::InfinitePast();
   absl::Time lost_since = absl::InfinitePast();
@@ -166,8 +169,8 @@ int RunWatch(const JobArgs& a) {
     req.set_job_id(a.job_id);
     // A stream lives as long as the job; the deadline only bounds a silent
     // server (events come at least every 2 s), and the loop reconnects.
-    auto ctx = rpc::MakeContext(token, absl::Hours(24 * 7));
-    auto reader = (*stub)->Watch(ctx.get(), req);
+    auto ctx = conn->Context(absl::Hours(24 * 7));
+    auto reader = conn->stub().Watch(ctx.get(), req);
     v1::JobStatus st;
     while (reader->Read(&st)) {
       lost_since = absl::InfinitePast();
@@ -225,15 +228,16 @@ int RunWatch(const JobArgs& a) {
 }
 
 int RunResults(const JobArgs& a) {
-  std::string token;
-  auto stub = a.remote.Stub(&token);
-  if (!stub.ok()) return Fail(stub.status());
+  auto conn = Connection::Open(a.remote);
+  if (!conn.ok()) return Fail(conn.status());
   v1::FetchResultsRequest req;
   req.set_job_id(a.job_id);
   v1::FetchResultsResponse resp;
-  auto ctx = rpc::MakeContext(token, absl::Seconds(60));
-  grpc::Status s = (*stub)->FetchResults(ctx.get(), req, &resp);
-  if (!s.ok()) return RpcFail(a.remote, s);
+  if (auto s = conn->Call(&v1::JobService::Stub::FetchResults, req, &resp,
+                          absl::Seconds(60));
+      !s.ok()) {
+    return Fail(s);
+  }
   if (auto w = WriteFetchedResults(resp, a.out); !w.ok()) return Fail(w);
   std::printf("%d files of job %s in %s\n", resp.files_size(), a.job_id.c_str(),
               a.out.c_str());

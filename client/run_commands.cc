@@ -176,7 +176,9 @@ int RunCompare(const CompareArgs& a) {
           RunJob(*spec, threads, [&](const Coordinator& c) { line.Update(c); });
       if (!job.ok()) return Fail(job.status());
       line.Update(**job, true);
-      const std::string dir = absl::StrCat(a.out, "/", modes[m], "-seed", seed);
+      // The one folder-name scheme of results (experiments/README.md).
+      const std::string dir =
+          absl::StrCat(a.out, "/mode=", modes[m], ",seed=", seed);
       if (auto s = WriteResults(**job, dir); !s.ok()) return Fail(s);
       const CurvePoint& p = (*job)->curve().back();
       rows[m].score.v.push_back(p.mean_score());

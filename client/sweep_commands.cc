@@ -346,15 +346,16 @@ int RunSubmit(const SubmitArgs& a) {
   SweepSpec spec;
   auto sweep = LoadSweep(a.file, &spec);
   if (!sweep.ok()) return Fail(sweep.status());
-  std::string token;
-  auto stub = a.remote.Stub(&token);
-  if (!stub.ok()) return Fail(stub.status());
+  auto conn = Connection::Open(a.remote);
+  if (!conn.ok()) return Fail(conn.status());
   v1::SubmitSweepRequest req;
   *req.mutable_sweep() = spec;
   v1::SubmitSweepResponse resp;
-  auto ctx = rpc::MakeContext(token, absl::Seconds(120));
-  grpc::Status s = (*stub)->SubmitSweep(ctx.get(), req, &resp);
-  if (!s.ok()) return RpcFail(a.remote, s);
+  if (auto s = conn->Call(&v1::JobService::Stub::SubmitSweep, req, &resp,
+                          absl::Seconds(120));
+      !s.ok()) {
+    return Fail(s);
+  }
   std::fprintf(stderr,
                "%s sweep %s: %zu jobs (%d new, %d already there, %d queued "
                "again)\n",
@@ -378,15 +379,15 @@ struct SweepArgs {
 };
 
 absl::StatusOr<v1::SweepStatus> FetchSweep(const SweepArgs& a,
-                                           v1::JobService::Stub* stub,
-                                           const std::string& token,
-                                           grpc::Status* rpc_status) {
+                                           const Connection& conn) {
   v1::GetSweepRequest req;
   req.set_sweep_id(a.sweep_id);
   v1::SweepStatus st;
-  auto ctx = rpc::MakeContext(token, absl::Seconds(30));
-  *rpc_status = stub->GetSweep(ctx.get(), req, &st);
-  if (!rpc_status->ok()) return rpc::FromGrpc(*rpc_status);
+  if (auto s = conn.Call(&v1::JobService::Stub::GetSweep, req, &st,
+                         absl::Seconds(30));
+      !s.ok()) {
+    return s;
+  }
   return st;
 }
 
@@ -420,12 +421,10 @@ void PrintSweepHeader(const v1::SweepStatus& st) {
 }
 
 int RunStatus(const SweepArgs& a) {
-  std::string token;
-  auto stub = a.remote.Stub(&token);
-  if (!stub.ok()) return Fail(stub.status());
-  grpc::Status rs;
-  auto st = FetchSweep(a, stub->get(), token, &rs);
-  if (!st.ok()) return RpcFail(a.remote, rs);
+  auto conn = Connection::Open(a.remote);
+  if (!conn.ok()) return Fail(conn.status());
+  auto st = FetchSweep(a, *conn);
+  if (!st.ok()) return Fail(st.status());
   PrintSweepHeader(*st);
   std::vector<JobLine> lines;
   for (int j = 0; j < st->jobs_size(); ++j)
@@ -436,14 +435,14 @@ int RunStatus(const SweepArgs& a) {
 }
 
 int RunList(const SweepArgs& a) {
-  std::string token;
-  auto stub = a.remote.Stub(&token);
-  if (!stub.ok()) return Fail(stub.status());
+  auto conn = Connection::Open(a.remote);
+  if (!conn.ok()) return Fail(conn.status());
   v1::ListSweepsResponse resp;
-  auto ctx = rpc::MakeContext(token, absl::Seconds(30));
-  grpc::Status s =
-      (*stub)->ListSweeps(ctx.get(), v1::ListSweepsRequest(), &resp);
-  if (!s.ok()) return RpcFail(a.remote, s);
+  if (auto s = conn->Call(&v1::JobService::Stub::ListSweeps,
+                          v1::ListSweepsRequest(), &resp, absl::Seconds(30));
+      !s.ok()) {
+    return Fail(s);
+  }
   for (const v1::SweepStatus& st : resp.sweeps()) PrintSweepHeader(st);
   return 0;
 }
@@ -451,12 +450,10 @@ int RunList(const SweepArgs& a) {
 // Exit 0 when every job's results are in DIR, kExitNo when some jobs have
 // not succeeded (what is finished is written all the same).
 int RunResults(const SweepArgs& a) {
-  std::string token;
-  auto stub = a.remote.Stub(&token);
-  if (!stub.ok()) return Fail(stub.status());
-  grpc::Status rs;
-  auto st = FetchSweep(a, stub->get(), token, &rs);
-  if (!st.ok()) return RpcFail(a.remote, rs);
+  auto conn = Connection::Open(a.remote);
+  if (!conn.ok()) return Fail(conn.status());
+  auto st = FetchSweep(a, *conn);
+  if (!st.ok()) return Fail(st.status());
   if (auto s = MakeDirs(a.out); !s.ok()) return Fail(s);
   std::vector<SweepCsvRow> rows;
   std::vector<std::string> unfinished;
@@ -483,9 +480,11 @@ int RunResults(const SweepArgs& a) {
     v1::FetchResultsRequest req;
     req.set_job_id(job.job_id());
     v1::FetchResultsResponse resp;
-    auto ctx = rpc::MakeContext(token, absl::Seconds(60));
-    grpc::Status s = (*stub)->FetchResults(ctx.get(), req, &resp);
-    if (!s.ok()) return RpcFail(a.remote, s);
+    if (auto s = conn->Call(&v1::JobService::Stub::FetchResults, req, &resp,
+                            absl::Seconds(60));
+        !s.ok()) {
+      return Fail(s);
+    }
     if (auto w = WriteFetchedResults(resp, dir); !w.ok()) return Fail(w);
     ++fetched;
   }

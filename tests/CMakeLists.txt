@@ -7,29 +7,37 @@ function(scoe_test name)
     PROPERTIES ENVIRONMENT "SCOE_BIN_DIR=${CMAKE_BINARY_DIR}")
 endfunction()
 
+# One binary per folder, mirroring common/ (and the binaries' command lines
+# in client/); shared gtest-free helpers are in testing/.
+scoe_test(base_test SOURCES base/fnv1a_test.cc base/file_io_test.cc LIBS scoe_base)
 scoe_test(domain_test SOURCES
-  smart_factory_test.cc scenario_test.cc solver_test.cc layout_test.cc fnv1a_test.cc
+  domain/smart_factory_test.cc domain/scenario_test.cc domain/solver_test.cc
+  domain/layout_test.cc
   LIBS scoe_domain)
-# Runs the built `scoe` binary end to end ($SCOE_BIN_DIR/client/scoe).
-scoe_test(cli_domain_test SOURCES cli_domain_test.cc LIBS scoe_domain)
+scoe_test(learner_test SOURCES
+  learner/dqn_test.cc learner/dqn_golden_test.cc learner/dqn_options_test.cc
+  LIBS scoe_runner)
+scoe_test(eval_test SOURCES eval/evaluator_test.cc eval/certify_test.cc LIBS scoe_runner)
+scoe_test(evolution_test SOURCES
+  evolution/ga_test.cc evolution/coordinator_test.cc evolution/fitness_test.cc
+  evolution/job_spec_test.cc
+  LIBS scoe_runner)
+scoe_test(experiment_test SOURCES experiment/sweep_test.cc LIBS scoe_experiment)
+
+# The built binaries end to end ($SCOE_BIN_DIR/client/scoe, ...).
+scoe_test(cli_domain_test SOURCES client/cli_domain_test.cc LIBS scoe_domain)
 add_dependencies(cli_domain_test scoe)
 # `scoe certify` end to end on a small layout.
-scoe_test(cli_certify_test SOURCES cli_certify_test.cc LIBS scoe_eval)
+scoe_test(cli_certify_test SOURCES client/cli_certify_test.cc LIBS scoe_eval)
 add_dependencies(cli_certify_test scoe)
 # Every numeric flag of scoe, scoe-server and scoe-worker, run as processes.
-scoe_test(cli_flags_test SOURCES cli_flags_test.cc LIBS absl::strings absl::str_format)
+scoe_test(cli_flags_test SOURCES client/cli_flags_test.cc LIBS absl::strings absl::str_format)
 add_dependencies(cli_flags_test scoe)
 foreach(bin scoe-server scoe-worker)
   if(TARGET ${bin})
     add_dependencies(cli_flags_test ${bin})
   endif()
 endforeach()
-
-scoe_test(learn_test SOURCES
-  dqn_test.cc dqn_golden_test.cc dqn_options_test.cc evaluator_test.cc ga_test.cc coordinator_test.cc
-  fitness_test.cc job_spec_test.cc sweep_test.cc
-  LIBS scoe_experiment)
-scoe_test(certify_test SOURCES certify_test.cc LIBS scoe_eval)
 
 # The server's Hub in process (its numerics guard).
 if(TARGET scoe_server_lib)

@@ -33,7 +33,7 @@
 #include "google/protobuf/util/message_differencer.h"
 #include "server/hub.h"
 #include "tests/fuzz/fuzz_check.h"
-#include "tests/temp_dir.h"
+#include "tests/testing/temp_dir.h"
 
 namespace {
 

@@ -15,7 +15,7 @@
 #include "common/eval/optima_cache.h"
 #include "proto/certify.pb.h"
 #include "tests/fuzz/fuzz_check.h"
-#include "tests/small_layout.h"
+#include "tests/testing/small_layout.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace scoe;

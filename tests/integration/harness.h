@@ -31,7 +31,8 @@
 #include "gtest/gtest.h"
 #include "proto/scoe_service.grpc.pb.h"
 #include "rpc/transport.h"
-#include "tests/temp_dir.h"
+#include "tests/testing/spawn.h"
+#include "tests/testing/temp_dir.h"
 
 namespace scoe::it {
 
@@ -111,19 +112,10 @@ class ProcessTest : public ::testing::Test {
     }
   }
 
+  // Starts args (args[0] a path) with its output in `log` under the test's
+  // directory; TearDown kills whatever is still running.
   pid_t Spawn(const std::vector<std::string>& args, const std::string& log) {
-    pid_t pid = fork();
-    if (pid == 0) {
-      int fd =
-          open((dir_ + "/" + log).c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-      dup2(fd, 1);
-      dup2(fd, 2);
-      std::vector<char*> argv;
-      for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-      argv.push_back(nullptr);
-      execv(argv[0], argv.data());
-      _exit(127);
-    }
+    const pid_t pid = scoe::testing::Spawn(args, dir_ + "/" + log);
     procs_.push_back(pid);
     return pid;
   }

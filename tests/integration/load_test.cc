@@ -39,7 +39,7 @@
 #include "proto/scoe_service.grpc.pb.h"
 #include "rpc/transport.h"
 #include "tests/integration/harness.h"
-#include "tests/process_cpu.h"
+#include "tests/testing/process_cpu.h"
 
 namespace scoe {
 namespace {

@@ -13,9 +13,12 @@
 #include "common/nn/network.h"
 #include "common/nn/numerics.h"
 #include "gtest/gtest.h"
+#include "tests/testing/nn_helpers.h"
 
 namespace scoe::nn {
 namespace {
+
+using ::scoe::testing::RandomVector;
 
 constexpr KernelPath kAllPaths[] = {KernelPath::kGeneric, KernelPath::kAvx2,
                                     KernelPath::kAvx512};
@@ -41,12 +44,6 @@ class KernelsTest : public ::testing::Test {
  private:
   KernelPath saved_ = KernelPath::kGeneric;
 };
-
-std::vector<float> RandomVector(Rng& rng, size_t n) {
-  std::vector<float> v(n);
-  for (float& x : v) x = 2.0f * rng.UniformFloat() - 1.0f;
-  return v;
-}
 
 bool SameBytes(const float* a, const float* b, size_t n) {
   return std::memcmp(a, b, n * sizeof(float)) == 0;

@@ -9,22 +9,13 @@
 
 #include "common/base/rng.h"
 #include "gtest/gtest.h"
+#include "tests/testing/nn_helpers.h"
 
 namespace scoe::nn {
 namespace {
 
-std::vector<float> RandomVector(Rng& rng, size_t n, float lo = -1.0f,
-                                float hi = 1.0f) {
-  std::vector<float> v(n);
-  for (float& x : v) x = lo + (hi - lo) * rng.UniformFloat();
-  return v;
-}
-
-double Dot(const std::vector<float>& a, const std::vector<float>& b) {
-  double s = 0.0;
-  for (size_t i = 0; i < a.size(); ++i) s += double{a[i]} * b[i];
-  return s;
-}
+using ::scoe::testing::Dot;
+using ::scoe::testing::RandomVector;
 
 // Central differences on every coordinate of x against `analytic`. The
 // layers here are linear in each coordinate, so the difference is exact up to

@@ -14,12 +14,16 @@
 #include "common/base/rng.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/testing/nn_helpers.h"
 
 // Counts heap allocations made while g_count_mallocs is set, by interposing
 // malloc over glibc's for the whole process (Eigen and operator new both end
 // up here).
 extern "C" void* __libc_malloc(size_t size);
 namespace {
+
+using ::scoe::testing::Dot;
+using ::scoe::testing::RandomVector;
 std::atomic<bool> g_count_mallocs{false};
 std::atomic<int64_t> g_mallocs{0};
 }  // namespace
@@ -42,18 +46,6 @@ std::vector<float> RandomObservations(Rng& rng, const NetworkConfig& c,
                          c.width);
   for (float& x : obs) x = rng.Bernoulli(0.3) ? 1.0f : 0.0f;
   return obs;
-}
-
-std::vector<float> RandomVector(Rng& rng, size_t n) {
-  std::vector<float> v(n);
-  for (float& x : v) x = 2.0f * rng.UniformFloat() - 1.0f;
-  return v;
-}
-
-double Dot(const std::vector<float>& a, const std::vector<float>& b) {
-  double s = 0.0;
-  for (size_t i = 0; i < a.size(); ++i) s += double{a[i]} * b[i];
-  return s;
 }
 
 // Finite differences of `loss` in the coordinates `indices` of x. Within one

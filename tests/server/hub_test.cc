@@ -18,7 +18,7 @@
 #include "common/runner/unit_runner.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
-#include "tests/temp_dir.h"
+#include "tests/testing/temp_dir.h"
 
 namespace scoe {
 namespace {

@@ -22,9 +22,14 @@
 #include "gmock/gmock.h"
 #include "google/protobuf/util/message_differencer.h"
 #include "gtest/gtest.h"
+#include "tests/testing/dqn_fixtures.h"
 
 namespace scoe {
 namespace {
+
+using ::scoe::testing::MustCreate;
+using ::scoe::testing::Scenarios;
+using ::scoe::testing::TinyConfig;
 
 using ::google::protobuf::util::MessageDifferencer;
 using ::testing::HasSubstr;
@@ -43,22 +48,6 @@ FactoryLayout Tiny(int max_steps = 30) {
   return out;
 }
 
-DqnConfig TinyConfig() {
-  DqnConfig c;
-  c.mutable_network()->set_conv_layers(1);
-  c.mutable_network()->set_filters(8);
-  c.mutable_network()->set_padding("same");
-  c.mutable_network()->set_dense_units(16);
-  c.set_learning_rate(1e-3f);
-  c.set_replay_capacity(300);
-  c.set_batch_size(8);
-  c.set_train_every(2);
-  c.set_warmup(40);
-  c.set_target_sync(25);
-  c.set_epsilon_decay_actions(500);
-  return c;
-}
-
 // TinyConfig with every option switched on (n-step returns too).
 DqnConfig TinyAllOptions() {
   DqnConfig c = TinyConfig();
@@ -72,21 +61,6 @@ DqnConfig TinyAllOptions() {
   c.set_grad_clip_norm(1.0f);
   c.set_target_tau(0.01f);
   return c;
-}
-
-std::unique_ptr<DqnLearner> MustCreate(const DqnConfig& c,
-                                       const FactoryLayout& l, uint64_t seed) {
-  auto r = DqnLearner::Create(c, l, seed);
-  EXPECT_TRUE(r.ok()) << r.status();
-  return std::move(*r);
-}
-
-std::vector<Scenario> Scenarios(const FactoryLayout& l, int n, uint64_t seed) {
-  ScenarioSpace space(l);
-  Rng rng(seed);
-  std::vector<Scenario> out;
-  for (int i = 0; i < n; ++i) out.push_back(space.Sample(rng));
-  return out;
 }
 
 // --- configuration --------------------------------------------------------

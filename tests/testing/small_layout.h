@@ -1,8 +1,8 @@
 // A small layout and a small learner for the certification tests: few enough
 // valid scenarios (48) that a naive per-scenario loop is instant, and a
 // learner that succeeds on some of them after a few hundred episodes.
-#ifndef SCOE_TESTS_SMALL_LAYOUT_H_
-#define SCOE_TESTS_SMALL_LAYOUT_H_
+#ifndef SCOE_TESTS_TESTING_SMALL_LAYOUT_H_
+#define SCOE_TESTS_TESTING_SMALL_LAYOUT_H_
 
 namespace scoe {
 
@@ -23,4 +23,4 @@ inline constexpr char kSmallFastOverrides[] =
 
 }  // namespace scoe
 
-#endif  // SCOE_TESTS_SMALL_LAYOUT_H_
+#endif  // SCOE_TESTS_TESTING_SMALL_LAYOUT_H_

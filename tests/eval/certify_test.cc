@@ -22,7 +22,7 @@
 #include "common/learner/dqn.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
-#include "tests/small_layout.h"
+#include "tests/testing/small_layout.h"
 
 namespace scoe {
 namespace {

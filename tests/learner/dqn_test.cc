@@ -19,9 +19,14 @@
 #include "gmock/gmock.h"
 #include "google/protobuf/util/message_differencer.h"
 #include "gtest/gtest.h"
+#include "tests/testing/dqn_fixtures.h"
 
 namespace scoe {
 namespace {
+
+using ::scoe::testing::MustCreate;
+using ::scoe::testing::Scenarios;
+using ::scoe::testing::TinyConfig;
 
 using ::google::protobuf::util::MessageDifferencer;
 using ::testing::HasSubstr;
@@ -46,37 +51,6 @@ Scenario Fixed(const FactoryLayout& l) {
   auto s = ParseScenario(l, "1,2");
   EXPECT_TRUE(s.ok());
   return *s;
-}
-
-DqnConfig TinyConfig() {
-  DqnConfig c;
-  c.mutable_network()->set_conv_layers(1);
-  c.mutable_network()->set_filters(8);
-  c.mutable_network()->set_padding("same");
-  c.mutable_network()->set_dense_units(16);
-  c.set_learning_rate(1e-3f);
-  c.set_replay_capacity(300);
-  c.set_batch_size(8);
-  c.set_train_every(2);
-  c.set_warmup(40);
-  c.set_target_sync(25);
-  c.set_epsilon_decay_actions(500);
-  return c;
-}
-
-std::unique_ptr<DqnLearner> MustCreate(const DqnConfig& c,
-                                       const FactoryLayout& l, uint64_t seed) {
-  auto r = DqnLearner::Create(c, l, seed);
-  EXPECT_TRUE(r.ok()) << r.status();
-  return std::move(*r);
-}
-
-std::vector<Scenario> Scenarios(const FactoryLayout& l, int n, uint64_t seed) {
-  ScenarioSpace space(l);
-  Rng rng(seed);
-  std::vector<Scenario> out;
-  for (int i = 0; i < n; ++i) out.push_back(space.Sample(rng));
-  return out;
 }
 
 std::string Bytes(const Transition& t) {

@@ -5,8 +5,8 @@
 //   TempDir tmp("scoe-sweep-test-");
 //   ASSERT_TRUE(tmp.ok()) << tmp.error();
 //   WriteFile(tmp.path() + "/x", ...);
-#ifndef SCOE_TESTS_TEMP_DIR_H_
-#define SCOE_TESTS_TEMP_DIR_H_
+#ifndef SCOE_TESTS_TESTING_TEMP_DIR_H_
+#define SCOE_TESTS_TESTING_TEMP_DIR_H_
 
 #include <stdlib.h>
 
@@ -62,4 +62,4 @@ class TempDir {
 
 }  // namespace scoe
 
-#endif  // SCOE_TESTS_TEMP_DIR_H_
+#endif  // SCOE_TESTS_TESTING_TEMP_DIR_H_

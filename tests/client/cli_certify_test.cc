@@ -19,8 +19,8 @@
 #include "common/learner/dqn.h"
 #include "google/protobuf/util/json_util.h"
 #include "proto/certify.pb.h"
-#include "tests/cli_run.h"
-#include "tests/small_layout.h"
+#include "tests/testing/cli_run.h"
+#include "tests/testing/small_layout.h"
 
 namespace scoe {
 namespace {

@@ -1,7 +1,7 @@
 // Runs the built binaries ($SCOE_BIN_DIR/client/scoe and the others) as child
 // processes for the end-to-end CLI tests: their stdout, stderr and exit code.
-#ifndef SCOE_TESTS_CLI_RUN_H_
-#define SCOE_TESTS_CLI_RUN_H_
+#ifndef SCOE_TESTS_TESTING_CLI_RUN_H_
+#define SCOE_TESTS_TESTING_CLI_RUN_H_
 
 #include <fcntl.h>
 #include <sys/wait.h>
@@ -84,4 +84,4 @@ inline void WriteFile(const std::string& path, const std::string& text) {
 
 }  // namespace scoe::cli_test
 
-#endif  // SCOE_TESTS_CLI_RUN_H_
+#endif  // SCOE_TESTS_TESTING_CLI_RUN_H_

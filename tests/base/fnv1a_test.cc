@@ -6,7 +6,7 @@
 
 #include "common/base/rng.h"
 #include "gtest/gtest.h"
-#include "tests/golden_hash.h"
+#include "tests/testing/golden_hash.h"
 
 namespace scoe {
 namespace {

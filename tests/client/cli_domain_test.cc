@@ -23,7 +23,7 @@
 #include "common/domain/scenario.h"
 #include "common/domain/smart_factory.h"
 #include "common/domain/solver.h"
-#include "tests/cli_run.h"
+#include "tests/testing/cli_run.h"
 
 namespace scoe {
 namespace {

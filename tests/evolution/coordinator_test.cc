@@ -30,8 +30,8 @@
 #include "google/protobuf/text_format.h"
 #include "google/protobuf/util/message_differencer.h"
 #include "gtest/gtest.h"
-#include "tests/golden_hash.h"
-#include "tests/temp_dir.h"
+#include "tests/testing/golden_hash.h"
+#include "tests/testing/temp_dir.h"
 
 namespace scoe {
 namespace {

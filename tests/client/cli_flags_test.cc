@@ -23,7 +23,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
-#include "tests/cli_run.h"
+#include "tests/testing/cli_run.h"
 
 namespace scoe {
 namespace {

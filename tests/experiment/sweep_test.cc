@@ -22,7 +22,7 @@
 #include "google/protobuf/text_format.h"
 #include "google/protobuf/util/message_differencer.h"
 #include "gtest/gtest.h"
-#include "tests/temp_dir.h"
+#include "tests/testing/temp_dir.h"
 
 namespace scoe {
 namespace {
@@ -309,11 +309,10 @@ TEST(SweepTest, ShippedSweepFilesExpand) {
                             {"search-quick-base", 10, "mode=scoe,seed=1"},
                             {"search-quick-variant", 5, "seed=1"}}) {
     SCOPED_TRACE(file);
-    auto spec = ReadSweepSpec(
-        absl::StrCat(SCOE_SOURCE_DIR,
-                     file.rfind("search-", 0) == 0 ? "/experiments/search/"
-                                                   : "/sweeps/",
-                     file, ".textproto"));
+    auto spec = ReadSweepSpec(absl::StrCat(
+        SCOE_SOURCE_DIR,
+        file.rfind("search-", 0) == 0 ? "/experiments/search/" : "/sweeps/",
+        file, ".textproto"));
     ASSERT_TRUE(spec.ok()) << spec.status();
     auto e = ExpandSweep(*spec);
     ASSERT_TRUE(e.ok()) << e.status();

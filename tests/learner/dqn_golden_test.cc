@@ -13,7 +13,7 @@
 #include "common/learner/dqn.h"
 #include "common/learner/dqn_config.h"
 #include "gtest/gtest.h"
-#include "tests/golden_hash.h"
+#include "tests/testing/golden_hash.h"
 
 namespace scoe {
 namespace {

@@ -2,8 +2,8 @@
 // from the offset basis 1469598103934665603 (FNV's is 14695981039346656037,
 // one digit longer). Every pinned value was made with that basis, so it
 // stays; anything new should use Fnv1a64 (common/base/fnv1a.h).
-#ifndef SCOE_TESTS_GOLDEN_HASH_H_
-#define SCOE_TESTS_GOLDEN_HASH_H_
+#ifndef SCOE_TESTS_TESTING_GOLDEN_HASH_H_
+#define SCOE_TESTS_TESTING_GOLDEN_HASH_H_
 
 #include <cstdint>
 #include <string>
@@ -18,4 +18,4 @@ inline uint64_t GoldenHash(const std::string& bytes) {
 
 }  // namespace scoe
 
-#endif  // SCOE_TESTS_GOLDEN_HASH_H_
+#endif  // SCOE_TESTS_TESTING_GOLDEN_HASH_H_

@@ -4,8 +4,8 @@
 //   const double before = ProcessCpuSeconds(server_pid);
 //   ...
 //   const double spent = ProcessCpuSeconds(server_pid) - before;
-#ifndef SCOE_TESTS_PROCESS_CPU_H_
-#define SCOE_TESTS_PROCESS_CPU_H_
+#ifndef SCOE_TESTS_TESTING_PROCESS_CPU_H_
+#define SCOE_TESTS_TESTING_PROCESS_CPU_H_
 
 #include <sys/types.h>
 #include <unistd.h>
@@ -41,4 +41,4 @@ inline double ProcessCpuSeconds(pid_t pid) {
 
 }  // namespace scoe
 
-#endif  // SCOE_TESTS_PROCESS_CPU_H_
+#endif  // SCOE_TESTS_TESTING_PROCESS_CPU_H_
