@@ -20,6 +20,8 @@ WORKDIR /src
 COPY CMakeLists.txt ./
 COPY proto proto
 COPY common common
+COPY rpc rpc
+COPY flags flags
 COPY client client
 COPY server server
 COPY worker worker
