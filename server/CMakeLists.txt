@@ -1,7 +1,8 @@
 # scoe-server: jobs, queue/leases, model store, checkpoints, metrics, the gRPC
 # services.
 find_package(prometheus-cpp CONFIG REQUIRED)
-add_library(scoe_server_lib hub.cc job_store.cc metrics.cc numerics_admission.cc
+add_library(scoe_server_lib hub.cc job_store.cc lease_table.cc metrics.cc
+  numerics_admission.cc
   services.cc)
 target_link_libraries(scoe_server_lib PUBLIC scoe_experiment scoe_rpc absl::synchronization
   prometheus-cpp::core)

@@ -35,7 +35,7 @@ scoe_test(certify_test SOURCES certify_test.cc LIBS scoe_eval)
 if(TARGET scoe_server_lib)
   scoe_test(hub_test SOURCES server/hub_test.cc LIBS scoe_server_lib)
   scoe_test(hub_parts_test SOURCES server/numerics_admission_test.cc
-    server/job_store_test.cc
+    server/job_store_test.cc server/lease_table_test.cc
     LIBS scoe_server_lib)
 endif()
 
