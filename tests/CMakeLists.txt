@@ -36,6 +36,7 @@ if(TARGET scoe_server_lib)
   scoe_test(hub_test SOURCES server/hub_test.cc LIBS scoe_server_lib)
   scoe_test(hub_parts_test SOURCES server/numerics_admission_test.cc
     server/job_store_test.cc server/lease_table_test.cc
+    server/sweep_scheduler_test.cc
     LIBS scoe_server_lib)
 endif()
 
