@@ -1,31 +1,34 @@
 // The state of scoe-server: every job (its Coordinator, its work queue and
-// outstanding units), the leases, the model store, the registered workers and
-// the data directory. One `final` class with all shared state behind one
-// mutex; the gRPC services (services.h) are thin wrappers that check the
-// token and convert statuses. Thread-safe.
+// outstanding units, its model), routed between the parts that own the rest:
+// the data directory (JobStore, job_store.h), the workers and their leases
+// (LeaseTable, lease_table.h) and the sweeps with their queue of jobs waiting
+// to start (SweepScheduler, sweep_scheduler.h). The gRPC services
+// (services.h) are thin wrappers that check the token and convert statuses.
+// The definition is in three files: hub.cc (startup, threads, job
+// lifecycle), hub_workers.cc (WorkerService), hub_jobs.cc (JobService).
 //
-// Data directory layout:
-//   jobs/<job id>/meta.pb          JobMeta: state, error, submission time,
-//                                  wall seconds, the numerics fingerprint
-//                                  the job is pinned to (and the spec of a
-//                                  sweep job)
-//   jobs/<job id>/checkpoint.pb    JobCheckpoint at the last phase boundary,
-//                                  learner removed
-//   jobs/<job id>/learner-<v>.pb   the LearnerState of model version v
-//                                  (written only when the version changes;
-//                                  the checkpoint names v)
-//   jobs/<job id>/results/         WriteResults output once the job has
-//                                  succeeded
-//   sweeps/<sweep id>.pb           SweepRecord: the sweep file, its axes and
-//                                  its jobs' ids
+// Threading: every public method may be called from any thread. The jobs
+// (Job, job.h) and the Hub's own fields are behind mu_; every method takes
+// it except ExtendLease, which needs only the lease table. Lock order: mu_
+// before the mutex of any part, never the reverse; a part never calls into
+// the Hub with its own mutex held. Threads: the reaper (ReapLoop: expires
+// leases into their jobs' queues and updates the server metrics, every
+// 100 ms and whenever a job changes; it stays here, not in the lease table,
+// because it works on the jobs' queues and waits on progress_cv_), the
+// store's writer, and the scheduler's starter (which calls StartNext).
+// LeaseUnit waits on work_cv_ and WaitForChange on progress_cv_, both with
+// mu_. Shutdown wakes them all; the destructor joins the threads (reaper,
+// starter, then writer, so that the writer drains the starter's last
+// writes).
+//
 // Sweep jobs are named by a hash of their resolved spec
 // (common/experiment/sweep.h), other jobs "j1", "j2", ...; a sweep job waits in
-// state QUEUED until fewer jobs run than learners are connected (StartLoop).
+// state QUEUED until fewer jobs run than learners are connected
+// (SweepScheduler::NextToStart).
 #ifndef SCOE_SERVER_HUB_H_
 #define SCOE_SERVER_HUB_H_
 
 #include <cstdint>
-#include <deque>
 #include <map>
 #include <memory>
 #include <string>
@@ -33,14 +36,16 @@
 #include <vector>
 
 #include "absl/base/thread_annotations.h"
-#include "absl/container/flat_hash_set.h"
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
 #include "absl/time/time.h"
-#include "common/evolution/coordinator.h"
 #include "proto/scoe_service.pb.h"
 #include "proto/sweep.pb.h"
+#include "server/job.h"
+#include "server/job_store.h"
+#include "server/lease_table.h"
 #include "server/metrics.h"
+#include "server/sweep_scheduler.h"
 
 namespace scoe {
 
@@ -98,113 +103,52 @@ class Hub final {
   }
 
  private:
-  struct Outstanding {
-    WorkUnit unit;
-    int64_t lease_id = 0;  // 0: in the queue
-  };
-  struct Job {
-    std::string id;
-    std::string dir;
-    v1::JobMeta meta;
-    // Null while queued and once finished.
-    std::unique_ptr<Coordinator> coord;
-    // A queued job whose coordinator StartLoop is creating.
-    bool starting = false;
-    // The job ran in this server process: its live counters (completed,
-    // duplicates, expired) are the ones to report.
-    bool ran_here = false;
-    std::deque<int64_t> queue;            // unit ids waiting for a worker
-    std::map<int64_t, Outstanding> out;   // taken from coord, not yet completed
-    absl::flat_hash_set<int64_t> issued;  // every unit id seen in this run
-    int64_t boundary_saved = -1;
-    int64_t learner_saved = -1;
-    int64_t seq = 0;  // bumped on every change, for Watch
-    absl::Time run_start;
-    int64_t completed = 0, duplicates = 0, expired = 0, leased = 0;
-    std::shared_ptr<const Model> model;  // the current model version
-    ServerMetrics::JobSeries metrics;
-    // Progress already counted in metrics.episodes / metrics.evaluations.
-    int64_t episodes_counted = 0, evals_counted = 0;
-  };
-  struct Lease {
-    std::string job_id;
-    int64_t unit_id = 0;
-    std::string worker_id;
-    absl::Time deadline;
-  };
-  struct Worker {
-    v1::Role role = v1::ROLE_UNSPECIFIED;
-    std::string name;
-    // RegisterRequest.numerics_fingerprint; empty for old workers.
-    std::string numerics;
-    absl::Time last_seen;
-    // Jobs whose refusal of this worker the server has logged (once each).
-    absl::flat_hash_set<std::string> refusals_logged;
-  };
-
   Job* FindJob(const std::string& id) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::StatusOr<Job*> FindJobOrError(const std::string& id)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  absl::Status LoadJob(const std::string& id)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // Moves new units from the coordinator into the queue, checkpoints at a
   // phase boundary, finishes the job when it is done.
   void Pump(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  absl::Status SaveCheckpoint(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  absl::Status SaveMeta(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void SaveCheckpoint(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // The meta, with the wall time of the current run added while it runs.
+  void SaveMeta(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   void Finish(Job& job, v1::JobState state, const std::string& error)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   void DropWork(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  v1::JobStatus StatusOf(const Job& job) const
-      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  // The status of a job without a coordinator, from its meta.
-  v1::JobStatus StatusFromMeta(const Job& job) const
-      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  v1::SweepStatus SweepStatusOf(const SweepRecord& sweep) const
-      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  // Workers of `role` seen within the last lease period + 10 s.
-  int ConnectedWorkers(v1::Role role, absl::Time now) const
-      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  // The queued job to start now, if fewer jobs run (or are starting) than
-  // learners are connected (at least one may always run); else null.
-  Job* NextToStart(absl::Time now) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  // Starts queued jobs as learners free up; creating a coordinator solves
-  // the test set, so that happens outside the lock.
-  void StartLoop();
-  // A failed or cancelled sweep job, queued to run again from the start.
-  void Requeue(Job& job, const JobSpec& spec)
-      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // Bumps the job's sequence number (waking Watch) and brings its metrics up
   // to date.
   void Touch(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  void UpdateJobMetrics(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // Leases queued units of `job` that `role` serves to the worker, as many
+  // as `max_units` and the request's max_scenarios allow, into `resp`;
+  // returns how many.
+  int LeaseFrom(Job& job, const std::string& worker_id, v1::Role role,
+                int max_units, const v1::LeaseUnitRequest& req,
+                v1::LeaseUnitResponse* resp) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  v1::SweepStatus SweepStatusOf(const SweepRecord& sweep) const
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // The starter's step (SweepScheduler::StartThread): starts the queued job
+  // NextToStart names, creating its coordinator (which solves the test set)
+  // outside the lock. False if there was none to start.
+  bool StartNext();
+  // A failed or cancelled sweep job, queued to run again from the start.
+  void Requeue(Job& job, const JobSpec& spec)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void ReapLoop();
+  // Puts the units of expired leases back at the front of their queues.
+  void ExpireLeases(absl::Time now) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // scoe_jobs{state}, scoe_connected_workers{role} and every job's queue
   // gauges; from the reaper, every 100 ms.
   void UpdateServerMetrics() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  absl::Status LoadJob(const std::string& id)
-      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  absl::Status LoadSweep(const std::string& path)
-      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  void ReapLoop();
-  // Files are written by one thread, in order, outside the lock.
-  void QueueWrite(std::string path, std::string data,
-                  std::string unlink_after = "")
-      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  void WriteLoop();
-  // Waits (releasing mu_) until everything queued so far is on disk.
-  void WaitForWrites() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  void ExpireLeases(absl::Time now) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  // Whether the worker has called in recently enough to count as connected.
-  bool Connected(const Worker& w, absl::Time now) const;
-  // Why `w` may not take units of the running `job` because of its numerics
-  // fingerprint (docs/distributed.md, "Mixed fleets"), or "" if it may: a
-  // pinned job takes only its own fingerprint; a job not pinned yet takes
-  // learners, old workers without a fingerprint, and evaluators unless
-  // learners are connected and none shares the evaluator's fingerprint (a
-  // job is not pinned to numerics the connected learners lack).
-  std::string NumericsRefusal(const Job& job, const Worker& w,
-                              absl::Time now) const
-      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
 
   const HubOptions options_;
+  // The parts, each behind its own mutex (taken after mu_, never before).
+  JobStore store_;
+  LeaseTable leases_;
+  SweepScheduler scheduler_;
+  ServerMetrics metrics_;
+
   absl::Mutex mu_;
   absl::CondVar work_cv_;      // a unit entered some queue
   absl::CondVar progress_cv_;  // some job changed
@@ -213,31 +157,10 @@ class Hub final {
   // Submission order (JobMeta.order).
   std::vector<std::string> job_order_ ABSL_GUARDED_BY(mu_);
   int64_t next_order_ ABSL_GUARDED_BY(mu_) = 1;
-  std::map<std::string, SweepRecord> sweeps_ ABSL_GUARDED_BY(mu_);
-  std::vector<std::string> sweep_order_ ABSL_GUARDED_BY(mu_);
-  absl::CondVar start_cv_;  // a job may start (queued, finished, learner)
-  size_t round_robin_ ABSL_GUARDED_BY(mu_) = 0;
   int64_t next_job_ ABSL_GUARDED_BY(mu_) = 1;
-  std::map<int64_t, Lease> leases_ ABSL_GUARDED_BY(mu_);
-  int64_t next_lease_ ABSL_GUARDED_BY(mu_) = 1;
-  std::map<std::string, Worker> workers_ ABSL_GUARDED_BY(mu_);
-  int64_t next_worker_ ABSL_GUARDED_BY(mu_) = 1;
-  ServerMetrics metrics_;
-  absl::Time started_;
-  // Distinguishes this server process from earlier ones on the same data
-  // directory, so a worker id handed out before a restart never names a
-  // worker registered after it.
-  const std::string incarnation_;
-  struct Write {
-    std::string path, data, unlink_after;
-  };
-  std::deque<Write> writes_ ABSL_GUARDED_BY(mu_);
-  int64_t writes_queued_ ABSL_GUARDED_BY(mu_) = 0;
-  int64_t writes_done_ ABSL_GUARDED_BY(mu_) = 0;
-  absl::CondVar write_cv_;
+  // Where LeaseUnit's pass over job_order_ starts.
+  size_t round_robin_ ABSL_GUARDED_BY(mu_) = 0;
   std::thread reaper_;
-  std::thread writer_;
-  std::thread starter_;
 };
 
 }  // namespace scoe

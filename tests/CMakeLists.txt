@@ -31,13 +31,14 @@ scoe_test(learn_test SOURCES
   LIBS scoe_experiment)
 scoe_test(certify_test SOURCES certify_test.cc LIBS scoe_eval)
 
-# The server's Hub in process (its numerics guard), and its parts alone.
+# The server's Hub in process (its numerics guard), and its parts alone: the
+# numerics admission rule, the lease table, the sweep scheduler's queue rule
+# and starter, the job store.
 if(TARGET scoe_server_lib)
   scoe_test(hub_test SOURCES server/hub_test.cc LIBS scoe_server_lib)
   scoe_test(hub_parts_test SOURCES server/numerics_admission_test.cc
-    server/job_store_test.cc server/lease_table_test.cc
-    server/sweep_scheduler_test.cc
-    LIBS scoe_server_lib)
+    server/lease_table_test.cc server/sweep_scheduler_test.cc
+    server/job_store_test.cc LIBS scoe_server_lib)
 endif()
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt)

@@ -1,0 +1,294 @@
+// The Hub's JobService side (hub.h): submitting, watching, listing,
+// cancelling and fetching jobs; sweeps and the starter's step that starts
+// their queued jobs.
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/time/clock.h"
+#include "common/base/log.h"
+#include "common/experiment/sweep.h"
+#include "rpc/job_state.h"
+#include "server/hub.h"
+
+namespace scoe {
+
+absl::StatusOr<v1::SubmitResponse> Hub::Submit(const v1::SubmitRequest& req) {
+  // Creating a coordinator solves the test set: outside the lock.
+  auto c = Coordinator::Create(req.spec());
+  if (!c.ok()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("invalid job spec: ", c.status().message()));
+  }
+  v1::SubmitResponse resp;
+  int64_t ticket;
+  {
+    absl::MutexLock lock(&mu_);
+    auto job = std::make_unique<Job>();
+    job->id = absl::StrCat("j", next_job_++);
+    if (auto s = store_.MakeJobDir(job->id); !s.ok()) return s;
+    job->coord = std::move(*c);
+    job->ran_here = true;
+    job->meta.set_job_id(job->id);
+    job->meta.set_state(v1::JOB_STATE_RUNNING);
+    job->meta.set_submitted_unix(absl::ToUnixSeconds(absl::Now()));
+    job->meta.set_order(next_order_++);
+    job->run_start = absl::Now();
+    store_.SaveSpec(job->id, job->coord->spec());
+    SaveCheckpoint(*job);
+    resp.set_job_id(job->id);
+    *resp.mutable_spec() = job->coord->spec();
+    Log("scoe-server",
+        "job %s: submitted (%s, seed %d, %d episodes, name '%s')", job->id,
+        job->coord->spec().mode(), job->coord->spec().seed(),
+        job->coord->spec().episodes(), job->coord->spec().name());
+    Job& ref = *job;
+    ref.metrics = metrics_.ForJob(ref.id, ref.coord->spec().mode());
+    jobs_[job->id] = std::move(job);
+    job_order_.push_back(ref.id);
+    Pump(ref);
+    Touch(ref);
+    ticket = store_.WriteTicket();
+  }
+  // Durable before the client hears the id.
+  store_.WaitForWrites(ticket);
+  return resp;
+}
+
+absl::StatusOr<v1::JobStatus> Hub::Get(const std::string& job_id) {
+  absl::MutexLock lock(&mu_);
+  auto found = FindJobOrError(job_id);
+  if (!found.ok()) return found.status();
+  return StatusOf(**found);
+}
+
+absl::StatusOr<v1::JobStatus> Hub::WaitForChange(const std::string& job_id,
+                                                 int64_t* seq,
+                                                 absl::Duration timeout) {
+  const absl::Time deadline = absl::Now() + timeout;
+  absl::MutexLock lock(&mu_);
+  auto found = FindJobOrError(job_id);
+  if (!found.ok()) return found.status();
+  Job& job = **found;
+  while (job.seq <= *seq && !shutdown_ && absl::Now() < deadline) {
+    progress_cv_.WaitWithDeadline(&mu_, deadline);
+  }
+  *seq = job.seq;
+  return StatusOf(job);
+}
+
+v1::ListResponse Hub::List() {
+  absl::MutexLock lock(&mu_);
+  v1::ListResponse resp;
+  for (const std::string& id : job_order_)
+    *resp.add_jobs() = StatusOf(*jobs_[id]);
+  return resp;
+}
+
+absl::StatusOr<v1::JobStatus> Hub::Cancel(const std::string& job_id) {
+  absl::MutexLock lock(&mu_);
+  auto found = FindJobOrError(job_id);
+  if (!found.ok()) return found.status();
+  Job& job = **found;
+  if (job.meta.state() == v1::JOB_STATE_RUNNING ||
+      job.meta.state() == v1::JOB_STATE_QUEUED) {
+    Finish(job, v1::JOB_STATE_CANCELLED, "cancelled by request");
+  }
+  return StatusOf(job);
+}
+
+absl::StatusOr<v1::FetchResultsResponse> Hub::FetchResults(
+    const std::string& job_id) {
+  {
+    absl::MutexLock lock(&mu_);
+    auto found = FindJobOrError(job_id);
+    if (!found.ok()) return found.status();
+    Job& job = **found;
+    if (job.meta.state() != v1::JOB_STATE_SUCCEEDED) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "job ", job.id, " is ", rpc::JobStateName(job.meta.state()),
+          ": results exist once it has succeeded"));
+    }
+  }
+  // Results are written once, before the job is marked succeeded: no lock
+  // needed.
+  return store_.ReadResults(job_id);
+}
+
+// ---- sweeps ----
+
+bool Hub::StartNext() {
+  absl::MutexLock lock(&mu_);
+  if (shutdown_) return false;
+  std::vector<SweepScheduler::Slot> slots;
+  slots.reserve(job_order_.size());
+  for (const std::string& id : job_order_) {
+    const Job& j = *jobs_[id];
+    slots.push_back({j.meta.state(), j.starting});
+  }
+  const std::optional<size_t> next = SweepScheduler::NextToStart(
+      slots, leases_.Connected(v1::ROLE_LEARNER, absl::Now()));
+  if (!next) return false;
+  // Jobs are never removed: the reference stays valid.
+  Job& job = *jobs_[job_order_[*next]];
+  job.starting = true;
+  const JobSpec spec = job.meta.spec();
+  mu_.Unlock();
+  auto c = Coordinator::Create(spec);
+  mu_.Lock();
+  job.starting = false;
+  if (job.meta.state() != v1::JOB_STATE_QUEUED) return true;  // cancelled
+  if (!c.ok()) {
+    Finish(job, v1::JOB_STATE_FAILED,
+           absl::StrCat("cannot start: ", c.status().message()));
+    return true;
+  }
+  job.coord = std::move(*c);
+  job.ran_here = true;
+  job.boundary_saved = -1;
+  job.learner_saved = -1;
+  job.episodes_counted = 0;
+  job.evals_counted = 0;
+  job.meta.set_state(v1::JOB_STATE_RUNNING);
+  job.run_start = absl::Now();
+  store_.SaveSpec(job.id, job.coord->spec());
+  SaveCheckpoint(job);
+  int running = 0;
+  for (const auto& [id, j] : jobs_)
+    running += j->meta.state() == v1::JOB_STATE_RUNNING;
+  Log("scoe-server",
+      "job %s: started from the queue (%s, seed %d, %d episodes, name "
+      "'%s'); %d running, %d learners connected",
+      job.id, spec.mode(), spec.seed(), spec.episodes(), spec.name(), running,
+      leases_.Connected(v1::ROLE_LEARNER, absl::Now()));
+  Pump(job);
+  Touch(job);
+  return true;
+}
+
+void Hub::Requeue(Job& job, const JobSpec& spec) {
+  DropWork(job);
+  job.coord.reset();
+  job.model.reset();
+  job.issued.clear();
+  job.meta.set_state(v1::JOB_STATE_QUEUED);
+  job.meta.clear_error();
+  job.meta.clear_final_status();
+  job.meta.set_wall_seconds(0);
+  job.meta.set_restarts(0);
+  *job.meta.mutable_spec() = spec;
+  // The earlier run's checkpoint and learner files would only mislead.
+  store_.ForgetRun(job.id);
+  SaveMeta(job);
+  Log("scoe-server", "job %s: queued again", job.id);
+  Touch(job);
+}
+
+absl::StatusOr<v1::SubmitSweepResponse> Hub::SubmitSweep(
+    const v1::SubmitSweepRequest& req) {
+  // Resolving every job's spec: outside the lock.
+  auto sweep = ExpandSweep(req.sweep());
+  if (!sweep.ok()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("invalid sweep: ", sweep.status().message()));
+  }
+  v1::SubmitSweepResponse resp;
+  int64_t ticket;
+  {
+    absl::MutexLock lock(&mu_);
+    // A job id names one computation: check them all before changing
+    // anything.
+    for (const SweepJob& sj : sweep->jobs) {
+      const Job* j = FindJob(sj.id);
+      if (j == nullptr) continue;
+      const JobSpec& have = j->coord ? j->coord->spec() : j->meta.spec();
+      if (JobIdentityBytes(have) != JobIdentityBytes(sj.spec)) {
+        return absl::InternalError(
+            absl::StrCat("job ", sj.id, " (", sj.label,
+                         ") exists with a different spec: a hash collision"));
+      }
+    }
+    resp.set_sweep_id(sweep->id);
+    for (const SweepJob& sj : sweep->jobs) {
+      if (Job* j = FindJob(sj.id); j != nullptr) {
+        const v1::JobState st = j->meta.state();
+        if (st == v1::JOB_STATE_FAILED || st == v1::JOB_STATE_CANCELLED) {
+          Requeue(*j, sj.spec);
+          resp.set_requeued(resp.requeued() + 1);
+        } else {
+          resp.set_kept(resp.kept() + 1);
+        }
+        continue;
+      }
+      auto job = std::make_unique<Job>();
+      job->id = sj.id;
+      if (auto s = store_.MakeJobDir(job->id); !s.ok()) return s;
+      job->meta.set_job_id(job->id);
+      job->meta.set_state(v1::JOB_STATE_QUEUED);
+      job->meta.set_submitted_unix(absl::ToUnixSeconds(absl::Now()));
+      job->meta.set_order(next_order_++);
+      *job->meta.mutable_spec() = sj.spec;
+      SaveMeta(*job);
+      job->metrics = metrics_.ForJob(job->id, sj.spec.mode());
+      job_order_.push_back(job->id);
+      Job& ref = *job;
+      jobs_[job->id] = std::move(job);
+      Touch(ref);
+      resp.set_created(resp.created() + 1);
+    }
+    bool known = false;
+    const SweepRecord rec = scheduler_.Record(
+        *sweep, req.sweep(), absl::ToUnixSeconds(absl::Now()), &known);
+    resp.set_known(known);
+    // After the jobs' metas: a sweep record never names a job not on disk.
+    store_.SaveSweep(rec);
+    Log("scoe-server",
+        "sweep %s: %s (%d jobs: %d created, %d kept, %d queued again)",
+        sweep->id, resp.known() ? "submitted again" : "submitted",
+        sweep->jobs.size(), resp.created(), resp.kept(), resp.requeued());
+    scheduler_.Wake();
+    ticket = store_.WriteTicket();
+  }
+  store_.WaitForWrites(ticket);
+  return resp;
+}
+
+v1::SweepStatus Hub::SweepStatusOf(const SweepRecord& rec) const {
+  v1::SweepStatus st;
+  *st.mutable_sweep() = rec;
+  for (const SweepJobRecord& r : rec.jobs()) {
+    v1::JobStatus* j = st.add_jobs();
+    auto it = jobs_.find(r.job_id());
+    if (it != jobs_.end()) {
+      *j = StatusOf(*it->second);
+    } else {
+      j->set_job_id(r.job_id());
+      j->set_error("not in the data directory");
+    }
+  }
+  return st;
+}
+
+absl::StatusOr<v1::SweepStatus> Hub::GetSweep(const std::string& sweep_id) {
+  if (sweep_id.empty()) return absl::InvalidArgumentError("sweep_id is empty");
+  absl::MutexLock lock(&mu_);
+  const std::optional<SweepRecord> rec = scheduler_.Find(sweep_id);
+  if (!rec) {
+    return absl::NotFoundError(
+        absl::StrCat("sweep '", sweep_id, "' not found"));
+  }
+  return SweepStatusOf(*rec);
+}
+
+v1::ListSweepsResponse Hub::ListSweeps() {
+  absl::MutexLock lock(&mu_);
+  v1::ListSweepsResponse resp;
+  for (const SweepRecord& rec : scheduler_.All())
+    *resp.add_sweeps() = SweepStatusOf(rec);
+  return resp;
+}
+
+}  // namespace scoe
