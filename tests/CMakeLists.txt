@@ -39,9 +39,14 @@ foreach(bin scoe-server scoe-worker)
   endif()
 endforeach()
 
-# The server's Hub in process (its numerics guard).
+# The server's Hub in process (its numerics guard), and its parts alone: the
+# numerics admission rule, the lease table, the sweep scheduler's queue rule
+# and starter, the job store.
 if(TARGET scoe_server_lib)
   scoe_test(hub_test SOURCES server/hub_test.cc LIBS scoe_server_lib)
+  scoe_test(hub_parts_test SOURCES server/numerics_admission_test.cc
+    server/lease_table_test.cc server/sweep_scheduler_test.cc
+    server/job_store_test.cc LIBS scoe_server_lib)
 endif()
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt)
