@@ -12,7 +12,7 @@
 #include "common/base/text_proto.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
-#include "tests/temp_dir.h"
+#include "tests/testing/temp_dir.h"
 
 namespace scoe {
 namespace {
