@@ -17,10 +17,11 @@ scoe_test(domain_test SOURCES
 scoe_test(learner_test SOURCES
   learner/dqn_test.cc learner/dqn_golden_test.cc learner/dqn_options_test.cc
   LIBS scoe_runner)
-scoe_test(eval_test SOURCES eval/evaluator_test.cc eval/certify_test.cc LIBS scoe_runner)
+scoe_test(eval_test SOURCES eval/evaluator_test.cc eval/certify_test.cc
+  eval/score_terms_test.cc LIBS scoe_runner)
 scoe_test(evolution_test SOURCES
   evolution/ga_test.cc evolution/coordinator_test.cc evolution/fitness_test.cc
-  evolution/job_spec_test.cc
+  evolution/job_spec_test.cc evolution/scores_test.cc
   LIBS scoe_runner)
 scoe_test(experiment_test SOURCES experiment/sweep_test.cc LIBS scoe_experiment)
 

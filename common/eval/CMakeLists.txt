@@ -4,6 +4,7 @@ add_library(scoe_eval
   certify.cc
   evaluation.cc
   evaluator.cc
-  optima_cache.cc)
+  optima_cache.cc
+  score_terms.cc)
 target_link_libraries(scoe_eval PUBLIC scoe_learner scoe_base absl::time
   absl::flat_hash_map absl::synchronization Threads::Threads)

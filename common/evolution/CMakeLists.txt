@@ -5,6 +5,7 @@ add_library(scoe_evolution
   fitness.cc
   ga.cc
   job_spec.cc
+  scores.cc
   suite.cc)
 target_link_libraries(scoe_evolution PUBLIC scoe_eval scoe_learner scoe_base
   absl::time absl::flat_hash_set absl::synchronization Threads::Threads)

@@ -1,6 +1,7 @@
 #include "common/runner/unit_runner.h"
 
 #include "absl/strings/str_cat.h"
+#include "common/eval/score_terms.h"
 #include "common/learner/dqn.h"
 
 namespace scoe {
@@ -85,6 +86,36 @@ absl::StatusOr<EvalResult> UnitRunner::RunEval(const EvalUnit& unit,
   }
   out.set_loop_cuts(
       static_cast<int>(evaluator_->stats().loop_cuts - cuts_before));
+  if (unit.rollouts() != 0 || unit.value_terms()) {
+    if (unit.rollouts() < 0 || unit.rollouts() > 1000 ||
+        !(unit.rollout_epsilon() >= 0 && unit.rollout_epsilon() <= 1) ||
+        (unit.value_terms() && (!(unit.gamma() >= 0 && unit.gamma() <= 1) ||
+                                !(unit.reward_scale() > 0)))) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("eval unit score request: rollouts ", unit.rollouts(),
+                       " (allowed 0..1000), rollout_epsilon ",
+                       unit.rollout_epsilon(), " (allowed 0..1), gamma ",
+                       unit.gamma(), " (allowed 0..1), reward_scale ",
+                       unit.reward_scale(), " (allowed more than 0)"));
+    }
+    ScoreTermsRequest req;
+    req.rollouts = unit.rollouts();
+    req.epsilon = unit.rollout_epsilon();
+    req.seed = unit.rollout_seed();
+    req.value_terms = unit.value_terms();
+    req.gamma = unit.gamma();
+    req.reward_scale = unit.reward_scale();
+    std::vector<ScoreTerms> terms;
+    ComputeScoreTerms(*net_, *layout_, masks, req, 500, &terms);
+    for (const ScoreTerms& t : terms) {
+      if (req.rollouts > 0) out.add_rollout_successes(t.rollout_successes);
+      if (req.value_terms) {
+        out.add_pvl(t.pvl);
+        out.add_mean_value(t.mean_value);
+        out.add_greedy_return(t.greedy_return);
+      }
+    }
+  }
   return out;
 }
 
