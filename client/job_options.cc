@@ -35,6 +35,12 @@ void JobOptions::Add(CLI::App* cmd, bool with_mode_and_seed) {
                    "Adam learning rate, 1e-8..1");
   cmd->add_option("--fitness", fitness,
                   "What the GA minimises: score (default), regret or failure");
+  cmd->add_option("--curriculum", curriculum_kind,
+                  "curriculum.kind in mode scoe: ga (default), plr, accel or "
+                  "sfl (docs/coevolution.md, Curricula)");
+  cmd->add_option("--score", score,
+                  "curriculum.score of plr, accel, sfl: regret, learnability, "
+                  "pvl or maxmc");
   flags::AddNumber(cmd, "--replay-fraction", &replay_fraction, 0.0, 1.0,
                    "Share of SCoE training episodes that replay the population "
                    "(the rest are fresh random scenarios), 0..1 (default 1)");
@@ -70,6 +76,9 @@ absl::StatusOr<JobSpec> JobOptions::Build() const {
   if (learning_rate)
     spec.mutable_dqn()->set_learning_rate(static_cast<float>(*learning_rate));
   if (!fitness.empty()) spec.mutable_ga()->set_fitness(fitness);
+  if (!curriculum_kind.empty())
+    spec.mutable_curriculum()->set_kind(curriculum_kind);
+  if (!score.empty()) spec.mutable_curriculum()->set_score(score);
   if (replay_fraction)
     spec.mutable_curriculum()->set_replay_fraction(*replay_fraction);
   if (min_distance) spec.mutable_ga()->set_min_distance(*min_distance);

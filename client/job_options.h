@@ -25,7 +25,9 @@ struct JobOptions {
   std::optional<int> mu;
   std::optional<int> generations;
   std::optional<double> learning_rate;
-  std::string fitness;  // ga.fitness; empty: not given
+  std::string fitness;          // ga.fitness; empty: not given
+  std::string curriculum_kind;  // curriculum.kind; empty: not given
+  std::string score;            // curriculum.score; empty: not given
   std::optional<double> replay_fraction;
   std::optional<int> min_distance;
   std::string layout;

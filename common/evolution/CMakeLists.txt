@@ -2,6 +2,8 @@
 # job and suites of hard scenarios.
 add_library(scoe_evolution
   coordinator.cc
+  coordinator_curricula.cc
+  curriculum.cc
   fitness.cc
   ga.cc
   job_spec.cc

@@ -10,7 +10,6 @@
 #include "common/learner/dqn.h"
 
 namespace scoe {
-namespace {
 
 void SaveRng(const Rng& rng, RngState* out) {
   const Rng::State s = rng.Save();
@@ -26,8 +25,6 @@ Rng LoadRng(const RngState& r) {
   return rng;
 }
 
-}  // namespace
-
 const char* Coordinator::PhaseName(Phase p) {
   switch (p) {
     case Phase::kSnapshot:
@@ -42,12 +39,20 @@ const char* Coordinator::PhaseName(Phase p) {
       return "final";
     case Phase::kDone:
       return "done";
+    case Phase::kScore:
+      return "score";
   }
   return "?";
 }
 
 Coordinator::Coordinator(const JobSpec& spec, const FactoryLayout& layout)
     : spec_(spec), layout_(layout), scoe_mode_(spec.mode() == "scoe") {
+  // The spec is resolved: its kind and score parse.
+  kind_ = *ParseCurriculumKind(spec_.curriculum().kind());
+  ga_mode_ = scoe_mode_ && kind_ == CurriculumKind::kGa;
+  if (kind_ != CurriculumKind::kGa) {
+    score_kind_ = *ParseScore(spec_.curriculum().score(), "curriculum.score");
+  }
   space_ = std::make_unique<ScenarioSpace>(layout_);
   ops_ = std::make_unique<GeneticOps>(*space_, spec_.ga());
   round_episodes_ = std::max<int>(
@@ -59,8 +64,10 @@ absl::Status Coordinator::Init() {
   auto fitness = MakeFitness(spec_.ga().fitness(), layout_);
   if (!fitness.ok()) return fitness.status();
   fitness_fn_ = std::move(*fitness);
-  if (fitness_fn_->needs_optimum())
+  if (fitness_fn_->needs_optimum() ||
+      (kind_ != CurriculumKind::kGa && NeedsOptimum(score_kind_))) {
     optima_ = std::make_unique<SolvedOptima>(layout_);
+  }
   test_set_ =
       TestSet(layout_, spec_.eval().test_seed(), spec_.eval().test_count());
   auto optimum = OptimalScores(layout_, test_set_);
@@ -85,7 +92,14 @@ absl::StatusOr<std::unique_ptr<Coordinator>> Coordinator::Create(
   c->ga_rng_ = Rng::Derive(spec->seed(), "ga");
   c->train_rng_ = Rng::Derive(spec->seed(), "train-scenarios");
   c->curriculum_rng_ = Rng::Derive(spec->seed(), "curriculum");
-  if (c->scoe_mode_) {
+  if (c->kind_ != CurriculumKind::kGa) {
+    c->cur_.set_last_refresh(-1);
+    SaveRng(Rng::Derive(spec->seed(), c->kind_ == CurriculumKind::kSfl
+                                          ? "sfl-samples"
+                                          : "accel-edits"),
+            c->cur_.mutable_rng());
+  }
+  if (c->ga_mode_) {
     Rng pop = Rng::Derive(spec->seed(), "population");
     for (int i = 0; i < spec->ga().mu(); ++i) {
       c->population_.push_back(c->space_->Sample(pop).Mask());
@@ -102,7 +116,7 @@ absl::StatusOr<std::unique_ptr<Coordinator>> Coordinator::Restore(
   if (!spec.ok()) return spec.status();
   auto layout = LayoutFromProto(spec->layout());
   if (!layout.ok()) return layout.status();
-  if (cp.phase() < 0 || cp.phase() > static_cast<int>(Phase::kDone)) {
+  if (cp.phase() < 0 || cp.phase() > static_cast<int>(Phase::kScore)) {
     return absl::InvalidArgumentError(
         absl::StrCat("checkpoint.phase: ", cp.phase()));
   }
@@ -113,7 +127,7 @@ absl::StatusOr<std::unique_ptr<Coordinator>> Coordinator::Restore(
   // Before curricula existed every SCoE episode replayed a member.
   c->replay_position_ =
       cp.has_curriculum_rng() ? cp.replay_position() : cp.round_position();
-  if (c->scoe_mode_ &&
+  if (c->ga_mode_ &&
       (cp.population_size() != spec->ga().mu() || c->replay_position_ < 0 ||
        c->replay_position_ > c->round_position_ ||
        c->round_position_ > c->round_episodes_)) {
@@ -142,6 +156,15 @@ absl::StatusOr<std::unique_ptr<Coordinator>> Coordinator::Restore(
   c->train_episodes_.assign(cp.train_episodes().begin(),
                             cp.train_episodes().end());
   c->learner_ = cp.learner();
+  if (c->kind_ != CurriculumKind::kGa) {
+    c->cur_ = cp.curriculum_state();
+    if (!cp.has_curriculum_state() || !c->cur_.has_rng()) {
+      return absl::InvalidArgumentError(
+          "checkpoint.curriculum_state: missing (the job's curriculum.kind "
+          "needs it)");
+    }
+    c->SyncPopulation();
+  }
   if (c->learner_.online_size() == 0) {
     return absl::InvalidArgumentError("checkpoint.learner: missing");
   }
@@ -172,6 +195,8 @@ void Coordinator::Save(JobCheckpoint* out) const {
   *out->mutable_time() = time_;
   for (const auto& e : train_episodes_) *out->add_train_episodes() = e;
   *out->mutable_learner() = learner_;
+  if (kind_ != CurriculumKind::kGa)
+    *out->mutable_curriculum_state() = entry_cur_;
 }
 
 void Coordinator::SetModelFromLearner() {
@@ -185,7 +210,7 @@ void Coordinator::SetModelFromLearner() {
 }
 
 bool Coordinator::RoundDone() const {
-  return scoe_mode_ && round_position_ >= round_episodes_;
+  return ga_mode_ && round_position_ >= round_episodes_;
 }
 
 void Coordinator::EndRound() {
@@ -245,6 +270,11 @@ void Coordinator::QueueEvaluations(const std::vector<uint64_t>& masks) {
       time_.set_cache_hits(time_.cache_hits() + 1);
     }
   }
+  EmitEvalUnits(todo, nullptr);
+}
+
+void Coordinator::EmitEvalUnits(const std::vector<uint64_t>& todo,
+                                const std::function<void(EvalUnit*)>& ask) {
   const size_t unit = spec_.eval_unit_size();
   for (size_t i = 0; i < todo.size(); i += unit) {
     WorkUnit u;
@@ -253,6 +283,7 @@ void Coordinator::QueueEvaluations(const std::vector<uint64_t>& masks) {
     e->set_model_version(model_version_);
     for (size_t j = i; j < std::min(todo.size(), i + unit); ++j)
       e->add_scenarios(todo[j]);
+    if (ask) ask(e);
     ready_.push_back(std::move(u));
   }
 }
@@ -265,6 +296,7 @@ void Coordinator::Enter(Phase p) {
   entry_train_rng_ = train_rng_;
   entry_curriculum_rng_ = curriculum_rng_;
   entry_next_unit_id_ = next_unit_id_;
+  entry_cur_ = cur_;
   ready_.clear();
   pending_.clear();
   switch (p) {
@@ -272,10 +304,21 @@ void Coordinator::Enter(Phase p) {
       QueueEvaluations(test_set_);
       break;
     case Phase::kTrain: {
+      if (kind_ != CurriculumKind::kGa) {
+        WorkUnit u;
+        u.set_unit_id(next_unit_id_++);
+        TrainUnit* t = u.mutable_train();
+        t->set_new_model_version(model_version_ + 1);
+        t->mutable_scenarios()->CopyFrom(cur_.next_train());
+        train_chunk_ = t->scenarios_size();
+        *t->mutable_learner() = learner_;
+        ready_.push_back(std::move(u));
+        break;
+      }
       const int64_t every = spec_.eval().snapshot_every();
       int64_t chunk =
           std::min(every - episodes_ % every, spec_.episodes() - episodes_);
-      if (scoe_mode_)
+      if (ga_mode_)
         chunk = std::min<int64_t>(chunk, round_episodes_ - round_position_);
       train_chunk_ = chunk;
       train_replays_ = 0;
@@ -287,7 +330,7 @@ void Coordinator::Enter(Phase p) {
       for (int64_t i = 0; i < chunk; ++i) {
         // The coin is drawn for every SCoE episode, so the stream's position
         // depends only on the episode count.
-        if (scoe_mode_ && curriculum_rng_.Bernoulli(replay)) {
+        if (ga_mode_ && curriculum_rng_.Bernoulli(replay)) {
           t->add_scenarios(population_[replay_position_ + train_replays_++]);
         } else {
           t->add_scenarios(space_->Sample(train_rng_).Mask());
@@ -310,6 +353,9 @@ void Coordinator::Enter(Phase p) {
     case Phase::kFinal:
       if (scoe_mode_) QueueEvaluations(population_);
       break;
+    case Phase::kScore:
+      EnterScore();
+      break;
     case Phase::kDone:
       break;
   }
@@ -323,7 +369,11 @@ void Coordinator::Advance() {
 }
 
 void Coordinator::NextAfterTraining() {
-  if (scoe_mode_ && round_position_ > 0 &&
+  if (kind_ != CurriculumKind::kGa) {
+    Enter(episodes_ >= spec_.episodes() ? Phase::kFinal : Phase::kScore);
+    return;
+  }
+  if (ga_mode_ && round_position_ > 0 &&
       (RoundDone() || episodes_ >= spec_.episodes())) {
     EndRound();
   }
@@ -368,6 +418,7 @@ void Coordinator::FinishPhase() {
     }
     case Phase::kTrain:
       time_.set_train_seconds(time_.train_seconds() + secs);
+      if (kind_ != CurriculumKind::kGa) FinishChunk();
       if (episodes_ % spec_.eval().snapshot_every() == 0 ||
           episodes_ >= spec_.episodes()) {
         Enter(Phase::kSnapshot);
@@ -434,6 +485,10 @@ void Coordinator::FinishPhase() {
       Enter(Phase::kDone);
       break;
     }
+    case Phase::kScore:
+      time_.set_reevaluate_seconds(time_.reevaluate_seconds() + secs);
+      FinishScore();
+      break;
     case Phase::kDone:
       break;
   }
@@ -483,8 +538,52 @@ absl::Status Coordinator::Complete(const UnitResult& r) {
             ", steps 1..", layout_.max_steps, ", a failure lasts max_steps)"));
       }
     }
-    for (int i = 0; i < e.scenarios_size(); ++i) {
+    const EvalResult& er = r.eval();
+    const int n = e.scenarios_size();
+    if ((e.rollouts() > 0 ? er.rollout_successes_size() != n
+                          : er.rollout_successes_size() != 0) ||
+        (e.value_terms()
+             ? er.pvl_size() != n || er.mean_value_size() != n ||
+                   er.greedy_return_size() != n
+             : er.pvl_size() + er.mean_value_size() + er.greedy_return_size() !=
+                   0)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "unit ", r.unit_id(), ": the score terms (",
+          er.rollout_successes_size(), " rollout counts, ", er.pvl_size(),
+          " pvl) do not match the unit's ", n, " scenarios and its request"));
+    }
+    for (int i = 0; i < er.rollout_successes_size(); ++i) {
+      if (er.rollout_successes(i) < 0 ||
+          er.rollout_successes(i) > e.rollouts()) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "unit ", r.unit_id(), ": rollout_successes ", i, " is ",
+            er.rollout_successes(i), " (allowed 0..", e.rollouts(), ")"));
+      }
+    }
+    for (int i = 0; i < er.pvl_size(); ++i) {
+      if (!(er.pvl(i) >= 0) || !std::isfinite(er.pvl(i)) ||
+          !std::isfinite(er.mean_value(i)) ||
+          !std::isfinite(er.greedy_return(i))) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("unit ", r.unit_id(), ": value terms of scenario ", i,
+                         " are not finite (or pvl is negative)"));
+      }
+    }
+    for (int i = 0; i < n; ++i) {
       cache_[e.scenarios(i)] = r.eval().outcomes(i);
+    }
+    if (phase_ == Phase::kScore) {
+      for (int i = 0; i < n; ++i) {
+        ScoreInputs& in = terms_[e.scenarios(i)];
+        in.outcome = er.outcomes(i);
+        in.rollouts = e.rollouts();
+        if (e.rollouts() > 0) in.rollout_successes = er.rollout_successes(i);
+        if (e.value_terms()) {
+          in.pvl = er.pvl(i);
+          in.mean_value = er.mean_value(i);
+          in.greedy_return = er.greedy_return(i);
+        }
+      }
     }
     time_.set_evaluations(time_.evaluations() + e.scenarios_size());
     time_.set_loop_cuts(time_.loop_cuts() + r.eval().loop_cuts());
@@ -512,7 +611,7 @@ absl::Status Coordinator::Complete(const UnitResult& r) {
     model_version_ = t.new_model_version();
     SetModelFromLearner();
     episodes_ += t.scenarios_size();
-    if (scoe_mode_) {
+    if (ga_mode_) {
       round_position_ += t.scenarios_size();
       replay_position_ += train_replays_;
     }

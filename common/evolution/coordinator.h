@@ -8,7 +8,11 @@
 // training episodes, up to the next snapshot or the end of the round) ->
 // [SCoE, round done] kReevaluate (the population against the new model) ->
 // kGeneration x G -> kTrain ... -> kFinal (the final population against the
-// final model: the hardest scenarios) -> kDone.
+// final model: the hardest scenarios) -> kDone. With curriculum.kind plr,
+// accel or sfl, kScore (scenarios scored for the curriculum, in evaluation
+// units) takes the place of re-evaluation and generations: kSnapshot ->
+// kScore -> kTrain -> [kSnapshot] -> kScore ... -> kFinal (the final buffer)
+// -> kDone; common/evolution/curriculum.h holds the buffer rules.
 //
 // Every phase draws its randomness when it starts, so Save() at any moment
 // records the state as of the start of the current phase; a restored
@@ -20,6 +24,7 @@
 #define SCOE_COMMON_EVOLUTION_COORDINATOR_H_
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -32,8 +37,10 @@
 #include "common/domain/layout.h"
 #include "common/domain/scenario.h"
 #include "common/eval/optima_cache.h"
+#include "common/evolution/curriculum.h"
 #include "common/evolution/fitness.h"
 #include "common/evolution/ga.h"
+#include "common/evolution/scores.h"
 #include "proto/job.pb.h"
 
 namespace scoe {
@@ -47,6 +54,7 @@ class Coordinator {
     kGeneration = 3,
     kFinal = 4,
     kDone = 5,
+    kScore = 6,
   };
   static const char* PhaseName(Phase p);
 
@@ -94,6 +102,10 @@ class Coordinator {
   const std::vector<RoundPoint>& rounds() const { return rounds_; }
   // Training episodes per round (curriculum.population_share of mu).
   int round_episodes() const { return round_episodes_; }
+  // plr, accel, sfl: the curriculum and its buffer (rounds() then holds one
+  // point per training chunk, population() the buffer's scenarios).
+  CurriculumKind curriculum_kind() const { return kind_; }
+  const CurriculumState& curriculum_state() const { return cur_; }
 
  private:
   Coordinator(const JobSpec& spec, const FactoryLayout& layout);
@@ -108,6 +120,10 @@ class Coordinator {
   void NextAfterTraining();
   // Queues eval units for the masks whose fitness is not cached.
   void QueueEvaluations(const std::vector<uint64_t>& masks);
+  // Cuts `todo` into eval units of eval_unit_size at the current model;
+  // `ask`, if set, adds a score request to each.
+  void EmitEvalUnits(const std::vector<uint64_t>& todo,
+                     const std::function<void(EvalUnit*)>& ask);
   void SetModelFromLearner();
   bool RoundDone() const;
   // Records the round that just finished training (SCoE).
@@ -117,11 +133,33 @@ class Coordinator {
   // status_ set, if an exact optimum it needs cannot be had.
   bool FitnessOf(const std::vector<uint64_t>& masks, std::vector<int>* out);
 
+  // ---- plr, accel, sfl (coordinator_curricula.cc) ----
+  // Queues eval units, with the score request, for the masks whose terms at
+  // this model version are not known yet.
+  void QueueScoring(const std::vector<uint64_t>& masks);
+  // The score of `mask` (terms known) for the curriculum; R_max of maxmc is
+  // the buffer's if it holds the mask. False, with status_ set, when an
+  // exact optimum it needs cannot be had.
+  bool CurriculumScore(uint64_t mask, double* score, double* ret);
+  void EnterScore();
+  void FinishScore();
+  // After a training chunk: the chunk's round point; plr/accel remember its
+  // levels for rescoring.
+  void FinishChunk();
+  void SyncPopulation();
+  // Training episodes the next chunk may take.
+  int64_t NextChunk() const;
+
   JobSpec spec_;
   FactoryLayout layout_;
   std::unique_ptr<ScenarioSpace> space_;
   std::unique_ptr<GeneticOps> ops_;
   bool scoe_mode_ = true;
+  // mode scoe with the GA curriculum (kind unset or "ga").
+  bool ga_mode_ = true;
+  CurriculumKind kind_ = CurriculumKind::kGa;
+  ScoreKind score_kind_ = ScoreKind::kRegret;
+  CurriculumState cur_;
   int round_episodes_ = 0;
   std::unique_ptr<FitnessFunction> fitness_fn_;
   std::unique_ptr<SolvedOptima> optima_;  // only if fitness_fn_ needs it
@@ -170,6 +208,13 @@ class Coordinator {
   Rng entry_ga_rng_;
   Rng entry_train_rng_;
   Rng entry_curriculum_rng_;
+  CurriculumState entry_cur_;
+  // kScore: what is being scored, and the replays the chunk will take.
+  std::vector<uint64_t> score_rescore_, score_edits_, score_fresh_;
+  int score_replays_ = 0;
+  // Score terms of the current model version.
+  absl::flat_hash_map<uint64_t, ScoreInputs> terms_;
+  int64_t terms_version_ = -1;
   int64_t entry_next_unit_id_ = 1;
 };
 

@@ -82,6 +82,22 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
       last.success_rate(), last.mean_gap(), t.train_seconds(),
       t.reevaluate_seconds(), t.generation_seconds(), t.snapshot_seconds(),
       t.evaluations(), t.cache_hits(), t.loop_cuts(), t.generations());
+  if (job.curriculum_kind() != CurriculumKind::kGa) {
+    // plr, accel, sfl: the curriculum and its final buffer (GA jobs keep
+    // the summary they had).
+    absl::StrAppendFormat(&summary, "curriculum %s\nscore %s\n",
+                          job.spec().curriculum().kind(),
+                          job.spec().curriculum().score());
+    std::string buffer = "slot,scenario,score,last_sampled\n";
+    int r = 0;
+    for (const CurriculumLevel& b : job.curriculum_state().buffer()) {
+      absl::StrAppendFormat(&buffer, "%d,\"%s\",%.6g,%d\n", ++r,
+                            FormatScenario(l, ScenarioFromMask(b.scenario())),
+                            b.score(), b.last_sampled());
+    }
+    if (auto s = WriteFileAtomic(dir + "/buffer.csv", buffer); !s.ok())
+      return s;
+  }
   return WriteFileAtomic(dir + "/summary.txt", summary);
 }
 

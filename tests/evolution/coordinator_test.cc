@@ -22,6 +22,7 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "common/domain/solver.h"
+#include "common/evolution/job_spec.h"
 #include "common/evolution/suite.h"
 #include "common/runner/local_runner.h"
 #include "common/runner/results_dir.h"
@@ -888,6 +889,201 @@ TEST(FitnessJobTest, AScenarioWithoutAnOptimumStopsTheJobWithAClearError) {
     EXPECT_TRUE((*score)->done());
   }
   EXPECT_GT(failed, 0);
+}
+
+// ---- Curricula beside the GA (curriculum.kind plr, accel, sfl) ----
+
+// Tiny curricula: plr and accel fill half a buffer of 8 and train chunks of
+// 2 episodes; sfl samples 10 scenarios, keeps 4 and refreshes every 4
+// episodes. Two rollouts per scenario for learnability.
+JobSpec TinyCurriculum(const std::string& kind, const std::string& score,
+                       const std::string& extra = "") {
+  const std::string own =
+      kind == "sfl" ? "sfl_samples: 10 sfl_keep: 4 sfl_refresh_every: 4"
+                    : "buffer_size: 8";
+  return Tiny("scoe", absl::StrCat("curriculum { kind: '", kind, "' score: '",
+                                   score, "' chunk_episodes: 2 rollouts: 2 ",
+                                   own, " } ", extra));
+}
+
+std::string CurriculumOutcome(const Coordinator& c) {
+  return absl::StrCat(Outcome(c), RoundsText(c),
+                      c.curriculum_state().SerializeAsString());
+}
+
+TEST(CurriculaTest, EachKindAndScoreRunsToTheEndDeterministically) {
+  std::set<std::string> outcomes;
+  for (const std::string kind : {"plr", "accel", "sfl"}) {
+    for (const std::string score : {"regret", "learnability", "pvl", "maxmc"}) {
+      SCOPED_TRACE(absl::StrCat(kind, " ", score));
+      const JobSpec spec = TinyCurriculum(kind, score);
+      auto c = MustCreate(spec);
+      ASSERT_NE(c, nullptr);
+      Trace t;
+      int trained = 0, outside_buffer = 0;
+      Drive(*c, &t, 1 << 30, [&](const Coordinator& c, const WorkUnit& u) {
+        if (!u.has_train()) return;
+        const std::set<uint64_t> buffer(c.population().begin(),
+                                        c.population().end());
+        for (uint64_t m : u.train().scenarios()) {
+          ++trained;
+          outside_buffer += buffer.count(m) == 0;
+        }
+      });
+      ASSERT_TRUE(c->done()) << c->status();
+      EXPECT_EQ(trained, 12);
+      EXPECT_EQ(c->episodes(), 12);
+      EXPECT_EQ(c->train_episodes().size(), 12u);
+      EXPECT_THAT(CurveEpisodes(*c), ElementsAre(0, 4, 8, 12));
+      EXPECT_THAT(Phases(t), ::testing::Contains("score"));
+      EXPECT_FALSE(c->hardest().empty());
+      EXPECT_GT(c->curriculum_state().buffer_size(), 0);
+      EXPECT_EQ(c->time().generations(), 0);
+      int replayed = 0;
+      for (const RoundPoint& r : c->rounds()) replayed += r.replayed();
+      if (kind == "sfl") {
+        // A mix: some episodes from the buffer, some fresh.
+        EXPECT_LE(c->curriculum_state().buffer_size(), 4);
+        EXPECT_EQ(outside_buffer, trained - replayed);
+      } else {
+        // PLR-perp: only replayed levels are trained on.
+        EXPECT_EQ(outside_buffer, 0);
+        EXPECT_EQ(replayed, 12);
+        EXPECT_LE(c->curriculum_state().buffer_size(), 8);
+      }
+      // Two runs, the same bytes.
+      auto again = MustCreate(spec);
+      Trace t2;
+      Drive(*again, &t2);
+      EXPECT_EQ(CurriculumOutcome(*again), CurriculumOutcome(*c));
+      outcomes.insert(CurriculumOutcome(*c));
+    }
+  }
+  // Every kind and score trains on something of its own.
+  EXPECT_EQ(outcomes.size(), 12u);
+}
+
+TEST(CurriculaTest, PlrReplaysAndScoresAsConfigured) {
+  // Fill 4 (min_fill 0.5 of 8), then chunks of 2: the phases.
+  auto c = MustCreate(TinyCurriculum("plr", "regret"));
+  Trace t;
+  Drive(*c, &t);
+  ASSERT_TRUE(c->done());
+  const std::vector<std::string> phases = Phases(t);
+  ASSERT_GE(phases.size(), 4u);
+  EXPECT_EQ(phases[0], "snapshot");
+  EXPECT_EQ(phases[1], "score");  // the fill: 4 fresh levels
+  EXPECT_EQ(t.events[1], "score 4");
+  EXPECT_EQ(phases[2], "train 2");
+  EXPECT_EQ(c->rounds().size(), 6u);
+  // The staleness clock counts every decision: 4 fills, 12 replays and the
+  // fresh levels scored beside them.
+  EXPECT_GE(c->curriculum_state().decisions(), 16);
+  // Regret scores are exact: optimum minus greedy score of the final
+  // model, for the levels rescored after the last chunk (none) or scored
+  // before: every score is a possible regret (non-negative integer).
+  for (const CurriculumLevel& l : c->curriculum_state().buffer()) {
+    EXPECT_GE(l.score(), 0);
+    EXPECT_EQ(l.score(), std::floor(l.score()));
+  }
+}
+
+TEST(CurriculaTest, AccelEditsDifferFromPlr) {
+  auto plr = RunJob(TinyCurriculum("plr", "pvl"), 1, nullptr);
+  auto accel = RunJob(TinyCurriculum("accel", "pvl"), 1, nullptr);
+  ASSERT_TRUE(plr.ok() && accel.ok());
+  EXPECT_NE(CurriculumOutcome(**plr), CurriculumOutcome(**accel));
+}
+
+TEST(CurriculaTest, RestoreMidPhaseFinishesLikeAnUninterruptedRun) {
+  for (const std::string kind : {"plr", "accel", "sfl"}) {
+    SCOPED_TRACE(kind);
+    ExpectRestoresLikeAnUninterruptedRun(TinyCurriculum(
+        kind, kind == "sfl" ? "learnability" : "maxmc", "eval_unit_size: 3"));
+  }
+}
+
+TEST(CurriculaTest, ThreadsAndUnitSizesDoNotMatter) {
+  for (const std::string kind : {"plr", "accel", "sfl"}) {
+    SCOPED_TRACE(kind);
+    const JobSpec spec = TinyCurriculum(kind, "learnability");
+    auto one = RunJob(spec, 1, nullptr);
+    auto two = RunJob(spec, 2, nullptr);
+    JobSpec small = spec;
+    small.set_eval_unit_size(3);
+    auto split = RunJob(small, 2, nullptr);
+    ASSERT_TRUE(one.ok() && two.ok() && split.ok());
+    EXPECT_EQ(CurriculumOutcome(**one), CurriculumOutcome(**two));
+    EXPECT_EQ(CurriculumOutcome(**one), CurriculumOutcome(**split));
+  }
+}
+
+TEST(CurriculaTest, OldSpecsResolveAsBefore) {
+  auto r = ResolveJobSpec(Tiny("scoe"));
+  ASSERT_TRUE(r.ok());
+  Curriculum expected;
+  expected.set_replay_fraction(1);
+  expected.set_population_share(1);
+  EXPECT_EQ(r->curriculum().SerializeAsString(), expected.SerializeAsString());
+  auto plr = ResolveJobSpec(TinyCurriculum("plr", "pvl"));
+  ASSERT_TRUE(plr.ok()) << plr.status();
+  EXPECT_EQ(plr->curriculum().temperature(), 0.3);
+  EXPECT_EQ(plr->curriculum().staleness(), 0.3);
+  EXPECT_EQ(plr->curriculum().replay_prob(), 0.8);
+  EXPECT_FALSE(plr->curriculum().has_sfl_samples());
+  auto sfl = ResolveJobSpec(Tiny("scoe", "curriculum { kind: 'sfl' }"));
+  ASSERT_TRUE(sfl.ok()) << sfl.status();
+  EXPECT_EQ(sfl->curriculum().score(), "learnability");
+  EXPECT_EQ(sfl->curriculum().sfl_samples(), 2000);
+  EXPECT_EQ(sfl->curriculum().sfl_keep(), 200);
+}
+
+TEST(CurriculaTest, BadConfigsAreRejectedWithTheField) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"curriculum { kind: 'paired' }", "curriculum.kind: 'paired'"},
+      {"curriculum { kind: 'plr' score: 'ucb' }", "curriculum.score: 'ucb'"},
+      {"curriculum { kind: 'plr' buffer_size: 0 }", "curriculum.buffer_size"},
+      {"curriculum { kind: 'plr' temperature: 0 }", "curriculum.temperature"},
+      {"curriculum { kind: 'plr' staleness: 1.5 }", "curriculum.staleness"},
+      {"curriculum { kind: 'plr' replay_prob: 0 }", "curriculum.replay_prob"},
+      {"curriculum { kind: 'plr' min_fill: 2 }", "curriculum.min_fill"},
+      {"curriculum { kind: 'plr' chunk_episodes: 0 }",
+       "curriculum.chunk_episodes"},
+      {"curriculum { kind: 'plr' rollouts: 0 }", "curriculum.rollouts"},
+      {"curriculum { kind: 'sfl' rollout_epsilon: 2 }",
+       "curriculum.rollout_epsilon"},
+      {"curriculum { kind: 'accel' edits: 0 }", "curriculum.edits"},
+      {"curriculum { kind: 'sfl' sfl_samples: 10 sfl_keep: 11 }",
+       "curriculum.sfl_keep"},
+      {"curriculum { kind: 'sfl' sfl_buffer_fraction: -1 }",
+       "curriculum.sfl_buffer_fraction"},
+      {"curriculum { kind: 'plr' sfl_samples: 10 }",
+       "curriculum.sfl_samples: only for curriculum.kind sfl"},
+      {"curriculum { kind: 'plr' edits: 2 }",
+       "curriculum.edits: only for curriculum.kind accel"},
+      {"curriculum { kind: 'sfl' buffer_size: 2 }",
+       "curriculum.buffer_size: only for curriculum.kind plr or accel"},
+      {"curriculum { score: 'pvl' }", "belong to curriculum.kind plr"},
+  };
+  for (const auto& [extra, text] : cases) {
+    SCOPED_TRACE(extra);
+    auto r = Coordinator::Create(Tiny("scoe", extra));
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_THAT(std::string(r.status().message()), HasSubstr(text));
+  }
+  auto random =
+      Coordinator::Create(Tiny("random", "curriculum { kind: 'plr' }"));
+  ASSERT_FALSE(random.ok());
+  EXPECT_THAT(std::string(random.status().message()),
+              HasSubstr("curriculum.kind: 'plr' needs mode scoe"));
+  // A plr checkpoint without its curriculum state is refused.
+  auto c = MustCreate(TinyCurriculum("plr", "pvl"));
+  JobCheckpoint cp;
+  c->Save(&cp);
+  cp.clear_curriculum_state();
+  EXPECT_THAT(std::string(Coordinator::Restore(cp).status().message()),
+              HasSubstr("curriculum_state"));
 }
 
 }  // namespace
