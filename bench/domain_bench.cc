@@ -1,6 +1,7 @@
 // Throughput of the smart factory domain on one core: environment steps per
 // second (with and without writing the observation) and exact solves per
-// second. Not a test; run
+// second; the cost of scenario ids (an enumeration of the default space, the
+// index built on it, lookups both ways). Not a test; run
 //   ./build/bench/domain_bench --benchmark_repetitions=5
 //     --benchmark_report_aggregates_only=true
 // Targets (issue): >= 30M steps/s bare, >= 10M with the observation, >= 2,000
@@ -8,11 +9,13 @@
 #include <benchmark/benchmark.h>
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "common/base/rng.h"
 #include "common/domain/layout.h"
 #include "common/domain/scenario.h"
+#include "common/domain/scenario_index.h"
 #include "common/domain/smart_factory.h"
 #include "common/domain/solver.h"
 
@@ -104,9 +107,47 @@ void BM_Solve(benchmark::State& state) {
                                                   benchmark::Counter::kIsRate);
 }
 
+// The canonical enumeration alone, then the id index (enumeration + map).
+void BM_EnumerateMasks(benchmark::State& state) {
+  const ScenarioSpace space(DefaultLayout());
+  for (auto _ : state) benchmark::DoNotOptimize(space.EnumerateMasks());
+}
+
+void BM_ScenarioIndexBuild(benchmark::State& state) {
+  for (auto _ : state) {
+    auto index = ScenarioIndex::Build(DefaultLayout());
+    if (!index.ok()) {
+      state.SkipWithError("no index of the default layout");
+      return;
+    }
+    benchmark::DoNotOptimize(index->count());
+  }
+}
+
+// IdOf then MaskOf over every valid scenario, in a shuffled order.
+void BM_ScenarioIdRoundTrip(benchmark::State& state) {
+  const auto index = ScenarioIndex::Build(DefaultLayout());
+  std::vector<uint64_t> masks = index->masks();
+  Rng rng = Rng::Derive(12, "domain-bench-ids");
+  for (size_t i = masks.size(); i > 1; --i) {
+    std::swap(masks[i - 1], masks[rng.Uniform(i)]);
+  }
+  int64_t sum = 0;
+  for (auto _ : state) {
+    for (uint64_t m : masks) sum += *index->MaskOf(*index->IdOf(m)) & 1;
+  }
+  benchmark::DoNotOptimize(sum);
+  state.counters["lookups/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations() * masks.size()),
+                         benchmark::Counter::kIsRate);
+}
+
 BENCHMARK(BM_EnvStep)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EnvStepWithObservation)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Solve)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EnumerateMasks)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ScenarioIndexBuild)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ScenarioIdRoundTrip)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace scoe

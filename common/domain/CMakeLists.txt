@@ -8,6 +8,7 @@ configure_file(default_layout.cc.in ${CMAKE_BINARY_DIR}/common/domain/default_la
 add_library(scoe_domain
   layout.cc
   scenario.cc
+  scenario_index.cc
   smart_factory.cc
   render.cc
   solver.cc
