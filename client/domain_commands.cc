@@ -1,6 +1,8 @@
-// Local domain commands: scenario sample/check/count, solve, replay, render.
+// Local domain commands: scenario sample/check/count/id/get, solve, replay,
+// render.
 #include <cstdint>
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -12,6 +14,7 @@
 #include "client/cli_common.h"
 #include "common/domain/render.h"
 #include "common/domain/scenario.h"
+#include "common/domain/scenario_index.h"
 #include "common/domain/smart_factory.h"
 #include "common/domain/solver.h"
 #include "flags/cli_flags.h"
@@ -42,11 +45,29 @@ bool Prepare(const ScenarioArgs& a, FactoryLayout* layout, Scenario* s,
   return true;
 }
 
+// Adds `name` under `parent` with --layout and a required --scenario; the
+// command runs `body` on the parsed layout and scenario.
+void AddScenarioCommand(
+    CLI::App* parent, const std::string& name, const std::string& help,
+    std::function<int(const FactoryLayout&, const Scenario&)> body) {
+  auto* cmd = parent->add_subcommand(name, help);
+  auto a = std::make_shared<ScenarioArgs>();
+  a->layout.Add(cmd, false);
+  cmd->add_option("--scenario", a->scenario, "\"x,y;x,y;x,y;x,y\"")->required();
+  SetRunner(cmd, [a, body]() {
+    FactoryLayout layout;
+    Scenario s;
+    int code;
+    if (!Prepare(*a, &layout, &s, &code)) return code;
+    return body(layout, s);
+  });
+}
+
 }  // namespace
 
 void AddDomainCommands(CLI::App& app) {
-  CLI::App* scenario =
-      app.add_subcommand("scenario", "Sample, check and count scenarios");
+  CLI::App* scenario = app.add_subcommand(
+      "scenario", "Sample, check, count and number scenarios");
   scenario->require_subcommand(1);
 
   {
@@ -84,27 +105,18 @@ void AddDomainCommands(CLI::App& app) {
       return 0;
     });
   }
-  {
-    auto* cmd = scenario->add_subcommand(
-        "check", "Print 'valid' (exit 0) or 'invalid: <reason>' (exit 1)");
-    auto a = std::make_shared<ScenarioArgs>();
-    a->layout.Add(cmd, false);
-    cmd->add_option("--scenario", a->scenario, "\"x,y;x,y;x,y;x,y\"")
-        ->required();
-    SetRunner(cmd, [a]() {
-      FactoryLayout layout;
-      Scenario s;
-      int code;
-      if (!Prepare(*a, &layout, &s, &code)) return code;
-      const absl::Status st = ScenarioSpace(layout).Check(s);
-      if (st.ok()) {
-        std::printf("valid\n");
-        return 0;
-      }
-      std::printf("invalid: %s\n", std::string(st.message()).c_str());
-      return kExitNo;
-    });
-  }
+  AddScenarioCommand(scenario, "check",
+                     "Print 'valid' (exit 0) or 'invalid: <reason>' (exit 1)",
+                     [](const FactoryLayout& layout, const Scenario& s) {
+                       const absl::Status st = ScenarioSpace(layout).Check(s);
+                       if (st.ok()) {
+                         std::printf("valid\n");
+                         return 0;
+                       }
+                       std::printf("invalid: %s\n",
+                                   std::string(st.message()).c_str());
+                       return kExitNo;
+                     });
   {
     auto* cmd = scenario->add_subcommand(
         "count", "Print the number of valid scenarios of the layout");
@@ -115,6 +127,53 @@ void AddDomainCommands(CLI::App& app) {
       if (!layout.ok()) return Fail(layout.status());
       std::printf("%lld\n",
                   static_cast<long long>(ScenarioSpace(*layout).CountValid()));
+      return 0;
+    });
+  }
+  AddScenarioCommand(
+      scenario, "id",
+      "Print a valid scenario's id, its index in the layout's canonical "
+      "enumeration (an invalid scenario: exit 1)",
+      [](const FactoryLayout& layout, const Scenario& s) {
+        // Parsed, so its cells lie on the grid: an invalid scenario is a
+        // "no" (exit 1, as `scenario check`), not a usage error.
+        if (const absl::Status st = ScenarioSpace(layout).Check(s); !st.ok()) {
+          std::fprintf(stderr, "scoe: invalid: scenario \"%s\" has no id: %s\n",
+                       FormatScenario(layout, s.Canonical()).c_str(),
+                       std::string(st.message()).c_str());
+          return kExitNo;
+        }
+        auto index = ScenarioIndex::Build(layout);
+        if (!index.ok()) return Fail(index.status());
+        auto id = index->IdOf(s);
+        if (!id.ok()) return Fail(id.status());
+        std::printf("%lld\n", static_cast<long long>(*id));
+        return 0;
+      });
+  {
+    auto* cmd = scenario->add_subcommand(
+        "get",
+        "Print the scenario with an id (see `scenario id`), canonical form");
+    struct GetArgs {
+      LayoutOptions layout;
+      std::optional<int64_t> id;  // required
+    };
+    auto opts = std::make_shared<GetArgs>();
+    opts->layout.Add(cmd, false);
+    flags::AddNumber<int64_t>(
+        cmd, "--id", &opts->id, 0, std::numeric_limits<int64_t>::max(),
+        "Scenario id, 0..2^63-1; the layout's count bounds it further "
+        "(0..229764 for the default layout)")
+        ->required();
+    SetRunner(cmd, [opts]() {
+      auto layout = opts->layout.Load();
+      if (!layout.ok()) return Fail(layout.status());
+      auto index = ScenarioIndex::Build(*layout);
+      if (!index.ok()) return Fail(index.status());
+      auto mask = index->MaskOf(*opts->id);
+      if (!mask.ok()) return Fail(mask.status());
+      std::printf("%s\n",
+                  FormatScenario(*layout, ScenarioFromMask(*mask)).c_str());
       return 0;
     });
   }

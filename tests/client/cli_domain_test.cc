@@ -21,6 +21,7 @@
 #include "common/domain/layout.h"
 #include "common/domain/render.h"
 #include "common/domain/scenario.h"
+#include "common/domain/scenario_index.h"
 #include "common/domain/smart_factory.h"
 #include "common/domain/solver.h"
 #include "tests/testing/cli_run.h"
@@ -54,6 +55,8 @@ TEST(CliDomainTest, HelpOnEveryCommand) {
                                        {"scenario", "sample"},
                                        {"scenario", "check"},
                                        {"scenario", "count"},
+                                       {"scenario", "id"},
+                                       {"scenario", "get"},
                                        {"solve"},
                                        {"replay"},
                                        {"render"}}) {
@@ -135,9 +138,11 @@ TEST(CliDomainTest, Check) {
 }
 
 TEST(CliDomainTest, MalformedScenarioExits2EverywhereAndNamesTheProblem) {
-  for (const char* cmd : {"check", "solve", "replay", "render"}) {
+  for (const char* cmd : {"check", "id", "solve", "replay", "render"}) {
     std::vector<std::string> args;
-    if (std::string(cmd) == "check") args.push_back("scenario");
+    if (std::string(cmd) == "check" || std::string(cmd) == "id") {
+      args.push_back("scenario");
+    }
     args.push_back(cmd);
     for (const char* bad : {"1,2;3,4", "a,b;1,2;3,4;5,6", "9,9;1,2;3,4;5,6"}) {
       std::vector<std::string> a = args;
@@ -155,6 +160,66 @@ TEST(CliDomainTest, Count) {
   const Result r = RunScoe({"scenario", "count"});
   EXPECT_EQ(r.code, 0);
   EXPECT_EQ(r.out, "229765\n");
+}
+
+TEST(CliDomainTest, ScenarioIdAndGet) {
+  const FactoryLayout& l = DefaultLayout();
+  auto index = ScenarioIndex::Build(l);
+  ASSERT_TRUE(index.ok()) << index.status();
+  // Both directions agree with the library, and with each other.
+  Result r = RunScoe({"scenario", "id", "--scenario", kScenario});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  const int64_t id = *index->IdOf(ParseScenario(l, kScenario)->Mask());
+  EXPECT_EQ(r.out, absl::StrCat(id, "\n"));
+  // Genome order does not matter.
+  EXPECT_EQ(RunScoe({"scenario", "id", "--scenario", "0,3;0,2;0,1;0,0"}).out,
+            r.out);
+  r = RunScoe({"scenario", "get", "--id", absl::StrCat(id)});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out, absl::StrCat(kScenario, "\n"));
+  // The ends of the range, and sampled scenarios there and back.
+  EXPECT_EQ(RunScoe({"scenario", "get", "--id", "0"}).out,
+            FormatScenario(l, ScenarioFromMask(index->masks().front())) + "\n");
+  EXPECT_EQ(RunScoe({"scenario", "get", "--id=229764"}).out,
+            FormatScenario(l, ScenarioFromMask(index->masks().back())) + "\n");
+  const Result sample =
+      RunScoe({"scenario", "sample", "--seed", "3", "--count", "5"});
+  for (const std::string& line : Lines(sample.out)) {
+    const Result i = RunScoe({"scenario", "id", "--scenario", line});
+    ASSERT_EQ(i.code, 0) << line << ": " << i.err;
+    std::string text = i.out;
+    text.pop_back();
+    EXPECT_EQ(RunScoe({"scenario", "get", "--id", text}).out, line + "\n");
+  }
+
+  // An invalid scenario has no id: exit 1, as `scenario check`.
+  r = RunScoe({"scenario", "id", "--scenario", "0,0;1,1;0,2;0,3"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.out, "");
+  EXPECT_EQ(r.err,
+            "scoe: invalid: scenario \"0,0;0,2;0,3;1,1\" has no id: obstacle "
+            "on the agent's start (1, 1)\n");
+  r = RunScoe({"scenario", "id", "--scenario", "0,4;0,6;1,5;6,7"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_THAT(r.err, HasSubstr("task cannot be finished"));
+  // Out of the layout's range: exit 2 naming the id and the range.
+  r = RunScoe({"scenario", "get", "--id", "229765"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.out, "");
+  EXPECT_EQ(r.err,
+            "scoe: scenario id 229765 is out of range: the layout's ids are "
+            "0..229764 (229765 valid scenarios)\n");
+  // Out of the flag's own range, or not a number, or missing.
+  for (const char* bad : {"-1", "1.5", "ten", "9223372036854775808"}) {
+    r = RunScoe({"scenario", "get", "--id", bad});
+    EXPECT_EQ(r.code, 2) << bad;
+    EXPECT_THAT(r.err, HasSubstr("--id: ")) << r.err;
+    EXPECT_THAT(r.err, HasSubstr(bad)) << r.err;
+    EXPECT_THAT(r.err, HasSubstr("allowed 0 to 9223372036854775807")) << r.err;
+  }
+  EXPECT_EQ(RunScoe({"scenario", "get"}).code, 2);
+  EXPECT_EQ(RunScoe({"scenario", "id"}).code, 2);
 }
 
 constexpr char kTinyLayout[] =
@@ -178,6 +243,16 @@ TEST(CliDomainTest, LayoutFile) {
       {"scenario", "sample", "--layout", path, "--seed", "1", "--count", "5"});
   EXPECT_EQ(sample.code, 0);
   EXPECT_EQ(Lines(sample.out).size(), 5u);
+  // Ids number the layout's own space, cell by cell here (one obstacle):
+  // (0, 1), (0, 3), (1, 0), (1, 1), ..., (1, 4).
+  EXPECT_EQ(
+      RunScoe({"scenario", "id", "--layout", path, "--scenario", "1,0"}).out,
+      "2\n");
+  EXPECT_EQ(RunScoe({"scenario", "get", "--layout", path, "--id", "6"}).out,
+            "1,4\n");
+  const Result r = RunScoe({"scenario", "get", "--layout", path, "--id", "7"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("the layout's ids are 0..6"));
   unlink(path.c_str());
 }
 
@@ -187,6 +262,8 @@ TEST(CliDomainTest, MissingOrMalformedLayoutExits2) {
        {std::vector<std::string>{"scenario", "count"},
         {"scenario", "sample", "--seed", "1", "--count", "1"},
         {"scenario", "check", "--scenario", kScenario},
+        {"scenario", "id", "--scenario", kScenario},
+        {"scenario", "get", "--id", "0"},
         {"solve", "--scenario", kScenario},
         {"replay", "--scenario", kScenario, "--actions", "N"},
         {"render", "--scenario", kScenario}}) {

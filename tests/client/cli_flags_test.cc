@@ -66,6 +66,8 @@ std::vector<FlagCase> Table() {
   const std::vector<std::string> sample = {"scenario", "sample", "--layout",
                                            kMissing,   "--seed", "1",
                                            "--count",  "1"};
+  const std::vector<std::string> get = {"scenario", "get",  "--layout",
+                                        kMissing,   "--id", "0"};
   const std::vector<std::string> solve = {"solve", "--layout", kMissing,
                                           "--scenario", "0,0;0,1;0,2;0,3"};
   const std::vector<std::string> replay = {
@@ -92,6 +94,8 @@ std::vector<FlagCase> Table() {
   std::vector<FlagCase> t = {
       {scoe, sample, "--seed", Kind::kUint64, 0, u64max},
       {scoe, sample, "--count", Kind::kInt, 1, 10000000},
+      {scoe, get, "--id", Kind::kInt, 0,
+       static_cast<long double>(std::numeric_limits<int64_t>::max())},
       {scoe, solve, "--max-steps", Kind::kInt, 1, 10000},
       {scoe, replay, "--max-steps", Kind::kInt, 1, 10000},
       {scoe, train, "--episodes", Kind::kInt, 1, 100000000},
