@@ -21,6 +21,7 @@
 #include "client/cli_common.h"
 #include "common/base/text_proto.h"
 #include "common/domain/scenario.h"
+#include "common/domain/scenario_index.h"
 #include "common/eval/certify.h"
 #include "common/eval/optima_cache.h"
 #include "common/learner/dqn.h"
@@ -44,20 +45,10 @@ struct CertifyArgs {
 };
 
 // The space is held whole (about 30 bytes a scenario), so its size is
-// bounded: 20 million obstacle sets (the default layout has 249,900).
-constexpr uint64_t kMaxObstacleSets = 20'000'000;
+// bounded: 20 million obstacle sets (the default layout has 230,300), the
+// bound of scenario ids too.
+constexpr uint64_t kMaxObstacleSets = kMaxEnumeratedObstacleSets;
 constexpr uint64_t kTooMany = ~uint64_t{0};
-
-// n choose k, or kTooMany when it exceeds 2^63.
-uint64_t ObstacleSets(uint64_t n, uint64_t k) {
-  if (k > n) return 0;
-  unsigned __int128 c = 1;
-  for (uint64_t i = 1; i <= k; ++i) {
-    c = c * (n - k + i) / i;  // exact: c is C(n - k + i, i) after the step
-    if (c > (static_cast<unsigned __int128>(1) << 63)) return kTooMany;
-  }
-  return static_cast<uint64_t>(c);
-}
 
 double Since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t)
@@ -168,9 +159,10 @@ int RunCertify(const CertifyArgs& a) {
   const int threads = a.threads.value_or(
       std::max(1, static_cast<int>(std::thread::hardware_concurrency())));
 
-  // The hardest.csv is read first: a bad file fails fast.
+  // The hardest.csv is read first: a bad file fails fast (its ids are
+  // checked once the space is enumerated).
   std::vector<uint64_t> hardest;
-  std::string hardest_path = a.hardest;
+  std::string hardest_path = a.hardest, hardest_text;
   if (!hardest_path.empty()) {
     std::error_code ec;
     if (std::filesystem::is_directory(hardest_path, ec)) {
@@ -181,11 +173,12 @@ int RunCertify(const CertifyArgs& a) {
     auto parsed = ParseHardestCsv(*layout, *text, hardest_path);
     if (!parsed.ok()) return Fail(parsed.status());
     hardest = std::move(*parsed);
+    hardest_text = std::move(*text);
   }
 
   const ScenarioSpace space(*layout);
   const uint64_t sets =
-      ObstacleSets(space.candidates().size(), layout->num_obstacles);
+      ObstacleSetCount(space.candidates().size(), layout->num_obstacles);
   if (sets > kMaxObstacleSets) {
     return Fail(absl::InvalidArgumentError(
         absl::StrCat("the model's layout has ",
@@ -196,10 +189,15 @@ int RunCertify(const CertifyArgs& a) {
   }
   auto t = std::chrono::steady_clock::now();
   const std::vector<uint64_t> masks = space.EnumerateMasks();
+  const ScenarioIndex index = ScenarioIndex::FromEnumeration(*layout, masks);
   const double enumerate_seconds = Since(t);
   if (masks.empty()) {
     return Fail(absl::InvalidArgumentError(
         "the model's layout has no valid scenario to certify on"));
+  }
+  if (!hardest.empty()) {
+    auto ids = ParseHardestCsv(*layout, hardest_text, hardest_path, &index);
+    if (!ids.ok()) return Fail(ids.status());
   }
   t = std::chrono::steady_clock::now();
   std::string optima_source;
@@ -211,13 +209,14 @@ int RunCertify(const CertifyArgs& a) {
       *layout, *net, masks, threads, a.batch.value_or(500), ProgressDisplay());
   const double agent_seconds = Since(t);
 
-  CertifyReport report =
-      BuildReport(*layout, masks, *optima, outcomes, a.worst.value_or(10));
+  CertifyReport report = BuildReport(*layout, masks, *optima, outcomes,
+                                     a.worst.value_or(10), &index);
   report.set_model(a.model);
   report.set_model_version(model.version());
   report.set_model_episodes(model.episodes());
   if (!hardest.empty()) {
-    auto check = CheckHardest(*layout, masks, *optima, outcomes, hardest);
+    auto check =
+        CheckHardest(*layout, masks, *optima, outcomes, hardest, &index);
     if (!check.ok()) return Fail(check.status());
     check->set_source(hardest_path);
     *report.mutable_hardest() = std::move(*check);

@@ -48,9 +48,15 @@ int ClampThreads(int threads, int64_t work) {
 }
 
 CertifiedScenario Describe(const FactoryLayout& layout, uint64_t mask,
-                           int optimum, const EpisodeOutcome& o, int rank) {
+                           int optimum, const EpisodeOutcome& o, int rank,
+                           const ScenarioIndex* index) {
   CertifiedScenario c;
   c.set_scenario(FormatScenario(layout, ScenarioFromMask(mask)));
+  if (index != nullptr) {
+    if (auto id = index->IdOf(mask); id.ok()) {
+      c.set_id(static_cast<int32_t>(*id));
+    }
+  }
   c.set_score(o.score);
   c.set_success(o.success);
   c.set_steps(o.steps);
@@ -212,8 +218,8 @@ Distribution Summarize(std::vector<double> values, bool low_is_bad) {
 CertifyReport BuildReport(const FactoryLayout& layout,
                           absl::Span<const uint64_t> masks,
                           absl::Span<const int> optima,
-                          absl::Span<const EpisodeOutcome> outcomes,
-                          int worst) {
+                          absl::Span<const EpisodeOutcome> outcomes, int worst,
+                          const ScenarioIndex* index) {
   CertifyReport r;
   r.set_format_version(kCertifyFormatVersion);
   *r.mutable_layout() = layout.source;
@@ -259,49 +265,59 @@ CertifyReport BuildReport(const FactoryLayout& layout,
   for (size_t k = 0; k < shown; ++k) {
     const int i = order[k];
     *r.add_worst() = Describe(layout, masks[i], optima[i], outcomes[i],
-                              RankOf(sorted, outcomes[i].score));
+                              RankOf(sorted, outcomes[i].score), index);
   }
   return r;
 }
 
 absl::StatusOr<std::vector<uint64_t>> ParseHardestCsv(
     const FactoryLayout& layout, absl::string_view text,
-    absl::string_view source_name) {
-  constexpr absl::string_view kHeader = "rank,scenario,fitness,success";
+    absl::string_view source_name, const ScenarioIndex* index) {
+  // The header since scenario ids; files written before have no id column.
+  constexpr absl::string_view kHeader = "rank,scenario,fitness,success,id";
+  constexpr absl::string_view kHeaderWithoutIds =
+      "rank,scenario,fitness,success";
   const std::string expected = absl::StrCat(
       "expected the hardest.csv of a results directory: the header \"", kHeader,
-      "\", then rows such as 1,\"0,3;2,5;4,1;6,6\",-1210,0");
+      "\" (or \"", kHeaderWithoutIds,
+      "\"), then rows such as 1,\"0,3;2,5;4,1;6,6\",-1210,0,1234");
   std::vector<absl::string_view> lines = absl::StrSplit(text, '\n');
   auto strip = [](absl::string_view line) {
     return absl::StripTrailingAsciiWhitespace(line);
   };
-  if (lines.empty() || strip(lines[0]) != kHeader) {
+  if (lines.empty() ||
+      (strip(lines[0]) != kHeader && strip(lines[0]) != kHeaderWithoutIds)) {
     return absl::InvalidArgumentError(
         absl::StrCat(source_name, " line 1: \"", strip(lines[0]),
                      "\" is not the header; ", expected));
   }
+  const bool with_ids = strip(lines[0]) == kHeader;
   ScenarioSpace space(layout);
   std::vector<uint64_t> out;
   for (size_t i = 1; i < lines.size(); ++i) {
     const absl::string_view line = strip(lines[i]);
     if (line.empty()) continue;
     const std::string where = absl::StrCat(source_name, " line ", i + 1, ": ");
-    // rank,"scenario",fitness,success: the scenario holds commas.
+    // rank,"scenario",fitness,success[,id]: the scenario holds commas; the id
+    // may be empty (a space too large to number).
     const size_t open = line.find(",\"");
     const size_t close = open == absl::string_view::npos
                              ? absl::string_view::npos
                              : line.find("\",", open + 2);
-    int64_t rank = 0, fitness = 0;
+    int64_t rank = 0, fitness = 0, id = -1;
     int success = -1;
     std::vector<absl::string_view> tail;
     if (close != absl::string_view::npos) {
       tail = absl::StrSplit(line.substr(close + 2), ',');
     }
     if (close == absl::string_view::npos ||
-        !absl::SimpleAtoi(line.substr(0, open), &rank) || tail.size() != 2 ||
+        !absl::SimpleAtoi(line.substr(0, open), &rank) ||
+        tail.size() != (with_ids ? 3u : 2u) ||
         !absl::SimpleAtoi(tail[0], &fitness) ||
         !absl::SimpleAtoi(tail[1], &success) ||
-        (success != 0 && success != 1)) {
+        (success != 0 && success != 1) ||
+        (with_ids && !tail[2].empty() &&
+         (!absl::SimpleAtoi(tail[2], &id) || id < 0))) {
       return absl::InvalidArgumentError(
           absl::StrCat(where, "\"", line, "\" is not a row; ", expected));
     }
@@ -314,6 +330,20 @@ absl::StatusOr<std::vector<uint64_t>> ParseHardestCsv(
       return absl::InvalidArgumentError(absl::StrCat(
           where, "scenario \"", FormatScenario(layout, *s),
           "\" is not a valid scenario of the model's layout: ", st.message()));
+    }
+    if (index != nullptr && id >= 0) {
+      auto actual = index->IdOf(*s);
+      if (!actual.ok()) {
+        return absl::InvalidArgumentError(
+            absl::StrCat(where, actual.status().message()));
+      }
+      if (*actual != id) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            where, "id ", id, " is not the id of scenario \"",
+            FormatScenario(layout, s->Canonical()), "\" (", *actual,
+            " in the model's layout): the file was written for another "
+            "layout or edited"));
+      }
     }
     out.push_back(s->Mask());
   }
@@ -329,17 +359,17 @@ absl::StatusOr<std::vector<uint64_t>> ParseHardestCsv(
 absl::StatusOr<HardestCheck> CheckHardest(
     const FactoryLayout& layout, absl::Span<const uint64_t> masks,
     absl::Span<const int> optima, absl::Span<const EpisodeOutcome> outcomes,
-    absl::Span<const uint64_t> hardest) {
+    absl::Span<const uint64_t> hardest, const ScenarioIndex* index) {
   HardestCheck h;
   h.set_count(static_cast<int32_t>(hardest.size()));
   if (masks.empty()) {
     if (hardest.empty()) return h;
     return absl::InvalidArgumentError("no certified scenarios to rank against");
   }
-  absl::flat_hash_map<uint64_t, int> index;
-  index.reserve(masks.size());
+  absl::flat_hash_map<uint64_t, int> position;
+  position.reserve(masks.size());
   for (size_t i = 0; i < masks.size(); ++i) {
-    index.emplace(masks[i], static_cast<int>(i));
+    position.emplace(masks[i], static_cast<int>(i));
   }
   const std::vector<int> sorted = SortedScores(outcomes);
   const int64_t k = TailSize(sorted.size(), 0.01);
@@ -348,15 +378,15 @@ absl::StatusOr<HardestCheck> CheckHardest(
   h.set_worst1_threshold(threshold);
   int in = 0;
   for (uint64_t m : hardest) {
-    auto it = index.find(m);
-    if (it == index.end()) {
+    auto it = position.find(m);
+    if (it == position.end()) {
       return absl::InvalidArgumentError(
           absl::StrCat("scenario ", FormatScenario(layout, ScenarioFromMask(m)),
                        " is not among the certified scenarios"));
     }
     const int i = it->second;
     *h.add_scenarios() = Describe(layout, m, optima[i], outcomes[i],
-                                  RankOf(sorted, outcomes[i].score));
+                                  RankOf(sorted, outcomes[i].score), index);
     in += outcomes[i].score <= threshold;
   }
   h.set_in_worst1(in);
@@ -406,9 +436,9 @@ std::string FormatReport(const CertifyReport& r) {
                   "(CVaR: the mean of the worst 1% / 5% of scenarios: lowest "
                   "scores, largest gaps, lowest optima)\n");
   auto table = [&](const auto& rows, bool with_row_number) {
-    absl::StrAppendFormat(&out, "%s%6s  %-24s %7s %7s %7s %8s %6s\n",
+    absl::StrAppendFormat(&out, "%s%6s  %-24s %7s %7s %7s %8s %6s %8s\n",
                           with_row_number ? "  row " : "", "rank", "scenario",
-                          "score", "optimum", "gap", "success", "steps");
+                          "score", "optimum", "gap", "success", "steps", "id");
     int k = 0;
     for (const CertifiedScenario& c : rows) {
       const std::string opt =
@@ -416,9 +446,11 @@ std::string FormatReport(const CertifyReport& r) {
       const std::string gap =
           c.has_plan() ? absl::StrCat(c.gap()) : std::string("-");
       if (with_row_number) absl::StrAppendFormat(&out, "%5d ", ++k);
-      absl::StrAppendFormat(&out, "%6d  %-24s %7d %7s %7s %8s %6d\n", c.rank(),
-                            c.scenario(), c.score(), opt, gap,
-                            c.success() ? "yes" : "no", c.steps());
+      const std::string id =
+          c.has_id() ? absl::StrCat(c.id()) : std::string("-");
+      absl::StrAppendFormat(&out, "%6d  %-24s %7d %7s %7s %8s %6d %8s\n",
+                            c.rank(), c.scenario(), c.score(), opt, gap,
+                            c.success() ? "yes" : "no", c.steps(), id);
     }
   };
   if (r.worst_size() > 0) {

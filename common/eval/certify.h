@@ -19,6 +19,7 @@
 #include "absl/strings/string_view.h"
 #include "absl/types/span.h"
 #include "common/domain/layout.h"
+#include "common/domain/scenario_index.h"
 #include "common/eval/evaluator.h"
 #include "common/nn/network.h"
 #include "proto/certify.pb.h"
@@ -63,26 +64,31 @@ double UpperTailMean(absl::Span<const double> sorted, double fraction);
 Distribution Summarize(std::vector<double> values, bool low_is_bad);
 
 // The report over the whole space: `masks` in enumeration (canonical) order,
-// `optima` and `outcomes` per mask. `worst` scenarios are listed.
+// `optima` and `outcomes` per mask. `worst` scenarios are listed, each with
+// its scenario id when `index` (the layout's) is given.
 CertifyReport BuildReport(const FactoryLayout& layout,
                           absl::Span<const uint64_t> masks,
                           absl::Span<const int> optima,
-                          absl::Span<const EpisodeOutcome> outcomes, int worst);
+                          absl::Span<const EpisodeOutcome> outcomes, int worst,
+                          const ScenarioIndex* index = nullptr);
 
 // Parses a results directory's hardest.csv (header
-// "rank,scenario,fitness,success", the scenario quoted), returning the
-// scenarios in file order as masks. Errors name the file, the line and what is
-// wrong (a scenario invalid for `layout` included).
+// "rank,scenario,fitness,success,id", the scenario quoted; files written
+// before ids have no id column, and an id may be empty when the writer could
+// not number the space), returning the scenarios in file order as masks.
+// Given `index` (the layout's), a row's id must be its scenario's id. Errors
+// name the file, the line and what is wrong (a scenario invalid for `layout`
+// included).
 absl::StatusOr<std::vector<uint64_t>> ParseHardestCsv(
     const FactoryLayout& layout, absl::string_view text,
-    absl::string_view source_name);
+    absl::string_view source_name, const ScenarioIndex* index = nullptr);
 
 // Where each of `hardest` falls in the certified space (the same arguments as
 // BuildReport). InvalidArgument for a scenario that is not among `masks`.
 absl::StatusOr<HardestCheck> CheckHardest(
     const FactoryLayout& layout, absl::Span<const uint64_t> masks,
     absl::Span<const int> optima, absl::Span<const EpisodeOutcome> outcomes,
-    absl::Span<const uint64_t> hardest);
+    absl::Span<const uint64_t> hardest, const ScenarioIndex* index = nullptr);
 
 // The human-readable report (what `scoe certify` prints without --json).
 std::string FormatReport(const CertifyReport& report);

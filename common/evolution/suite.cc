@@ -1,5 +1,8 @@
 #include "common/evolution/suite.h"
 
+#include <optional>
+#include <utility>
+
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "common/eval/evaluation.h"
@@ -34,7 +37,8 @@ std::string XmlEscape(absl::string_view in) {
 
 }  // namespace
 
-absl::StatusOr<TestSuite> SuiteFromJob(const Coordinator& job) {
+absl::StatusOr<TestSuite> SuiteFromJob(const Coordinator& job,
+                                       const ScenarioIndex* index) {
   TestSuite suite;
   suite.set_format_version(kSuiteFormatVersion);
   suite.set_name(absl::StrFormat(
@@ -45,11 +49,23 @@ absl::StatusOr<TestSuite> SuiteFromJob(const Coordinator& job) {
   for (const ScoredScenario& h : job.hardest()) masks.push_back(h.scenario());
   auto optimum = OptimalScores(job.layout(), masks);
   if (!optimum.ok()) return optimum.status();
+  std::optional<ScenarioIndex> own;
+  if (index == nullptr && !masks.empty()) {
+    if (auto i = ScenarioIndex::Build(job.layout()); i.ok()) {
+      own.emplace(std::move(*i));
+      index = &*own;
+    }
+  }
   for (size_t i = 0; i < masks.size(); ++i) {
     SuiteCase* c = suite.add_cases();
     c->set_scenario(FormatScenario(job.layout(), ScenarioFromMask(masks[i])));
     c->set_fitness(job.hardest()[i].score());
     c->set_optimum((*optimum)[i]);
+    if (index != nullptr) {
+      auto id = index->IdOf(masks[i]);
+      if (!id.ok()) return id.status();
+      c->set_id(static_cast<int32_t>(*id));
+    }
   }
   return suite;
 }
@@ -72,6 +88,9 @@ absl::StatusOr<std::vector<SuiteCaseResult>> RunSuite(const TestSuite& suite,
   auto net = NetworkFromModel(model, *layout);
   if (!net.ok()) return net.status();
   ScenarioSpace space(*layout);
+  // Ids, when a case gives one, are checked against the layout's numbering
+  // (an enumeration, built only then).
+  std::optional<ScenarioIndex> index;
   std::vector<uint64_t> masks;
   for (int i = 0; i < suite.cases_size(); ++i) {
     auto s = ParseScenario(*layout, suite.cases(i).scenario());
@@ -82,6 +101,25 @@ absl::StatusOr<std::vector<SuiteCaseResult>> RunSuite(const TestSuite& suite,
     if (auto st = space.Check(*s); !st.ok()) {
       return absl::InvalidArgumentError(
           absl::StrCat("cases[", i, "]: ", st.message()));
+    }
+    if (suite.cases(i).has_id()) {
+      if (!index.has_value()) {
+        auto built = ScenarioIndex::Build(*layout);
+        if (!built.ok()) {
+          return absl::InvalidArgumentError(
+              absl::StrCat("cases[", i, "].id: ", built.status().message()));
+        }
+        index.emplace(std::move(*built));
+      }
+      auto id = index->IdOf(*s);
+      if (!id.ok()) return id.status();
+      if (*id != suite.cases(i).id()) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "cases[", i, "].id: ", suite.cases(i).id(),
+            " is not the id of scenario \"", suite.cases(i).scenario(), "\" (",
+            *id, " in the suite's layout; ids are 0..", index->count() - 1,
+            ")"));
+      }
     }
     masks.push_back(s->Mask());
   }

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "common/domain/scenario_index.h"
 #include "common/eval/evaluator.h"
 #include "common/evolution/coordinator.h"
 #include "proto/dqn.pb.h"
@@ -18,8 +19,12 @@ namespace scoe {
 
 inline constexpr int kSuiteFormatVersion = 1;
 
-// The job's hardest scenarios as a suite (empty for random-mode jobs).
-absl::StatusOr<TestSuite> SuiteFromJob(const Coordinator& job);
+// The job's hardest scenarios as a suite (empty for random-mode jobs), each
+// case with its scenario id from `index` (the job layout's; when null, one is
+// built here unless there are no cases; ids are left out for a space too
+// large to number).
+absl::StatusOr<TestSuite> SuiteFromJob(const Coordinator& job,
+                                       const ScenarioIndex* index = nullptr);
 
 struct SuiteCaseResult {
   std::string scenario;
@@ -28,7 +33,8 @@ struct SuiteCaseResult {
 };
 
 // Checks the suite (format version, layout equal to the model's, every case a
-// valid scenario) and plays every case greedily.
+// valid scenario whose id, if given, is its scenario id in that layout) and
+// plays every case greedily.
 absl::StatusOr<std::vector<SuiteCaseResult>> RunSuite(const TestSuite& suite,
                                                       const Model& model);
 

@@ -1,8 +1,12 @@
 #include "common/runner/results_dir.h"
 
+#include <optional>
+#include <utility>
+
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "common/base/text_proto.h"
+#include "common/domain/scenario_index.h"
 #include "common/evolution/suite.h"
 #include "common/learner/dqn.h"
 
@@ -44,12 +48,25 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
                           e.success() ? 1 : 0, e.steps());
   }
   if (auto s = WriteFileAtomic(dir + "/train.csv", train); !s.ok()) return s;
-  std::string hardest_csv = "rank,scenario,fitness,success\n", hardest_txt;
+  // Scenario ids cost an enumeration of the space: built once, only when
+  // there are scenarios to number, and left out (an empty id) for a space
+  // too large to number.
+  std::optional<ScenarioIndex> index;
+  if (!job.hardest().empty()) {
+    if (auto i = ScenarioIndex::Build(l); i.ok()) index.emplace(std::move(*i));
+  }
+  std::string hardest_csv = "rank,scenario,fitness,success,id\n", hardest_txt;
   int rank = 0;
   for (const ScoredScenario& h : job.hardest()) {
     const std::string sc = FormatScenario(l, ScenarioFromMask(h.scenario()));
-    absl::StrAppendFormat(&hardest_csv, "%d,\"%s\",%d,%d\n", ++rank, sc,
-                          h.fitness(), h.success() ? 1 : 0);
+    std::string id;
+    if (index.has_value()) {
+      auto i = index->IdOf(h.scenario());
+      if (!i.ok()) return i.status();
+      id = absl::StrCat(*i);
+    }
+    absl::StrAppendFormat(&hardest_csv, "%d,\"%s\",%d,%d,%s\n", ++rank, sc,
+                          h.fitness(), h.success() ? 1 : 0, id);
     absl::StrAppend(&hardest_txt, sc, "\n");
   }
   if (auto s = WriteFileAtomic(dir + "/hardest.csv", hardest_csv); !s.ok())
@@ -57,7 +74,7 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
   if (auto s = WriteFileAtomic(dir + "/hardest.txt", hardest_txt); !s.ok())
     return s;
   if (job.spec().mode() == "scoe") {
-    auto suite = SuiteFromJob(job);
+    auto suite = SuiteFromJob(job, index.has_value() ? &*index : nullptr);
     if (!suite.ok()) return suite.status();
     if (auto s = WriteFileAtomic(dir + "/suite.textproto", ToTextProto(*suite));
         !s.ok()) {

@@ -14,6 +14,7 @@
 #include "absl/strings/str_cat.h"
 #include "common/base/text_proto.h"
 #include "common/domain/scenario.h"
+#include "common/domain/scenario_index.h"
 #include "common/domain/solver.h"
 #include "common/eval/certify.h"
 #include "common/learner/dqn.h"
@@ -97,14 +98,20 @@ TEST_F(CliCertifyTest, JsonEqualsTheLibraryAndTheCacheIsReused) {
   EXPECT_EQ(r.failed(), 48 - successes);
   EXPECT_NEAR(r.score().mean(), score_sum / 48, 1e-9);
   EXPECT_EQ(r.model_episodes(), 300);
+  const ScenarioIndex index = ScenarioIndex::FromEnumeration(*layout, masks);
   const CertifyReport expected =
-      BuildReport(*layout, masks, optima, outcomes, 5);
+      BuildReport(*layout, masks, optima, outcomes, 5, &index);
   EXPECT_EQ(r.score().DebugString(), expected.score().DebugString());
   EXPECT_EQ(r.gap().DebugString(), expected.gap().DebugString());
   ASSERT_EQ(r.worst_size(), 5);
   for (int k = 0; k < 5; ++k) {
     EXPECT_EQ(r.worst(k).DebugString(), expected.worst(k).DebugString()) << k;
+    // Each carries its scenario id: its position in the enumeration.
+    ASSERT_TRUE(r.worst(k).has_id()) << k;
+    EXPECT_EQ(FormatScenario(*layout, ScenarioFromMask(masks[r.worst(k).id()])),
+              r.worst(k).scenario());
   }
+  EXPECT_THAT(first.out, HasSubstr("\"id\": "));
   EXPECT_THAT(r.timing().optima_source(), HasSubstr("saved to " + cache));
 
   // Second run: the optima come from the cache, the figures are the same.
@@ -145,11 +152,11 @@ TEST_F(CliCertifyTest, TableAndHardest) {
   // Three scenarios of the layout in a results directory's format.
   const FactoryLayout layout = *ParseLayout(kSmallLayout, "layout");
   const std::vector<uint64_t> masks = ScenarioSpace(layout).EnumerateMasks();
-  std::string csv = "rank,scenario,fitness,success\n";
+  std::string csv = "rank,scenario,fitness,success,id\n";
   for (int i : {0, 20, 47}) {
     absl::StrAppend(&csv, i + 1, ",\"",
                     FormatScenario(layout, ScenarioFromMask(masks[i])),
-                    "\",-100,0\n");
+                    "\",-100,0,", i, "\n");
   }
   const std::string results = Path("results");
   std::filesystem::create_directories(results);
@@ -174,6 +181,9 @@ TEST_F(CliCertifyTest, TableAndHardest) {
   EXPECT_EQ(h.worst1_threshold(), static_cast<int>(r.score().min()));
   EXPECT_EQ(h.scenarios(1).scenario(),
             FormatScenario(layout, ScenarioFromMask(masks[20])));
+  EXPECT_EQ(h.scenarios(0).id(), 0);
+  EXPECT_EQ(h.scenarios(1).id(), 20);
+  EXPECT_EQ(h.scenarios(2).id(), 47);
 
   // The directory works as well; the table names what it shows.
   const Result table =
@@ -183,6 +193,7 @@ TEST_F(CliCertifyTest, TableAndHardest) {
   EXPECT_THAT(table.out, HasSubstr("scenarios        48 (every valid one)"));
   EXPECT_THAT(table.out, HasSubstr("CVaR1%"));
   EXPECT_THAT(table.out, HasSubstr("optimality gap"));
+  EXPECT_THAT(table.out, HasSubstr(" steps       id\n"));
   EXPECT_THAT(table.out, Not(HasSubstr("worst scenarios")));  // --worst 0
   EXPECT_THAT(table.out, HasSubstr(absl::StrCat(
                              results, "/hardest.csv: ", h.in_worst1(),
@@ -204,6 +215,9 @@ TEST_F(CliCertifyTest, BadInputExits2NamingTheProblem) {
   WriteFile(Path("invalid.csv"),
             "rank,scenario,fitness,success\n1,\"0,0;0,1\",5,0\n");
   WriteFile(Path("empty.csv"), "rank,scenario,fitness,success\n");
+  // The scenario 0,1;0,2 has id 0 in the small layout.
+  WriteFile(Path("wrong-id.csv"),
+            "rank,scenario,fitness,success,id\n1,\"0,1;0,2\",5,0,7\n");
   // A layout whose space is too large to hold whole: 8 obstacles on 7x8.
   std::string big = kSmallLayout;
   big.replace(big.find("rows: 3 cols: 5"), 15, "rows: 7 cols: 8");
@@ -233,6 +247,9 @@ TEST_F(CliCertifyTest, BadInputExits2NamingTheProblem) {
        {"invalid.csv line 2", "obstacle on workstation W0"}},
       {{"certify", "--model", model, "--hardest", Path("empty.csv")},
        {"has no scenarios"}},
+      {{"certify", "--model", model, "--hardest", Path("wrong-id.csv")},
+       {"wrong-id.csv line 2: id 7 is not the id of scenario \"0,1;0,2\" (0 "
+        "in the model's layout)"}},
       {{"certify", "--model", model, "--hardest", Path("none.csv")},
        {"none.csv"}},
   };

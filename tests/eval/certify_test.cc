@@ -17,6 +17,7 @@
 #include "absl/strings/str_cat.h"
 #include "common/base/text_proto.h"
 #include "common/domain/scenario.h"
+#include "common/domain/scenario_index.h"
 #include "common/domain/solver.h"
 #include "common/eval/optima_cache.h"
 #include "common/learner/dqn.h"
@@ -355,6 +356,22 @@ TEST(CertifyTest, HardestRanksAndTheWorstPercent) {
   EXPECT_FALSE(CheckHardest(l, masks, optima, outcomes,
                             {ScenarioSpace(l).EnumerateMasks().back()})
                    .ok());  // not among the certified scenarios
+  // Without an index no ids; with the layout's, each scenario's id (here its
+  // position: the masks are a prefix of the enumeration).
+  EXPECT_FALSE(r.worst(0).has_id());
+  auto index = ScenarioIndex::Build(l);
+  ASSERT_TRUE(index.ok());
+  const CertifyReport with_ids =
+      BuildReport(l, masks, optima, outcomes, 4, &*index);
+  EXPECT_EQ(with_ids.worst(0).id(), 17);
+  EXPECT_EQ(with_ids.worst(1).id(), 90);
+  EXPECT_EQ(with_ids.worst(2).id(), 91);
+  EXPECT_EQ(with_ids.worst(3).id(), 200);
+  auto hi =
+      CheckHardest(l, masks, optima, outcomes, {masks[91], masks[5]}, &*index);
+  ASSERT_TRUE(hi.ok());
+  EXPECT_EQ(hi->scenarios(0).id(), 91);
+  EXPECT_EQ(hi->scenarios(1).id(), 5);
 }
 
 TEST(CertifyTest, ParsesAResultsDirectorysHardestCsv) {
@@ -367,6 +384,32 @@ TEST(CertifyTest, ParsesAResultsDirectorysHardestCsv) {
   ASSERT_TRUE(ok.ok()) << ok.status();
   ASSERT_EQ(ok->size(), 2u);
   EXPECT_EQ((*ok)[0], ParseScenario(l, "0,0;2,2;4,4;5,5")->Mask());
+  // The format since ids: an id column last, checked against the layout's
+  // index when one is given; empty when the writer could not number.
+  auto index = ScenarioIndex::Build(l);
+  ASSERT_TRUE(index.ok());
+  const uint64_t m0 = ParseScenario(l, "0,0;2,2;4,4;5,5")->Mask();
+  const int64_t id0 = *index->IdOf(m0);
+  const std::string with_ids = absl::StrCat(
+      "rank,scenario,fitness,success,id\n1,\"0,0;2,2;4,4;5,5\",-1210,0,", id0,
+      "\n2,\"2,6;4,4;5,1;6,6\",1690,1,\r\n");
+  const ScenarioIndex* const with_and_without[] = {nullptr, &*index};
+  for (const ScenarioIndex* i : with_and_without) {
+    auto ids = ParseHardestCsv(l, with_ids, "h.csv", i);
+    ASSERT_TRUE(ids.ok()) << ids.status();
+    EXPECT_EQ(*ids, *ok);
+  }
+  const std::string wrong = absl::StrCat(
+      "rank,scenario,fitness,success,id\n1,\"0,0;2,2;4,4;5,5\",-1210,0,",
+      id0 + 1, "\n");
+  EXPECT_TRUE(ParseHardestCsv(l, wrong, "h.csv").ok());  // no index: syntax
+  auto refused = ParseHardestCsv(l, wrong, "h.csv", &*index);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_THAT(refused.status().message(),
+              HasSubstr(absl::StrCat("h.csv line 2: id ", id0 + 1,
+                                     " is not the id of scenario "
+                                     "\"0,0;2,2;4,4;5,5\" (",
+                                     id0, " in the model's layout)")));
   struct Bad {
     const char* text;
     const char* message;
@@ -391,6 +434,16 @@ TEST(CertifyTest, ParsesAResultsDirectorysHardestCsv) {
            {"rank,scenario,fitness,success\n1,\"0,0;1,1;4,4;5,5\",3,0\n",
             "not a valid scenario of the model's layout: obstacle on the "
             "agent's start"},
+           // An id column needs the header that names it, and a number.
+           {"rank,scenario,fitness,success\n1,\"0,0;2,2;4,4;5,5\",3,0,4\n",
+            "is not a row"},
+           {"rank,scenario,fitness,success,id\n1,\"0,0;2,2;4,4;5,5\",3,0\n",
+            "is not a row"},
+           {"rank,scenario,fitness,success,id\n1,\"0,0;2,2;4,4;5,5\",3,0,x\n",
+            "is not a row"},
+           {"rank,scenario,fitness,success,id\n1,\"0,0;2,2;4,4;5,5\",3,0,-1\n",
+            "is not a row"},
+           {"rank,scenario,id\n", "line 1"},
        }) {
     auto r = ParseHardestCsv(l, b.text, "h.csv");
     ASSERT_FALSE(r.ok()) << b.text;

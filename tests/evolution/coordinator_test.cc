@@ -21,6 +21,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
+#include "common/domain/scenario_index.h"
 #include "common/domain/solver.h"
 #include "common/evolution/suite.h"
 #include "common/runner/local_runner.h"
@@ -534,7 +535,25 @@ TEST(LocalRunnerTest, WriteResultsWritesTheResultsDirectory) {
                                         last.mean_distance())));
   const std::string train = ReadAll(dir + "/train.csv");
   EXPECT_EQ(Lines(train), 1 + 12);
-  EXPECT_EQ(Lines(ReadAll(dir + "/hardest.csv")), 1 + 3);
+  const std::string hardest_csv = ReadAll(dir + "/hardest.csv");
+  EXPECT_EQ(Lines(hardest_csv), 1 + 3);
+  // Each row ends with its scenario's id (the last column).
+  auto index = ScenarioIndex::Build(c.layout());
+  ASSERT_TRUE(index.ok()) << index.status();
+  EXPECT_EQ(hardest_csv.substr(0, hardest_csv.find('\n')),
+            "rank,scenario,fitness,success,id");
+  const std::vector<std::string> rows =
+      absl::StrSplit(hardest_csv, '\n', absl::SkipEmpty());
+  ASSERT_EQ(rows.size(), 1u + c.hardest().size());
+  for (size_t i = 0; i < c.hardest().size(); ++i) {
+    const uint64_t m = c.hardest()[i].scenario();
+    EXPECT_EQ(
+        rows[i + 1],
+        absl::StrFormat("%d,\"%s\",%d,%d,%d", i + 1,
+                        FormatScenario(c.layout(), ScenarioFromMask(m)),
+                        c.hardest()[i].fitness(),
+                        c.hardest()[i].success() ? 1 : 0, *index->IdOf(m)));
+  }
   const std::string hardest = ReadAll(dir + "/hardest.txt");
   EXPECT_EQ(Lines(hardest), 3);
   EXPECT_EQ(
@@ -790,6 +809,8 @@ void ExpectHardestFitness(const Coordinator& c) {
   Solver solver(c.layout());
   auto suite = SuiteFromJob(c);
   ASSERT_TRUE(suite.ok()) << suite.status();
+  auto index = ScenarioIndex::Build(c.layout());
+  ASSERT_TRUE(index.ok()) << index.status();
   ASSERT_EQ(suite->cases_size(), unit.scenarios_size());
   const ScoreBounds b = ScoreBoundsOf(c.layout());
   const int span = static_cast<int>(b.hi - b.lo + 1);
@@ -805,6 +826,8 @@ void ExpectHardestFitness(const Coordinator& c) {
     // The suite keeps the greedy score, whatever the GA minimised.
     EXPECT_EQ(suite->cases(i).fitness(), o.score());
     EXPECT_EQ(suite->cases(i).optimum(), *optimum);
+    ASSERT_TRUE(suite->cases(i).has_id());
+    EXPECT_EQ(*index->MaskOf(suite->cases(i).id()), unit.scenarios(i));
     if (c.spec().ga().fitness() == "regret") {
       EXPECT_EQ(c.hardest()[i].fitness(), -regret);
     } else {
@@ -815,6 +838,23 @@ void ExpectHardestFitness(const Coordinator& c) {
       if (seen_success) EXPECT_TRUE(o.success());
     }
   }
+  // `scoe suite run` accepts the suite, and refuses a case whose id is not
+  // its scenario's (or is out of range).
+  ASSERT_TRUE(RunSuite(*suite, c.model()).ok());
+  TestSuite wrong = *suite;
+  wrong.mutable_cases(0)->set_id((suite->cases(0).id() + 1) %
+                                 static_cast<int32_t>(index->count()));
+  auto refused = RunSuite(wrong, c.model());
+  ASSERT_FALSE(refused.ok());
+  EXPECT_THAT(refused.status().message(),
+              HasSubstr(absl::StrCat("cases[0].id: ", wrong.cases(0).id(),
+                                     " is not the id of scenario \"",
+                                     suite->cases(0).scenario(), "\"")));
+  wrong.mutable_cases(0)->set_id(-3);
+  EXPECT_FALSE(RunSuite(wrong, c.model()).ok());
+  // Without ids (suites written before them) it plays as before.
+  for (SuiteCase& sc : *wrong.mutable_cases()) sc.clear_id();
+  EXPECT_TRUE(RunSuite(wrong, c.model()).ok());
 }
 
 TEST(FitnessJobTest, RegretAndFailureAreMeasuredAgainstTheExactOptimum) {

@@ -2,7 +2,8 @@
 // hardest.csv) on the default layout. Invariants: a refusal is
 // InvalidArgument with a message naming the file; an accepted file has at
 // least one row, every row a valid scenario of the layout, and writing the
-// rows back in the format `scoe run` writes parses to the same scenarios.
+// rows back in the format `scoe run` writes (ids included) parses to the same
+// scenarios, with and without the ids checked.
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -12,6 +13,7 @@
 #include "absl/strings/string_view.h"
 #include "common/domain/layout.h"
 #include "common/domain/scenario.h"
+#include "common/domain/scenario_index.h"
 #include "common/eval/certify.h"
 #include "tests/fuzz/fuzz_check.h"
 
@@ -19,6 +21,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace scoe;
   static const FactoryLayout& layout = DefaultLayout();
   static const ScenarioSpace* space = new ScenarioSpace(layout);
+  static const ScenarioIndex* index =
+      new ScenarioIndex(*ScenarioIndex::Build(layout));
   const absl::string_view text(reinterpret_cast<const char*>(data), size);
   auto rows = ParseHardestCsv(layout, text, "fuzz.csv");
   if (!rows.ok()) {
@@ -27,16 +31,21 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     return 0;
   }
   FUZZ_CHECK(!rows->empty());
-  std::string again = "rank,scenario,fitness,success\n";
+  std::string again = "rank,scenario,fitness,success,id\n";
   int rank = 0;
   for (uint64_t m : *rows) {
     FUZZ_CHECK((m & ~layout.AllCells()) == 0);
     FUZZ_CHECK(__builtin_popcountll(m) == layout.num_obstacles);
     FUZZ_CHECK(space->IsValid(ScenarioFromMask(m)));
+    auto id = index->IdOf(m);
+    FUZZ_CHECK(id.ok());
     absl::StrAppend(&again, ++rank, ",\"",
-                    FormatScenario(layout, ScenarioFromMask(m)), "\",-1,0\n");
+                    FormatScenario(layout, ScenarioFromMask(m)), "\",-1,0,",
+                    *id, "\n");
   }
   auto reparsed = ParseHardestCsv(layout, again, "again.csv");
   FUZZ_CHECK(reparsed.ok() && *reparsed == *rows);
+  auto checked = ParseHardestCsv(layout, again, "again.csv", index);
+  FUZZ_CHECK(checked.ok() && *checked == *rows);
   return 0;
 }
