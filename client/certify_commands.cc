@@ -22,6 +22,7 @@
 #include "common/base/text_proto.h"
 #include "common/domain/scenario.h"
 #include "common/eval/certify.h"
+#include "common/eval/certify_units.h"
 #include "common/eval/optima_cache.h"
 #include "common/learner/dqn.h"
 #include "flags/cli_flags.h"
@@ -42,22 +43,6 @@ struct CertifyArgs {
   std::optional<std::string> cache_dir;  // default DefaultCacheDir()
   bool no_cache = false;
 };
-
-// The space is held whole (about 30 bytes a scenario), so its size is
-// bounded: 20 million obstacle sets (the default layout has 249,900).
-constexpr uint64_t kMaxObstacleSets = 20'000'000;
-constexpr uint64_t kTooMany = ~uint64_t{0};
-
-// n choose k, or kTooMany when it exceeds 2^63.
-uint64_t ObstacleSets(uint64_t n, uint64_t k) {
-  if (k > n) return 0;
-  unsigned __int128 c = 1;
-  for (uint64_t i = 1; i <= k; ++i) {
-    c = c * (n - k + i) / i;  // exact: c is C(n - k + i, i) after the step
-    if (c > (static_cast<unsigned __int128>(1) << 63)) return kTooMany;
-  }
-  return static_cast<uint64_t>(c);
-}
 
 double Since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t)
@@ -183,24 +168,11 @@ int RunCertify(const CertifyArgs& a) {
     hardest = std::move(*parsed);
   }
 
-  const ScenarioSpace space(*layout);
-  const uint64_t sets =
-      ObstacleSets(space.candidates().size(), layout->num_obstacles);
-  if (sets > kMaxObstacleSets) {
-    return Fail(absl::InvalidArgumentError(
-        absl::StrCat("the model's layout has ",
-                     sets == kTooMany ? "over 2^63" : absl::StrCat(sets),
-                     " obstacle sets to check (", space.candidates().size(),
-                     " candidate cells choose ", layout->num_obstacles,
-                     "); certify enumerates at most ", kMaxObstacleSets)));
-  }
   auto t = std::chrono::steady_clock::now();
-  const std::vector<uint64_t> masks = space.EnumerateMasks();
+  auto enumerated = EnumerateWholeSpace(*layout);
+  if (!enumerated.ok()) return Fail(enumerated.status());
+  const std::vector<uint64_t> masks = std::move(*enumerated);
   const double enumerate_seconds = Since(t);
-  if (masks.empty()) {
-    return Fail(absl::InvalidArgumentError(
-        "the model's layout has no valid scenario to certify on"));
-  }
   t = std::chrono::steady_clock::now();
   std::string optima_source;
   auto optima = Optima(a, *layout, masks, threads, &optima_source);

@@ -2,6 +2,7 @@
 # units), certification over the whole scenario space, the optima cache.
 add_library(scoe_eval
   certify.cc
+  certify_units.cc
   evaluation.cc
   evaluator.cc
   optima_cache.cc)

@@ -3,7 +3,9 @@
 // scenarios; certify's figures equal a naive loop (one greedy episode at a
 // time, the planner per scenario) at every thread count and batch size; the
 // quantiles and CVaR against hand-computed values; hardest.csv parsing and
-// ranking; the cache's round trip and its refusals.
+// ranking; the cache's round trip and its refusals; certification as
+// evaluation units (common/eval/certify_units.h): the plan covers the space
+// once, and the reducer gives `scoe certify`'s report.
 #include "common/eval/certify.h"
 
 #include <algorithm>
@@ -18,11 +20,15 @@
 #include "common/base/text_proto.h"
 #include "common/domain/scenario.h"
 #include "common/domain/solver.h"
+#include "common/eval/certify_units.h"
 #include "common/eval/optima_cache.h"
 #include "common/learner/dqn.h"
+#include "common/runner/unit_runner.h"
 #include "gmock/gmock.h"
+#include "google/protobuf/util/message_differencer.h"
 #include "gtest/gtest.h"
 #include "tests/testing/small_layout.h"
+#include "tests/testing/temp_dir.h"
 
 namespace scoe {
 namespace {
@@ -478,6 +484,160 @@ TEST(OptimaCacheDirTest, FollowsXdgThenHome) {
   EXPECT_EQ(DefaultCacheDir(), "");
   if (xdg) setenv("XDG_CACHE_HOME", old_xdg.c_str(), 1);
   if (home) setenv("HOME", old_home.c_str(), 1);
+}
+
+// ---- Certification as evaluation units (certify_units.h) ----
+
+TEST(CertifyUnitsTest, ThePlanCoversEveryValidScenarioOnceInOrder) {
+  for (const FactoryLayout& l : {Small(), DefaultLayout()}) {
+    auto space = EnumerateWholeSpace(l);
+    ASSERT_TRUE(space.ok()) << space.status();
+    EXPECT_EQ(*space, ScenarioSpace(l).EnumerateMasks());
+    for (int size : {1, 7, kCertifyUnitSize, 1 << 20}) {
+      SCOPED_TRACE(absl::StrCat(space->size(), " scenarios, units of ", size));
+      if (size == 1 && space->size() > 1000) continue;
+      const std::vector<CertifyRange> plan =
+          PlanCertifyUnits(space->size(), size);
+      EXPECT_EQ(plan.size(), (space->size() + size - 1) / size);
+      std::vector<uint64_t> seen;
+      for (const CertifyRange& r : plan) {
+        EXPECT_LE(r.end - r.begin, size);
+        EXPECT_GT(r.end, r.begin);
+        const EvalUnit u = MakeCertifyUnit(*space, r, 9);
+        EXPECT_EQ(u.model_version(), 9);
+        seen.insert(seen.end(), u.scenarios().begin(), u.scenarios().end());
+      }
+      EXPECT_EQ(seen, *space);  // each once, in canonical order
+    }
+  }
+  EXPECT_EQ(EnumerateWholeSpace(DefaultLayout())->size(), 229765u);
+  EXPECT_EQ(PlanCertifyUnits(229765, kCertifyUnitSize).size(), 113u);
+  EXPECT_TRUE(PlanCertifyUnits(0, 5).empty());
+}
+
+TEST(CertifyUnitsTest, TooLargeASpaceIsRefused) {
+  std::string big = kSmallLayout;
+  big.replace(big.find("rows: 3 cols: 5"), 15, "rows: 7 cols: 8");
+  big.replace(big.find("num_obstacles: 2"), 16, "num_obstacles: 8");
+  auto b = ParseLayout(big, "big");
+  ASSERT_TRUE(b.ok()) << b.status();
+  auto s = EnumerateWholeSpace(*b);
+  ASSERT_FALSE(s.ok());
+  EXPECT_THAT(s.status().message(),
+              HasSubstr("752538150 obstacle sets to check (52 candidate "
+                        "cells choose 8); certify enumerates at most "
+                        "20000000"));
+}
+
+// Runs the plan's units as an evaluator worker does (UnitRunner::RunEval,
+// one runner, the units in reverse order) and reduces them.
+CertifyReport ReduceUnits(const FactoryLayout& l, const Model& model,
+                          const std::vector<uint64_t>& masks,
+                          const std::vector<int>& optima, int unit_size) {
+  std::vector<CertifyRange> plan = PlanCertifyUnits(masks.size(), unit_size);
+  CertifyReducer reducer(masks.size(), plan);
+  UnitRunner runner;
+  const int n = reducer.units();
+  for (int k = 0; k < n; ++k) {
+    const int unit = n - 1 - k;
+    EXPECT_FALSE(reducer.complete());
+    auto r = runner.RunEval(
+        MakeCertifyUnit(masks, reducer.range(unit), model.version()), model);
+    EXPECT_TRUE(r.ok()) << r.status();
+    EXPECT_TRUE(reducer.Add(unit, *r).ok());
+  }
+  EXPECT_TRUE(reducer.complete());
+  return reducer.Report(l, masks, optima, 10);
+}
+
+// What `scoe certify` computes for the model (client/certify_commands.cc).
+CertifyReport InProcessCertify(const FactoryLayout& l, const Model& model,
+                               const std::vector<uint64_t>& masks,
+                               const std::vector<int>& optima) {
+  nn::Network net = MustNet(model, l);
+  return BuildReport(l, masks, optima,
+                     EvaluateAll(l, net, masks, 2, 500, nullptr), 10);
+}
+
+void ExpectSameReport(const CertifyReport& units, const CertifyReport& whole) {
+  std::string diff;
+  google::protobuf::util::MessageDifferencer d;
+  d.ReportDifferencesToString(&diff);
+  EXPECT_TRUE(d.Compare(units, whole)) << diff;
+  // The comparison means something: failures, some of them loops.
+  EXPECT_GT(whole.failed(), 0);
+  EXPECT_GT(whole.loop_cuts(), 0);
+}
+
+TEST(CertifyUnitsTest, TheReducerGivesScoeCertifysReportOnASmallLayout) {
+  const FactoryLayout l = Small();
+  auto w = LoadWholeSpace(l, "", 2);
+  ASSERT_TRUE(w.ok()) << w.status();
+  EXPECT_EQ(w->optima_source, "the planner");
+  Model model = BrieflyTrained(l, 500);
+  model.set_version(4);
+  const CertifyReport whole = InProcessCertify(l, model, w->masks, w->optima);
+  EXPECT_GT(whole.successes(), 0);
+  for (int size : {1, 5, 48, kCertifyUnitSize}) {
+    SCOPED_TRACE(absl::StrCat("units of ", size));
+    ExpectSameReport(ReduceUnits(l, model, w->masks, w->optima, size), whole);
+  }
+}
+
+// The whole default space (229,765 scenarios) for one briefly trained model
+// (it succeeds nowhere yet, so success counts are the small layout's test).
+// The optima are an input both sides share, so stand-ins do (solving the
+// space takes half a minute): every 5th scenario without a plan.
+TEST(CertifyUnitsTest, TheReducerGivesScoeCertifysReportOnTheDefaultSpace) {
+  const FactoryLayout& l = DefaultLayout();
+  auto masks = EnumerateWholeSpace(l);
+  ASSERT_TRUE(masks.ok());
+  std::vector<int> optima(masks->size());
+  for (size_t i = 0; i < optima.size(); ++i)
+    optima[i] = i % 5 == 0 ? kNoPlan : 1750 + static_cast<int>(i % 21);
+  DqnConfig c = SmallConfig();
+  c.mutable_network()->set_conv_layers(2);
+  Model model = BrieflyTrained(l, 60, c);
+  ExpectSameReport(ReduceUnits(l, model, *masks, optima, kCertifyUnitSize),
+                   InProcessCertify(l, model, *masks, optima));
+}
+
+TEST(CertifyUnitsTest, TheReducerRefusesBadResultsAndChangesNothing) {
+  CertifyReducer reducer(10, PlanCertifyUnits(10, 4));  // 4 + 4 + 2
+  ASSERT_EQ(reducer.units(), 3);
+  EvalResult two;
+  for (int i = 0; i < 2; ++i) {
+    EpisodeSummary* e = two.add_outcomes();
+    e->set_score(100);
+    e->set_success(true);
+    e->set_steps(3);
+  }
+  EXPECT_THAT(reducer.Add(3, two).message(), HasSubstr("not in the plan"));
+  EXPECT_THAT(reducer.Add(-1, two).message(), HasSubstr("not in the plan"));
+  EXPECT_THAT(reducer.Add(0, two).message(),
+              HasSubstr("2 outcomes for 4 scenarios"));
+  ASSERT_TRUE(reducer.Add(2, two).ok());
+  EXPECT_THAT(reducer.Add(2, two).message(), HasSubstr("already stored"));
+  EXPECT_FALSE(reducer.complete());
+}
+
+// The optima come from the cache once it holds them; equal either way.
+TEST(CertifyUnitsTest, LoadWholeSpaceSolvesOnceThenReadsTheCache) {
+  const TempDir tmp("scoe-certify-units-");
+  ASSERT_TRUE(tmp.ok()) << tmp.error();
+  const FactoryLayout l = Small(12);  // some scenarios without a plan
+  auto first = LoadWholeSpace(l, tmp.path(), 1);
+  ASSERT_TRUE(first.ok()) << first.status();
+  EXPECT_THAT(first->optima_source, HasSubstr("the planner, saved to"));
+  auto second = LoadWholeSpace(l, tmp.path(), 1);
+  ASSERT_TRUE(second.ok()) << second.status();
+  EXPECT_THAT(second->optima_source, HasSubstr("the cache"));
+  EXPECT_EQ(second->masks, first->masks);
+  EXPECT_EQ(second->optima, first->optima);
+  auto solved = SolveAll(l, first->masks, 2, nullptr);
+  ASSERT_TRUE(solved.ok());
+  EXPECT_EQ(*solved, first->optima);
+  EXPECT_GT(std::count(solved->begin(), solved->end(), kNoPlan), 0);
 }
 
 }  // namespace

@@ -1,0 +1,145 @@
+#include "common/eval/certify_units.h"
+
+#include <algorithm>
+#include <chrono>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "common/domain/scenario.h"
+#include "common/eval/certify.h"
+#include "common/eval/optima_cache.h"
+
+namespace scoe {
+namespace {
+
+constexpr uint64_t kTooMany = ~uint64_t{0};
+
+// n choose k, or kTooMany when it exceeds 2^63.
+uint64_t ObstacleSets(uint64_t n, uint64_t k) {
+  if (k > n) return 0;
+  unsigned __int128 c = 1;
+  for (uint64_t i = 1; i <= k; ++i) {
+    c = c * (n - k + i) / i;  // exact: c is C(n - k + i, i) after the step
+    if (c > (static_cast<unsigned __int128>(1) << 63)) return kTooMany;
+  }
+  return static_cast<uint64_t>(c);
+}
+
+}  // namespace
+
+absl::StatusOr<std::vector<uint64_t>> EnumerateWholeSpace(
+    const FactoryLayout& layout) {
+  const ScenarioSpace space(layout);
+  const uint64_t sets =
+      ObstacleSets(space.candidates().size(), layout.num_obstacles);
+  if (sets > kMaxObstacleSets) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "the layout has ", sets == kTooMany ? "over 2^63" : absl::StrCat(sets),
+        " obstacle sets to check (", space.candidates().size(),
+        " candidate cells choose ", layout.num_obstacles,
+        "); certify enumerates at most ", kMaxObstacleSets));
+  }
+  std::vector<uint64_t> masks = space.EnumerateMasks();
+  if (masks.empty()) {
+    return absl::InvalidArgumentError(
+        "the layout has no valid scenario to certify on");
+  }
+  return masks;
+}
+
+absl::StatusOr<WholeSpace> LoadWholeSpace(const FactoryLayout& layout,
+                                          const std::string& cache_dir,
+                                          int threads) {
+  WholeSpace w;
+  auto masks = EnumerateWholeSpace(layout);
+  if (!masks.ok()) return masks.status();
+  w.masks = std::move(*masks);
+  const auto start = std::chrono::steady_clock::now();
+  const std::string path =
+      cache_dir.empty() ? "" : OptimaCachePath(cache_dir, layout);
+  auto cached = path.empty() ? absl::StatusOr<std::vector<int>>(
+                                   absl::NotFoundError("no cache directory"))
+                             : LoadOptimaCache(path, layout, w.masks);
+  if (cached.ok()) {
+    w.optima = std::move(*cached);
+    w.optima_source = absl::StrCat("the cache ", path);
+  } else {
+    auto solved = SolveAll(layout, w.masks, threads, nullptr);
+    if (!solved.ok()) return solved.status();
+    w.optima = std::move(*solved);
+    w.optima_source = "the planner";
+    if (!path.empty()) {
+      const absl::Status saved =
+          SaveOptimaCache(path, layout, w.masks, w.optima);
+      w.optima_source =
+          saved.ok()
+              ? absl::StrCat("the planner, saved to ", path)
+              : absl::StrCat("the planner, not cached (", saved.message(), ")");
+    }
+  }
+  w.optima_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
+  return w;
+}
+
+std::vector<CertifyRange> PlanCertifyUnits(int64_t scenarios, int unit_size) {
+  const int64_t size = std::max(1, unit_size);
+  std::vector<CertifyRange> out;
+  out.reserve((scenarios + size - 1) / size);
+  for (int64_t b = 0; b < scenarios; b += size) {
+    out.push_back({b, std::min(scenarios, b + size)});
+  }
+  return out;
+}
+
+EvalUnit MakeCertifyUnit(absl::Span<const uint64_t> masks, CertifyRange range,
+                         int64_t model_version) {
+  EvalUnit e;
+  e.set_model_version(model_version);
+  e.mutable_scenarios()->Add(masks.begin() + range.begin,
+                             masks.begin() + range.end);
+  return e;
+}
+
+CertifyReducer::CertifyReducer(int64_t scenarios,
+                               std::vector<CertifyRange> ranges)
+    : ranges_(std::move(ranges)),
+      outcomes_(scenarios),
+      have_(ranges_.size(), false) {}
+
+absl::Status CertifyReducer::Add(int unit, const EvalResult& result) {
+  if (unit < 0 || unit >= units()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "certify unit ", unit, " is not in the plan (0..", units() - 1, ")"));
+  }
+  if (have_[unit]) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("certify unit ", unit, " is already stored"));
+  }
+  const CertifyRange& r = ranges_[unit];
+  if (result.outcomes_size() != r.end - r.begin) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("certify unit ", unit, ": ", result.outcomes_size(),
+                     " outcomes for ", r.end - r.begin, " scenarios"));
+  }
+  for (int i = 0; i < result.outcomes_size(); ++i) {
+    const EpisodeSummary& s = result.outcomes(i);
+    outcomes_[r.begin + i] = {s.score(), s.success(), s.steps(), false};
+  }
+  loop_cuts_ += result.loop_cuts();
+  have_[unit] = true;
+  ++stored_;
+  return absl::OkStatus();
+}
+
+CertifyReport CertifyReducer::Report(const FactoryLayout& layout,
+                                     absl::Span<const uint64_t> masks,
+                                     absl::Span<const int> optima,
+                                     int worst) const {
+  CertifyReport r = BuildReport(layout, masks, optima, outcomes_, worst);
+  r.set_loop_cuts(static_cast<int32_t>(loop_cuts_));
+  return r;
+}
+
+}  // namespace scoe
