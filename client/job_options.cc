@@ -42,6 +42,11 @@ void JobOptions::Add(CLI::App* cmd, bool with_mode_and_seed) {
                    "Minimum distance between survivors (cells in one obstacle "
                    "set only), 0..16, at most twice the layout's obstacles "
                    "(default 0: distinct survivors)");
+  flags::AddNumber(cmd, "--certify-every", &certify_every, 0, 10000000,
+                   "Certify the agent on every valid scenario after the "
+                   "snapshot at every multiple of this many episodes (and "
+                   "the last), a multiple of the snapshot interval, "
+                   "0..10000000 (default 0: off)");
   cmd->add_option("--layout", layout,
                   "Layout textproto (default: the shipped layout)");
   flags::AddNumber(cmd, "--max-steps", &max_steps, 1, 10000,
@@ -73,6 +78,7 @@ absl::StatusOr<JobSpec> JobOptions::Build() const {
   if (replay_fraction)
     spec.mutable_curriculum()->set_replay_fraction(*replay_fraction);
   if (min_distance) spec.mutable_ga()->set_min_distance(*min_distance);
+  if (certify_every) spec.mutable_eval()->set_certify_every(*certify_every);
   if (!name.empty()) spec.set_name(name);
   if (!layout.empty() || max_steps) {
     auto l = LoadLayout(layout);

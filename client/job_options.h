@@ -28,6 +28,7 @@ struct JobOptions {
   std::string fitness;  // ga.fitness; empty: not given
   std::optional<double> replay_fraction;
   std::optional<int> min_distance;
+  std::optional<int> certify_every;  // eval.certify_every
   std::string layout;
   std::optional<int> max_steps;
   std::string name;

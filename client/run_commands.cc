@@ -93,6 +93,14 @@ void PrintSummary(const Coordinator& c, const std::string& dir) {
       100.0 * t.cache_hits() / std::max(1.0, evals + t.cache_hits()),
       static_cast<long long>(t.loop_cuts()),
       100.0 * t.loop_cuts() / std::max(1.0, evals), dir.c_str());
+  if (p.has_whole_space_success_rate()) {
+    std::printf(
+        "whole space (eval.certify_every): success %.2f%%, failed %d, mean "
+        "score %.1f, optimality gap %.1f, loop cuts %d, certified in %.1fs\n",
+        100 * p.whole_space_success_rate(), p.whole_space_failed(),
+        p.whole_space_mean_score(), p.whole_space_mean_gap(),
+        p.whole_space_loop_cuts(), p.whole_space_seconds());
+  }
 }
 
 // --threads: up to this many worker threads (default: all cores).

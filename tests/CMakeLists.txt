@@ -20,7 +20,7 @@ scoe_test(learner_test SOURCES
 scoe_test(eval_test SOURCES eval/evaluator_test.cc eval/certify_test.cc LIBS scoe_runner)
 scoe_test(evolution_test SOURCES
   evolution/ga_test.cc evolution/coordinator_test.cc evolution/fitness_test.cc
-  evolution/job_spec_test.cc
+  evolution/job_spec_test.cc evolution/certify_phase_test.cc
   LIBS scoe_runner)
 scoe_test(experiment_test SOURCES experiment/sweep_test.cc LIBS scoe_experiment)
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <thread>
 
 #include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
@@ -42,6 +43,8 @@ const char* Coordinator::PhaseName(Phase p) {
       return "final";
     case Phase::kDone:
       return "done";
+    case Phase::kCertify:
+      return "certify";
   }
   return "?";
 }
@@ -66,6 +69,18 @@ absl::Status Coordinator::Init() {
   auto optimum = OptimalScores(layout_, test_set_);
   if (!optimum.ok()) return optimum.status();
   test_optimum_ = *optimum;
+  if (spec_.eval().certify_every() > 0) {
+    // Solved outside any lock (the server creates coordinators unlocked),
+    // once per job unless the optima cache has them.
+    auto whole = LoadWholeSpace(
+        layout_, DefaultCacheDir(),
+        std::max(1, static_cast<int>(std::thread::hardware_concurrency())));
+    if (!whole.ok()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("eval.certify_every: ", whole.status().message()));
+    }
+    whole_space_ = std::make_unique<WholeSpace>(std::move(*whole));
+  }
   return absl::OkStatus();
 }
 
@@ -102,7 +117,9 @@ absl::StatusOr<std::unique_ptr<Coordinator>> Coordinator::Restore(
   if (!spec.ok()) return spec.status();
   auto layout = LayoutFromProto(spec->layout());
   if (!layout.ok()) return layout.status();
-  if (cp.phase() < 0 || cp.phase() > static_cast<int>(Phase::kDone)) {
+  if (cp.phase() < 0 || cp.phase() > static_cast<int>(Phase::kCertify) ||
+      (cp.phase() == static_cast<int>(Phase::kCertify) &&
+       spec->eval().certify_every() <= 0)) {
     return absl::InvalidArgumentError(
         absl::StrCat("checkpoint.phase: ", cp.phase()));
   }
@@ -312,6 +329,9 @@ void Coordinator::Enter(Phase p) {
       break;
     case Phase::kDone:
       break;
+    case Phase::kCertify:
+      QueueCertify();
+      break;
   }
 }
 
@@ -363,9 +383,17 @@ void Coordinator::FinishPhase() {
         p.set_mean_distance(d.mean_distance);
       }
       curve_.push_back(p);
-      NextAfterTraining();
+      if (CertifyDue()) {
+        Enter(Phase::kCertify);
+      } else {
+        NextAfterTraining();
+      }
       break;
     }
+    case Phase::kCertify:
+      FinishCertify(secs);
+      NextAfterTraining();
+      break;
     case Phase::kTrain:
       time_.set_train_seconds(time_.train_seconds() + secs);
       if (episodes_ % spec_.eval().snapshot_every() == 0 ||
@@ -483,11 +511,15 @@ absl::Status Coordinator::Complete(const UnitResult& r) {
             ", steps 1..", layout_.max_steps, ", a failure lasts max_steps)"));
       }
     }
-    for (int i = 0; i < e.scenarios_size(); ++i) {
-      cache_[e.scenarios(i)] = r.eval().outcomes(i);
+    if (phase_ == Phase::kCertify) {
+      if (auto s = CompleteCertify(r.unit_id(), r.eval()); !s.ok()) return s;
+    } else {
+      for (int i = 0; i < e.scenarios_size(); ++i) {
+        cache_[e.scenarios(i)] = r.eval().outcomes(i);
+      }
+      time_.set_evaluations(time_.evaluations() + e.scenarios_size());
+      time_.set_loop_cuts(time_.loop_cuts() + r.eval().loop_cuts());
     }
-    time_.set_evaluations(time_.evaluations() + e.scenarios_size());
-    time_.set_loop_cuts(time_.loop_cuts() + r.eval().loop_cuts());
   } else {
     if (!r.has_train()) {
       return absl::InvalidArgumentError(absl::StrCat(
@@ -521,6 +553,55 @@ absl::Status Coordinator::Complete(const UnitResult& r) {
   pending_.erase(it);
   Advance();
   return absl::OkStatus();
+}
+
+// ---- Certify during training (eval.certify_every) ----
+
+bool Coordinator::CertifyDue() const {
+  const int64_t every = spec_.eval().certify_every();
+  return every > 0 && (episodes_ % every == 0 || episodes_ >= spec_.episodes());
+}
+
+void Coordinator::QueueCertify() {
+  const EvalProtocol& ev = spec_.eval();
+  std::vector<CertifyRange> plan = PlanCertifyUnits(
+      whole_space_->masks.size(),
+      ev.has_certify_unit_size() ? ev.certify_unit_size() : kCertifyUnitSize);
+  certify_unit_of_.clear();
+  for (size_t k = 0; k < plan.size(); ++k) {
+    WorkUnit u;
+    u.set_unit_id(next_unit_id_++);
+    *u.mutable_eval() =
+        MakeCertifyUnit(whole_space_->masks, plan[k], model_version_);
+    certify_unit_of_[u.unit_id()] = static_cast<int>(k);
+    ready_.push_back(std::move(u));
+  }
+  certify_ = std::make_unique<CertifyReducer>(whole_space_->masks.size(),
+                                              std::move(plan));
+}
+
+absl::Status Coordinator::CompleteCertify(int64_t unit_id,
+                                          const EvalResult& result) {
+  auto it = certify_unit_of_.find(unit_id);
+  if (it == certify_unit_of_.end()) {
+    return absl::InternalError(
+        absl::StrCat("unit ", unit_id, " is not a certify unit"));
+  }
+  return certify_->Add(it->second, result);
+}
+
+void Coordinator::FinishCertify(double seconds) {
+  const CertifyReport r = certify_->Report(layout_, whole_space_->masks,
+                                           whole_space_->optima, /*worst=*/0);
+  CurvePoint& p = curve_.back();
+  p.set_whole_space_success_rate(r.success_rate());
+  p.set_whole_space_failed(r.failed());
+  p.set_whole_space_mean_score(r.score().mean());
+  p.set_whole_space_mean_gap(r.gap().mean());
+  p.set_whole_space_loop_cuts(r.loop_cuts());
+  p.set_whole_space_seconds(seconds);
+  certify_.reset();
+  certify_unit_of_.clear();
 }
 
 }  // namespace scoe

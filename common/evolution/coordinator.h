@@ -8,14 +8,21 @@
 // training episodes, up to the next snapshot or the end of the round) ->
 // [SCoE, round done] kReevaluate (the population against the new model) ->
 // kGeneration x G -> kTrain ... -> kFinal (the final population against the
-// final model: the hardest scenarios) -> kDone.
+// final model: the hardest scenarios) -> kDone. With eval.certify_every, a
+// snapshot at a multiple of it (or the last one) is followed by kCertify:
+// the model on every valid scenario (common/eval/certify_units.h), whose
+// figures complete that snapshot's curve point; then the job goes on as
+// after the snapshot.
 //
 // Every phase draws its randomness when it starts, so Save() at any moment
 // records the state as of the start of the current phase; a restored
 // coordinator re-issues that phase's units and ends with the same result.
 // The exact optima that the regret and failure fitness functions need are
 // cached per job but not saved: they are a function of the scenario, so a
-// restored coordinator solves them again and computes the same fitness.
+// restored coordinator solves them again and computes the same fitness. The
+// same holds for the whole space's optima (certify_every), which Create and
+// Restore load from the optima cache or solve: a restore in kCertify
+// re-issues all of its units.
 #ifndef SCOE_COMMON_EVOLUTION_COORDINATOR_H_
 #define SCOE_COMMON_EVOLUTION_COORDINATOR_H_
 
@@ -31,6 +38,7 @@
 #include "common/base/rng.h"
 #include "common/domain/layout.h"
 #include "common/domain/scenario.h"
+#include "common/eval/certify_units.h"
 #include "common/eval/optima_cache.h"
 #include "common/evolution/fitness.h"
 #include "common/evolution/ga.h"
@@ -47,6 +55,7 @@ class Coordinator {
     kGeneration = 3,
     kFinal = 4,
     kDone = 5,
+    kCertify = 6,
   };
   static const char* PhaseName(Phase p);
 
@@ -94,6 +103,8 @@ class Coordinator {
   const std::vector<RoundPoint>& rounds() const { return rounds_; }
   // Training episodes per round (curriculum.population_share of mu).
   int round_episodes() const { return round_episodes_; }
+  // eval.certify_every > 0: the whole space and its optima; else null.
+  const WholeSpace* whole_space() const { return whole_space_.get(); }
 
  private:
   Coordinator(const JobSpec& spec, const FactoryLayout& layout);
@@ -116,6 +127,15 @@ class Coordinator {
   // The fitness of each mask (whose outcome is in cache_); false, with
   // status_ set, if an exact optimum it needs cannot be had.
   bool FitnessOf(const std::vector<uint64_t>& masks, std::vector<int>* out);
+
+  // Certify during training (eval.certify_every), kept apart from the rest:
+  // whether the snapshot just taken is followed by kCertify; its units; one
+  // unit's result (already checked against the unit's scenarios); the
+  // reduction into the last curve point.
+  bool CertifyDue() const;
+  void QueueCertify();
+  absl::Status CompleteCertify(int64_t unit_id, const EvalResult& result);
+  void FinishCertify(double seconds);
 
   JobSpec spec_;
   FactoryLayout layout_;
@@ -165,6 +185,10 @@ class Coordinator {
   absl::flat_hash_map<uint64_t, EpisodeSummary> cache_;
   int64_t cache_version_ = -1;
   absl::Time phase_start_;
+  std::unique_ptr<WholeSpace> whole_space_;  // only with certify_every
+  // Phase-local to kCertify: the reducer and each unit id's index in it.
+  std::unique_ptr<CertifyReducer> certify_;
+  absl::flat_hash_map<int64_t, int> certify_unit_of_;
   // The state that changes when a phase starts, as it was before: Save()
   // writes these so a restore redraws the same units.
   Rng entry_ga_rng_;

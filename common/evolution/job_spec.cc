@@ -125,6 +125,19 @@ absl::StatusOr<JobSpec> ResolveJobSpec(const JobSpec& overrides) {
   check.Range("eval.test_count", ev->test_count(), 1, 100000);
   check.Range("eval.snapshot_every", ev->snapshot_every(), 1, 1e7);
   check.Range("eval.hardest_count", ev->hardest_count(), 0, 100000);
+  // Unset stays unset (off), so the resolved spec of a job without it keeps
+  // its bytes.
+  if (ev->has_certify_every() && ev->snapshot_every() >= 1 &&
+      (ev->certify_every() < 0 || ev->certify_every() > 1e7 ||
+       ev->certify_every() % ev->snapshot_every() != 0)) {
+    check.Add(absl::InvalidArgumentError(absl::StrFormat(
+        "eval.certify_every: %d is out of range (allowed 0 = off, or a "
+        "multiple of eval.snapshot_every %d up to 10000000)",
+        ev->certify_every(), ev->snapshot_every())));
+  }
+  if (ev->has_certify_unit_size()) {
+    check.Range("eval.certify_unit_size", ev->certify_unit_size(), 1, 100000);
+  }
   if (!check.status().ok()) return check.status();
 
   if (!s.has_layout()) *s.mutable_layout() = DefaultLayout().source;

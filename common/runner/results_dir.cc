@@ -7,6 +7,26 @@
 #include "common/learner/dqn.h"
 
 namespace scoe {
+namespace {
+
+constexpr char kWholeSpaceColumns[] =
+    ",whole_space_success_rate,whole_space_failed,whole_space_mean_score,"
+    "whole_space_mean_gap,whole_space_loop_cuts,whole_space_seconds";
+
+// The whole-space columns of a curve point; "nan" at a snapshot that was not
+// certified (readers such as numpy and pandas take it as missing).
+void AppendWholeSpace(const CurvePoint& p, std::string* out) {
+  if (!p.has_whole_space_success_rate()) {
+    absl::StrAppend(out, ",nan,nan,nan,nan,nan,nan");
+    return;
+  }
+  absl::StrAppendFormat(out, ",%.6f,%d,%.3f,%.3f,%d,%.3f",
+                        p.whole_space_success_rate(), p.whole_space_failed(),
+                        p.whole_space_mean_score(), p.whole_space_mean_gap(),
+                        p.whole_space_loop_cuts(), p.whole_space_seconds());
+}
+
+}  // namespace
 
 absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
   if (auto s = MakeDirs(dir); !s.ok()) return s;
@@ -16,14 +36,21 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
       !s.ok()) {
     return s;
   }
+  // The whole-space columns exist only for jobs that certify, so the curve of
+  // every other job keeps its bytes.
+  const bool certify = job.spec().eval().certify_every() > 0;
   std::string curve =
       "episodes,train_seconds,mean_score,success_rate,mean_gap,model_version,"
-      "distinct,mean_distance\n";
+      "distinct,mean_distance";
+  if (certify) absl::StrAppend(&curve, kWholeSpaceColumns);
+  absl::StrAppend(&curve, "\n");
   for (const CurvePoint& p : job.curve()) {
-    absl::StrAppendFormat(&curve, "%d,%.3f,%.3f,%.4f,%.3f,%d,%d,%.4f\n",
+    absl::StrAppendFormat(&curve, "%d,%.3f,%.3f,%.4f,%.3f,%d,%d,%.4f",
                           p.episodes(), p.train_seconds(), p.mean_score(),
                           p.success_rate(), p.mean_gap(), p.model_version(),
                           p.distinct(), p.mean_distance());
+    if (certify) AppendWholeSpace(p, &curve);
+    absl::StrAppend(&curve, "\n");
   }
   if (auto s = WriteFileAtomic(dir + "/curve.csv", curve); !s.ok()) return s;
   if (job.spec().mode() == "scoe") {

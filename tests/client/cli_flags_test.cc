@@ -130,6 +130,7 @@ std::vector<FlagCase> Table() {
     t.push_back({scoe, *job, "--learning-rate", Kind::kDouble, 1e-8, 1});
     t.push_back({scoe, *job, "--replay-fraction", Kind::kDouble, 0, 1});
     t.push_back({scoe, *job, "--min-distance", Kind::kInt, 0, 16});
+    t.push_back({scoe, *job, "--certify-every", Kind::kInt, 0, 10000000});
     t.push_back({scoe, *job, "--max-steps", Kind::kInt, 1, 10000});
   }
   t.push_back({scoe, run, "--threads", Kind::kInt, 1, 1024});

@@ -215,6 +215,9 @@ TEST(CoordinatorGoldenTest, ExplicitDefaultsUnchanged) {
   // min_distance 1 is distinct selection.
   EXPECT_EQ(OutcomeHash(Tiny("scoe", "ga { min_distance: 1 }")),
             0xabefdb569a557051ull);
+  // Certify during training is off at 0.
+  EXPECT_EQ(OutcomeHash(Tiny("scoe", "eval { certify_every: 0 }")),
+            0xabefdb569a557051ull);
 }
 
 TEST(CoordinatorTest, ScoePhaseOrder) {
