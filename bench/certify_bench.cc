@@ -62,7 +62,8 @@ std::string LoadAverage() {
 }
 
 struct Distributed {
-  double seconds = 0;  // the certification of the trained model
+  double submit_seconds = 0;  // Submit: the server solves the optima
+  double seconds = 0;         // the certification of the trained model
   int failed = -1;
   double server_cpu = 0, evaluator_cpu = 0;
   scoe::Model model;
@@ -101,9 +102,13 @@ Distributed RunDistributed(const scoe::JobSpec& spec, int evaluators,
   scoe::v1::SubmitResponse sub;
   // Creating the job solves the whole space's optima unless cached.
   auto ctx = scoe::rpc::MakeContext("", absl::Seconds(600));
+  const auto submitted = std::chrono::steady_clock::now();
   grpc::Status s = stub->Submit(ctx.get(), req, &sub);
   if (!s.ok()) Die(absl::StrCat("submit: ", s.error_message()));
   Distributed out;
+  out.submit_seconds = std::chrono::duration<double>(
+                           std::chrono::steady_clock::now() - submitted)
+                           .count();
   std::vector<double> cpu_start, cpu_end;
   for (;;) {
     scoe::v1::GetJobRequest g;
@@ -150,28 +155,34 @@ Distributed RunDistributed(const scoe::JobSpec& spec, int evaluators,
   return out;
 }
 
-// Seconds to play every mask in process on `threads` threads, and the
-// failures.
-std::pair<double, int> InProcess(const scoe::FactoryLayout& layout,
-                                 const scoe::Model& model,
-                                 const std::vector<uint64_t>& masks,
-                                 int threads) {
+// Wall and CPU seconds to play every mask in process on `threads` threads,
+// and the failures.
+struct Local {
+  double seconds = 0, cpu = 0;
+  int failed = 0;
+};
+
+Local InProcess(const scoe::FactoryLayout& layout, const scoe::Model& model,
+                const std::vector<uint64_t>& masks, int threads) {
   auto net = scoe::NetworkFromModel(model, layout);
   if (!net.ok()) Die(std::string(net.status().message()));
+  Local out;
+  const double cpu = scoe::ProcessCpuSeconds(getpid());
   const auto t = std::chrono::steady_clock::now();
   const std::vector<scoe::EpisodeOutcome> o =
       scoe::EvaluateAll(layout, *net, masks, threads, 500, nullptr);
-  const double secs =
+  out.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t)
           .count();
-  int failed = 0;
-  for (const auto& e : o) failed += !e.success;
-  return {secs, failed};
+  out.cpu = scoe::ProcessCpuSeconds(getpid()) - cpu;
+  for (const auto& e : o) out.failed += !e.success;
+  return out;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // lines as they come
   int episodes = 250, evaluators = 2, unit_size = scoe::kCertifyUnitSize;
   bool ceiling = true;
   for (int i = 1; i < argc; ++i) {
@@ -219,23 +230,31 @@ int main(int argc, char** argv) {
   const Distributed d = RunDistributed(spec, evaluators, tmp.path());
   std::printf("load average before the in-process run:  %s\n",
               LoadAverage().c_str());
-  const auto [one_secs, one_failed] = InProcess(layout, d.model, *masks, 1);
-  const double one = n / one_secs;
+  const Local one = InProcess(layout, d.model, *masks, 1);
+  const double one_secs = one.seconds;
+  const int one_failed = one.failed;
   std::printf("%-46s %9.0f scenarios/s  %6.1fs  1.00x  (failed %d)\n",
-              "in-process certify, 1 thread", one, one_secs, one_failed);
+              "in-process certify, 1 thread", n / one_secs, one_secs,
+              one_failed);
+  std::printf("    cpu: %.1fs\n", one.cpu);
   if (ceiling) {
     std::printf("load average before the 2-thread run:     %s\n",
                 LoadAverage().c_str());
-    const auto [two_secs, two_failed] = InProcess(layout, d.model, *masks, 2);
+    const Local two = InProcess(layout, d.model, *masks, 2);
     std::printf("%-46s %9.0f scenarios/s  %6.1fs  %.2fx  (failed %d)\n",
-                "in-process certify, 2 threads (the ceiling)", n / two_secs,
-                two_secs, one_secs / two_secs, two_failed);
+                "in-process certify, 2 threads (the ceiling)", n / two.seconds,
+                two.seconds, one_secs / two.seconds, two.failed);
+    std::printf("    cpu: %.1fs\n", two.cpu);
   }
   const std::string name =
       absl::StrCat("server + ", evaluators, " evaluators (certify units)");
   std::printf("%-46s %9.0f scenarios/s  %6.1fs  %.2fx  (failed %d)\n",
               name.c_str(), n / d.seconds, d.seconds, one_secs / d.seconds,
               d.failed);
+  std::printf(
+      "    Submit took %.1fs (the server enumerated the space and "
+      "solved its optima, none cached)\n",
+      d.submit_seconds);
   std::printf(
       "    cpu during it: server %.1fs, evaluators %.1fs; cores busy: "
       "server %.2f, evaluators %.2f\n",
