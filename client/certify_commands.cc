@@ -23,6 +23,7 @@
 #include "common/domain/scenario.h"
 #include "common/domain/scenario_index.h"
 #include "common/eval/certify.h"
+#include "common/eval/certify_units.h"
 #include "common/eval/optima_cache.h"
 #include "common/learner/dqn.h"
 #include "flags/cli_flags.h"
@@ -43,12 +44,6 @@ struct CertifyArgs {
   std::optional<std::string> cache_dir;  // default DefaultCacheDir()
   bool no_cache = false;
 };
-
-// The space is held whole (about 30 bytes a scenario), so its size is
-// bounded: 20 million obstacle sets (the default layout has 230,300), the
-// bound of scenario ids too.
-constexpr uint64_t kMaxObstacleSets = kMaxEnumeratedObstacleSets;
-constexpr uint64_t kTooMany = ~uint64_t{0};
 
 double Since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t)
@@ -176,25 +171,12 @@ int RunCertify(const CertifyArgs& a) {
     hardest_text = std::move(*text);
   }
 
-  const ScenarioSpace space(*layout);
-  const uint64_t sets =
-      ObstacleSetCount(space.candidates().size(), layout->num_obstacles);
-  if (sets > kMaxObstacleSets) {
-    return Fail(absl::InvalidArgumentError(
-        absl::StrCat("the model's layout has ",
-                     sets == kTooMany ? "over 2^63" : absl::StrCat(sets),
-                     " obstacle sets to check (", space.candidates().size(),
-                     " candidate cells choose ", layout->num_obstacles,
-                     "); certify enumerates at most ", kMaxObstacleSets)));
-  }
   auto t = std::chrono::steady_clock::now();
-  const std::vector<uint64_t> masks = space.EnumerateMasks();
+  auto enumerated = EnumerateWholeSpace(*layout);
+  if (!enumerated.ok()) return Fail(enumerated.status());
+  const std::vector<uint64_t> masks = std::move(*enumerated);
   const ScenarioIndex index = ScenarioIndex::FromEnumeration(*layout, masks);
   const double enumerate_seconds = Since(t);
-  if (masks.empty()) {
-    return Fail(absl::InvalidArgumentError(
-        "the model's layout has no valid scenario to certify on"));
-  }
   if (!hardest.empty()) {
     auto ids = ParseHardestCsv(*layout, hardest_text, hardest_path, &index);
     if (!ids.ok()) return Fail(ids.status());

@@ -30,6 +30,7 @@ struct JobOptions {
   std::string score;            // curriculum.score; empty: not given
   std::optional<double> replay_fraction;
   std::optional<int> min_distance;
+  std::optional<int> certify_every;  // eval.certify_every
   std::string layout;
   std::optional<int> max_steps;
   std::string name;

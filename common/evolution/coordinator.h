@@ -13,13 +13,20 @@
 // units) takes the place of re-evaluation and generations: kSnapshot ->
 // kScore -> kTrain -> [kSnapshot] -> kScore ... -> kFinal (the final buffer)
 // -> kDone; common/evolution/curriculum.h holds the buffer rules.
+// With eval.certify_every, a snapshot at a multiple of it (or the last
+// one) is followed by kCertify: the model on every valid scenario
+// (common/eval/certify_units.h), whose figures complete that snapshot's
+// curve point; then the job goes on as after the snapshot.
 //
 // Every phase draws its randomness when it starts, so Save() at any moment
 // records the state as of the start of the current phase; a restored
 // coordinator re-issues that phase's units and ends with the same result.
 // The exact optima that the regret and failure fitness functions need are
 // cached per job but not saved: they are a function of the scenario, so a
-// restored coordinator solves them again and computes the same fitness.
+// restored coordinator solves them again and computes the same fitness. The
+// same holds for the whole space's optima (certify_every), which Create and
+// Restore load from the optima cache or solve: a restore in kCertify
+// re-issues all of its units.
 #ifndef SCOE_COMMON_EVOLUTION_COORDINATOR_H_
 #define SCOE_COMMON_EVOLUTION_COORDINATOR_H_
 
@@ -36,6 +43,7 @@
 #include "common/base/rng.h"
 #include "common/domain/layout.h"
 #include "common/domain/scenario.h"
+#include "common/eval/certify_units.h"
 #include "common/eval/optima_cache.h"
 #include "common/evolution/curriculum.h"
 #include "common/evolution/fitness.h"
@@ -55,6 +63,7 @@ class Coordinator {
     kFinal = 4,
     kDone = 5,
     kScore = 6,
+    kCertify = 7,
   };
   static const char* PhaseName(Phase p);
 
@@ -106,6 +115,8 @@ class Coordinator {
   // point per training chunk, population() the buffer's scenarios).
   CurriculumKind curriculum_kind() const { return kind_; }
   const CurriculumState& curriculum_state() const { return cur_; }
+  // eval.certify_every > 0: the whole space and its optima; else null.
+  const WholeSpace* whole_space() const { return whole_space_.get(); }
 
  private:
   Coordinator(const JobSpec& spec, const FactoryLayout& layout);
@@ -149,6 +160,14 @@ class Coordinator {
   void SyncPopulation();
   // Training episodes the next chunk may take.
   int64_t NextChunk() const;
+  // Certify during training (eval.certify_every), kept apart from the rest:
+  // whether the snapshot just taken is followed by kCertify; its units; one
+  // unit's result (already checked against the unit's scenarios); the
+  // reduction into the last curve point.
+  bool CertifyDue() const;
+  void QueueCertify();
+  absl::Status CompleteCertify(int64_t unit_id, const EvalResult& result);
+  void FinishCertify(double seconds);
 
   JobSpec spec_;
   FactoryLayout layout_;
@@ -203,6 +222,10 @@ class Coordinator {
   absl::flat_hash_map<uint64_t, EpisodeSummary> cache_;
   int64_t cache_version_ = -1;
   absl::Time phase_start_;
+  std::unique_ptr<WholeSpace> whole_space_;  // only with certify_every
+  // Phase-local to kCertify: the reducer and each unit id's index in it.
+  std::unique_ptr<CertifyReducer> certify_;
+  absl::flat_hash_map<int64_t, int> certify_unit_of_;
   // The state that changes when a phase starts, as it was before: Save()
   // writes these so a restore redraws the same units.
   Rng entry_ga_rng_;
