@@ -348,7 +348,7 @@ TEST_F(CertifyPhaseTest, BadValuesAreRefusedByName) {
   plain->Save(&cp);
   cp.set_phase(static_cast<int>(Coordinator::Phase::kCertify));
   EXPECT_THAT(std::string(Coordinator::Restore(cp).status().message()),
-              HasSubstr("checkpoint.phase: 6"));
+              HasSubstr("checkpoint.phase: 7"));
 }
 
 }  // namespace
