@@ -42,6 +42,16 @@ cleanup() {
   local code=$?
   set +e
   if [ -d "$work" ]; then
+    if [ "$code" -ne 0 ]; then
+      # What each container was doing when the test failed: its state, its
+      # health checks' last answers and its log.
+      (cd "$work" && timeout 60 docker-compose --profile cli ps -a) >&2 2>&1
+      for c in $(cd "$work" && docker-compose --profile cli ps -aq 2>/dev/null); do
+        log "container $(docker inspect --format '{{.Name}} {{.State.Status}} exit {{.State.ExitCode}}{{if .State.Health}} health {{.State.Health.Status}}{{end}}' "$c")"
+        docker inspect --format '{{if .State.Health}}{{range .State.Health.Log}}  health check exit {{.ExitCode}}: {{.Output}}{{end}}{{end}}' "$c" 2>/dev/null | tail -n 6 >&2
+        timeout 30 docker logs --tail 40 "$c" 2>&1 | sed 's/^/  | /' >&2
+      done
+    fi
     if [ -n "$dockerd_pid" ]; then rmi=(--rmi all); else rmi=(); fi
     (cd "$work" && timeout 120 docker-compose --profile cli down -v "${rmi[@]}" --remove-orphans) >/dev/null 2>&1
   fi
