@@ -197,21 +197,28 @@ void AddDomainCommands(CLI::App& app) {
     });
   }
   {
-    auto* cmd =
-        app.add_subcommand("render", "ASCII picture of a scenario's grid");
+    auto* cmd = app.add_subcommand(
+        "render", "ASCII (or SVG) picture of a scenario's grid");
     auto a = std::make_shared<ScenarioArgs>();
+    auto svg = std::make_shared<bool>(false);
     a->layout.Add(cmd, false);
     cmd->add_option("--scenario", a->scenario, "\"x,y;x,y;x,y;x,y\"")
         ->required();
-    SetRunner(cmd, [a]() {
+    cmd->add_flag("--svg", *svg, "Print the grid as SVG (the Lab's drawing)");
+    SetRunner(cmd, [a, svg]() {
       FactoryLayout layout;
       Scenario s;
       int code;
       if (!Prepare(*a, &layout, &s, &code)) return code;
       const Factory factory(layout, s);
-      std::fputs(Render(factory, factory.Initial()).c_str(), stdout);
+      const FactoryState initial = factory.Initial();
+      std::fputs((*svg ? RenderSvg(factory, initial) : Render(factory, initial))
+                     .c_str(),
+                 stdout);
       if (auto st = ScenarioSpace(layout).Check(s); !st.ok()) {
-        std::printf("invalid: %s\n", std::string(st.message()).c_str());
+        // After an SVG picture, on stderr: stdout stays one SVG document.
+        std::fprintf(*svg ? stderr : stdout, "invalid: %s\n",
+                     std::string(st.message()).c_str());
         return kExitNo;
       }
       return 0;

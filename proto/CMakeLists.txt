@@ -2,7 +2,7 @@
 file(GLOB SCOE_PROTOS ${CMAKE_CURRENT_SOURCE_DIR}/*.proto)
 # The service protos also get gRPC stubs; they live in scoe_grpc below.
 list(REMOVE_ITEM SCOE_PROTOS ${CMAKE_CURRENT_SOURCE_DIR}/scoe_service.proto
-  ${CMAKE_CURRENT_SOURCE_DIR}/health.proto)
+  ${CMAKE_CURRENT_SOURCE_DIR}/health.proto ${CMAKE_CURRENT_SOURCE_DIR}/lab.proto)
 set(SCOE_PROTO_SRCS)
 set(SCOE_PROTO_HDRS)
 foreach(proto ${SCOE_PROTOS})
@@ -22,9 +22,10 @@ target_link_libraries(scoe_proto PUBLIC protobuf::libprotobuf)
 
 # The wire protocol (scoe.v1) and the standard health protocol
 # (grpc.health.v1): messages and gRPC stubs. The transport code around them
-# is in rpc/.
+# is in rpc/. lab.proto (the Lab's JSON API) has no service but imports
+# scoe_service.proto, so it is built here too.
 set(SCOE_SVC_OUT)
-foreach(name scoe_service health)
+foreach(name scoe_service health lab)
   set(out
     ${CMAKE_BINARY_DIR}/proto/${name}.pb.cc ${CMAKE_BINARY_DIR}/proto/${name}.pb.h
     ${CMAKE_BINARY_DIR}/proto/${name}.grpc.pb.cc ${CMAKE_BINARY_DIR}/proto/${name}.grpc.pb.h)

@@ -97,6 +97,18 @@ class Hub final {
   absl::StatusOr<v1::SweepStatus> GetSweep(const std::string& sweep_id);
   v1::ListSweepsResponse ListSweeps();
 
+  // Read-only views for the Lab (server/lab/).
+  // A JobCheckpoint holding only the job's spec (resolved: its layout is
+  // filled in), curve, hardest, rounds and population: live from the
+  // coordinator (copied with mu_ held) while the job runs; from its last
+  // checkpoint on disk once it has finished (read without the lock, as
+  // FetchResults reads results: a finished job's files no longer change);
+  // only the spec (for a sweep job) while it is queued or when it ended
+  // before its first checkpoint. NOT_FOUND for an unknown job.
+  absl::StatusOr<JobCheckpoint> Progress(const std::string& job_id);
+  // Every registered worker; takes only the lease table's lock.
+  std::vector<LeaseTable::WorkerView> Workers();
+
   // The Prometheus metrics (metrics.h), for an exposer to serve.
   std::shared_ptr<prometheus::Registry> metrics_registry() const {
     return metrics_.registry();

@@ -118,6 +118,42 @@ absl::StatusOr<v1::FetchResultsResponse> Hub::FetchResults(
   return store_.ReadResults(job_id);
 }
 
+absl::StatusOr<JobCheckpoint> Hub::Progress(const std::string& job_id) {
+  JobCheckpoint cp;
+  {
+    absl::MutexLock lock(&mu_);
+    auto found = FindJobOrError(job_id);
+    if (!found.ok()) return found.status();
+    const Job& job = **found;
+    if (job.coord) {
+      const Coordinator& c = *job.coord;
+      *cp.mutable_spec() = c.spec();
+      cp.mutable_curve()->Add(c.curve().begin(), c.curve().end());
+      cp.mutable_hardest()->Add(c.hardest().begin(), c.hardest().end());
+      cp.mutable_rounds()->Add(c.rounds().begin(), c.rounds().end());
+      cp.mutable_population()->Add(c.population().begin(),
+                                   c.population().end());
+      return cp;
+    }
+    // The spec of a sweep job (JobMeta.spec); empty for others.
+    *cp.mutable_spec() = job.meta.spec();
+    if (job.meta.state() == v1::JOB_STATE_QUEUED || job.starting) return cp;
+  }
+  JobCheckpoint disk;
+  // A job that ended before its first checkpoint has nothing more to show.
+  if (!store_.ReadCheckpointOnly(job_id, &disk).ok()) return cp;
+  *cp.mutable_spec() = disk.spec();
+  *cp.mutable_curve() = disk.curve();
+  *cp.mutable_hardest() = disk.hardest();
+  *cp.mutable_rounds() = disk.rounds();
+  *cp.mutable_population() = disk.population();
+  return cp;
+}
+
+std::vector<LeaseTable::WorkerView> Hub::Workers() {
+  return leases_.Workers(absl::Now());
+}
+
 // ---- sweeps ----
 
 bool Hub::StartNext() {

@@ -90,6 +90,11 @@ absl::Status JobStore::ReadCheckpoint(const std::string& id,
                          cp->mutable_learner());
 }
 
+absl::Status JobStore::ReadCheckpointOnly(const std::string& id,
+                                          JobCheckpoint* cp) const {
+  return ReadBinaryProto(JobDir(id) + "/checkpoint.pb", cp);
+}
+
 absl::Status JobStore::ReadSweep(const std::string& path,
                                  SweepRecord* rec) const {
   return ReadBinaryProto(path, rec);

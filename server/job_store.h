@@ -6,7 +6,8 @@
 // guarded by the store's own mutex, held only briefly by callers (the Hub
 // calls in with its jobs mutex held: Hub::mu_ before JobStore::mu_, never the
 // reverse) and released by the writer while a file is written. Reads
-// (ReadMeta, ReadCheckpoint, ReadSweep, ReadResults) and ForgetRun touch only
+// (ReadMeta, ReadCheckpoint[Only], ReadSweep, ReadResults) and ForgetRun touch
+// only
 // files and take no lock. The writer thread runs from StartWriter until
 // Shutdown, then drains what is queued and exits; Join waits for it.
 //
@@ -69,6 +70,10 @@ class JobStore final {
   absl::Status ReadMeta(const std::string& id, v1::JobMeta* meta) const;
   // The checkpoint with the learner state it names put back in.
   absl::Status ReadCheckpoint(const std::string& id, JobCheckpoint* cp) const;
+  // The checkpoint alone, without the learner state it names (what the Lab
+  // shows of a finished job).
+  absl::Status ReadCheckpointOnly(const std::string& id,
+                                  JobCheckpoint* cp) const;
   absl::Status ReadSweep(const std::string& path, SweepRecord* rec) const;
   // The files of a succeeded job's results directory (written once, before
   // the job was marked succeeded).

@@ -90,6 +90,18 @@ std::vector<std::string> LeaseTable::ConnectedLearnerNumerics(absl::Time now) {
   return numerics;
 }
 
+std::vector<LeaseTable::WorkerView> LeaseTable::Workers(absl::Time now) {
+  absl::MutexLock lock(&mu_);
+  std::vector<WorkerView> out;
+  std::map<std::string, int> held;
+  for (const auto& [id, l] : leases_) ++held[l.worker_id];
+  for (const auto& [id, w] : workers_) {
+    out.push_back({id, w.info, now - w.last_seen, IsConnected(w, now),
+                   held.count(id) ? held[id] : 0});
+  }
+  return out;
+}
+
 int64_t LeaseTable::Issue(const std::string& job_id, int64_t unit_id,
                           const std::string& worker_id) {
   absl::MutexLock lock(&mu_);

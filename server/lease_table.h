@@ -64,6 +64,15 @@ class LeaseTable final {
   int Connected(v1::Role role, absl::Time now);
   // The numerics fingerprints of the connected learners, one per learner.
   std::vector<std::string> ConnectedLearnerNumerics(absl::Time now);
+  // Every registered worker, in id order, as the Lab shows it.
+  struct WorkerView {
+    std::string worker_id;
+    WorkerInfo info;
+    absl::Duration since_seen;
+    bool connected = false;
+    int leases_held = 0;
+  };
+  std::vector<WorkerView> Workers(absl::Time now);
 
   // A new lease on the unit, for one lease period from now; returns its id.
   int64_t Issue(const std::string& job_id, int64_t unit_id,

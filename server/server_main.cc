@@ -22,6 +22,7 @@
 #include "proto/scoe_service.grpc.pb.h"
 #include "rpc/transport.h"
 #include "server/hub.h"
+#include "server/lab/lab_server.h"
 #include "server/services.h"
 
 namespace {
@@ -39,7 +40,7 @@ int main(int argc, char** argv) {
   std::string data_dir;
   std::optional<double> lease_flag;  // default 30
   std::string tls_cert, tls_key, tls_client_ca, token, token_file,
-      metrics_listen, port_file;
+      metrics_listen, port_file, http_listen, http_port_file;
   app.add_option("--listen", listen,
                  "gRPC listen address HOST:PORT (port 0: any free port)");
   app.add_option("--data-dir", data_dir, "Where jobs are persisted")
@@ -59,6 +60,11 @@ int main(int argc, char** argv) {
                  "free port; off by default)");
   app.add_option("--port-file", port_file,
                  "Write the bound gRPC port here (for scripts)");
+  app.add_option("--http-listen", http_listen,
+                 "HOST:PORT of the Lab, the read-only web view and JSON API "
+                 "(port 0: any free port; off by default)");
+  app.add_option("--http-port-file", http_port_file,
+                 "Write the Lab's bound port here (for scripts)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -146,6 +152,21 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "scoe-server: metrics on port %d\n",
                  ports.empty() ? 0 : ports[0]);
   }
+  // The Lab (server/lab/lab_server.h): same token as the gRPC services.
+  std::unique_ptr<scoe::lab::LabServer> lab;
+  if (!http_listen.empty()) {
+    auto started = scoe::lab::LabServer::Start(&hub, http_listen, *tok);
+    if (!started.ok()) return Fail(started.status().ToString());
+    lab = std::move(*started);
+    const std::string lab_host = http_listen.substr(0, http_listen.rfind(':'));
+    std::fprintf(stderr, "scoe-server: the Lab on http://%s:%d/%s\n",
+                 lab_host.c_str(), lab->port(),
+                 tok->empty() ? "" : " (token required)");
+    if (!http_port_file.empty()) {
+      std::ofstream(http_port_file + ".tmp") << lab->port() << "\n";
+      std::rename((http_port_file + ".tmp").c_str(), http_port_file.c_str());
+    }
+  }
   const std::string host = listen.substr(0, listen.rfind(':'));
   std::fprintf(
       stderr,
@@ -168,6 +189,7 @@ int main(int argc, char** argv) {
   });
   server->Wait();
   waiter.join();
+  lab.reset();
   metrics.reset();
   std::fprintf(stderr, "scoe-server: stopped\n");
   return 0;

@@ -12,7 +12,7 @@ endfunction()
 scoe_test(base_test SOURCES base/fnv1a_test.cc base/file_io_test.cc LIBS scoe_base)
 scoe_test(domain_test SOURCES
   domain/smart_factory_test.cc domain/scenario_test.cc domain/solver_test.cc
-  domain/layout_test.cc
+  domain/layout_test.cc domain/render_test.cc
   LIBS scoe_domain)
 scoe_test(learner_test SOURCES
   learner/dqn_test.cc learner/dqn_golden_test.cc learner/dqn_options_test.cc

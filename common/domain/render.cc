@@ -64,4 +64,53 @@ std::string Render(const Factory& factory, const FactoryState& s) {
   return out;
 }
 
+std::string RenderSvg(const Factory& factory, const FactoryState& s,
+                      int cell_px) {
+  const FactoryLayout& l = factory.layout();
+  const int px = cell_px < 1 ? 1 : (cell_px > 200 ? 200 : cell_px);
+  const int w = l.cols * px, h = l.rows * px;
+  std::string out = absl::StrFormat(
+      "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"scoe-grid\" "
+      "width=\"%d\" height=\"%d\" viewBox=\"0 0 %d %d\" data-rows=\"%d\" "
+      "data-cols=\"%d\">\n",
+      w, h, w, h, l.rows, l.cols);
+  std::string marks;
+  for (int x = 0; x < l.rows; ++x) {
+    for (int y = 0; y < l.cols; ++y) {
+      const int c = l.CellIndex(x, y);
+      const char* kind = "free";
+      const char* fill = "#ffffff";
+      if (l.ws_at[c] >= 0) {
+        kind = "ws";
+        fill = "#cfe0f5";
+        absl::StrAppendFormat(
+            &marks,
+            "<text class=\"ws-label\" x=\"%d\" y=\"%d\" "
+            "text-anchor=\"middle\" dominant-baseline=\"central\" "
+            "font-family=\"sans-serif\" font-size=\"%d\" "
+            "fill=\"#17365d\">%c</text>\n",
+            y * px + px / 2, x * px + px / 2, px * 2 / 3,
+            'A' + l.ws_type[l.ws_at[c]]);
+      } else if ((factory.obstacles() >> c) & 1) {
+        kind = "obstacle";
+        fill = "#3a3a3a";
+      } else if (c == s.agent) {
+        kind = "agent";
+        absl::StrAppendFormat(&marks,
+                              "<circle class=\"agent-mark\" cx=\"%d\" "
+                              "cy=\"%d\" r=\"%d\" fill=\"#d9480f\"/>\n",
+                              y * px + px / 2, x * px + px / 2, px / 3);
+      }
+      absl::StrAppendFormat(
+          &out,
+          "<rect class=\"cell %s\" data-x=\"%d\" data-y=\"%d\" x=\"%d\" "
+          "y=\"%d\" width=\"%d\" height=\"%d\" fill=\"%s\" "
+          "stroke=\"#9a9a9a\" stroke-width=\"1\"/>\n",
+          kind, x, y, y * px, x * px, px, px, fill);
+    }
+  }
+  absl::StrAppend(&out, marks, "</svg>\n");
+  return out;
+}
+
 }  // namespace scoe

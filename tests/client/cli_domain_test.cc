@@ -321,6 +321,19 @@ TEST(CliDomainTest, ReplayErrors) {
   EXPECT_THAT(r.err, HasSubstr("invalid scenario"));
 }
 
+TEST(CliDomainTest, RenderSvg) {
+  const FactoryLayout& l = DefaultLayout();
+  Result r = RunScoe({"render", "--svg", "--scenario", "2,6;4,4;5,1;6,6"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const Factory f(l, *ParseScenario(l, "2,6;4,4;5,1;6,6"));
+  EXPECT_EQ(r.out, RenderSvg(f, f.Initial()));
+  // An invalid scenario: the picture on stdout, the verdict on stderr.
+  r = RunScoe({"render", "--svg", "--scenario", "1,1;0,1;0,2;0,3"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.out.rfind("<svg", 0), 0u);
+  EXPECT_THAT(r.err, HasSubstr("invalid:"));
+}
+
 TEST(CliDomainTest, Render) {
   const FactoryLayout& l = DefaultLayout();
   const Result r = RunScoe({"render", "--scenario", "2,6;4,4;5,1;6,6"});

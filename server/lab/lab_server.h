@@ -1,0 +1,73 @@
+// The Lab: scoe-server's read-only web view (--http-listen; off by default).
+// One civetweb server serves the pages (the same HTML shell for /, /jobs/<id>,
+// /workers and /sweeps; lab.js draws each from the JSON API), the assets built
+// into the binary (lab_assets.h) and the API (lab_api.h).
+//
+// Security, when the server has a token: every page, asset and API call needs
+// it. The API takes `Authorization: Bearer <token>`; a browser logs in with
+// the form the 401 page shows (POST /login, the only POST there is), which
+// sets an HttpOnly, SameSite=Strict cookie holding a random session id (never
+// the token); sessions live in memory for 12 hours, at most 1024 of them.
+// Every answer carries Content-Security-Policy: default-src 'self' (no inline
+// script or style, no other origin) and X-Content-Type-Options: nosniff.
+// User-named things (job and sweep names) reach the page only as JSON and are
+// put in the document as text, never as markup.
+//
+// Threading: civetweb's worker threads call the handler concurrently; the
+// sessions are behind mu_; the Hub is read through its public methods.
+#ifndef SCOE_SERVER_LAB_LAB_SERVER_H_
+#define SCOE_SERVER_LAB_LAB_SERVER_H_
+
+#include <map>
+#include <memory>
+#include <string>
+
+#include "absl/base/thread_annotations.h"
+#include "absl/status/statusor.h"
+#include "absl/synchronization/mutex.h"
+#include "absl/time/time.h"
+#include "server/hub.h"
+#include "server/lab/lab_api.h"
+
+struct mg_context;
+struct mg_connection;
+
+namespace scoe::lab {
+
+class LabServer final {
+ public:
+  // Starts serving on `listen` ("HOST:PORT"; port 0: any free port). An
+  // empty `token` means no authentication.
+  static absl::StatusOr<std::unique_ptr<LabServer>> Start(
+      Hub* hub, const std::string& listen, const std::string& token);
+  ~LabServer();
+  LabServer(const LabServer&) = delete;
+  LabServer& operator=(const LabServer&) = delete;
+
+  int port() const { return port_; }
+
+  // The answer to one request (what the civetweb handler sends), for tests.
+  struct Request {
+    std::string method, path, authorization, cookie, body;
+  };
+  HttpAnswer Handle(const Request& req);
+
+ private:
+  LabServer(Hub* hub, std::string token);
+  static int OnRequest(mg_connection* conn, void* self);
+  bool Authorized(const Request& req);
+  HttpAnswer Login(const Request& req);
+  std::string NewSession();
+
+  Hub* const hub_;
+  const std::string token_;
+  mg_context* ctx_ = nullptr;
+  int port_ = 0;
+  absl::Mutex mu_;
+  // Session id -> when it was created.
+  std::map<std::string, absl::Time> sessions_ ABSL_GUARDED_BY(mu_);
+};
+
+}  // namespace scoe::lab
+
+#endif  // SCOE_SERVER_LAB_LAB_SERVER_H_
