@@ -5,8 +5,9 @@
 #
 # Every call needs the token in ./.scoe-token (make it first; it must be
 # readable by the containers' user, uid 10001). The ports are published on the
-# host's loopback only: SCOE_GRPC_PORT (default 50051) and SCOE_METRICS_PORT
-# (default 9100).
+# host's loopback only: SCOE_GRPC_PORT (default 50051), SCOE_METRICS_PORT
+# (default 9100) and SCOE_HTTP_PORT (default 8080: the Lab, the web view at
+# http://127.0.0.1:8080/, which asks for the same token).
 x-worker: &worker
   image: scoe:latest
   depends_on:
@@ -21,12 +22,13 @@ services:
     build: {context: ., dockerfile: deploy/Dockerfile}
     image: scoe:latest
     command: [scoe-server, --listen, "0.0.0.0:50051", --data-dir, /data,
-              --metrics-listen, "0.0.0.0:9100",
+              --metrics-listen, "0.0.0.0:9100", --http-listen, "0.0.0.0:8080",
               --token-file, /run/secrets/scoe_token]
     volumes: [scoe-data:/data]
     ports:
       - "127.0.0.1:${SCOE_GRPC_PORT:-50051}:50051"
       - "127.0.0.1:${SCOE_METRICS_PORT:-9100}:9100"
+      - "127.0.0.1:${SCOE_HTTP_PORT:-8080}:8080"
     secrets: [scoe_token]
     restart: unless-stopped
     healthcheck:

@@ -13,6 +13,7 @@ RUN apt-get update -q \
       cmake make g++ pkg-config ca-certificates \
       libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler \
       libabsl-dev libeigen3-dev libcli11-dev prometheus-cpp-dev libssl-dev \
+      libcivetweb-dev libjs-chart.js \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 # Only what the three binaries are built from, so that edits to tests or docs
@@ -38,7 +39,7 @@ FROM debian:bookworm-slim
 RUN apt-get update -q \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
       libgrpc++1.51 libprotobuf32 libabsl20220623 libssl3 \
-      libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 ca-certificates \
+      libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 libcivetweb1 ca-certificates \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --uid 10001 --user-group --home-dir /data --no-create-home scoe \
  && mkdir -p /data /usr/share/scoe \
@@ -49,9 +50,9 @@ COPY sweeps /usr/share/scoe/sweeps
 USER scoe:scoe
 WORKDIR /data
 VOLUME /data
-EXPOSE 50051 9100
+EXPOSE 50051 9100 8080
 # Asks the server's own grpc.health.v1 service (no token needed).
 HEALTHCHECK --interval=5s --timeout=4s --start-period=10s --retries=3 \
   CMD ["scoe", "health", "--server", "127.0.0.1:50051", "--timeout", "3"]
 CMD ["scoe-server", "--listen", "0.0.0.0:50051", "--data-dir", "/data", \
-     "--metrics-listen", "0.0.0.0:9100"]
+     "--metrics-listen", "0.0.0.0:9100", "--http-listen", "0.0.0.0:8080"]

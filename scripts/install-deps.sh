@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
-# Installs, with apt-get, every Debian package the build needs that is missing.
+# Installs, with apt-get, every Debian package the build needs that is missing
+# (the Lab: civetweb, Chart.js; its browser test: chromium, chromium-driver,
+# selenium).
 # Safe to run again: it does nothing when everything is present.
 set -euo pipefail
 packages=(cmake make g++ pkg-config git ca-certificates
@@ -8,7 +10,8 @@ packages=(cmake make g++ pkg-config git ca-certificates
   libcli11-dev openssl libssl-dev prometheus-cpp-dev python3 python3-grpcio python3-protobuf
   clang libfuzzer-14-dev libclang-rt-14-dev
   python3-yaml iproute2
-  python3-numpy python3-scipy python3-matplotlib python3-pytest)
+  python3-numpy python3-scipy python3-matplotlib python3-pytest
+  libcivetweb-dev libjs-chart.js chromium chromium-driver python3-selenium)
 # kubectl for the manifest checks: Debian's kubernetes-client, unless some
 # kubectl is already installed (another package may own /usr/bin/kubectl).
 command -v kubectl >/dev/null || packages+=(kubernetes-client)

@@ -3,7 +3,9 @@
 # scoe-server (temporary data directory), one learner and two evaluators on
 # loopback, submits the `quick` SCoE job and its random baseline (same seed)
 # side by side, watches them, fetches their results and prints the comparison
-# table. Everything it started is stopped on exit. Results (and the process
+# table; the Lab (the web view, docs/distributed.md) serves the jobs live at
+# the address it prints (SCOE_LAB_LISTEN, default 127.0.0.1:0: a free port).
+# Everything it started is stopped on exit. Results (and the process
 # logs) go to ${SCOE_OUT:-out/quick-distributed}; seed ${SCOE_SEED:-1}.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -24,12 +26,16 @@ cleanup() {
 trap cleanup EXIT INT TERM
 
 "$build/server/scoe-server" --listen 127.0.0.1:0 --port-file "$work/port" \
-  --data-dir "$work/data" --metrics-listen 127.0.0.1:0 2>"$work/server.log" &
+  --data-dir "$work/data" --metrics-listen 127.0.0.1:0 \
+  --http-listen "${SCOE_LAB_LISTEN:-127.0.0.1:0}" --http-port-file "$work/lab-port" \
+  2>"$work/server.log" &
 pids+=($!)
 for _ in $(seq 100); do [ -s "$work/port" ] && break; sleep 0.1; done
 [ -s "$work/port" ] || { echo "scoe-server did not start; see $work/server.log" >&2; exit 2; }
 addr="127.0.0.1:$(cat "$work/port")"
 echo "scoe-server on $addr (data in $work/data)"
+for _ in $(seq 50); do [ -s "$work/lab-port" ] && break; sleep 0.1; done
+echo "the Lab (live web view of the jobs): http://127.0.0.1:$(cat "$work/lab-port")/"
 
 "$build/worker/scoe-worker" --server "$addr" --role learner 2>"$work/learner.log" &
 pids+=($!)

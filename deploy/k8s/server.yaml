@@ -11,6 +11,7 @@ spec:
   ports:
     - {name: grpc, port: 50051, targetPort: grpc}
     - {name: metrics, port: 9100, targetPort: metrics}
+    - {name: http, port: 8080, targetPort: http}  # the Lab (web view)
 ---
 apiVersion: apps/v1
 kind: StatefulSet
@@ -40,11 +41,13 @@ spec:
             - --listen=0.0.0.0:50051
             - --data-dir=/data
             - --metrics-listen=0.0.0.0:9100
+            - --http-listen=0.0.0.0:8080
             - --lease-seconds=30
             - --token-file=/etc/scoe/token/token
           ports:
             - {name: grpc, containerPort: 50051}
             - {name: metrics, containerPort: 9100}
+            - {name: http, containerPort: 8080}
           readinessProbe:
             exec:
               command: [scoe, health, --server=127.0.0.1:50051, --timeout=3]

@@ -107,9 +107,11 @@ health = json.loads(re.search(r"^HEALTHCHECK .*CMD (\[.*\])$", joined, re.M).gro
 check_command("Dockerfile HEALTHCHECK", health)
 image_listen = port_of(flag_value(cmd, "--listen"))
 image_metrics = port_of(flag_value(cmd, "--metrics-listen"))
+image_http = port_of(flag_value(cmd, "--http-listen"))  # the Lab
 exposed = {int(p) for p in re.search(r"^EXPOSE (.*)$", joined, re.M).group(1).split()}
-if {image_listen, image_metrics} != exposed:
-    error(f"Dockerfile EXPOSE {sorted(exposed)} != CMD ports {image_listen}, {image_metrics}")
+if {image_listen, image_metrics, image_http} != exposed:
+    error(f"Dockerfile EXPOSE {sorted(exposed)} != CMD ports {image_listen}, {image_metrics}, "
+          f"{image_http}")
 if port_of(flag_value(health, "--server")) != image_listen:
     error("Dockerfile HEALTHCHECK asks another port than the server listens on")
 if not re.search(r"^USER (?!root)", dockerfile, re.M):
@@ -125,6 +127,7 @@ srv_cmd = server["command"]
 check_command("compose server", srv_cmd)
 listen = port_of(flag_value(srv_cmd, "--listen"))
 metrics = port_of(flag_value(srv_cmd, "--metrics-listen"))
+lab = port_of(flag_value(srv_cmd, "--http-listen"))
 published = set()
 for p in server["ports"]:
     m = re.fullmatch(r"(127\.0\.0\.1):(.+):(\d+)", p)
@@ -132,8 +135,8 @@ for p in server["ports"]:
         error(f"compose server port '{p}' is not published on 127.0.0.1 only")
         continue
     published.add(int(m.group(3)))
-if published != {listen, metrics}:
-    error(f"compose server publishes {sorted(published)}, listens on {listen}, {metrics}")
+if published != {listen, metrics, lab}:
+    error(f"compose server publishes {sorted(published)}, listens on {listen}, {metrics}, {lab}")
 hc = server["healthcheck"]["test"]
 check_command("compose server healthcheck", hc[1:])
 if port_of(flag_value(hc, "--server")) != listen:
@@ -201,6 +204,10 @@ for c, argv in pod_checks("StatefulSet", "scoe-server", tmpl["spec"], None):
         error("server containerPort grpc != --listen port")
     if ports.get("metrics") != port_of(flag_value(argv, "--metrics-listen")):
         error("server containerPort metrics != --metrics-listen port")
+    if ports.get("http") != port_of(flag_value(argv, "--http-listen")):
+        error("server containerPort http != --http-listen port (the Lab)")
+    if "http" not in {p["name"] for p in svc["spec"]["ports"]}:
+        error("the Service has no port named http (the Lab)")
     for p in svc["spec"]["ports"]:
         if p["targetPort"] not in ports:
             error(f"Service port {p['name']} targets {p['targetPort']}, not a container port")
