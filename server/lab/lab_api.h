@@ -25,7 +25,7 @@ namespace scoe::lab {
 
 struct HttpAnswer {
   int code = 200;
-  std::string content_type = "application/json";
+  std::string content_type = "application/json; charset=utf-8";
   std::string body;
   // Extra header lines, each ending in "\r\n".
   std::string headers;

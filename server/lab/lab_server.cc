@@ -144,8 +144,10 @@ int LabServer::OnRequest(mg_connection* conn, void* self) {
       "Referrer-Policy: no-referrer\r\nCache-Control: %s\r\n%s\r\n",
       a.code, Reason(a.code), a.content_type, a.body.size(),
       a.cacheable ? "private, max-age=3600" : "no-store", a.headers);
+  // One write: a second small one would wait for the client's delayed ACK
+  // (Nagle), about 40 ms on Linux.
+  if (req.method != "HEAD") head += a.body;
   mg_write(conn, head.data(), head.size());
-  if (req.method != "HEAD") mg_write(conn, a.body.data(), a.body.size());
   return a.code;
 }
 
