@@ -101,8 +101,9 @@ class Hub final {
   // A JobCheckpoint holding only the job's spec (resolved: its layout is
   // filled in), curve, hardest, rounds and population: live from the
   // coordinator (copied with mu_ held) while the job runs; from its last
-  // checkpoint on disk once it has finished (read without the lock, as
-  // FetchResults reads results: a finished job's files no longer change);
+  // checkpoint on disk once it has finished (read without the lock, after
+  // the store's writer has written what was queued until then, the final
+  // checkpoint included: a finished job's files no longer change);
   // only the spec (for a sweep job) while it is queued or when it ended
   // before its first checkpoint. NOT_FOUND for an unknown job.
   absl::StatusOr<JobCheckpoint> Progress(const std::string& job_id);

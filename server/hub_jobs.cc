@@ -120,6 +120,7 @@ absl::StatusOr<v1::FetchResultsResponse> Hub::FetchResults(
 
 absl::StatusOr<JobCheckpoint> Hub::Progress(const std::string& job_id) {
   JobCheckpoint cp;
+  int64_t ticket = 0;
   {
     absl::MutexLock lock(&mu_);
     auto found = FindJobOrError(job_id);
@@ -138,7 +139,11 @@ absl::StatusOr<JobCheckpoint> Hub::Progress(const std::string& job_id) {
     // The spec of a sweep job (JobMeta.spec); empty for others.
     *cp.mutable_spec() = job.meta.spec();
     if (job.meta.state() == v1::JOB_STATE_QUEUED || job.starting) return cp;
+    ticket = store_.WriteTicket();
   }
+  // The final checkpoint was queued before the job was marked finished, and
+  // the writer may not have written it yet.
+  store_.WaitForWrites(ticket);
   JobCheckpoint disk;
   // A job that ended before its first checkpoint has nothing more to show.
   if (!store_.ReadCheckpointOnly(job_id, &disk).ok()) return cp;

@@ -1,4 +1,5 @@
-// The numerics guard of the Hub, in process: a job is pinned to the numerics
+// The numerics guard of the Hub, in process (and, at the end, Progress, what
+// the Lab draws): a job is pinned to the numerics
 // fingerprint of the worker that takes its first unit, only workers with that
 // fingerprint get its units, the others are told why, and the pin survives a
 // server restart. Workers are driven by hand (UnitRunner) and registered
@@ -321,6 +322,59 @@ TEST_F(HubNumerics, RegisterRefusesAnOversizedFingerprint) {
               HasSubstr("numerics_fingerprint is 257 bytes (at most 256)"));
   req.set_numerics_fingerprint(std::string(256, 'x'));
   EXPECT_TRUE(hub_->Register(req, "test").ok());
+}
+
+}  // namespace
+}  // namespace scoe
+
+namespace scoe {
+namespace {
+
+// Hub::Progress, what the Lab draws: live from the coordinator while the job
+// runs, from the last checkpoint once it has finished (also after a
+// restart), equal to the same job run in-process.
+class HubProgress : public HubNumerics {};
+
+TEST_F(HubProgress, IsTheCoordinatorsWhileRunningAndTheCheckpointsAfter) {
+  EXPECT_EQ(hub_->Progress("j999").status().code(),
+            absl::StatusCode::kNotFound);
+  const std::string job = Submit();
+  auto running = hub_->Progress(job);
+  ASSERT_TRUE(running.ok()) << running.status();
+  EXPECT_TRUE(running->spec().has_layout());
+  EXPECT_EQ(running->population_size(), 4);
+  const std::string learner = Register(v1::ROLE_LEARNER, "fp");
+  const std::string eval = Register(v1::ROLE_EVALUATOR, "fp");
+  int served = 0;
+  while (Status(job).state() == v1::JOB_STATE_RUNNING) {
+    ASSERT_LT(served++, 10000) << "the job does not end";
+    for (const std::string& w : {learner, eval}) {
+      v1::LeaseUnitResponse lease = Lease(w);
+      if (lease.has_unit()) RunAndComplete(w, lease);
+      if (HasFatalFailure()) return;
+    }
+  }
+  ASSERT_EQ(Status(job).state(), v1::JOB_STATE_SUCCEEDED);
+  auto reference = RunJob(TinySpec(), 1, nullptr);
+  ASSERT_TRUE(reference.ok()) << reference.status();
+  const Coordinator& c = **reference;
+  for (int pass = 0; pass < 2; ++pass) {
+    auto p = hub_->Progress(job);
+    ASSERT_TRUE(p.ok()) << p.status();
+    ASSERT_EQ(p->curve_size(), static_cast<int>(c.curve().size()));
+    ASSERT_GT(p->curve_size(), 1);
+    for (int i = 0; i < p->curve_size(); ++i) {
+      EXPECT_EQ(p->curve(i).episodes(), c.curve()[i].episodes());
+      EXPECT_EQ(p->curve(i).mean_score(), c.curve()[i].mean_score());
+    }
+    ASSERT_EQ(p->hardest_size(), static_cast<int>(c.hardest().size()));
+    for (int i = 0; i < p->hardest_size(); ++i)
+      EXPECT_EQ(p->hardest(i).scenario(), c.hardest()[i].scenario());
+    EXPECT_EQ(p->rounds_size(), static_cast<int>(c.rounds().size()));
+    EXPECT_FALSE(p->has_learner());
+    EXPECT_TRUE(p->spec().has_layout());
+    Restart();  // the second pass reads it back from disk
+  }
 }
 
 }  // namespace

@@ -1,9 +1,10 @@
 // The lease table alone (server/lease_table.h): registration and its checks,
 // who counts as connected, issuing, extending, releasing and expiring
-// leases.
+// leases, and the workers as the Lab lists them.
 #include "server/lease_table.h"
 
 #include <string>
+#include <vector>
 
 #include "absl/time/clock.h"
 #include "gmock/gmock.h"
@@ -142,6 +143,32 @@ TEST(LeaseTable, DropJobForgetsThatJobsLeasesOnly) {
   EXPECT_FALSE(t.Extend(w, a).ok());
   EXPECT_TRUE(t.Extend(w, b).ok());
   EXPECT_FALSE(t.Extend(w, c).ok());
+}
+
+// Workers(): what the Lab's /api/v1/workers shows.
+TEST(LeaseTable, WorkersListsEveryWorkerWithItsLeasesAndLastCall) {
+  LeaseTable t(absl::Seconds(30));
+  const std::string l = MustRegister(t, v1::ROLE_LEARNER, "avx2");
+  const std::string e = MustRegister(t, v1::ROLE_EVALUATOR, "");
+  const absl::Time now = absl::Now();
+  t.Seen(l, now - absl::Seconds(100));  // gone
+  t.Seen(e, now - absl::Seconds(2));
+  t.Issue("j1", 1, e);
+  t.Issue("j1", 2, e);
+  const int64_t done = t.Issue("j2", 3, l);
+  t.Release(done);
+  const std::vector<LeaseTable::WorkerView> ws = t.Workers(now);
+  ASSERT_EQ(ws.size(), 2u);
+  EXPECT_EQ(ws[0].worker_id, l);
+  EXPECT_EQ(ws[0].info.role, v1::ROLE_LEARNER);
+  EXPECT_EQ(ws[0].info.numerics, "avx2");
+  EXPECT_EQ(ws[0].leases_held, 0);
+  EXPECT_FALSE(ws[0].connected);
+  EXPECT_EQ(ws[0].since_seen, absl::Seconds(100));
+  EXPECT_EQ(ws[1].worker_id, e);
+  EXPECT_EQ(ws[1].leases_held, 2);
+  EXPECT_TRUE(ws[1].connected);
+  EXPECT_EQ(ws[1].since_seen, absl::Seconds(2));
 }
 
 }  // namespace
