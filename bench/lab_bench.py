@@ -81,11 +81,15 @@ def main():
         open(spec, "w").write(SPEC)
 
         def submit(i):
-            out = subprocess.run([scoe, "submit", "--server", addr, "--config",
-                                  spec, "--seed", str(i), "--name",
-                                  "bench-%d" % i], capture_output=True,
-                                 text=True, check=True).stdout
-            return out.strip().splitlines()[-1]
+            for _ in range(3):  # a loaded machine may miss a deadline
+                r = subprocess.run([scoe, "submit", "--server", addr,
+                                    "--config", spec, "--seed", str(i),
+                                    "--name", "bench-%d" % i],
+                                   capture_output=True, text=True)
+                if r.returncode == 0:
+                    return r.stdout.strip().splitlines()[-1]
+                print("submit %d failed: %s" % (i, r.stderr.strip()))
+            raise SystemExit("cannot submit job %d" % i)
         workers = [start([os.path.join(b, "worker", "scoe-worker"), "--server",
                           addr, "--role", r], r + ".log")
                    for r in ("learner", "evaluator")]

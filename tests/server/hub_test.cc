@@ -1,9 +1,8 @@
-// The numerics guard of the Hub, in process (and, at the end, Progress, what
-// the Lab draws): a job is pinned to the numerics
+// The Hub in process: its numerics guard (a job is pinned to the numerics
 // fingerprint of the worker that takes its first unit, only workers with that
 // fingerprint get its units, the others are told why, and the pin survives a
-// server restart. Workers are driven by hand (UnitRunner) and registered
-// with made-up fingerprints.
+// server restart) and Progress, what the Lab draws. Workers are driven by
+// hand (UnitRunner) and registered with made-up fingerprints.
 #include "server/hub.h"
 
 #include <stdlib.h>
