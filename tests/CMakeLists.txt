@@ -12,7 +12,7 @@ endfunction()
 scoe_test(base_test SOURCES base/fnv1a_test.cc base/file_io_test.cc LIBS scoe_base)
 scoe_test(domain_test SOURCES
   domain/smart_factory_test.cc domain/scenario_test.cc domain/solver_test.cc
-  domain/layout_test.cc domain/scenario_index_test.cc
+  domain/layout_test.cc domain/scenario_index_test.cc domain/render_test.cc
   LIBS scoe_domain)
 scoe_test(learner_test SOURCES
   learner/dqn_test.cc learner/dqn_golden_test.cc learner/dqn_options_test.cc
@@ -49,6 +49,8 @@ if(TARGET scoe_server_lib)
   scoe_test(hub_parts_test SOURCES server/numerics_admission_test.cc
     server/lease_table_test.cc server/sweep_scheduler_test.cc
     server/job_store_test.cc LIBS scoe_server_lib)
+  # The Lab's HTTP layer and JSON API (server/lab/).
+  scoe_test(lab_test SOURCES server/lab_test.cc LIBS scoe_lab)
 endif()
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt)
@@ -77,3 +79,4 @@ foreach(t ${SCOE_FUZZ_TARGETS})
     TIMEOUT 300)
 endforeach()
 add_subdirectory(deploy)
+add_subdirectory(browser)
