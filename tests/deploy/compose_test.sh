@@ -134,7 +134,7 @@ same_results out/ref out/j1
 uid=$(docker-compose exec -T server id -u | tr -d '\r')
 [ "$uid" = 10001 ] || fail "the server runs as uid $uid, not the image's user 10001"
 ports=$(docker-compose port server 50051; docker-compose port server 9100)
-if printf '%s\n' "$ports" | grep -qv '^127\.0\.0\.1:'; then fail "a port is published beyond loopback: $ports"; fi
+if printf '%s\n' "$ports" | grep -v '^127\.0\.0\.1:' >/dev/null; then fail "a port is published beyond loopback: $ports"; fi
 health=$(docker inspect --format '{{.State.Health.Status}}' "$(docker-compose ps -q server)")
 [ "$health" = healthy ] || fail "server container health is '$health'"
 /usr/bin/python3 - "$SCOE_METRICS_PORT" <<'PY' || fail "no Prometheus metrics on 127.0.0.1:$SCOE_METRICS_PORT"
@@ -161,7 +161,9 @@ quarter_done() {
     END { exit !(run && e[1] * 4 >= e[2] && e[1] < e[2]) }'
 }
 wait_for 600 "job $job to be a quarter done" quarter_done
-victim=$(docker-compose ps -q evaluator | head -n 1)
+# sed, not head: head would close the pipe early, and under pipefail the
+# SIGPIPE of docker-compose fails the test.
+victim=$(docker-compose ps -q evaluator | sed -n 1p)
 docker kill "$victim" >/dev/null
 log "killed evaluator container ${victim:0:12} during: $(status | sed -n 2p)"
 timeout 900 docker-compose run --rm cli scoe watch "$job" </dev/null >"$root/watch2.log" ||

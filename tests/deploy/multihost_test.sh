@@ -57,7 +57,7 @@ for h in "${hosts[@]}"; do
   ip -n "$ns" link set "hv$tag$i" up
 done
 # The server's addresses exist only in its namespace: not on this host.
-if ip -o addr show | grep -q '10\.213\.1\.1/'; then fail "10.213.1.1 leaked into the host namespace"; fi
+if ip -o addr show | grep '10\.213\.1\.1/' >/dev/null; then fail "10.213.1.1 leaked into the host namespace"; fi
 
 # Short leases, so a cut link costs seconds, not half a minute.
 ip netns exec "$srv" "$bin/server/scoe-server" --listen 0.0.0.0:50051 \
@@ -117,7 +117,7 @@ for attempt in 1 2 3 4 5 6 7 8; do
   done
   ip -n "$srv" link set "sv${tag}2" up
   [ -n "$cut_ok" ] && break
-  status | grep -q 'succeeded' && break
+  status | grep 'succeeded' >/dev/null && break
   sleep 5
 done
 [ -n "$cut_ok" ] || fail "no lease expired while ev1's link was down"
