@@ -59,9 +59,6 @@ find_package(CLI11 CONFIG REQUIRED)
 
 include_directories(${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 
-# Where the shipped data (the default layout) lives; binaries fall back to it.
-add_compile_definitions(SCOE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-
 add_subdirectory(proto)
 add_subdirectory(common)
 add_subdirectory(rpc)

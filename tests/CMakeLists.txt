@@ -25,6 +25,12 @@ scoe_test(evolution_test SOURCES
   evolution/certify_phase_test.cc
   LIBS scoe_runner)
 scoe_test(experiment_test SOURCES experiment/sweep_test.cc LIBS scoe_experiment)
+# The two tests that read the shipped files (layouts/, sweeps/) from the
+# source tree; only they see its path, so no other object depends on where
+# the tree is checked out.
+foreach(t domain_test experiment_test)
+  target_compile_definitions(${t} PRIVATE SCOE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+endforeach()
 
 # The built binaries end to end ($SCOE_BIN_DIR/client/scoe, ...).
 scoe_test(cli_domain_test SOURCES client/cli_domain_test.cc LIBS scoe_domain)

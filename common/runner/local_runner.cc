@@ -32,24 +32,7 @@ absl::StatusOr<std::unique_ptr<Coordinator>> RunJob(
         units.size(), absl::UnknownError("not run"));
     const Model& model = c.model();
     auto run = [&](size_t i, UnitRunner& runner) {
-      UnitResult r;
-      r.set_unit_id(units[i].unit_id());
-      if (units[i].has_train()) {
-        auto t = runner.RunTrain(units[i].train());
-        if (!t.ok()) {
-          results[i] = t.status();
-          return;
-        }
-        *r.mutable_train() = std::move(*t);
-      } else {
-        auto e = runner.RunEval(units[i].eval(), model);
-        if (!e.ok()) {
-          results[i] = e.status();
-          return;
-        }
-        *r.mutable_eval() = std::move(*e);
-      }
-      results[i] = std::move(r);
+      results[i] = runner.Run(units[i], model);
     };
     const int n = std::min<int>(threads, units.size());
     if (n <= 1) {

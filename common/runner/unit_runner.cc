@@ -1,5 +1,7 @@
 #include "common/runner/unit_runner.h"
 
+#include <utility>
+
 #include "absl/strings/str_cat.h"
 #include "common/eval/score_terms.h"
 #include "common/learner/dqn.h"
@@ -117,6 +119,22 @@ absl::StatusOr<EvalResult> UnitRunner::RunEval(const EvalUnit& unit,
     }
   }
   return out;
+}
+
+absl::StatusOr<UnitResult> UnitRunner::Run(const WorkUnit& unit,
+                                           const Model& model) {
+  UnitResult r;
+  r.set_unit_id(unit.unit_id());
+  if (unit.has_train()) {
+    absl::StatusOr<TrainResult> t = RunTrain(unit.train());
+    if (!t.ok()) return t.status();
+    *r.mutable_train() = std::move(*t);
+  } else {
+    absl::StatusOr<EvalResult> e = RunEval(unit.eval(), model);
+    if (!e.ok()) return e.status();
+    *r.mutable_eval() = std::move(*e);
+  }
+  return r;
 }
 
 }  // namespace scoe

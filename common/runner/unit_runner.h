@@ -30,6 +30,9 @@ class UnitRunner {
   void set_parallel_training(bool on) { parallel_training_ = on; }
   // `model` must be the unit's model version.
   absl::StatusOr<EvalResult> RunEval(const EvalUnit& unit, const Model& model);
+  // Either of the above, as the unit says, with the unit's id: what the
+  // coordinator's Complete() takes. `model` is used by eval units only.
+  absl::StatusOr<UnitResult> Run(const WorkUnit& unit, const Model& model);
 
  private:
   bool parallel_training_ = false;

@@ -27,12 +27,15 @@
 #include "gmock/gmock.h"
 #include "google/protobuf/text_format.h"
 #include "gtest/gtest.h"
+#include "tests/testing/coordinator_driving.h"
 #include "tests/testing/small_layout.h"
 #include "tests/testing/temp_dir.h"
 
 namespace scoe {
 namespace {
 
+using ::scoe::testing::MustCreateCoordinator;
+using ::scoe::testing::MustRun;
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 
@@ -70,23 +73,6 @@ class CertifyPhaseTest : public ::testing::Test {
   TempDir cache_{"scoe-certify-phase-"};
 };
 
-std::unique_ptr<Coordinator> MustCreate(const JobSpec& spec) {
-  auto c = Coordinator::Create(spec);
-  EXPECT_TRUE(c.ok()) << c.status();
-  return c.ok() ? std::move(*c) : nullptr;
-}
-
-UnitResult RunUnit(UnitRunner& runner, const WorkUnit& u, const Model& model) {
-  UnitResult r;
-  r.set_unit_id(u.unit_id());
-  if (u.has_train()) {
-    *r.mutable_train() = *runner.RunTrain(u.train());
-  } else {
-    *r.mutable_eval() = *runner.RunEval(u.eval(), model);
-  }
-  return r;
-}
-
 // Completes the units of `c` batch by batch until it is done (or `batches`
 // batches were run); `seen` gets the phase name of each batch.
 void Drive(Coordinator& c, std::vector<std::string>* seen = nullptr,
@@ -98,7 +84,7 @@ void Drive(Coordinator& c, std::vector<std::string>* seen = nullptr,
     if (seen) seen->push_back(Coordinator::PhaseName(c.phase()));
     const Model model = c.model();
     for (const WorkUnit& u : units) {
-      ASSERT_TRUE(c.Complete(RunUnit(runner, u, model)).ok());
+      ASSERT_TRUE(c.Complete(MustRun(runner, u, model)).ok());
     }
   }
 }
@@ -123,7 +109,7 @@ std::string Outcome(const Coordinator& c) {
 TEST_F(CertifyPhaseTest, CertifiesAfterTheSnapshotsAtMultiplesAndTheLast) {
   for (const std::string mode : {"scoe", "random"}) {
     SCOPED_TRACE(mode);
-    auto c = MustCreate(Job(mode));
+    auto c = MustCreateCoordinator(Job(mode));
     ASSERT_NE(c->whole_space(), nullptr);
     ASSERT_EQ(c->whole_space()->masks.size(), 48u);
     std::vector<std::string> phases;
@@ -146,7 +132,7 @@ TEST_F(CertifyPhaseTest, CertifiesAfterTheSnapshotsAtMultiplesAndTheLast) {
             EvaluateAll(c->layout(), *net, w.masks, 1, 500, nullptr), 0));
       }
       for (const WorkUnit& u : units) {
-        ASSERT_TRUE(c->Complete(RunUnit(runner, u, model)).ok());
+        ASSERT_TRUE(c->Complete(MustRun(runner, u, model)).ok());
       }
     }
     std::vector<std::string> certified;
@@ -177,7 +163,7 @@ TEST_F(CertifyPhaseTest, CertifiesAfterTheSnapshotsAtMultiplesAndTheLast) {
     // The trained model is not the untrained one: the figures moved.
     EXPECT_NE(expected.front().score().mean(), expected.back().score().mean());
     // Certify units are not test-set or GA evaluations.
-    auto plain = MustCreate(Job(mode, ""));
+    auto plain = MustCreateCoordinator(Job(mode, ""));
     Drive(*plain);
     EXPECT_EQ(c->time().evaluations(), plain->time().evaluations());
   }
@@ -194,7 +180,7 @@ TEST_F(CertifyPhaseTest, SameBytesOnOneOrThreeThreadsAndAfterARestore) {
   // Restores in the middle of each certify phase (0, 3 or 9 of its 10 units
   // completed) and right at its start.
   std::vector<std::string> phases;
-  auto ref = MustCreate(spec);
+  auto ref = MustCreateCoordinator(spec);
   Drive(*ref, &phases);
   EXPECT_EQ(Outcome(*ref), expected);
   int restores = 0;
@@ -202,14 +188,14 @@ TEST_F(CertifyPhaseTest, SameBytesOnOneOrThreeThreadsAndAfterARestore) {
     if (phases[stop] != "certify") continue;
     for (int completed : {0, 3, 9}) {
       SCOPED_TRACE(absl::StrCat("batch ", stop, ", ", completed, " done"));
-      auto c = MustCreate(spec);
+      auto c = MustCreateCoordinator(spec);
       Drive(*c, nullptr, static_cast<int>(stop));
       ASSERT_EQ(c->phase(), Coordinator::Phase::kCertify);
       const std::vector<WorkUnit> units = c->TakeUnits();
       ASSERT_EQ(units.size(), 10u);
       UnitRunner runner;
       for (int k = 0; k < completed; ++k) {
-        ASSERT_TRUE(c->Complete(RunUnit(runner, units[k], c->model())).ok());
+        ASSERT_TRUE(c->Complete(MustRun(runner, units[k], c->model())).ok());
       }
       JobCheckpoint cp, wire;
       c->Save(&cp);
@@ -343,7 +329,7 @@ TEST_F(CertifyPhaseTest, BadValuesAreRefusedByName) {
               HasSubstr("eval.certify_every: the layout has 752538150 "
                         "obstacle sets to check"));
   // A checkpoint in kCertify of a job that does not certify.
-  auto plain = MustCreate(Job("scoe", ""));
+  auto plain = MustCreateCoordinator(Job("scoe", ""));
   JobCheckpoint cp;
   plain->Save(&cp);
   cp.set_phase(static_cast<int>(Coordinator::Phase::kCertify));

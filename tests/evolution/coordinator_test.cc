@@ -32,12 +32,15 @@
 #include "google/protobuf/text_format.h"
 #include "google/protobuf/util/message_differencer.h"
 #include "gtest/gtest.h"
+#include "tests/testing/coordinator_driving.h"
 #include "tests/testing/golden_hash.h"
 #include "tests/testing/temp_dir.h"
 
 namespace scoe {
 namespace {
 
+using ::scoe::testing::MustCreateCoordinator;
+using ::scoe::testing::MustRun;
 using ::google::protobuf::util::MessageDifferencer;
 using ::testing::ElementsAre;
 using ::testing::ElementsAreArray;
@@ -61,27 +64,6 @@ JobSpec Tiny(const std::string& mode = "scoe", const std::string& extra = "") {
       << extra;
   s.MergeFrom(more);
   return s;
-}
-
-std::unique_ptr<Coordinator> MustCreate(const JobSpec& spec) {
-  auto c = Coordinator::Create(spec);
-  EXPECT_TRUE(c.ok()) << c.status();
-  return c.ok() ? std::move(*c) : nullptr;
-}
-
-UnitResult RunUnit(UnitRunner& runner, const WorkUnit& u, const Model& model) {
-  UnitResult r;
-  r.set_unit_id(u.unit_id());
-  if (u.has_train()) {
-    auto t = runner.RunTrain(u.train());
-    EXPECT_TRUE(t.ok()) << t.status();
-    *r.mutable_train() = std::move(*t);
-  } else {
-    auto e = runner.RunEval(u.eval(), model);
-    EXPECT_TRUE(e.ok()) << e.status();
-    *r.mutable_eval() = std::move(*e);
-  }
-  return r;
 }
 
 // Drives `c` to the end, recording one event per batch of units: the phase
@@ -128,7 +110,7 @@ void Drive(Coordinator& c, Trace* trace, int max_batches = 1 << 30,
         absl::StrCat(event, " ", absl::StrJoin(sizes, "+")));
     const Model model = c.model();
     for (const WorkUnit& u : units) {
-      ASSERT_TRUE(c.Complete(RunUnit(runner, u, model)).ok());
+      ASSERT_TRUE(c.Complete(MustRun(runner, u, model)).ok());
     }
   }
 }
@@ -182,7 +164,7 @@ std::string RoundsText(const Coordinator& c) {
 }
 
 uint64_t OutcomeHash(const JobSpec& spec) {
-  auto c = MustCreate(spec);
+  auto c = MustCreateCoordinator(spec);
   Trace t;
   Drive(*c, &t);
   EXPECT_TRUE(c->done());
@@ -223,7 +205,7 @@ TEST(CoordinatorGoldenTest, ExplicitDefaultsUnchanged) {
 }
 
 TEST(CoordinatorTest, ScoePhaseOrder) {
-  auto c = MustCreate(Tiny("scoe"));
+  auto c = MustCreateCoordinator(Tiny("scoe"));
   Trace t;
   Drive(*c, &t);
   ASSERT_TRUE(c->done());
@@ -250,7 +232,7 @@ TEST(CoordinatorTest, ScoePhaseOrder) {
 }
 
 TEST(CoordinatorTest, RandomPhaseOrder) {
-  auto c = MustCreate(Tiny("random"));
+  auto c = MustCreateCoordinator(Tiny("random"));
   Trace t;
   Drive(*c, &t);
   ASSERT_TRUE(c->done());
@@ -266,7 +248,8 @@ TEST(CoordinatorTest, RandomPhaseOrder) {
 TEST(CoordinatorTest, SnapshotCadenceWhenRoundsAndSnapshotsDisagree) {
   // mu 4, a snapshot every 3 of 10 episodes: training chunks stop at both
   // snapshot points and round ends.
-  auto c = MustCreate(Tiny("scoe", "episodes: 10 eval { snapshot_every: 3 }"));
+  auto c = MustCreateCoordinator(
+      Tiny("scoe", "episodes: 10 eval { snapshot_every: 3 }"));
   Trace t;
   Drive(*c, &t);
   EXPECT_THAT(
@@ -277,8 +260,8 @@ TEST(CoordinatorTest, SnapshotCadenceWhenRoundsAndSnapshotsDisagree) {
                   "snapshot", "train 1", "snapshot", "final"));
   EXPECT_THAT(CurveEpisodes(*c), ElementsAre(0, 3, 6, 9, 10));
 
-  auto r =
-      MustCreate(Tiny("random", "episodes: 10 eval { snapshot_every: 3 }"));
+  auto r = MustCreateCoordinator(
+      Tiny("random", "episodes: 10 eval { snapshot_every: 3 }"));
   Trace tr;
   Drive(*r, &tr);
   EXPECT_THAT(Phases(tr), ElementsAre("snapshot", "train 3", "snapshot",
@@ -301,7 +284,7 @@ TEST(CoordinatorTest, CachedCandidatesEmitNoUnits) {
            "workstations { type: 'B' cell { x: 2 y: 3 } } "
            "items { start_workstation: 0 sequence: 'B' } } "
            "dqn { network { conv_layers: 1 padding: 'same' } }");
-  auto c = MustCreate(spec);
+  auto c = MustCreateCoordinator(spec);
   std::set<uint64_t> distinct(c->test_set().begin(), c->test_set().end());
   ScenarioSpace space(c->layout());
   ASSERT_EQ(static_cast<int64_t>(distinct.size()), space.CountValid());
@@ -323,12 +306,12 @@ TEST(CoordinatorTest, CachedCandidatesEmitNoUnits) {
 }
 
 TEST(CoordinatorTest, CompleteRejectsBadResultsAndChangesNothing) {
-  auto c = MustCreate(Tiny("scoe", "eval_unit_size: 8"));
+  auto c = MustCreateCoordinator(Tiny("scoe", "eval_unit_size: 8"));
   std::vector<WorkUnit> units = c->TakeUnits();
   ASSERT_GE(units.size(), 2u);
   ASSERT_TRUE(units[0].has_eval());
   UnitRunner runner;
-  const UnitResult good = RunUnit(runner, units[0], c->model());
+  const UnitResult good = MustRun(runner, units[0], c->model());
   auto state = [&] {
     JobCheckpoint cp;
     c->Save(&cp);
@@ -373,12 +356,12 @@ TEST(CoordinatorTest, CompleteRejectsBadResultsAndChangesNothing) {
 
   // Finish the snapshot; then a training unit and a bad train result.
   for (size_t i = 1; i < units.size(); ++i) {
-    ASSERT_TRUE(c->Complete(RunUnit(runner, units[i], c->model())).ok());
+    ASSERT_TRUE(c->Complete(MustRun(runner, units[i], c->model())).ok());
   }
   ASSERT_EQ(c->phase(), Coordinator::Phase::kTrain);
   units = c->TakeUnits();
   ASSERT_EQ(units.size(), 1u);
-  const UnitResult train = RunUnit(runner, units[0], c->model());
+  const UnitResult train = MustRun(runner, units[0], c->model());
   const std::string in_train = state();
   UnitResult bad = train;
   bad.mutable_train()->mutable_episodes()->RemoveLast();
@@ -398,7 +381,7 @@ TEST(CoordinatorTest, CompleteRejectsBadResultsAndChangesNothing) {
 }
 
 void ExpectRestoresLikeAnUninterruptedRun(const JobSpec& spec) {
-  auto ref = MustCreate(spec);
+  auto ref = MustCreateCoordinator(spec);
   Trace rt;
   Drive(*ref, &rt);
   const std::string expected = Outcome(*ref);
@@ -408,7 +391,7 @@ void ExpectRestoresLikeAnUninterruptedRun(const JobSpec& spec) {
     for (int completed_before_save : {0, 1}) {
       SCOPED_TRACE(absl::StrCat("stop at batch ", stop, ", ",
                                 completed_before_save, " unit completed"));
-      auto c = MustCreate(spec);
+      auto c = MustCreateCoordinator(spec);
       Trace t;
       Drive(*c, &t, stop);
       ASSERT_FALSE(c->done());
@@ -417,7 +400,7 @@ void ExpectRestoresLikeAnUninterruptedRun(const JobSpec& spec) {
       ASSERT_FALSE(units.empty());
       UnitRunner runner;
       if (completed_before_save && units.size() > 1) {
-        ASSERT_TRUE(c->Complete(RunUnit(runner, units[0], c->model())).ok());
+        ASSERT_TRUE(c->Complete(MustRun(runner, units[0], c->model())).ok());
       }
       JobCheckpoint cp;
       c->Save(&cp);
@@ -449,7 +432,7 @@ TEST(CoordinatorTest, RestoreWithFitnessCurriculumAndClearing) {
 }
 
 TEST(CoordinatorTest, RestoreRejectsABadCheckpoint) {
-  auto c = MustCreate(Tiny());
+  auto c = MustCreateCoordinator(Tiny());
   JobCheckpoint cp;
   c->Save(&cp);
   JobCheckpoint bad = cp;
@@ -487,7 +470,7 @@ TEST(LocalRunnerTest, SameDescriptionSameResultOnOneOrTwoThreads) {
   EXPECT_EQ(Outcome(**one), Outcome(**again));
   // And the same as driving it by hand with the default unit size: units
   // are a transport detail.
-  auto by_hand = MustCreate(Tiny("scoe"));
+  auto by_hand = MustCreateCoordinator(Tiny("scoe"));
   Trace t;
   Drive(*by_hand, &t);
   EXPECT_EQ(Outcome(*by_hand), Outcome(**one));
@@ -596,7 +579,7 @@ int CheckCurriculum(double p, int episodes, const std::string& extra = "",
       Tiny("scoe", absl::StrCat("episodes: ", episodes,
                                 " curriculum { replay_fraction: ", p,
                                 " population_share: ", share, " } ", extra));
-  auto c = MustCreate(spec);
+  auto c = MustCreateCoordinator(spec);
   if (c == nullptr) return -1;
   Rng coin = Rng::Derive(spec.seed(), "curriculum");
   Rng fresh = Rng::Derive(spec.seed(), "train-scenarios");
@@ -665,9 +648,9 @@ TEST(CurriculumTest, TheReplayedShareIsTheFraction) {
 // cut training into more units) and the time spent on evolution differ.
 TEST(CurriculumTest, ReplayFractionZeroTrainsWhatRandomModeTrains) {
   const std::string extra = "episodes: 10 eval { snapshot_every: 3 }";
-  auto scoe = MustCreate(
+  auto scoe = MustCreateCoordinator(
       Tiny("scoe", absl::StrCat(extra, " curriculum { replay_fraction: 0 }")));
-  auto random = MustCreate(Tiny("random", extra));
+  auto random = MustCreateCoordinator(Tiny("random", extra));
   Trace ts, tr;
   Drive(*scoe, &ts);
   Drive(*random, &tr);
@@ -694,7 +677,8 @@ TEST(CurriculumTest, ReplayFractionZeroTrainsWhatRandomModeTrains) {
 }
 
 TEST(CurriculumTest, PopulationShareTrainsTheFittestShareEachRound) {
-  auto c = MustCreate(Tiny("scoe", "curriculum { population_share: 0.5 }"));
+  auto c = MustCreateCoordinator(
+      Tiny("scoe", "curriculum { population_share: 0.5 }"));
   EXPECT_EQ(c->round_episodes(), 2);
   Trace t;
   std::vector<std::vector<uint64_t>> trained, populations;
@@ -722,13 +706,16 @@ TEST(CurriculumTest, PopulationShareTrainsTheFittestShareEachRound) {
     EXPECT_EQ(c->rounds()[r].episodes(), 2);
     EXPECT_EQ(c->rounds()[r].replayed(), 2);
   }
-  EXPECT_EQ(MustCreate(Tiny("scoe", "curriculum { population_share: 0.01 }"))
+  EXPECT_EQ(MustCreateCoordinator(
+                Tiny("scoe", "curriculum { population_share: 0.01 }"))
                 ->round_episodes(),
             1);
-  EXPECT_EQ(MustCreate(Tiny("scoe", "curriculum { population_share: 0.3 }"))
+  EXPECT_EQ(MustCreateCoordinator(
+                Tiny("scoe", "curriculum { population_share: 0.3 }"))
                 ->round_episodes(),
             1);
-  EXPECT_EQ(MustCreate(Tiny("scoe", "curriculum { population_share: 0.4 }"))
+  EXPECT_EQ(MustCreateCoordinator(
+                Tiny("scoe", "curriculum { population_share: 0.4 }"))
                 ->round_episodes(),
             2);
 }
@@ -761,7 +748,7 @@ TEST(DiversityTest, RoundsAndCurveMeasureTheTrainedPopulation) {
        {std::string(""), std::string("ga { distinct: false }"),
         std::string("ga { min_distance: 4 }")}) {
     SCOPED_TRACE(extra);
-    auto c = MustCreate(Tiny("scoe", extra));
+    auto c = MustCreateCoordinator(Tiny("scoe", extra));
     std::vector<std::vector<uint64_t>> populations;
     Trace t;
     Drive(*c, &t, 1 << 30, [&](const Coordinator& c, const WorkUnit& u) {
@@ -791,7 +778,7 @@ TEST(DiversityTest, RoundsAndCurveMeasureTheTrainedPopulation) {
       }
     }
   }
-  auto random = MustCreate(Tiny("random"));
+  auto random = MustCreateCoordinator(Tiny("random"));
   Trace t;
   Drive(*random, &t);
   EXPECT_TRUE(random->rounds().empty());
@@ -839,7 +826,9 @@ void ExpectHardestFitness(const Coordinator& c) {
       EXPECT_EQ(c.hardest()[i].fitness(), (o.success() ? span : 0) - regret);
       // Unsolved first.
       if (o.success()) seen_success = true;
-      if (seen_success) EXPECT_TRUE(o.success());
+      if (seen_success) {
+        EXPECT_TRUE(o.success());
+      }
     }
   }
   // `scoe suite run` accepts the suite, and refuses a case whose id is not
@@ -863,10 +852,10 @@ void ExpectHardestFitness(const Coordinator& c) {
 
 TEST(FitnessJobTest, RegretAndFailureAreMeasuredAgainstTheExactOptimum) {
   const std::string more = "episodes: 8 eval { hardest_count: 4 }";
-  auto score = MustCreate(Tiny("scoe", more));
-  auto regret =
-      MustCreate(Tiny("scoe", absl::StrCat(more, " ga { fitness: 'regret' }")));
-  auto failure = MustCreate(
+  auto score = MustCreateCoordinator(Tiny("scoe", more));
+  auto regret = MustCreateCoordinator(
+      Tiny("scoe", absl::StrCat(more, " ga { fitness: 'regret' }")));
+  auto failure = MustCreateCoordinator(
       Tiny("scoe", absl::StrCat(more, " ga { fitness: 'failure' }")));
   Trace t1, t2, t3;
   Drive(*score, &t1);
@@ -960,7 +949,7 @@ TEST(CurriculaTest, EachKindAndScoreRunsToTheEndDeterministically) {
     for (const std::string score : {"regret", "learnability", "pvl", "maxmc"}) {
       SCOPED_TRACE(absl::StrCat(kind, " ", score));
       const JobSpec spec = TinyCurriculum(kind, score);
-      auto c = MustCreate(spec);
+      auto c = MustCreateCoordinator(spec);
       ASSERT_NE(c, nullptr);
       Trace t;
       int trained = 0, outside_buffer = 0;
@@ -995,7 +984,7 @@ TEST(CurriculaTest, EachKindAndScoreRunsToTheEndDeterministically) {
         EXPECT_LE(c->curriculum_state().buffer_size(), 8);
       }
       // Two runs, the same bytes.
-      auto again = MustCreate(spec);
+      auto again = MustCreateCoordinator(spec);
       Trace t2;
       Drive(*again, &t2);
       EXPECT_EQ(CurriculumOutcome(*again), CurriculumOutcome(*c));
@@ -1008,7 +997,7 @@ TEST(CurriculaTest, EachKindAndScoreRunsToTheEndDeterministically) {
 
 TEST(CurriculaTest, PlrReplaysAndScoresAsConfigured) {
   // Fill 4 (min_fill 0.5 of 8), then chunks of 2: the phases.
-  auto c = MustCreate(TinyCurriculum("plr", "regret"));
+  auto c = MustCreateCoordinator(TinyCurriculum("plr", "regret"));
   Trace t;
   Drive(*c, &t);
   ASSERT_TRUE(c->done());
@@ -1121,7 +1110,7 @@ TEST(CurriculaTest, BadConfigsAreRejectedWithTheField) {
   EXPECT_THAT(std::string(random.status().message()),
               HasSubstr("curriculum.kind: 'plr' needs mode scoe"));
   // A plr checkpoint without its curriculum state is refused.
-  auto c = MustCreate(TinyCurriculum("plr", "pvl"));
+  auto c = MustCreateCoordinator(TinyCurriculum("plr", "pvl"));
   JobCheckpoint cp;
   c->Save(&cp);
   cp.clear_curriculum_state();
