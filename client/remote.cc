@@ -4,6 +4,7 @@
 #include "client/cli_common.h"
 #include "client/job_options.h"
 #include "common/base/text_proto.h"
+#include "rpc/tokens.h"
 
 namespace scoe::cli {
 
@@ -19,14 +20,17 @@ void Remote::Add(CLI::App* cmd) {
   cmd->add_option("--tls-cert", client.tls_cert,
                   "PEM client certificate, for a server with --tls-client-ca");
   cmd->add_option("--tls-key", client.tls_key, "PEM key of --tls-cert");
-  cmd->add_option("--token", client.token, "Bearer token the server requires");
+  // No --token: a token on a command line is visible to every local user
+  // (ps). The file must be the user's own, mode 0600 or 0400; without it the
+  // token comes from $SCOE_TOKEN, if set.
   cmd->add_option("--token-file", client.token_file,
-                  "Read the token from this file")
+                  "Read the token (admin, or viewer for reads) from this file "
+                  "(mode 0600 or 0400, yours; else $SCOE_TOKEN)")
       ->envname("SCOE_TOKEN_FILE");
 }
 
 absl::StatusOr<Connection> Connection::Open(const Remote& remote) {
-  auto t = rpc::LoadToken(remote.client.token, remote.client.token_file);
+  auto t = rpc::LoadClientToken(remote.client.token, remote.client.token_file);
   if (!t.ok()) return t.status();
   auto ch = rpc::MakeChannel(remote.client);
   if (!ch.ok()) return ch.status();

@@ -5,7 +5,6 @@
 #include <fstream>
 #include <sstream>
 
-#include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
 #include "common/base/file_io.h"
 
@@ -26,14 +25,6 @@ grpc::Status ToGrpc(const absl::Status& s) {
 
 absl::StatusOr<std::string> ReadPem(const std::string& path) {
   return ReadFile(path);
-}
-
-absl::StatusOr<std::string> LoadToken(const std::string& token,
-                                      const std::string& token_file) {
-  if (token_file.empty()) return token;
-  auto t = ReadPem(token_file);
-  if (!t.ok()) return t.status();
-  return std::string(absl::StripAsciiWhitespace(*t));
 }
 
 absl::StatusOr<std::shared_ptr<grpc::Channel>> MakeChannel(

@@ -1,7 +1,8 @@
 // Transport settings of the SCoE protocol shared by scoe-server, scoe-worker
 // and the scoe CLI: message size limits, deadlines, TLS credentials, the
-// bearer token, and the one place where absl::Status becomes grpc::Status
-// (and back). Stateless functions, safe from any thread.
+// bearer token on each call (rpc/tokens.h finds it), and the one place where
+// absl::Status becomes grpc::Status (and back). Stateless functions, safe
+// from any thread.
 #ifndef SCOE_RPC_TRANSPORT_H_
 #define SCOE_RPC_TRANSPORT_H_
 
@@ -33,17 +34,17 @@ struct ClientOptions {
   // started with --tls-client-ca); both or neither; only with tls_ca.
   std::string tls_cert;
   std::string tls_key;
-  std::string token;  // bearer token; empty: none
-  std::string
-      token_file;  // read the token from this file (trailing newline dropped)
+  // The bearer token, resolved by rpc::LoadClientToken (rpc/tokens.h): the
+  // file `token_file` (mode 0600 or 0400, the process's own), else `token`
+  // (set by code, never from a command line), else $SCOE_TOKEN; none: no
+  // token is sent.
+  std::string token;
+  std::string token_file;
 };
 
 // A channel with the message limits and credentials of `o`.
 absl::StatusOr<std::shared_ptr<grpc::Channel>> MakeChannel(
     const ClientOptions& o);
-// Resolves token/token_file into the token itself.
-absl::StatusOr<std::string> LoadToken(const std::string& token,
-                                      const std::string& token_file);
 // A fresh context with a deadline `timeout` from now and the token (if any).
 std::unique_ptr<grpc::ClientContext> MakeContext(const std::string& token,
                                                  absl::Duration timeout);

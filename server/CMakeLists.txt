@@ -3,9 +3,10 @@
 find_package(prometheus-cpp CONFIG REQUIRED)
 find_package(civetweb CONFIG REQUIRED)
 add_library(scoe_server_lib hub.cc hub_jobs.cc hub_workers.cc job.cc job_store.cc
-  lease_table.cc metrics.cc numerics_admission.cc services.cc sweep_scheduler.cc)
+  lease_table.cc metrics.cc numerics_admission.cc rpc_server.cc services.cc
+  sweep_scheduler.cc)
 target_link_libraries(scoe_server_lib PUBLIC scoe_experiment scoe_rpc absl::synchronization
-  prometheus-cpp::core)
+  prometheus-cpp::core gRPC::grpc++_reflection)
 
 # The Lab's assets, built into the binary (lab/embed.cmake): its own files and
 # Debian's Chart.js (libjs-chart.js), so the pages need no file and no CDN.
@@ -37,4 +38,4 @@ target_link_libraries(scoe_lab PUBLIC scoe_server_lib civetweb::civetweb)
 
 add_executable(scoe-server server_main.cc)
 target_link_libraries(scoe-server PRIVATE scoe_server_lib scoe_lab prometheus-cpp::pull
-  gRPC::grpc++_reflection scoe_flags Threads::Threads)
+  scoe_flags Threads::Threads)

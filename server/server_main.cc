@@ -15,15 +15,13 @@
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
 #include "flags/cli_flags.h"
-#include "grpcpp/ext/proto_server_reflection_plugin.h"
 #include "grpcpp/grpcpp.h"
-#include "grpcpp/health_check_service_interface.h"
 #include "prometheus/exposer.h"
-#include "proto/scoe_service.grpc.pb.h"
+#include "rpc/tokens.h"
 #include "rpc/transport.h"
 #include "server/hub.h"
 #include "server/lab/lab_server.h"
-#include "server/services.h"
+#include "server/rpc_server.h"
 
 namespace {
 
@@ -39,7 +37,7 @@ int main(int argc, char** argv) {
   std::string listen = "127.0.0.1:50051";
   std::string data_dir;
   std::optional<double> lease_flag;  // default 30
-  std::string tls_cert, tls_key, tls_client_ca, token, token_file,
+  std::string tls_cert, tls_key, tls_client_ca, token_file, tokens_file,
       metrics_listen, port_file, http_listen, http_port_file;
   app.add_option("--listen", listen,
                  "gRPC listen address HOST:PORT (port 0: any free port)");
@@ -53,8 +51,12 @@ int main(int argc, char** argv) {
   app.add_option("--tls-key", tls_key, "PEM private key of --tls-cert");
   app.add_option("--tls-client-ca", tls_client_ca,
                  "PEM CA: require and verify client certificates (mutual TLS)");
-  app.add_option("--token", token, "Shared bearer token every call must carry");
-  app.add_option("--token-file", token_file, "Read the token from this file");
+  app.add_option("--token-file", token_file,
+                 "File holding one bearer token with every right (mode 0600 "
+                 "or 0400, owned by this process's user)");
+  app.add_option("--tokens-file", tokens_file,
+                 "File of `ROLE TOKEN` lines, ROLE admin, worker or viewer "
+                 "(mode 0600 or 0400, owned by this process's user)");
   app.add_option("--metrics-listen", metrics_listen,
                  "HOST:PORT of the Prometheus endpoint /metrics (port 0: any "
                  "free port; off by default)");
@@ -72,8 +74,24 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : 2;
   }
   const double lease_seconds = lease_flag.value_or(30);
-  auto tok = scoe::rpc::LoadToken(token, token_file);
-  if (!tok.ok()) return Fail(tok.status().ToString());
+  if (!token_file.empty() && !tokens_file.empty()) {
+    return Fail(
+        "--token-file (one token with every right) and --tokens-file (tokens "
+        "with roles) exclude each other: give the admin token a line `admin "
+        "TOKEN` in the tokens file");
+  }
+  scoe::rpc::TokenTable tokens;
+  if (!token_file.empty()) {
+    auto text = scoe::rpc::ReadSecretFile(token_file);
+    if (!text.ok()) return Fail(text.status().ToString());
+    auto t = scoe::rpc::CleanToken(*text, "--token-file " + token_file);
+    if (!t.ok()) return Fail(t.status().ToString());
+    tokens = scoe::rpc::TokenTable::SingleAdmin(*std::move(t));
+  } else if (!tokens_file.empty()) {
+    auto t = scoe::rpc::TokenTable::Load(tokens_file);
+    if (!t.ok()) return Fail(t.status().ToString());
+    tokens = *std::move(t);
+  }
 
   // Signals go to a dedicated thread (blocked everywhere else).
   sigset_t sigs;
@@ -112,31 +130,10 @@ int main(int argc, char** argv) {
     creds = grpc::InsecureServerCredentials();
   }
 
-  scoe::WorkerServiceImpl workers(&hub, *tok);
-  scoe::JobServiceImpl jobs(&hub, *tok);
-  // grpc.health.v1.Health: "" and each scoe service report SERVING while the
-  // server runs and NOT_SERVING from the first signal on. It needs no token,
-  // so that Docker healthchecks and Kubernetes probes can ask.
-  grpc::EnableDefaultHealthCheckService(true);
-  // Server reflection (grpc.reflection.v1alpha): generic tools such as
-  // grpcurl list and call the services without the .proto files.
-  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
-  grpc::ServerBuilder builder;
-  int port = 0;
-  builder.AddListeningPort(listen, creds, &port);
-  builder.SetMaxReceiveMessageSize(scoe::rpc::kMaxMessageBytes);
-  builder.SetMaxSendMessageSize(scoe::rpc::kMaxMessageBytes);
-  builder.RegisterService(&workers);
-  builder.RegisterService(&jobs);
-  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
-  if (server == nullptr || port == 0)
-    return Fail(absl::StrCat("cannot listen on ", listen));
-  grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
-  const std::string kServices[] = {"",
-                                   scoe::v1::WorkerService::service_full_name(),
-                                   scoe::v1::JobService::service_full_name()};
-  for (const std::string& name : kServices)
-    health->SetServingStatus(name, true);
+  auto rpc_server = scoe::RpcServer::Start(&hub, tokens, listen, creds);
+  if (!rpc_server.ok()) return Fail(rpc_server.status().ToString());
+  scoe::RpcServer& server = **rpc_server;
+  const int port = server.port();
 
   // The exposer serves hub.metrics_registry() (prometheus-cpp) on /metrics.
   std::unique_ptr<prometheus::Exposer> metrics;
@@ -152,16 +149,17 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "scoe-server: metrics on port %d\n",
                  ports.empty() ? 0 : ports[0]);
   }
-  // The Lab (server/lab/lab_server.h): same token as the gRPC services.
+  // The Lab (server/lab/lab_server.h): the same tokens as the gRPC
+  // services; admin and viewer tokens log in.
   std::unique_ptr<scoe::lab::LabServer> lab;
   if (!http_listen.empty()) {
-    auto started = scoe::lab::LabServer::Start(&hub, http_listen, *tok);
+    auto started = scoe::lab::LabServer::Start(&hub, http_listen, tokens);
     if (!started.ok()) return Fail(started.status().ToString());
     lab = std::move(*started);
     const std::string lab_host = http_listen.substr(0, http_listen.rfind(':'));
     std::fprintf(stderr, "scoe-server: the Lab on http://%s:%d/%s\n",
                  lab_host.c_str(), lab->port(),
-                 tok->empty() ? "" : " (token required)");
+                 tokens.open() ? "" : " (token required)");
     if (!http_port_file.empty()) {
       std::ofstream(http_port_file + ".tmp") << lab->port() << "\n";
       std::rename((http_port_file + ".tmp").c_str(), http_port_file.c_str());
@@ -172,7 +170,11 @@ int main(int argc, char** argv) {
       stderr,
       "scoe-server: listening on %s:%d (%s%s), data in %s, leases %.1fs\n",
       host.c_str(), port, tls_cert.empty() ? "plaintext" : "TLS",
-      tok->empty() ? "" : ", token required", data_dir.c_str(), lease_seconds);
+      tokens.open() ? ""
+                    : absl::StrCat(", ", tokens.size(), " token",
+                                   tokens.size() == 1 ? "" : "s", " with roles")
+                          .c_str(),
+      data_dir.c_str(), lease_seconds);
   if (!port_file.empty()) {
     std::ofstream(port_file + ".tmp") << port << "\n";
     std::rename((port_file + ".tmp").c_str(), port_file.c_str());
@@ -182,12 +184,11 @@ int main(int argc, char** argv) {
     int sig = 0;
     sigwait(&sigs, &sig);
     std::fprintf(stderr, "scoe-server: signal %d, shutting down\n", sig);
-    health->SetServingStatus(false);
+    server.SetServing(false);
     hub.Shutdown();
-    server->Shutdown(std::chrono::system_clock::now() +
-                     std::chrono::seconds(2));
+    server.Shutdown(absl::Seconds(2));
   });
-  server->Wait();
+  server.Wait();
   waiter.join();
   lab.reset();
   metrics.reset();

@@ -1,6 +1,9 @@
 // WorkerService and JobService over Hub; see services.h.
 #include "server/services.h"
 
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
 #include "absl/time/clock.h"
 #include "rpc/job_state.h"
 #include "rpc/transport.h"
@@ -15,90 +18,133 @@ grpc::Status Reply(absl::StatusOr<T> result, T* out) {
   return grpc::Status::OK;
 }
 
-// Compares without an early exit, so timing does not reveal a prefix.
-bool SameSecret(const std::string& a, const std::string& b) {
-  if (a.size() != b.size()) return false;
-  unsigned char diff = 0;
-  for (size_t i = 0; i < a.size(); ++i) diff |= a[i] ^ b[i];
-  return diff == 0;
-}
-
 }  // namespace
 
-grpc::Status CheckToken(const grpc::ServerContext& ctx,
-                        const std::string& token) {
-  if (token.empty()) return grpc::Status::OK;
+const std::map<std::string, std::vector<rpc::TokenRole>>& MethodRoles() {
+  using R = rpc::TokenRole;
+  static const auto* table = [] {
+    auto* t = new std::map<std::string, std::vector<R>>;
+    const std::string w =
+        absl::StrCat("/", v1::WorkerService::service_full_name(), "/");
+    const std::string j =
+        absl::StrCat("/", v1::JobService::service_full_name(), "/");
+    for (const char* m :
+         {"Register", "LeaseUnit", "ExtendLease", "CompleteUnit", "GetModel"}) {
+      (*t)[w + m] = {R::kAdmin, R::kWorker};
+    }
+    for (const char* m :
+         {"Get", "Watch", "List", "FetchResults", "GetSweep", "ListSweeps"}) {
+      (*t)[j + m] = {R::kAdmin, R::kViewer};
+    }
+    for (const char* m : {"Submit", "Cancel", "SubmitSweep"}) {
+      (*t)[j + m] = {R::kAdmin};
+    }
+    return t;
+  }();
+  return *table;
+}
+
+grpc::Status Authorize(const grpc::ServerContext& ctx,
+                       const rpc::TokenTable& tokens,
+                       const std::string& method) {
+  if (tokens.open()) return grpc::Status::OK;
   const auto& md = ctx.client_metadata();
   auto it = md.find("authorization");
   if (it == md.end()) {
     return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
-                        "missing 'authorization: Bearer <token>' metadata");
+                        "missing 'authorization: Bearer <token>' metadata "
+                        "(this server needs a token)");
   }
-  if (!SameSecret(std::string(it->second.data(), it->second.size()),
-                  "Bearer " + token)) {
-    return grpc::Status(grpc::StatusCode::UNAUTHENTICATED, "wrong token");
+  const absl::string_view value(it->second.data(), it->second.size());
+  constexpr absl::string_view kBearer = "Bearer ";
+  if (!absl::StartsWith(value, kBearer)) {
+    return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
+                        "the authorization metadata is not 'Bearer <token>'");
   }
-  return grpc::Status::OK;
+  const std::optional<rpc::TokenRole> role =
+      tokens.Find(value.substr(kBearer.size()));
+  if (!role) {
+    return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
+                        "wrong token (not one this server knows)");
+  }
+  const auto& table = MethodRoles();
+  auto m = table.find(method);
+  std::vector<std::string> allowed;
+  if (m != table.end()) {
+    for (rpc::TokenRole r : m->second) {
+      if (r == *role) return grpc::Status::OK;
+      allowed.push_back(rpc::TokenRoleName(r));
+    }
+  }
+  return grpc::Status(
+      grpc::StatusCode::PERMISSION_DENIED,
+      absl::StrCat("a token of role ", rpc::TokenRoleName(*role),
+                   " may not call ", method, " (allowed: ",
+                   allowed.empty() ? "no role" : absl::StrJoin(allowed, ", "),
+                   ")"));
 }
 
-#define SCOE_CHECK_TOKEN(ctx)                                 \
-  if (grpc::Status s = CheckToken(*(ctx), token_); !s.ok()) { \
-    return s;                                                 \
+#define SCOE_AUTHORIZE(ctx, service, method)                                \
+  if (grpc::Status s = Authorize(                                           \
+          *(ctx), *tokens_,                                                 \
+          absl::StrCat("/", v1::service::service_full_name(), "/" method)); \
+      !s.ok()) {                                                            \
+    return s;                                                               \
   }
 
 grpc::Status WorkerServiceImpl::Register(grpc::ServerContext* ctx,
                                          const v1::RegisterRequest* req,
                                          v1::RegisterResponse* resp) {
-  SCOE_CHECK_TOKEN(ctx);
+  SCOE_AUTHORIZE(ctx, WorkerService, "Register");
   return Reply(hub_->Register(*req, ctx->peer()), resp);
 }
 
 grpc::Status WorkerServiceImpl::LeaseUnit(grpc::ServerContext* ctx,
                                           const v1::LeaseUnitRequest* req,
                                           v1::LeaseUnitResponse* resp) {
-  SCOE_CHECK_TOKEN(ctx);
+  SCOE_AUTHORIZE(ctx, WorkerService, "LeaseUnit");
   return Reply(hub_->LeaseUnit(*req), resp);
 }
 
 grpc::Status WorkerServiceImpl::ExtendLease(grpc::ServerContext* ctx,
                                             const v1::ExtendLeaseRequest* req,
                                             v1::ExtendLeaseResponse* resp) {
-  SCOE_CHECK_TOKEN(ctx);
+  SCOE_AUTHORIZE(ctx, WorkerService, "ExtendLease");
   return Reply(hub_->ExtendLease(*req), resp);
 }
 
 grpc::Status WorkerServiceImpl::CompleteUnit(grpc::ServerContext* ctx,
                                              const v1::CompleteUnitRequest* req,
                                              v1::CompleteUnitResponse* resp) {
-  SCOE_CHECK_TOKEN(ctx);
+  SCOE_AUTHORIZE(ctx, WorkerService, "CompleteUnit");
   return Reply(hub_->CompleteUnit(*req), resp);
 }
 
 grpc::Status WorkerServiceImpl::GetModel(grpc::ServerContext* ctx,
                                          const v1::GetModelRequest* req,
                                          v1::GetModelResponse* resp) {
-  SCOE_CHECK_TOKEN(ctx);
+  SCOE_AUTHORIZE(ctx, WorkerService, "GetModel");
   return Reply(hub_->GetModel(*req), resp);
 }
 
 grpc::Status JobServiceImpl::Submit(grpc::ServerContext* ctx,
                                     const v1::SubmitRequest* req,
                                     v1::SubmitResponse* resp) {
-  SCOE_CHECK_TOKEN(ctx);
+  SCOE_AUTHORIZE(ctx, JobService, "Submit");
   return Reply(hub_->Submit(*req), resp);
 }
 
 grpc::Status JobServiceImpl::Get(grpc::ServerContext* ctx,
                                  const v1::GetJobRequest* req,
                                  v1::JobStatus* resp) {
-  SCOE_CHECK_TOKEN(ctx);
+  SCOE_AUTHORIZE(ctx, JobService, "Get");
   return Reply(hub_->Get(req->job_id()), resp);
 }
 
 grpc::Status JobServiceImpl::Watch(grpc::ServerContext* ctx,
                                    const v1::WatchRequest* req,
                                    grpc::ServerWriter<v1::JobStatus>* writer) {
-  SCOE_CHECK_TOKEN(ctx);
+  SCOE_AUTHORIZE(ctx, JobService, "Watch");
   int64_t seq = -1;
   absl::Time last_sent = absl::InfinitePast();
   while (!ctx->IsCancelled()) {
@@ -118,7 +164,7 @@ grpc::Status JobServiceImpl::Watch(grpc::ServerContext* ctx,
 grpc::Status JobServiceImpl::List(grpc::ServerContext* ctx,
                                   const v1::ListRequest* req,
                                   v1::ListResponse* resp) {
-  SCOE_CHECK_TOKEN(ctx);
+  SCOE_AUTHORIZE(ctx, JobService, "List");
   *resp = hub_->List();
   return grpc::Status::OK;
 }
@@ -126,28 +172,28 @@ grpc::Status JobServiceImpl::List(grpc::ServerContext* ctx,
 grpc::Status JobServiceImpl::Cancel(grpc::ServerContext* ctx,
                                     const v1::CancelRequest* req,
                                     v1::JobStatus* resp) {
-  SCOE_CHECK_TOKEN(ctx);
+  SCOE_AUTHORIZE(ctx, JobService, "Cancel");
   return Reply(hub_->Cancel(req->job_id()), resp);
 }
 
 grpc::Status JobServiceImpl::SubmitSweep(grpc::ServerContext* ctx,
                                          const v1::SubmitSweepRequest* req,
                                          v1::SubmitSweepResponse* resp) {
-  SCOE_CHECK_TOKEN(ctx);
+  SCOE_AUTHORIZE(ctx, JobService, "SubmitSweep");
   return Reply(hub_->SubmitSweep(*req), resp);
 }
 
 grpc::Status JobServiceImpl::GetSweep(grpc::ServerContext* ctx,
                                       const v1::GetSweepRequest* req,
                                       v1::SweepStatus* resp) {
-  SCOE_CHECK_TOKEN(ctx);
+  SCOE_AUTHORIZE(ctx, JobService, "GetSweep");
   return Reply(hub_->GetSweep(req->sweep_id()), resp);
 }
 
 grpc::Status JobServiceImpl::ListSweeps(grpc::ServerContext* ctx,
                                         const v1::ListSweepsRequest* req,
                                         v1::ListSweepsResponse* resp) {
-  SCOE_CHECK_TOKEN(ctx);
+  SCOE_AUTHORIZE(ctx, JobService, "ListSweeps");
   *resp = hub_->ListSweeps();
   return grpc::Status::OK;
 }
@@ -155,7 +201,7 @@ grpc::Status JobServiceImpl::ListSweeps(grpc::ServerContext* ctx,
 grpc::Status JobServiceImpl::FetchResults(grpc::ServerContext* ctx,
                                           const v1::FetchResultsRequest* req,
                                           v1::FetchResultsResponse* resp) {
-  SCOE_CHECK_TOKEN(ctx);
+  SCOE_AUTHORIZE(ctx, JobService, "FetchResults");
   return Reply(hub_->FetchResults(req->job_id()), resp);
 }
 

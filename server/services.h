@@ -1,25 +1,38 @@
 // The gRPC face of scoe-server: WorkerService and JobService as thin wrappers
-// around Hub. Each rpc checks the bearer token (when one is configured) and
-// converts the Hub's absl::Status with rpc::ToGrpc — nothing else.
+// around Hub. Each rpc checks that the bearer token's role may call it (when
+// the server has tokens; MethodRoles() says who may call what) and converts
+// the Hub's absl::Status with rpc::ToGrpc — nothing else.
 #ifndef SCOE_SERVER_SERVICES_H_
 #define SCOE_SERVER_SERVICES_H_
 
+#include <map>
 #include <string>
+#include <vector>
 
 #include "proto/scoe_service.grpc.pb.h"
+#include "rpc/tokens.h"
 #include "server/hub.h"
 
 namespace scoe {
 
-// UNAUTHENTICATED unless `ctx` carries `authorization: Bearer <token>`
-// (always OK when `token` is empty).
-grpc::Status CheckToken(const grpc::ServerContext& ctx,
-                        const std::string& token);
+// Every rpc of WorkerService and JobService by its full name
+// ("/scoe.v1.WorkerService/Register"), with the roles that may call it
+// (admin may call everything). An rpc missing here is refused to every role.
+const std::map<std::string, std::vector<rpc::TokenRole>>& MethodRoles();
+
+// Whether the call in `ctx` may run `method` (a key of MethodRoles()): always
+// OK for an open table; UNAUTHENTICATED without `authorization: Bearer
+// <token>` metadata or with a token the table does not know;
+// PERMISSION_DENIED, naming the token's role and the roles allowed, for a
+// known token whose role may not call it.
+grpc::Status Authorize(const grpc::ServerContext& ctx,
+                       const rpc::TokenTable& tokens,
+                       const std::string& method);
 
 class WorkerServiceImpl final : public v1::WorkerService::Service {
  public:
-  WorkerServiceImpl(Hub* hub, std::string token)
-      : hub_(hub), token_(std::move(token)) {}
+  WorkerServiceImpl(Hub* hub, const rpc::TokenTable* tokens)
+      : hub_(hub), tokens_(tokens) {}
   grpc::Status Register(grpc::ServerContext* ctx,
                         const v1::RegisterRequest* req,
                         v1::RegisterResponse* resp) override;
@@ -38,13 +51,13 @@ class WorkerServiceImpl final : public v1::WorkerService::Service {
 
  private:
   Hub* const hub_;
-  const std::string token_;
+  const rpc::TokenTable* const tokens_;  // outlives the service
 };
 
 class JobServiceImpl final : public v1::JobService::Service {
  public:
-  JobServiceImpl(Hub* hub, std::string token)
-      : hub_(hub), token_(std::move(token)) {}
+  JobServiceImpl(Hub* hub, const rpc::TokenTable* tokens)
+      : hub_(hub), tokens_(tokens) {}
   grpc::Status Submit(grpc::ServerContext* ctx, const v1::SubmitRequest* req,
                       v1::SubmitResponse* resp) override;
   grpc::Status Get(grpc::ServerContext* ctx, const v1::GetJobRequest* req,
@@ -70,7 +83,7 @@ class JobServiceImpl final : public v1::JobService::Service {
 
  private:
   Hub* const hub_;
-  const std::string token_;
+  const rpc::TokenTable* const tokens_;  // outlives the service
 };
 
 }  // namespace scoe

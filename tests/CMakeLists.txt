@@ -51,6 +51,11 @@ if(TARGET scoe_server_lib)
     server/job_store_test.cc LIBS scoe_server_lib)
   # The Lab's HTTP layer and JSON API (server/lab/).
   scoe_test(lab_test SOURCES server/lab_test.cc LIBS scoe_lab)
+  # The gRPC server over loopback: every rpc with every role (and the token
+  # files' rules), and bad input on the wire (oversized and malformed
+  # messages, unknown ids, mismatched results) leaving every job unchanged.
+  scoe_test(rpc_server_test SOURCES server/rpc_roles_test.cc
+    server/rpc_input_test.cc LIBS scoe_server_lib)
 endif()
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt)

@@ -41,6 +41,7 @@
 #include "common/runner/unit_runner.h"
 #include "flags/cli_flags.h"
 #include "proto/scoe_service.grpc.pb.h"
+#include "rpc/tokens.h"
 #include "rpc/transport.h"
 
 namespace scoe {
@@ -521,9 +522,10 @@ int main(int argc, char** argv) {
   app.add_option("--tls-cert", o.client.tls_cert,
                  "PEM client certificate, for a server with --tls-client-ca");
   app.add_option("--tls-key", o.client.tls_key, "PEM key of --tls-cert");
-  app.add_option("--token", o.client.token, "Bearer token the server requires");
   app.add_option("--token-file", o.client.token_file,
-                 "Read the token from this file");
+                 "Read the worker (or admin) token from this file (mode 0600 "
+                 "or 0400, this process's own; else $SCOE_TOKEN)")
+      ->envname("SCOE_TOKEN_FILE");
   app.add_option("--name", o.name,
                  "Name in the server's logs (default host:pid)");
   scoe::flags::AddNumber<int64_t>(
@@ -565,7 +567,7 @@ int main(int argc, char** argv) {
     gethostname(host, sizeof(host) - 1);
     o.name = absl::StrCat(host, ":", getpid());
   }
-  auto token = scoe::rpc::LoadToken(o.client.token, o.client.token_file);
+  auto token = scoe::rpc::LoadClientToken(o.client.token, o.client.token_file);
   if (!token.ok()) {
     std::fprintf(stderr, "scoe-worker: %s\n",
                  token.status().ToString().c_str());

@@ -223,6 +223,12 @@ absl::StatusOr<JobSpec> ResolveJobSpec(const JobSpec& overrides) {
         absl::StrCat("mode: '", s.mode(), "' (allowed: scoe, random)"));
   }
   FieldChecker check;
+  // A name is shown in lists and pages; a big one only costs memory and disk
+  // (the server keeps every job's spec).
+  if (s.name().size() > kMaxJobNameBytes) {
+    check.Add(absl::InvalidArgumentError(absl::StrFormat(
+        "name: %d bytes (at most %d)", s.name().size(), kMaxJobNameBytes)));
+  }
   check.Range("episodes", s.episodes(), 1, 1e7);
   check.Range("eval_unit_size", s.eval_unit_size(), 1, 10000);
   check.Range("ga.mu", ga->mu(), 2, 100000);

@@ -17,6 +17,9 @@ std::vector<std::string> JobPresetNames();
 // The preset as a partial spec (only the fields it sets).
 absl::StatusOr<JobSpec> JobPreset(absl::string_view name);
 
+// The longest JobSpec.name ResolveJobSpec accepts, in bytes.
+inline constexpr size_t kMaxJobNameBytes = 1024;
+
 // preset(overrides.preset or "standard") <- overrides, then every remaining
 // default, then validation. The result has every field set, the layout too.
 absl::StatusOr<JobSpec> ResolveJobSpec(const JobSpec& overrides);

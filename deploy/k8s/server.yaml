@@ -32,6 +32,24 @@ spec:
       securityContext: {runAsNonRoot: true, runAsUser: 10001, runAsGroup: 10001, fsGroup: 10001}
       # SIGTERM: the server writes its last checkpoint and stops.
       terminationGracePeriodSeconds: 30
+      initContainers:
+        # Secret files (0440, group fsGroup) -> files of uid 10001, mode 0400.
+        - name: tokens
+          image: scoe
+          imagePullPolicy: IfNotPresent
+          command:
+            - /bin/sh
+            - -ec
+            - >-
+              umask 077; rm -f /run/scoe/*;
+              a=$(cat /etc/scoe/admin/token); w=$(cat /etc/scoe/worker/token);
+              printf 'admin %s\nworker %s\n' "$a" "$w" > /run/scoe/tokens;
+              printf '%s\n' "$a" > /run/scoe/admin-token;
+              chmod 0400 /run/scoe/tokens /run/scoe/admin-token
+          volumeMounts:
+            - {name: admin-token, mountPath: /etc/scoe/admin, readOnly: true}
+            - {name: worker-token, mountPath: /etc/scoe/worker, readOnly: true}
+            - {name: tokens, mountPath: /run/scoe}
       containers:
         - name: server
           image: scoe
@@ -43,7 +61,7 @@ spec:
             - --metrics-listen=0.0.0.0:9100
             - --http-listen=0.0.0.0:8080
             - --lease-seconds=30
-            - --token-file=/etc/scoe/token/token
+            - --tokens-file=/run/scoe/tokens
           ports:
             - {name: grpc, containerPort: 50051}
             - {name: metrics, containerPort: 9100}
@@ -64,10 +82,14 @@ spec:
             requests: {cpu: 500m, memory: 512Mi}
           volumeMounts:
             - {name: data, mountPath: /data}
-            - {name: token, mountPath: /etc/scoe/token, readOnly: true}
+            - {name: tokens, mountPath: /run/scoe, readOnly: true}
       volumes:
-        - name: token
-          secret: {secretName: scoe-token}
+        - name: tokens
+          emptyDir: {medium: Memory, sizeLimit: 1Mi}
+        - name: admin-token
+          secret: {secretName: scoe-admin-token, defaultMode: 0440}
+        - name: worker-token
+          secret: {secretName: scoe-worker-token, defaultMode: 0440}
   volumeClaimTemplates:
     - metadata: {name: data}
       spec:

@@ -13,9 +13,24 @@ spec:
     metadata:
       labels: {app: scoe-learner}
     spec:
-      securityContext: {runAsNonRoot: true, runAsUser: 10001, runAsGroup: 10001}
+      securityContext: {runAsNonRoot: true, runAsUser: 10001, runAsGroup: 10001, fsGroup: 10001}
       # The first SIGTERM lets the current unit finish and be handed in.
       terminationGracePeriodSeconds: 60
+      initContainers:
+        # Secret files (0440, group fsGroup) -> files of uid 10001, mode 0400.
+        - name: tokens
+          image: scoe
+          imagePullPolicy: IfNotPresent
+          command:
+            - /bin/sh
+            - -ec
+            - >-
+              umask 077; rm -f /run/scoe/*;
+              cat /etc/scoe/worker/token > /run/scoe/token;
+              chmod 0400 /run/scoe/token
+          volumeMounts:
+            - {name: worker-token, mountPath: /etc/scoe/worker, readOnly: true}
+            - {name: tokens, mountPath: /run/scoe}
       containers:
         - name: learner
           image: scoe
@@ -24,14 +39,16 @@ spec:
             - scoe-worker
             - --server=scoe-server:50051
             - --role=learner
-            - --token-file=/etc/scoe/token/token
+            - --token-file=/run/scoe/token
           resources:
             requests: {cpu: "1", memory: 512Mi}
           volumeMounts:
-            - {name: token, mountPath: /etc/scoe/token, readOnly: true}
+            - {name: tokens, mountPath: /run/scoe, readOnly: true}
       volumes:
-        - name: token
-          secret: {secretName: scoe-token}
+        - name: tokens
+          emptyDir: {medium: Memory, sizeLimit: 1Mi}
+        - name: worker-token
+          secret: {secretName: scoe-worker-token, defaultMode: 0440}
 ---
 apiVersion: apps/v1
 kind: Deployment
@@ -45,8 +62,23 @@ spec:
     metadata:
       labels: {app: scoe-evaluator}
     spec:
-      securityContext: {runAsNonRoot: true, runAsUser: 10001, runAsGroup: 10001}
+      securityContext: {runAsNonRoot: true, runAsUser: 10001, runAsGroup: 10001, fsGroup: 10001}
       terminationGracePeriodSeconds: 60
+      initContainers:
+        # Secret files (0440, group fsGroup) -> files of uid 10001, mode 0400.
+        - name: tokens
+          image: scoe
+          imagePullPolicy: IfNotPresent
+          command:
+            - /bin/sh
+            - -ec
+            - >-
+              umask 077; rm -f /run/scoe/*;
+              cat /etc/scoe/worker/token > /run/scoe/token;
+              chmod 0400 /run/scoe/token
+          volumeMounts:
+            - {name: worker-token, mountPath: /etc/scoe/worker, readOnly: true}
+            - {name: tokens, mountPath: /run/scoe}
       containers:
         - name: evaluator
           image: scoe
@@ -55,11 +87,13 @@ spec:
             - scoe-worker
             - --server=scoe-server:50051
             - --role=evaluator
-            - --token-file=/etc/scoe/token/token
+            - --token-file=/run/scoe/token
           resources:
             requests: {cpu: "1", memory: 256Mi}
           volumeMounts:
-            - {name: token, mountPath: /etc/scoe/token, readOnly: true}
+            - {name: tokens, mountPath: /run/scoe, readOnly: true}
       volumes:
-        - name: token
-          secret: {secretName: scoe-token}
+        - name: tokens
+          emptyDir: {medium: Memory, sizeLimit: 1Mi}
+        - name: worker-token
+          secret: {secretName: scoe-worker-token, defaultMode: 0440}

@@ -21,18 +21,6 @@ constexpr size_t kMaxSessions = 1024;
 constexpr absl::Duration kSessionLife = absl::Hours(12);
 constexpr size_t kMaxBody = 4096;
 
-// Compares without an early exit, so timing says nothing of the token.
-bool SameSecret(const std::string& a, const std::string& b) {
-  unsigned char diff = a.size() != b.size();
-  const size_t n = a.size() > b.size() ? a.size() : b.size();
-  for (size_t i = 0; i < n; ++i) {
-    const unsigned char x = i < a.size() ? a[i] : 0;
-    const unsigned char y = i < b.size() ? b[i] : 0;
-    diff |= x ^ y;
-  }
-  return diff == 0;
-}
-
 HttpAnswer Asset(const std::string& name, int code = 200) {
   const LabAsset* a = FindLabAsset(name);
   if (a == nullptr) {
@@ -86,16 +74,16 @@ const char* Reason(int code) {
 
 }  // namespace
 
-LabServer::LabServer(Hub* hub, std::string token)
-    : hub_(hub), token_(std::move(token)) {}
+LabServer::LabServer(Hub* hub, rpc::TokenTable tokens)
+    : hub_(hub), tokens_(std::move(tokens)) {}
 
 LabServer::~LabServer() {
   if (ctx_ != nullptr) mg_stop(ctx_);
 }
 
 absl::StatusOr<std::unique_ptr<LabServer>> LabServer::Start(
-    Hub* hub, const std::string& listen, const std::string& token) {
-  std::unique_ptr<LabServer> lab(new LabServer(hub, token));
+    Hub* hub, const std::string& listen, rpc::TokenTable tokens) {
+  std::unique_ptr<LabServer> lab(new LabServer(hub, std::move(tokens)));
   mg_init_library(0);
   const char* options[] = {"listening_ports",
                            listen.c_str(),
@@ -171,11 +159,16 @@ std::string LabServer::NewSession() {
   return id;
 }
 
+bool LabServer::MayView(absl::string_view token) const {
+  const std::optional<rpc::TokenRole> role = tokens_.Find(token);
+  return role == rpc::TokenRole::kAdmin || role == rpc::TokenRole::kViewer;
+}
+
 bool LabServer::Authorized(const Request& req) {
-  if (token_.empty()) return true;
+  if (tokens_.open()) return true;
   const std::string bearer = "Bearer ";
   if (req.authorization.compare(0, bearer.size(), bearer) == 0 &&
-      SameSecret(req.authorization.substr(bearer.size()), token_)) {
+      MayView(absl::string_view(req.authorization).substr(bearer.size()))) {
     return true;
   }
   char sid[128];
@@ -195,11 +188,11 @@ bool LabServer::Authorized(const Request& req) {
 
 HttpAnswer LabServer::Login(const Request& req) {
   HttpAnswer a;
-  if (!token_.empty()) {
+  if (!tokens_.open()) {
     std::vector<char> tok(req.body.size() + 1);
     const int n = mg_get_var(req.body.data(), req.body.size(), "token",
                              tok.data(), tok.size());
-    if (n < 0 || !SameSecret(std::string(tok.data(), n), token_)) {
+    if (n < 0 || !MayView(absl::string_view(tok.data(), n))) {
       return Asset("login.html", 401);
     }
     a.headers = absl::StrCat("Set-Cookie: ", kCookie, "=", NewSession(),
@@ -219,7 +212,8 @@ HttpAnswer LabServer::Handle(const Request& req) {
   }
   if (!Authorized(req)) {
     if (api) {
-      HttpAnswer a = JsonError(401, "this server needs its token");
+      HttpAnswer a =
+          JsonError(401, "this server needs an admin or viewer token");
       a.headers = "WWW-Authenticate: Bearer realm=\"scoe\"\r\n";
       return a;
     }

@@ -3,9 +3,10 @@
 // /workers and /sweeps; lab.js draws each from the JSON API), the assets built
 // into the binary (lab_assets.h) and the API (lab_api.h).
 //
-// Security, when the server has a token: every page, asset and API call needs
-// it. The API takes `Authorization: Bearer <token>`; a browser logs in with
-// the form the 401 page shows (POST /login, the only POST there is), which
+// Security, when the server has tokens: every page, asset and API call needs
+// an admin or viewer token (a worker token is refused: the Lab is for
+// people). The API takes `Authorization: Bearer <token>`; a browser logs in
+// with the form the 401 page shows (POST /login, the only POST there is), which
 // sets an HttpOnly, SameSite=Strict cookie holding a random session id (never
 // the token); sessions live in memory for 12 hours, at most 1024 of them.
 // Every answer carries Content-Security-Policy: default-src 'self' (no inline
@@ -26,6 +27,7 @@
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
 #include "absl/time/time.h"
+#include "rpc/tokens.h"
 #include "server/hub.h"
 #include "server/lab/lab_api.h"
 
@@ -37,9 +39,9 @@ namespace scoe::lab {
 class LabServer final {
  public:
   // Starts serving on `listen` ("HOST:PORT"; port 0: any free port). An
-  // empty `token` means no authentication.
+  // open table means no authentication.
   static absl::StatusOr<std::unique_ptr<LabServer>> Start(
-      Hub* hub, const std::string& listen, const std::string& token);
+      Hub* hub, const std::string& listen, rpc::TokenTable tokens);
   ~LabServer();
   LabServer(const LabServer&) = delete;
   LabServer& operator=(const LabServer&) = delete;
@@ -53,14 +55,16 @@ class LabServer final {
   HttpAnswer Handle(const Request& req);
 
  private:
-  LabServer(Hub* hub, std::string token);
+  LabServer(Hub* hub, rpc::TokenTable tokens);
   static int OnRequest(mg_connection* conn, void* self);
+  // Whether `token` may use the Lab (admin or viewer).
+  bool MayView(absl::string_view token) const;
   bool Authorized(const Request& req);
   HttpAnswer Login(const Request& req);
   std::string NewSession();
 
   Hub* const hub_;
-  const std::string token_;
+  const rpc::TokenTable tokens_;
   mg_context* ctx_ = nullptr;
   int port_ = 0;
   absl::Mutex mu_;

@@ -133,6 +133,7 @@ def main():
         tok = os.path.join(work, "token")
         with open(tok, "w") as f:
             f.write(TOKEN)
+        os.chmod(tok, 0o600)  # token files must be their owner's only
         start([SERVER, "--listen", "127.0.0.1:0", "--port-file",
                os.path.join(work, "port"), "--data-dir",
                os.path.join(work, "data"), "--token-file", tok,

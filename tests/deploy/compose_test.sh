@@ -95,7 +95,8 @@ log "base image ready (${SECONDS}s)"
 mkdir -p "$work"
 (cd "$src" && git ls-files -z --cached --others --exclude-standard | xargs -0 cp --parents -t "$work" 2>/dev/null) ||
   cp -a "$src/." "$work/"
-rm -rf "$work/build" "$work/out" "$work/.scoe-token"
+rm -rf "$work/build" "$work/out" "$work/.scoe-token" "$work/.scoe-admin-token" \
+  "$work/.scoe-worker-token" "$work/.env"
 cd "$work"
 free_port() { /usr/bin/python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])'; }
 SCOE_GRPC_PORT=$(free_port)
@@ -104,7 +105,8 @@ export SCOE_GRPC_PORT SCOE_METRICS_PORT
 
 # ---- The README's commands, exactly (tests/deploy/manifests_test.py checks
 # that every docker-compose line of the README appears here).
-head -c 32 /dev/urandom | base64 > .scoe-token && chmod 644 .scoe-token
+(umask 077; head -c 32 /dev/urandom | base64 > .scoe-admin-token; head -c 32 /dev/urandom | base64 > .scoe-worker-token)
+echo "SCOE_USER=$(id -u):$(id -g)" >> .env
 SECONDS=0
 timeout 1200 docker-compose build </dev/null >"$root/build.log" 2>&1 ||
   { tail -n 30 "$root/build.log" >&2; fail "docker-compose build failed"; }
@@ -124,7 +126,7 @@ SECONDS=0
 timeout 900 docker-compose run --rm cli scoe watch j1 </dev/null >"$root/watch1.log" ||
   { cat "$root/watch1.log" >&2; fail "job j1 did not succeed"; }
 log "job j1 succeeded in ${SECONDS}s: $(tail -n 1 "$root/watch1.log")"
-mkdir -p out && docker-compose run --rm --user "$(id -u):$(id -g)" cli scoe results j1 --out /out/j1 </dev/null
+mkdir -p out && docker-compose run --rm cli scoe results j1 --out /out/j1 </dev/null
 # ---- (the README's last command, `docker-compose down -v`, ends the test)
 
 wait "$ref_pid" || { tail -n 5 "$root/ref.log" >&2; fail "the in-process reference run failed"; }
@@ -147,6 +149,18 @@ if docker-compose run --rm -e SCOE_TOKEN_FILE= cli scoe list </dev/null >/dev/nu
   fail "scoe list without the token was accepted"
 fi
 grep -q UNAUTHENTICATED "$root/notoken.err" || fail "no UNAUTHENTICATED without the token: $(cat "$root/notoken.err")"
+# Roles: the workers' token may not read jobs; the token files in the
+# containers are the containers' user's own, mode 0400.
+if docker-compose exec -T learner scoe list --server server:50051 --token-file /run/scoe/token \
+  </dev/null >/dev/null 2>"$root/worker-list.err"; then
+  fail "scoe list with the worker token was accepted"
+fi
+grep -q PERMISSION_DENIED "$root/worker-list.err" ||
+  fail "no PERMISSION_DENIED for the worker token: $(cat "$root/worker-list.err")"
+modes=$(docker-compose exec -T server stat -c '%a %u' /run/scoe/tokens /run/scoe/admin-token | tr -d '\r' | sort -u)
+[ "$modes" = "400 10001" ] || fail "the server's token files have mode/owner '$modes', not '400 10001'"
+modes=$(docker-compose exec -T learner stat -c '%a %u' /run/scoe/token | tr -d '\r')
+[ "$modes" = "400 10001" ] || fail "the worker token has mode/owner '$modes', not '400 10001'"
 
 
 # Second job: the same spec; one evaluator container is killed a quarter of
@@ -154,7 +168,7 @@ grep -q UNAUTHENTICATED "$root/notoken.err" || fail "no UNAUTHENTICATED without 
 # expires).
 job=$(docker-compose run --rm cli scoe submit --preset quick --seed 1 </dev/null | tail -n 1 | tr -d '\r')
 [ "$job" = j2 ] || fail "second submit printed '$job', expected j2"
-status() { docker-compose exec -T server scoe status "$job" --server 127.0.0.1:50051 --token-file /run/secrets/scoe_token; }
+status() { docker-compose exec -T server scoe status "$job" --server 127.0.0.1:50051 --token-file /run/scoe/admin-token; }
 quarter_done() {
   status | awk '/: running/ { run = 1 }
     match($0, /episodes [0-9]+\/[0-9]+/) { split(substr($0, RSTART + 9, RLENGTH - 9), e, "/") }

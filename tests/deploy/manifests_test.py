@@ -142,16 +142,87 @@ check_command("compose server healthcheck", hc[1:])
 if port_of(flag_value(hc, "--server")) != listen:
     error("compose healthcheck asks another port than the server listens on")
 secrets = set(compose.get("secrets", {}))
+# Tokens with roles (docs/distributed.md, "Security"): the one-shot `tokens`
+# service (root) writes the server's tokens file and the workers' token into
+# volumes of their own, owned by uid 10001 with mode 0400; the workers mount
+# only theirs, the cli only the admin token (a host file it reads as the
+# user who runs it); no file needs to be readable by others.
+tokens_svc = services.get("tokens")
+if not tokens_svc:
+    error("compose: no `tokens` service to write the token files")
+    tokens_svc = {}
+tok_script = " ".join(tokens_svc.get("command") or [])
+tok_mounts = {}  # volume -> mount path in the tokens service
+for v in tokens_svc.get("volumes", []):
+    vol, path = v.split(":")[:2]
+    tok_mounts[vol] = path
+if tokens_svc and tokens_svc.get("user") != "root":
+    error("compose tokens: must run as root (to chown the files to 10001)")
+
+
+def token_volume(name, svc, path):
+    """The volume holding `path` in svc, mounted read-only and filled by tokens."""
+    for v in svc.get("volumes", []):
+        parts = v.split(":")
+        if len(parts) >= 2 and path.startswith(parts[1].rstrip("/") + "/"):
+            if parts[0] not in compose.get("volumes", {}):
+                error(f"compose {name}: {path} is not on a named volume")
+            if len(parts) < 3 or parts[2] != "ro":
+                error(f"compose {name}: the token volume {parts[0]} must be mounted :ro")
+            if parts[0] not in tok_mounts:
+                error(f"compose {name}: the tokens service does not fill {parts[0]}")
+                return parts[0]
+            written = tok_mounts[parts[0]] + path[len(parts[1].rstrip("/")):]
+            for what in (f"> {written}",):
+                if what not in tok_script:
+                    error(f"compose {name}: the tokens service does not write {written}")
+            for cmd in ("chown 10001:10001", "chmod 0400"):
+                m = re.search(re.escape(cmd) + r"([^;]*)", tok_script)
+                if not m or written not in m.group(1).split():
+                    error(f"compose tokens: no `{cmd} {written}`")
+            return parts[0]
+    error(f"compose {name}: {path} is on no volume")
+    return None
+
+
+worker_vols = set()
+server_vol = None
 for name, svc in services.items():
-    for s in svc.get("secrets", []):
-        if s not in secrets:
-            error(f"compose {name}: secret {s} is not defined")
+    for s_ in svc.get("secrets", []):
+        if s_ not in secrets:
+            error(f"compose {name}: secret {s_} is not defined")
+    if name == "tokens":
+        continue
     argv = svc.get("command")
     if argv:
         check_command(f"compose {name}", argv)
-    tf = flag_value(argv or [], "--token-file") or svc.get("environment", {}).get("SCOE_TOKEN_FILE")
-    if not tf or not any(tf == f"/run/secrets/{s}" for s in svc.get("secrets", [])):
-        error(f"compose {name}: no --token-file of a mounted secret (got {tf})")
+    if name == "server":
+        tf = flag_value(argv, "--tokens-file")
+        if not tf:
+            error("compose server: no --tokens-file")
+        else:
+            server_vol = token_volume(name, svc, tf)
+        if svc.get("secrets"):
+            error("compose server: reads its tokens file, not the host's secrets")
+        if svc.get("depends_on", {}).get("tokens", {}).get("condition") != \
+                "service_completed_successfully":
+            error("compose server: must wait for the tokens service to complete")
+    elif name == "cli":
+        tf = svc.get("environment", {}).get("SCOE_TOKEN_FILE")
+        if svc.get("secrets") != ["scoe_admin_token"] or tf != "/run/secrets/scoe_admin_token":
+            error(f"compose cli: must have the admin token only (secrets {svc.get('secrets')}, "
+                  f"SCOE_TOKEN_FILE {tf})")
+        if "SCOE_USER" not in str(svc.get("user")):
+            error("compose cli: must run as the host user (user: ${SCOE_USER...}) to read "
+                  "its mode-0600 token file")
+    else:
+        tf = flag_value(argv or [], "--token-file")
+        if not tf:
+            error(f"compose {name}: no --token-file")
+        else:
+            worker_vols.add(token_volume(name, svc, tf))
+        if svc.get("secrets"):
+            error(f"compose {name}: a worker must not see the host's secrets")
     addr = flag_value(argv or [], "--server") if name != "server" else None
     addr = addr or svc.get("environment", {}).get("SCOE_SERVER")
     if name != "server":
@@ -161,6 +232,10 @@ for name, svc in services.items():
         dep = svc.get("depends_on", {}).get("server", {})
         if dep.get("condition") != "service_healthy":
             error(f"compose {name}: must wait for the server to be healthy")
+if server_vol in worker_vols:
+    error("compose: the workers mount the server's tokens volume")
+if "scoe_admin_token" not in tok_script or "scoe_worker_token" not in tok_script:
+    error("compose tokens: must read both host token files")
 
 # ------------------------------------------------------------ Kubernetes --
 k8s_dir = os.path.join(SRC, "deploy", "k8s")
@@ -175,19 +250,53 @@ svc = {s["metadata"]["name"]: s for s in by_kind["Service"]}["scoe-server"]
 sts = by_kind["StatefulSet"][0]
 if sts["spec"]["serviceName"] != svc["metadata"]["name"]:
     error("StatefulSet serviceName is not the Service's name")
-secret_name = kust["secretGenerator"][0]["name"]
+secret_names = {g["name"] for g in kust["secretGenerator"]}
+if secret_names != {"scoe-admin-token", "scoe-worker-token"}:
+    error(f"kustomize secrets {sorted(secret_names)}: expected scoe-admin-token and "
+          "scoe-worker-token")
+# Which Secrets each pod may see: the server both (its tokens file holds both
+# tokens), the workers the worker token only, the CLI's Job the admin token.
+POD_SECRETS = {"scoe-server": {"scoe-admin-token", "scoe-worker-token"},
+               "scoe-learner": {"scoe-worker-token"},
+               "scoe-evaluator": {"scoe-worker-token"},
+               "scoe-submit-quick": {"scoe-admin-token"}}
 
 
 def pod_checks(kind, name, pod_spec, labels):
+    vols = {v["name"]: v for v in pod_spec.get("volumes", [])}
+    seen = {v["secret"]["secretName"] for v in vols.values() if "secret" in v}
+    if seen != POD_SECRETS.get(name):
+        error(f"{kind} {name}: mounts Secrets {sorted(seen)}, expected "
+              f"{sorted(POD_SECRETS.get(name, []))}")
+    for v in vols.values():
+        if "secret" in v and v["secret"].get("defaultMode") != 0o440:
+            error(f"{kind} {name}: Secret volume {v['name']} needs defaultMode 0440 (with "
+                  "fsGroup: readable by the init container)")
+    if pod_spec.get("securityContext", {}).get("fsGroup") != 10001:
+        error(f"{kind} {name}: pod securityContext needs fsGroup 10001")
+    inits = {c["name"]: c for c in pod_spec.get("initContainers", [])}
+    init = inits.get("tokens")
+    script = " ".join(init["command"]) if init else ""
+    init_mounts = {m["name"]: m["mountPath"] for m in init.get("volumeMounts", [])} if init else {}
     for c in pod_spec["containers"]:
         argv = c["command"] + c.get("args", [])
         check_command(f"{kind} {name}", argv)
-        mounts = {m["name"]: m["mountPath"] for m in c.get("volumeMounts", [])}
-        vols = {v["name"]: v for v in pod_spec.get("volumes", [])}
-        tf = flag_value(argv, "--token-file")
-        tok_vol = [n for n, v in vols.items() if v.get("secret", {}).get("secretName") == secret_name]
-        if not tf or not tok_vol or not tf.startswith(mounts.get(tok_vol[0], "?") + "/"):
-            error(f"{kind} {name}: --token-file {tf} is not in the mounted Secret {secret_name}")
+        mounts = {m["name"]: m for m in c.get("volumeMounts", [])}
+        tf = flag_value(argv, "--tokens-file" if kind == "StatefulSet" else "--token-file")
+        holder = [m for m in mounts.values() if tf and tf.startswith(m["mountPath"] + "/")]
+        if not tf or not holder:
+            error(f"{kind} {name}: token file {tf} is on no mounted volume")
+        else:
+            m = holder[0]
+            if "emptyDir" not in vols.get(m["name"], {}) or not m.get("readOnly"):
+                error(f"{kind} {name}: {tf} must be on a read-only emptyDir")
+            if init is None or init_mounts.get(m["name"]) != m["mountPath"]:
+                error(f"{kind} {name}: no init container `tokens` writing {m['name']}")
+            elif f"> {tf}" not in script or not re.search(
+                    r"chmod 0400[^;]*" + re.escape(tf), script):
+                error(f"{kind} {name}: the init container does not write {tf} with mode 0400")
+        if any("secret" in vols.get(n, {}) for n in mounts):
+            error(f"{kind} {name}: container {c['name']} mounts a Secret itself")
         for probe in ("readinessProbe", "livenessProbe"):
             if probe in c:
                 check_command(f"{kind} {name} {probe}", c[probe]["exec"]["command"])
@@ -234,8 +343,9 @@ tools = {}
 with tempfile.TemporaryDirectory() as tmp:
     kdir = os.path.join(tmp, "k8s")
     shutil.copytree(k8s_dir, kdir)
-    with open(os.path.join(kdir, "token"), "w") as f:
-        f.write("not-a-real-token\n")
+    for role in ("admin", "worker"):
+        with open(os.path.join(kdir, f"{role}-token"), "w") as f:
+            f.write(f"not-a-real-{role}-token\n")
     if shutil.which("kubectl"):
         out = subprocess.run(["kubectl", "kustomize", kdir], capture_output=True, text=True, timeout=60)
         if out.returncode != 0:
@@ -243,7 +353,8 @@ with tempfile.TemporaryDirectory() as tmp:
         else:
             built = [d for d in yaml.safe_load_all(out.stdout) if d]
             kinds = sorted(d["kind"] for d in built)
-            want = ["Deployment", "Deployment", "Job", "Secret", "Service", "StatefulSet"]
+            want = ["Deployment", "Deployment", "Job", "Secret", "Secret", "Service",
+                    "StatefulSet"]
             if kinds != want:
                 error(f"kustomize built {kinds}, expected {want}")
             tools["kubectl kustomize"] = f"{len(built)} objects"
@@ -253,7 +364,8 @@ with tempfile.TemporaryDirectory() as tmp:
         cdir = os.path.join(tmp, "compose")
         os.makedirs(cdir)
         shutil.copy(os.path.join(SRC, "docker-compose.yml"), cdir)
-        open(os.path.join(cdir, ".scoe-token"), "w").write("x\n")
+        for role in ("admin", "worker"):
+            open(os.path.join(cdir, f".scoe-{role}-token"), "w").write(f"{role}\n")
         out = subprocess.run(["docker-compose", "--profile", "cli", "config", "-q"], cwd=cdir,
                              capture_output=True, text=True, timeout=60)
         if out.returncode != 0:
@@ -274,7 +386,13 @@ else:
              if l.startswith("    ") and "docker-compose" in l and not l.strip().startswith("#")]
     if len(lines) < 5:
         error(f"README's compose section has only {len(lines)} docker-compose commands")
-    for l in lines:
+    if re.search(r"chmod [0-7]*[4-7]\b|chmod (a|o|g)\+r", section.group(1)):
+        error("README's compose steps make a token file readable by others")
+    # Every command of the section (the token files included), not only the
+    # docker-compose ones, is run by the test.
+    commands = [l.strip() for l in section.group(1).splitlines()
+                if l.startswith("    ") and not l.strip().startswith("#")]
+    for l in commands:
         cmdline = l.split("  #")[0].strip()
         if cmdline not in test_src and cmdline.replace("j1", "$job") not in test_src:
             error(f"README command not run by compose_test.sh: {cmdline}")

@@ -6,11 +6,13 @@
 // and the fuzz bytes are merged over it: anything from a slightly corrupted
 // honest result to an arbitrary message.
 //
-// Invariants: a refused call gets a clear status (expected code, message)
-// and leaves every job's state as it was (JobStatus of every job, wall clock
-// aside); an ignored duplicate completion changes only the duplicate count;
-// after a corrupted result is refused, the honest result of the same unit is
-// still accepted; an accepted Submit adds exactly one running job.
+// Invariants (tests/testing/hub_checks.h, shared with the wire tests of
+// tests/server/rpc_input_test.cc): a refused call gets a clear status (expected
+// code, message) and leaves every job's state as it was (JobStatus of every
+// job, wall clock aside); an ignored duplicate completion changes only the
+// duplicate count; after a corrupted result is refused, the honest result of
+// the same unit is still accepted; an accepted Submit adds exactly one running
+// job.
 //
 // The harness caps the fields that make a submission expensive (test-set
 // size, population, episodes, replay buffer, network width) so that an input
@@ -30,42 +32,18 @@
 #include <vector>
 
 #include "common/runner/unit_runner.h"
-#include "google/protobuf/util/message_differencer.h"
 #include "server/hub.h"
 #include "tests/fuzz/fuzz_check.h"
+#include "tests/testing/hub_checks.h"
 #include "tests/testing/temp_dir.h"
 
 namespace {
 
 using namespace scoe;
 
-JobSpec TinySpec() {
-  JobSpec s;
-  s.set_preset("quick");
-  s.set_episodes(8);
-  s.set_eval_unit_size(2);
-  GaConfig* ga = s.mutable_ga();
-  ga->set_mu(4);
-  ga->set_lambda(4);
-  ga->set_generations(1);
-  ga->set_tournament(2);
-  EvalProtocol* ev = s.mutable_eval();
-  ev->set_test_count(4);
-  ev->set_snapshot_every(4);
-  ev->set_hardest_count(2);
-  DqnConfig* d = s.mutable_dqn();
-  d->mutable_network()->set_filters(4);
-  d->mutable_network()->set_dense_units(8);
-  d->set_replay_capacity(64);
-  d->set_warmup(8);
-  d->set_batch_size(4);
-  d->set_target_sync(10);
-  return s;
-}
-
 void CapCost(JobSpec* s) {
   // Unset fields take the preset's (or default) values: make those small.
-  JobSpec tiny = TinySpec();
+  JobSpec tiny = testing::TinyJobSpec();
   tiny.MergeFrom(*s);
   *s = tiny;
   if (s->episodes() > 16) s->set_episodes(16);
@@ -85,19 +63,14 @@ void CapCost(JobSpec* s) {
 }
 
 v1::ListResponse Snapshot(Hub& hub) {
-  v1::ListResponse all = hub.List();
-  for (v1::JobStatus& j : *all.mutable_jobs()) j.clear_wall_seconds();
-  return all;
+  return testing::StableStatuses(hub.List());
 }
 
 bool Same(const v1::ListResponse& a, const v1::ListResponse& b) {
-  return google::protobuf::util::MessageDifferencer::Equals(a, b);
+  return testing::StatusDiff(a, b).empty();
 }
 
-v1::ListResponse WithoutDuplicates(v1::ListResponse all) {
-  for (v1::JobStatus& j : *all.mutable_jobs()) j.clear_duplicate_completions();
-  return all;
-}
+using testing::WithoutDuplicates;
 
 // In memory where it can be (each input rewrites the data directory), and
 // removed when the fuzzer exits.
@@ -127,7 +100,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     Hub hub(options);
     FUZZ_CHECK(hub.Start().ok());
     v1::SubmitRequest first;
-    *first.mutable_spec() = TinySpec();
+    *first.mutable_spec() = testing::TinyJobSpec();
     FUZZ_CHECK(hub.Submit(first).ok());
     std::string workers[2];
     for (int role = 0; role < 2; ++role) {

@@ -612,7 +612,8 @@ TEST_F(Distributed, SigtermStopsServerAndWorkerCleanly) {
 }
 
 TEST_F(Distributed, TokenIsRequired) {
-  StartServer(0, {"--token", "s3cret"});
+  const std::string token_file = SecretFile("token", "s3cret\n");
+  StartServer(0, {"--token-file", token_file});
   v1::ListResponse list;
   {
     auto ctx = rpc::MakeContext("", absl::Seconds(5));
@@ -634,14 +635,73 @@ TEST_F(Distributed, TokenIsRequired) {
   std::string out;
   EXPECT_NE(Cli({"list", "--server", addr_}, &out), 0);
   EXPECT_NE(out.find("UNAUTHENTICATED"), std::string::npos) << out;
-  EXPECT_EQ(Cli({"list", "--server", addr_, "--token", "s3cret"}, &out), 0)
+  EXPECT_EQ(Cli({"list", "--server", addr_, "--token-file", token_file}, &out),
+            0)
       << out;
+  // No token on a command line: the flag is gone.
+  EXPECT_EQ(Cli({"list", "--server", addr_, "--token", "s3cret"}, &out), 2);
+  EXPECT_NE(out.find("--token"), std::string::npos) << out;
+}
+
+// Token files readable by others are refused by every binary, naming the
+// mode and what is needed; the tokens file gives roles; the CLI also takes
+// its token from $SCOE_TOKEN.
+TEST_F(Distributed, TokenFilesAndRoles) {
+  std::string out;
+  // A server given `flag file` exits 2 before it listens; its log.
+  auto refused = [&](const std::string& flag, const std::string& file) {
+    const std::string log = "refused-" + flag.substr(2) + ".log";
+    const pid_t server =
+        Spawn({Bin("server/scoe-server"), "--listen", "127.0.0.1:0",
+               "--data-dir", dir_ + "/data", flag, file},
+              log);
+    EXPECT_EQ(WaitFor(server, milliseconds(20000)), 2);
+    return Slurp(dir_ + "/" + log);
+  };
+  const std::string open_file = SecretFile("open-token", "s3cret\n", 0644);
+  out = refused("--token-file", open_file);
+  EXPECT_NE(out.find("mode 0644"), std::string::npos) << out;
+  EXPECT_NE(out.find("0600 or 0400"), std::string::npos) << out;
+  const std::string bad =
+      SecretFile("bad-tokens", "admin a-token\nroot r-token\n");
+  out = refused("--tokens-file", bad);
+  EXPECT_NE(out.find(bad + ":2: unknown role 'root'"), std::string::npos)
+      << out;
+  EXPECT_NE(out.find("admin, worker, viewer"), std::string::npos) << out;
+  const std::string tokens = SecretFile(
+      "tokens", "# roles\nadmin adm-1\nworker wrk-1\nviewer vwr-1\n", 0400);
+  StartServer(0, {"--tokens-file", tokens});
+  const std::string viewer = SecretFile("viewer", "vwr-1\n");
+  const std::string worker = SecretFile("worker", "wrk-1\n");
+  const std::string admin = SecretFile("admin", "adm-1\n");
+  EXPECT_EQ(Cli(Remote({"list", "--token-file", viewer}), &out), 0) << out;
+  EXPECT_EQ(Cli(Remote({"list", "--token-file", worker}), &out), 2) << out;
+  EXPECT_NE(out.find("PERMISSION_DENIED"), std::string::npos) << out;
+  EXPECT_EQ(Cli(Remote({"cancel", "j1", "--token-file", viewer}), &out), 2)
+      << out;
+  EXPECT_NE(out.find("PERMISSION_DENIED"), std::string::npos) << out;
+  EXPECT_NE(out.find("role viewer"), std::string::npos) << out;
+  EXPECT_EQ(Cli(Remote({"list", "--token-file", open_file}), &out), 2) << out;
+  EXPECT_NE(out.find("mode 0644"), std::string::npos) << out;
+  // $SCOE_TOKEN, for a shell session; and a worker with the worker token
+  // registers (with a viewer token it is refused and exits).
+  setenv("SCOE_TOKEN", "adm-1", 1);
+  const int rc = Cli(Remote({"list"}), &out);
+  unsetenv("SCOE_TOKEN");
+  EXPECT_EQ(rc, 0) << out;
+  const pid_t refused = Spawn({Bin("worker/scoe-worker"), "--server", addr_,
+                               "--role", "evaluator", "--token-file", viewer},
+                              "viewer-worker.log");
+  EXPECT_NE(WaitFor(refused, milliseconds(20000)), 0);
+  out = Slurp(dir_ + "/viewer-worker.log");
+  EXPECT_NE(out.find("PERMISSION_DENIED"), std::string::npos) << out;
 }
 
 // grpc.health.v1 answers without the token (probes carry none), knows the
 // scoe services, and turns NOT_SERVING when the server is told to stop.
 TEST_F(Distributed, HealthServiceAnswersWithoutTokenAndStopsServing) {
-  pid_t server = StartServer(0, {"--token", "s3cret"});
+  pid_t server =
+      StartServer(0, {"--token-file", SecretFile("token", "s3cret\n")});
   std::string out;
   EXPECT_EQ(Cli({"health", "--server", addr_}, &out), 0) << out;
   EXPECT_NE(out.find("SERVING"), std::string::npos) << out;

@@ -10,6 +10,7 @@
 #include <netinet/in.h>
 #include <signal.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -139,6 +140,15 @@ class ProcessTest : public ::testing::Test {
   void Kill(pid_t pid, int sig = SIGKILL) {
     kill(pid, sig);
     WaitFor(pid, milliseconds(10000));
+  }
+  // Writes `text` to `name` under the test's directory with `mode` (0600 by
+  // default: what a token file must have) and returns its path.
+  std::string SecretFile(const std::string& name, const std::string& text,
+                         mode_t mode = 0600) {
+    const std::string path = dir_ + "/" + name;
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << text;
+    chmod(path.c_str(), mode);
+    return path;
   }
   // Runs the scoe CLI; its stdout and stderr go to `out` (if given).
   int Cli(std::vector<std::string> args, std::string* out = nullptr,

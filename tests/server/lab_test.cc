@@ -46,7 +46,11 @@ class LabTest : public ::testing::Test {
   void TearDown() override { hub_->Shutdown(); }
 
   std::unique_ptr<LabServer> Lab(const std::string& token) {
-    auto lab = LabServer::Start(hub_.get(), "127.0.0.1:0", token);
+    return Lab(token.empty() ? rpc::TokenTable()
+                             : rpc::TokenTable::SingleAdmin(token));
+  }
+  std::unique_ptr<LabServer> Lab(rpc::TokenTable tokens) {
+    auto lab = LabServer::Start(hub_.get(), "127.0.0.1:0", std::move(tokens));
     EXPECT_TRUE(lab.ok()) << lab.status();
     EXPECT_GT((*lab)->port(), 0);
     return lab.ok() ? std::move(*lab) : nullptr;
@@ -156,6 +160,28 @@ TEST_F(LabTest, WithATokenEverythingNeedsIt) {
   auto other = Lab("sesame");
   ASSERT_NE(other, nullptr);
   EXPECT_EQ(other->Handle(Get("/workers", "", cookie)).code, 401);
+}
+
+// The Lab is for people: admin and viewer tokens get in, a worker token does
+// not (neither by Bearer nor by logging in).
+TEST_F(LabTest, AdminAndViewerTokensLogInAWorkerTokenDoesNot) {
+  auto tokens = rpc::TokenTable::Parse(
+      "admin the-admin\nworker the-worker\nviewer the-viewer\n", "tokens");
+  ASSERT_TRUE(tokens.ok()) << tokens.status();
+  auto lab = Lab(*tokens);
+  ASSERT_NE(lab, nullptr);
+  for (const std::string& p :
+       std::vector<std::string>{"/", "/api/v1/jobs", "/assets/lab.js"}) {
+    EXPECT_EQ(lab->Handle(Get(p, "Bearer the-admin")).code, 200) << p;
+    EXPECT_EQ(lab->Handle(Get(p, "Bearer the-viewer")).code, 200) << p;
+    EXPECT_EQ(lab->Handle(Get(p, "Bearer the-worker")).code, 401) << p;
+  }
+  EXPECT_EQ(lab->Handle({"POST", "/login", "", "", "token=the-worker"}).code,
+            401);
+  EXPECT_EQ(lab->Handle({"POST", "/login", "", "", "token=the-viewer"}).code,
+            303);
+  EXPECT_EQ(lab->Handle({"POST", "/login", "", "", "token=the-admin"}).code,
+            303);
 }
 
 }  // namespace

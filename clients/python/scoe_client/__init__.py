@@ -22,6 +22,6 @@ if not os.path.isdir(os.path.join(_GEN, "proto")):
 if _GEN not in sys.path:
     sys.path.insert(0, _GEN)
 
-from scoe_client.client import Client, state_name  # noqa: E402
+from scoe_client.client import Client, read_token_file, state_name  # noqa: E402
 
-__all__ = ["Client", "state_name"]
+__all__ = ["Client", "read_token_file", "state_name"]

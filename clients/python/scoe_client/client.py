@@ -1,7 +1,8 @@
 """The Client class: scoe.v1.JobService from Python.
 
 Every call carries a deadline; a token, when given, travels as the metadata
-`authorization: Bearer <token>`; with `tls_ca` the channel uses TLS. Errors are
+`authorization: Bearer <token>` (an admin token for submit and cancel, a
+viewer token is enough for the reads); with `tls_ca` the channel uses TLS. Errors are
 grpc.RpcError with the server's status code and message (NOT_FOUND for an
 unknown job, INVALID_ARGUMENT naming the offending spec field, ...).
 """
@@ -9,6 +10,7 @@ unknown job, INVALID_ARGUMENT naming the offending spec field, ...).
 import csv
 import io
 import os
+import stat
 
 import grpc
 from google.protobuf import json_format, text_format
@@ -35,6 +37,48 @@ _ENDED = (scoe_service_pb2.JOB_STATE_SUCCEEDED,
 def state_name(status):
     """The name of a JobStatus's state: "running", "queued", "succeeded", ..."""
     return _STATE_NAMES.get(status.state, "unknown")
+
+
+def read_token_file(path):
+    """The token in `path`, refused like scoe's own binaries refuse it.
+
+    The file must be a regular file that neither group nor others may read or
+    write (mode 0600 or 0400), owned by this process's user (root may read
+    any owner's); surrounding whitespace is dropped. Raises PermissionError
+    naming the mode or owner it has and what is needed, ValueError for an
+    empty file or a token with characters outside 0x21..0x7e.
+    """
+    fd = os.open(path, os.O_RDONLY | os.O_CLOEXEC)
+    try:
+        st = os.fstat(fd)
+        me = os.geteuid()
+        if not stat.S_ISREG(st.st_mode):
+            raise PermissionError(f"secret file {path} is not a regular file")
+        if st.st_mode & 0o077:
+            raise PermissionError(
+                f"secret file {path} has mode {stat.S_IMODE(st.st_mode):04o}, "
+                f"open to group or others; it must be readable by its owner "
+                f"only: mode 0600 or 0400 (chmod 600 {path}), owned by uid "
+                f"{me} (the user this process runs as)")
+        if st.st_uid != me and me != 0:
+            raise PermissionError(
+                f"secret file {path} is owned by uid {st.st_uid}, not by uid "
+                f"{me} (the user this process runs as)")
+        data = b""
+        while True:
+            chunk = os.read(fd, 4096)
+            if not chunk:
+                break
+            data += chunk
+    finally:
+        os.close(fd)
+    token = data.decode("latin-1").strip()
+    if not token:
+        raise ValueError(f"token file {path} holds no token (it is empty)")
+    if any(not 0x21 <= ord(c) <= 0x7E for c in token):
+        raise ValueError(f"token file {path}: a token is printable ASCII "
+                         "without spaces (0x21..0x7e)")
+    return token
 
 
 def _nest(overrides):
@@ -66,14 +110,25 @@ class Client:
     """A connection to scoe-server's JobService.
 
     address: "host:port" of the server.
-    token: the bearer token the server requires (None: none).
+    token: the bearer token the server requires (an admin token, or a viewer
+      token for reads only).
+    token_file: read the token from this file instead (read_token_file: mode
+      0600 or 0400, this user's own).
+    Without either, the token comes from $SCOE_TOKEN_FILE, else $SCOE_TOKEN,
+    else none is sent.
     tls_ca: path of the PEM CA that signed the server's certificate (None:
       plaintext).
     timeout: deadline of every unary call, in seconds.
     """
 
     def __init__(self, address="127.0.0.1:50051", token=None, tls_ca=None,
-                 timeout=60.0):
+                 timeout=60.0, token_file=None):
+        if token and token_file:
+            raise ValueError("give token or token_file, not both")
+        if not token:
+            token_file = token_file or os.environ.get("SCOE_TOKEN_FILE")
+            token = (read_token_file(token_file) if token_file
+                     else os.environ.get("SCOE_TOKEN"))
         options = [("grpc.max_receive_message_length", _MAX_MESSAGE_BYTES),
                    ("grpc.max_send_message_length", _MAX_MESSAGE_BYTES)]
         if tls_ca:

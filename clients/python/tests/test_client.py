@@ -48,9 +48,13 @@ class ClientTest(unittest.TestCase):
                        check=True, timeout=120, stdout=subprocess.DEVNULL,
                        stderr=subprocess.DEVNULL)
         port_file = os.path.join(cls.dir, "port")
+        cls.tokens = cls.secret("tokens", "admin py-secret\nworker py-worker\n"
+                                "viewer py-viewer\n")
+        cls.worker_token = cls.secret("worker-token", "py-worker\n")
+        cls.viewer_token = cls.secret("viewer-token", "py-viewer\n")
         cls.spawn([os.path.join(BIN, "server/scoe-server"), "--listen",
                    "127.0.0.1:0", "--port-file", port_file, "--data-dir",
-                   os.path.join(cls.dir, "data"), "--token", "py-secret"])
+                   os.path.join(cls.dir, "data"), "--tokens-file", cls.tokens])
         deadline = time.time() + 20
         while not os.path.exists(port_file) and time.time() < deadline:
             time.sleep(0.02)
@@ -58,9 +62,18 @@ class ClientTest(unittest.TestCase):
             cls.address = "127.0.0.1:" + f.read().strip()
         for role in ("learner", "evaluator"):
             cls.spawn([os.path.join(BIN, "worker/scoe-worker"), "--server",
-                       cls.address, "--role", role, "--token", "py-secret"])
+                       cls.address, "--role", role, "--token-file",
+                       cls.worker_token])
         cls.client = scoe_client.Client(cls.address, token="py-secret",
                                         timeout=30)
+
+    @classmethod
+    def secret(cls, name, text, mode=0o600):
+        path = os.path.join(cls.dir, name)
+        with open(path, "w") as f:
+            f.write(text)
+        os.chmod(path, mode)
+        return path
 
     @classmethod
     def spawn(cls, args):
@@ -75,6 +88,25 @@ class ClientTest(unittest.TestCase):
             p.send_signal(signal.SIGKILL)
             p.wait(timeout=10)
         shutil.rmtree(cls.dir, ignore_errors=True)
+
+    def test_token_roles_and_token_files(self):
+        # A viewer token reads but may not submit; a file open to others is
+        # refused before any call.
+        with scoe_client.Client(self.address, token_file=self.viewer_token,
+                                timeout=30) as viewer:
+            viewer.list()
+            with self.assertRaises(grpc.RpcError) as e:
+                viewer.submit(preset="quick", seed=9, **TINY)
+            self.assertEqual(e.exception.code(),
+                             grpc.StatusCode.PERMISSION_DENIED)
+        with scoe_client.Client(self.address, token="wrong") as nobody:
+            with self.assertRaises(grpc.RpcError) as e:
+                nobody.list()
+            self.assertEqual(e.exception.code(),
+                             grpc.StatusCode.UNAUTHENTICATED)
+        open_file = self.secret("open-token", "py-viewer\n", 0o644)
+        with self.assertRaisesRegex(PermissionError, "mode 0644"):
+            scoe_client.Client(self.address, token_file=open_file)
 
     def test_a_job_end_to_end_gives_the_reference_result(self):
         job = self.client.submit(preset="quick", seed=3, **TINY)
