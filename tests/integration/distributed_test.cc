@@ -649,7 +649,7 @@ TEST_F(Distributed, TokenIsRequired) {
 TEST_F(Distributed, TokenFilesAndRoles) {
   std::string out;
   // A server given `flag file` exits 2 before it listens; its log.
-  auto refused = [&](const std::string& flag, const std::string& file) {
+  auto refused_server = [&](const std::string& flag, const std::string& file) {
     const std::string log = "refused-" + flag.substr(2) + ".log";
     const pid_t server =
         Spawn({Bin("server/scoe-server"), "--listen", "127.0.0.1:0",
@@ -659,12 +659,12 @@ TEST_F(Distributed, TokenFilesAndRoles) {
     return Slurp(dir_ + "/" + log);
   };
   const std::string open_file = SecretFile("open-token", "s3cret\n", 0644);
-  out = refused("--token-file", open_file);
+  out = refused_server("--token-file", open_file);
   EXPECT_NE(out.find("mode 0644"), std::string::npos) << out;
   EXPECT_NE(out.find("0600 or 0400"), std::string::npos) << out;
   const std::string bad =
       SecretFile("bad-tokens", "admin a-token\nroot r-token\n");
-  out = refused("--tokens-file", bad);
+  out = refused_server("--tokens-file", bad);
   EXPECT_NE(out.find(bad + ":2: unknown role 'root'"), std::string::npos)
       << out;
   EXPECT_NE(out.find("admin, worker, viewer"), std::string::npos) << out;
