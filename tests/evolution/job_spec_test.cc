@@ -164,6 +164,18 @@ TEST(JobSpecTest, SmallPopulationCapsTheDefaultTournament) {
               HasSubstr("ga.tournament"));
 }
 
+TEST(JobSpecTest, TheNameHasALimit) {
+  JobSpec spec;
+  spec.set_preset("quick");
+  spec.set_name(std::string(kMaxJobNameBytes, 'n'));
+  EXPECT_TRUE(ResolveJobSpec(spec).ok());
+  spec.set_name(std::string(kMaxJobNameBytes + 1, 'n'));
+  auto s = ResolveJobSpec(spec);
+  ASSERT_FALSE(s.ok());
+  EXPECT_THAT(std::string(s.status().message()),
+              HasSubstr("name: 1025 bytes (at most 1024)"));
+}
+
 TEST(JobSpecTest, FitnessCurriculumAndDistanceAccepted) {
   auto s = ResolveJobSpec(
       Spec("ga { fitness: 'failure' min_distance: 8 } "
