@@ -173,9 +173,8 @@ def token_volume(name, svc, path):
                 error(f"compose {name}: the tokens service does not fill {parts[0]}")
                 return parts[0]
             written = tok_mounts[parts[0]] + path[len(parts[1].rstrip("/")):]
-            for what in (f"> {written}",):
-                if what not in tok_script:
-                    error(f"compose {name}: the tokens service does not write {written}")
+            if not re.search(r"> " + re.escape(written) + r"(;|\s|$)", tok_script):
+                error(f"compose {name}: the tokens service does not write {written}")
             for cmd in ("chown 10001:10001", "chmod 0400"):
                 m = re.search(re.escape(cmd) + r"([^;]*)", tok_script)
                 if not m or written not in m.group(1).split():
@@ -292,8 +291,8 @@ def pod_checks(kind, name, pod_spec, labels):
                 error(f"{kind} {name}: {tf} must be on a read-only emptyDir")
             if init is None or init_mounts.get(m["name"]) != m["mountPath"]:
                 error(f"{kind} {name}: no init container `tokens` writing {m['name']}")
-            elif f"> {tf}" not in script or not re.search(
-                    r"chmod 0400[^;]*" + re.escape(tf), script):
+            elif not re.search(r"> " + re.escape(tf) + r"(;|\s|$)", script) or \
+                    not re.search(r"chmod 0400[^;]*" + re.escape(tf) + r"(;|\s|$)", script):
                 error(f"{kind} {name}: the init container does not write {tf} with mode 0400")
         if any("secret" in vols.get(n, {}) for n in mounts):
             error(f"{kind} {name}: container {c['name']} mounts a Secret itself")
