@@ -2,13 +2,17 @@
 """The Lab's three figures (docs/distributed.md, "The Lab"):
 
 1. API latency with 100 jobs on the server: one job run to the end by a
-   learner and an evaluator (so that it has a curve and hardest scenarios),
-   then 99 more submitted with no worker left (they sit running, with their
-   coordinators and test sets in memory). Each endpoint is asked N times in
+   learner and an evaluator (so that it has a curve, hardest scenarios and a
+   population), one more on a 3x5 layout that certifies (so that it has a
+   certify report with its failure atlas), then 98 more submitted with no
+   worker left (they sit running, with their coordinators and test sets in
+   memory). The computed views are in: the population now (scored against
+   the current model, cached per model version), a scenario's episode
+   (greedy path and optimal plan, computed per request), the certify report. Each endpoint is asked N times in
    a row over one keep-alive connection; p50 / p99 / max in ms.
 2. A page's time to usable on loopback: headless Chromium loads the jobs page
-   (100 rows) and the finished job's page (chart, table, 5 grids) R times
-   each; "usable" is the moment lab.js has drawn the first answer
+   (100 rows), the finished job's page (chart, table, 5 grids, 10 population
+   grids) and the certified job's failure atlas R times each; "usable" is the moment lab.js has drawn the first answer
    (window.labReadyMs, ms since navigation start).
 3. The server's CPU for one open page: the server's utime + stime
    (/proc/<pid>/stat) over S seconds with no page open, then with the jobs
@@ -19,6 +23,7 @@ Kills everything it started.
 """
 import argparse
 import http.client
+import json
 import os
 import shutil
 import statistics
@@ -33,6 +38,9 @@ ga { mu: 10 generations: 3 tournament: 5 }
 eval { test_count: 50 snapshot_every: 20 hardest_count: 5 }
 eval_unit_size: 10
 """
+# The Lab's browser test's certifying job (3x5 layout, certify_every).
+CERTIFY_SPEC = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..",
+                            "tests", "browser", "certify_job.textproto")
 
 
 def cpu_seconds(pid):
@@ -54,9 +62,12 @@ def main():
     procs = []
     driver = None
 
+    env = dict(os.environ, XDG_CACHE_HOME=os.path.join(work, "cache"))
+
     def start(args, name):
         p = subprocess.Popen(args, stdout=subprocess.DEVNULL,
-                             stderr=open(os.path.join(work, name), "w"))
+                             stderr=open(os.path.join(work, name), "w"),
+                             env=env)
         procs.append(p)
         return p
 
@@ -80,10 +91,10 @@ def main():
         spec = os.path.join(work, "spec.textproto")
         open(spec, "w").write(SPEC)
 
-        def submit(i):
+        def submit(i, config=spec):
             for _ in range(3):  # a loaded machine may miss a deadline
                 r = subprocess.run([scoe, "submit", "--server", addr,
-                                    "--config", spec, "--seed", str(i),
+                                    "--config", config, "--seed", str(i),
                                     "--name", "bench-%d" % i],
                                    capture_output=True, text=True)
                 if r.returncode == 0:
@@ -94,24 +105,32 @@ def main():
                           addr, "--role", r], r + ".log")
                    for r in ("learner", "evaluator")]
         first = submit(1)
-        subprocess.run([scoe, "watch", first, "--server", addr],
-                       capture_output=True, check=True, timeout=600)
+        certified = submit(2, CERTIFY_SPEC)
+        for job in (first, certified):
+            subprocess.run([scoe, "watch", job, "--server", addr],
+                           capture_output=True, check=True, timeout=600)
         for w in workers:
             w.terminate()
             w.wait()
         t0 = time.monotonic()
-        for i in range(2, 101):
+        for i in range(3, 101):
             submit(i)
-        print("submitted 99 more jobs in %.1f s" % (time.monotonic() - t0))
+        print("submitted 98 more jobs in %.1f s" % (time.monotonic() - t0))
 
         conn = http.client.HTTPConnection("127.0.0.1", port, timeout=30)
+        conn.request("GET", "/api/v1/jobs/%s/population" % first)
+        member = json.loads(conn.getresponse().read())["members"][0]["id"]
         paths = ["/api/v1/jobs", "/api/v1/jobs/" + first,
                  "/api/v1/jobs/%s/curve" % first,
-                 "/api/v1/jobs/%s/hardest" % first, "/api/v1/jobs/j50",
-                 "/api/v1/jobs/j50/curve", "/api/v1/workers",
+                 "/api/v1/jobs/%s/hardest" % first,
+                 "/api/v1/jobs/%s/population" % first,
+                 "/api/v1/jobs/%s/episode?scenario=%d" % (first, member),
+                 "/api/v1/jobs/%s/certify" % certified,
+                 "/api/v1/jobs/j50", "/api/v1/jobs/j50/curve",
+                 "/api/v1/jobs/j50/population", "/api/v1/workers",
                  "/api/v1/sweeps"]
         every = []
-        print("%-28s %8s %8s %8s %9s" % ("endpoint", "p50 ms", "p99 ms",
+        print("%-44s %8s %8s %8s %9s" % ("endpoint", "p50 ms", "p99 ms",
                                          "max ms", "bytes"))
         for path in paths:
             ms = []
@@ -126,7 +145,7 @@ def main():
                 size = len(body)
             every += ms
             ms.sort()
-            print("%-28s %8.2f %8.2f %8.2f %9d" % (
+            print("%-44s %8.2f %8.2f %8.2f %9d" % (
                 path, ms[len(ms) // 2], ms[int(0.99 * len(ms)) - 1], ms[-1],
                 size))
         every.sort()
@@ -156,10 +175,10 @@ def main():
                     return v
                 time.sleep(0.05)
             raise SystemExit("page never ready: " + path)
-        for path in ["/", "/jobs/" + first]:
+        for path in ["/", "/jobs/" + first, "/jobs/%s/atlas" % certified]:
             load(path)  # warm (assets cached afterwards, as for a user)
             t = sorted(load(path) for _ in range(a.loads))
-            print("page %-12s time to usable: median %.0f ms, max %.0f ms "
+            print("page %-14s time to usable: median %.0f ms, max %.0f ms "
                   "(%d loads)" % (path, statistics.median(t), t[-1], a.loads))
 
         def cpu_over(label):

@@ -31,7 +31,7 @@ add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/lab_assets.cc
     "-DASSETS=${LAB_ASSETS_ARG}" -P ${CMAKE_CURRENT_SOURCE_DIR}/lab/embed.cmake
   DEPENDS ${LAB_ASSET_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/lab/embed.cmake
   COMMENT "Embedding the Lab's assets" VERBATIM)
-add_library(scoe_lab lab/lab_api.cc lab/lab_server.cc
+add_library(scoe_lab lab/lab_api.cc lab/lab_server.cc lab/lab_views.cc
   ${CMAKE_CURRENT_BINARY_DIR}/lab_assets.cc)
 target_link_libraries(scoe_lab PUBLIC scoe_server_lib civetweb::civetweb)
 

@@ -106,7 +106,16 @@ class Hub final {
   // checkpoint included: a finished job's files no longer change);
   // only the spec (for a sweep job) while it is queued or when it ended
   // before its first checkpoint. NOT_FOUND for an unknown job.
+  // Also the model version, episodes, GA fitness, the curriculum's buffer
+  // and the latest certification (last_certify) when there is one.
   absl::StatusOr<JobCheckpoint> Progress(const std::string& job_id);
+  // The job's current model (shared, never copied under the lock): the live
+  // one while it runs or since it finished in this server run; for a job that
+  // succeeded in an earlier run, its results directory's model.pb.
+  // FAILED_PRECONDITION for a job with no model (queued, or ended without
+  // results), NOT_FOUND for an unknown job.
+  absl::StatusOr<std::shared_ptr<const Model>> CurrentModel(
+      const std::string& job_id);
   // Every registered worker; takes only the lease table's lock.
   std::vector<LeaseTable::WorkerView> Workers();
 

@@ -9,6 +9,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
+#include "common/base/file_io.h"
 #include "common/base/log.h"
 #include "common/experiment/sweep.h"
 #include "rpc/job_state.h"
@@ -118,6 +119,24 @@ absl::StatusOr<v1::FetchResultsResponse> Hub::FetchResults(
   return store_.ReadResults(job_id);
 }
 
+namespace {
+
+// What the Lab shows beyond the curve: the fitness, the model version, the
+// curriculum's buffer and the latest certification. Called with mu_ held;
+// these are small (the buffer holds at most a few thousand levels).
+void CopyLabExtras(const Coordinator& c, JobCheckpoint* cp) {
+  cp->set_model_version(c.model_version());
+  cp->set_episodes(c.episodes());
+  cp->mutable_fitness()->Add(c.fitness().begin(), c.fitness().end());
+  *cp->mutable_curriculum_state()->mutable_buffer() =
+      c.curriculum_state().buffer();
+  if (c.last_certify().scenarios() > 0) {
+    *cp->mutable_last_certify() = c.last_certify();
+  }
+}
+
+}  // namespace
+
 absl::StatusOr<JobCheckpoint> Hub::Progress(const std::string& job_id) {
   JobCheckpoint cp;
   int64_t ticket = 0;
@@ -134,6 +153,7 @@ absl::StatusOr<JobCheckpoint> Hub::Progress(const std::string& job_id) {
       cp.mutable_rounds()->Add(c.rounds().begin(), c.rounds().end());
       cp.mutable_population()->Add(c.population().begin(),
                                    c.population().end());
+      CopyLabExtras(c, &cp);
       return cp;
     }
     // The spec of a sweep job (JobMeta.spec); empty for others.
@@ -152,7 +172,43 @@ absl::StatusOr<JobCheckpoint> Hub::Progress(const std::string& job_id) {
   *cp.mutable_hardest() = disk.hardest();
   *cp.mutable_rounds() = disk.rounds();
   *cp.mutable_population() = disk.population();
+  *cp.mutable_fitness() = disk.fitness();
+  cp.set_model_version(disk.model_version());
+  cp.set_episodes(disk.episodes());
+  *cp.mutable_curriculum_state()->mutable_buffer() =
+      disk.curriculum_state().buffer();
+  *cp.mutable_last_certify() = disk.last_certify();
   return cp;
+}
+
+absl::StatusOr<std::shared_ptr<const Model>> Hub::CurrentModel(
+    const std::string& job_id) {
+  {
+    absl::MutexLock lock(&mu_);
+    auto found = FindJobOrError(job_id);
+    if (!found.ok()) return found.status();
+    Job& job = **found;
+    if (job.model != nullptr) return job.model;
+    if (job.meta.state() != v1::JOB_STATE_SUCCEEDED) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "job ", job.id, " is ", rpc::JobStateName(job.meta.state()),
+          " and has no model yet"));
+    }
+  }
+  // A succeeded job of an earlier server run: its results directory's model
+  // (written once, before the job was marked succeeded).
+  const std::string path = store_.ResultsDir(job_id) + "/model.pb";
+  auto bytes = ReadFile(path);
+  if (!bytes.ok()) return bytes.status();
+  auto model = std::make_shared<Model>();
+  if (!model->ParseFromString(*bytes)) {
+    return absl::DataLossError(absl::StrCat(path, ": not a Model"));
+  }
+  absl::MutexLock lock(&mu_);
+  auto found = FindJobOrError(job_id);
+  if (!found.ok()) return found.status();
+  if ((*found)->model == nullptr) (*found)->model = model;
+  return (*found)->model;
 }
 
 std::vector<LeaseTable::WorkerView> Hub::Workers() {

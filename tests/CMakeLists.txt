@@ -18,7 +18,7 @@ scoe_test(learner_test SOURCES
   learner/dqn_test.cc learner/dqn_golden_test.cc learner/dqn_options_test.cc
   LIBS scoe_runner)
 scoe_test(eval_test SOURCES eval/evaluator_test.cc eval/certify_test.cc
-  eval/score_terms_test.cc LIBS scoe_runner)
+  eval/score_terms_test.cc eval/episode_trace_test.cc LIBS scoe_runner)
 scoe_test(evolution_test SOURCES
   evolution/ga_test.cc evolution/coordinator_test.cc evolution/fitness_test.cc
   evolution/job_spec_test.cc evolution/scores_test.cc evolution/curriculum_test.cc
@@ -50,7 +50,7 @@ if(TARGET scoe_server_lib)
     server/lease_table_test.cc server/sweep_scheduler_test.cc
     server/job_store_test.cc LIBS scoe_server_lib)
   # The Lab's HTTP layer and JSON API (server/lab/).
-  scoe_test(lab_test SOURCES server/lab_test.cc LIBS scoe_lab)
+  scoe_test(lab_test SOURCES server/lab_test.cc LIBS scoe_lab scoe_runner)
 endif()
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt)

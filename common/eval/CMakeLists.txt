@@ -3,8 +3,10 @@
 add_library(scoe_eval
   certify.cc
   certify_units.cc
+  episode_trace.cc
   evaluation.cc
   evaluator.cc
+  failure_atlas.cc
   optima_cache.cc
   score_terms.cc)
 target_link_libraries(scoe_eval PUBLIC scoe_learner scoe_base absl::time

@@ -47,28 +47,6 @@ int ClampThreads(int threads, int64_t work) {
       1, std::min<int64_t>(threads, std::max<int64_t>(work, 1))));
 }
 
-CertifiedScenario Describe(const FactoryLayout& layout, uint64_t mask,
-                           int optimum, const EpisodeOutcome& o, int rank,
-                           const ScenarioIndex* index) {
-  CertifiedScenario c;
-  c.set_scenario(FormatScenario(layout, ScenarioFromMask(mask)));
-  if (index != nullptr) {
-    if (auto id = index->IdOf(mask); id.ok()) {
-      c.set_id(static_cast<int32_t>(*id));
-    }
-  }
-  c.set_score(o.score);
-  c.set_success(o.success);
-  c.set_steps(o.steps);
-  c.set_has_plan(optimum != kNoPlan);
-  if (optimum != kNoPlan) {
-    c.set_optimum(optimum);
-    c.set_gap(optimum - o.score);
-  }
-  c.set_rank(rank);
-  return c;
-}
-
 // The scores of `outcomes`, ascending.
 std::vector<int> SortedScores(absl::Span<const EpisodeOutcome> outcomes) {
   std::vector<int> s;
@@ -92,6 +70,28 @@ int64_t TailSize(size_t n, double fraction) {
 }
 
 }  // namespace
+
+CertifiedScenario DescribeCertified(const FactoryLayout& layout, uint64_t mask,
+                                    int optimum, const EpisodeOutcome& o,
+                                    int rank, const ScenarioIndex* index) {
+  CertifiedScenario c;
+  c.set_scenario(FormatScenario(layout, ScenarioFromMask(mask)));
+  if (index != nullptr) {
+    if (auto id = index->IdOf(mask); id.ok()) {
+      c.set_id(static_cast<int32_t>(*id));
+    }
+  }
+  c.set_score(o.score);
+  c.set_success(o.success);
+  c.set_steps(o.steps);
+  c.set_has_plan(optimum != kNoPlan);
+  if (optimum != kNoPlan) {
+    c.set_optimum(optimum);
+    c.set_gap(optimum - o.score);
+  }
+  c.set_rank(rank);
+  return c;
+}
 
 absl::StatusOr<std::vector<int>> SolveAll(const FactoryLayout& layout,
                                           absl::Span<const uint64_t> masks,
@@ -264,8 +264,9 @@ CertifyReport BuildReport(const FactoryLayout& layout,
   const std::vector<int> sorted = SortedScores(outcomes);
   for (size_t k = 0; k < shown; ++k) {
     const int i = order[k];
-    *r.add_worst() = Describe(layout, masks[i], optima[i], outcomes[i],
-                              RankOf(sorted, outcomes[i].score), index);
+    *r.add_worst() =
+        DescribeCertified(layout, masks[i], optima[i], outcomes[i],
+                          RankOf(sorted, outcomes[i].score), index);
   }
   return r;
 }
@@ -385,8 +386,9 @@ absl::StatusOr<HardestCheck> CheckHardest(
                        " is not among the certified scenarios"));
     }
     const int i = it->second;
-    *h.add_scenarios() = Describe(layout, m, optima[i], outcomes[i],
-                                  RankOf(sorted, outcomes[i].score), index);
+    *h.add_scenarios() =
+        DescribeCertified(layout, m, optima[i], outcomes[i],
+                          RankOf(sorted, outcomes[i].score), index);
     in += outcomes[i].score <= threshold;
   }
   h.set_in_worst1(in);

@@ -63,6 +63,12 @@ double UpperTailMean(absl::Span<const double> sorted, double fraction);
 // when `low_is_bad` (scores), the high tail otherwise (gaps).
 Distribution Summarize(std::vector<double> values, bool low_is_bad);
 
+// One scenario of a report: its episode `o`, its optimum (kNoPlan: none),
+// its `rank` in the space, its id when `index` (the layout's) is given.
+CertifiedScenario DescribeCertified(const FactoryLayout& layout, uint64_t mask,
+                                    int optimum, const EpisodeOutcome& o,
+                                    int rank, const ScenarioIndex* index);
+
 // The report over the whole space: `masks` in enumeration (canonical) order,
 // `optima` and `outcomes` per mask. `worst` scenarios are listed, each with
 // its scenario id when `index` (the layout's) is given.

@@ -83,6 +83,8 @@ class CertifyReducer {
   // unknown unit, one already stored, or a result of the wrong size.
   absl::Status Add(int unit, const EvalResult& result);
   bool complete() const { return stored_ == units(); }
+  // Every scenario's outcome in plan order (only meaningful when complete()).
+  const std::vector<EpisodeOutcome>& outcomes() const { return outcomes_; }
 
   // The report BuildReport makes of these outcomes (`worst` scenarios
   // listed), with loop_cuts the sum of the units' loop cuts (a unit reports

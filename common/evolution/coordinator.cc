@@ -7,6 +7,7 @@
 #include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
 #include "common/eval/evaluation.h"
+#include "common/eval/failure_atlas.h"
 #include "common/evolution/job_spec.h"
 #include "common/learner/dqn.h"
 
@@ -169,6 +170,7 @@ absl::StatusOr<std::unique_ptr<Coordinator>> Coordinator::Restore(
   c->curve_.assign(cp.curve().begin(), cp.curve().end());
   c->rounds_.assign(cp.rounds().begin(), cp.rounds().end());
   c->hardest_.assign(cp.hardest().begin(), cp.hardest().end());
+  c->last_certify_ = cp.last_certify();
   c->time_ = cp.time();
   c->train_episodes_.assign(cp.train_episodes().begin(),
                             cp.train_episodes().end());
@@ -209,6 +211,8 @@ void Coordinator::Save(JobCheckpoint* out) const {
   for (const auto& p : curve_) *out->add_curve() = p;
   for (const auto& r : rounds_) *out->add_rounds() = r;
   for (const auto& h : hardest_) *out->add_hardest() = h;
+  if (last_certify_.scenarios() > 0)
+    *out->mutable_last_certify() = last_certify_;
   *out->mutable_time() = time_;
   for (const auto& e : train_episodes_) *out->add_train_episodes() = e;
   *out->mutable_learner() = learner_;
@@ -692,6 +696,16 @@ absl::Status Coordinator::CompleteCertify(int64_t unit_id,
 void Coordinator::FinishCertify(double seconds) {
   const CertifyReport r = certify_->Report(layout_, whole_space_->masks,
                                            whole_space_->optima, /*worst=*/0);
+  last_certify_ = r;
+  last_certify_.set_model_version(model_version_);
+  last_certify_.set_model_episodes(episodes_);
+  // The atlas plays the worst failures again with the certified model: a
+  // bounded cost (kAtlasWorst short episodes) beside the space's reduction.
+  if (auto net = NetworkFromModel(model_, layout_); net.ok()) {
+    *last_certify_.mutable_atlas() = BuildFailureAtlas(
+        layout_, *net, whole_space_->masks, whole_space_->optima,
+        certify_->outcomes(), kAtlasWorst);
+  }
   CurvePoint& p = curve_.back();
   p.set_whole_space_success_rate(r.success_rate());
   p.set_whole_space_failed(r.failed());

@@ -109,12 +109,18 @@ class Coordinator {
   // SCoE: the current population, in order, and every finished round.
   const std::vector<uint64_t>& population() const { return population_; }
   const std::vector<RoundPoint>& rounds() const { return rounds_; }
+  // SCoE (GA): each member's fitness, in population order, against the model
+  // it was last evaluated with (empty before the first evaluation).
+  const std::vector<int>& fitness() const { return fitness_; }
   // Training episodes per round (curriculum.population_share of mu).
   int round_episodes() const { return round_episodes_; }
   // plr, accel, sfl: the curriculum and its buffer (rounds() then holds one
   // point per training chunk, population() the buffer's scenarios).
   CurriculumKind curriculum_kind() const { return kind_; }
   const CurriculumState& curriculum_state() const { return cur_; }
+  // eval.certify_every: the latest certification's report with its failure
+  // atlas (common/eval/failure_atlas.h); empty before the first.
+  const CertifyReport& last_certify() const { return last_certify_; }
   // eval.certify_every > 0: the whole space and its optima; else null.
   const WholeSpace* whole_space() const { return whole_space_.get(); }
 
@@ -226,6 +232,7 @@ class Coordinator {
   // Phase-local to kCertify: the reducer and each unit id's index in it.
   std::unique_ptr<CertifyReducer> certify_;
   absl::flat_hash_map<int64_t, int> certify_unit_of_;
+  CertifyReport last_certify_;
   // The state that changes when a phase starts, as it was before: Save()
   // writes these so a restore redraws the same units.
   Rng entry_ga_rng_;

@@ -3,6 +3,7 @@
 #include <string>
 #include <vector>
 
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "absl/time/time.h"
@@ -52,6 +53,44 @@ absl::StatusOr<FactoryLayout> LayoutOf(const JobSpec& spec) {
   return LayoutFromProto(spec.layout());
 }
 
+// The random partner of job `id` in a sweep with a "mode" axis: the job
+// whose values equal id's on every other axis, with mode "random". Empty if
+// there is none (or `id` is the random one).
+void FindPartner(Hub& hub, const std::string& id, std::string* partner,
+                 std::string* label) {
+  for (const v1::SweepStatus& st : hub.ListSweeps().sweeps()) {
+    const SweepRecord& rec = st.sweep();
+    int mode = -1;
+    for (int f = 0; f < rec.fields_size(); ++f) {
+      if (rec.fields(f) == "mode") mode = f;
+    }
+    if (mode < 0) continue;
+    const SweepJobRecord* self = nullptr;
+    for (const SweepJobRecord& j : rec.jobs()) {
+      if (j.job_id() == id) self = &j;
+    }
+    if (self == nullptr || self->values_size() <= mode ||
+        self->values(mode) == "random") {
+      continue;
+    }
+    for (const SweepJobRecord& j : rec.jobs()) {
+      if (j.values_size() != self->values_size() ||
+          j.values(mode) != "random") {
+        continue;
+      }
+      bool same = true;
+      for (int f = 0; f < j.values_size(); ++f) {
+        if (f != mode && j.values(f) != self->values(f)) same = false;
+      }
+      if (same) {
+        *partner = j.job_id();
+        *label = j.label();
+        return;
+      }
+    }
+  }
+}
+
 HttpAnswer Curve(Hub& hub, const std::string& id) {
   auto p = hub.Progress(id);
   if (!p.ok()) return Error(p.status());
@@ -59,7 +98,45 @@ HttpAnswer Curve(Hub& hub, const std::string& id) {
   c.set_job_id(id);
   *c.mutable_points() = p->curve();
   *c.mutable_rounds() = p->rounds();
+  std::string partner, label;
+  FindPartner(hub, id, &partner, &label);
+  if (!partner.empty()) {
+    if (auto q = hub.Progress(partner); q.ok()) {
+      c.set_partner_job_id(partner);
+      c.set_partner_label(label);
+      *c.mutable_partner_points() = q->curve();
+    }
+  }
   return Json(c);
+}
+
+// The value of `name` in a query string ("a=1&b=2"), URL-decoded; empty if
+// absent.
+std::string QueryValue(const std::string& query, absl::string_view name) {
+  for (absl::string_view kv : absl::StrSplit(query, '&')) {
+    const size_t eq = kv.find('=');
+    if (kv.substr(0, eq) != name) continue;
+    if (eq == absl::string_view::npos) return "";
+    std::string out;
+    const absl::string_view v = kv.substr(eq + 1);
+    for (size_t i = 0; i < v.size(); ++i) {
+      int hex = 0;
+      if (v[i] == '%' && i + 2 < v.size() &&
+          absl::SimpleHexAtoi(v.substr(i + 1, 2), &hex)) {
+        out += static_cast<char>(hex);
+        i += 2;
+      } else {
+        out += v[i] == '+' ? ' ' : v[i];
+      }
+    }
+    return out;
+  }
+  return "";
+}
+
+template <typename T>
+HttpAnswer JsonOr(const absl::StatusOr<T>& r) {
+  return r.ok() ? Json(*r) : Error(r.status());
 }
 
 HttpAnswer Hardest(Hub& hub, const std::string& id) {
@@ -110,8 +187,8 @@ HttpAnswer JsonError(int code, const std::string& message) {
   return a;
 }
 
-HttpAnswer ServeApi(Hub& hub, const std::string& method,
-                    const std::string& path) {
+HttpAnswer ServeApi(Hub& hub, LabViews& views, const std::string& method,
+                    const std::string& path, const std::string& query) {
   if (method != "GET") {
     HttpAnswer a = JsonError(
         405, absl::StrCat("method ", method,
@@ -134,6 +211,13 @@ HttpAnswer ServeApi(Hub& hub, const std::string& method,
     }
     if (n == 3 && parts[2] == "curve") return Curve(hub, parts[1]);
     if (n == 3 && parts[2] == "hardest") return Hardest(hub, parts[1]);
+    if (n == 3 && parts[2] == "population") {
+      return JsonOr(views.Population(parts[1]));
+    }
+    if (n == 3 && parts[2] == "episode") {
+      return JsonOr(views.Episode(parts[1], QueryValue(query, "scenario")));
+    }
+    if (n == 3 && parts[2] == "certify") return JsonOr(views.Certify(parts[1]));
   }
   if (n == 1 && parts[0] == "workers") return Workers(hub);
   if (n >= 1 && parts[0] == "sweeps") {

@@ -4,13 +4,18 @@
 // proto/lab.proto's, so the API and gRPC say the same thing:
 //   /api/v1/jobs                 ListResponse
 //   /api/v1/jobs/<id>            JobStatus
-//   /api/v1/jobs/<id>/curve      LabCurve (test curve and SCoE rounds)
+//   /api/v1/jobs/<id>/curve      LabCurve (test curve, SCoE rounds, the
+//                                random partner's curve)
 //   /api/v1/jobs/<id>/hardest    LabHardest (each with its SVG grid)
+//   /api/v1/jobs/<id>/population LabPopulation (lab_views.h)
+//   /api/v1/jobs/<id>/episode?scenario=ID   LabEpisode
+//   /api/v1/jobs/<id>/certify    LabCertify (with the failure atlas)
 //   /api/v1/workers              LabWorkers
 //   /api/v1/sweeps               ListSweepsResponse
 //   /api/v1/sweeps/<id>          SweepStatus
 // Errors are a LabError: 404 for an unknown path, job or sweep, 405 for any
-// method but GET. Authentication is the HTTP layer's (lab_server.h).
+// method but GET, 400 for a bad query (naming what is allowed), 409 for a
+// job with no model yet. Authentication is the HTTP layer's (lab_server.h).
 //
 // Threading: reads the Hub through its public methods only (hub.h), so it
 // may be called from any number of threads at once.
@@ -20,6 +25,7 @@
 #include <string>
 
 #include "server/hub.h"
+#include "server/lab/lab_views.h"
 
 namespace scoe::lab {
 
@@ -37,9 +43,10 @@ struct HttpAnswer {
 // A LabError answer.
 HttpAnswer JsonError(int code, const std::string& message);
 
-// Answers `method` on `path` (the URL path, without the query string).
-HttpAnswer ServeApi(Hub& hub, const std::string& method,
-                    const std::string& path);
+// Answers `method` on `path` (the URL path) with `query` (the text after
+// '?', URL-encoded).
+HttpAnswer ServeApi(Hub& hub, LabViews& views, const std::string& method,
+                    const std::string& path, const std::string& query = "");
 
 }  // namespace scoe::lab
 

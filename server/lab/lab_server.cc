@@ -56,11 +56,16 @@ HttpAnswer Asset(const std::string& name, int code = 200) {
   return out;
 }
 
+// "/", "/jobs", "/workers", "/sweeps", "/jobs/<id>" and "/jobs/<id>/atlas".
 bool IsPage(const std::string& path) {
-  return path == "/" || path == "/jobs" || path == "/workers" ||
-         path == "/sweeps" ||
-         (path.rfind("/jobs/", 0) == 0 && path.size() > 6 &&
-          path.find('/', 6) == std::string::npos);
+  if (path == "/" || path == "/jobs" || path == "/workers" ||
+      path == "/sweeps") {
+    return true;
+  }
+  if (path.rfind("/jobs/", 0) != 0 || path.size() <= 6) return false;
+  const size_t slash = path.find('/', 6);
+  return slash == std::string::npos ||
+         (slash > 6 && path.compare(slash, std::string::npos, "/atlas") == 0);
 }
 
 const char* Reason(int code) {
@@ -87,7 +92,7 @@ const char* Reason(int code) {
 }  // namespace
 
 LabServer::LabServer(Hub* hub, std::string token)
-    : hub_(hub), token_(std::move(token)) {}
+    : hub_(hub), views_(hub), token_(std::move(token)) {}
 
 LabServer::~LabServer() {
   if (ctx_ != nullptr) mg_stop(ctx_);
@@ -124,6 +129,7 @@ int LabServer::OnRequest(mg_connection* conn, void* self) {
   Request req;
   req.method = info->request_method ? info->request_method : "";
   req.path = info->local_uri ? info->local_uri : "";
+  req.query = info->query_string ? info->query_string : "";
   if (const char* h = mg_get_header(conn, "Authorization")) {
     req.authorization = h;
   }
@@ -225,7 +231,7 @@ HttpAnswer LabServer::Handle(const Request& req) {
     }
     return Asset("login.html", 401);
   }
-  if (api) return ServeApi(*hub_, req.method, req.path);
+  if (api) return ServeApi(*hub_, views_, req.method, req.path, req.query);
   if (req.method != "GET" && req.method != "HEAD") {
     HttpAnswer a = JsonError(405, "the Lab is read-only (GET)");
     a.headers = "Allow: GET\r\n";

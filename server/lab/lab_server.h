@@ -1,7 +1,7 @@
 // The Lab: scoe-server's read-only web view (--http-listen; off by default).
 // One civetweb server serves the pages (the same HTML shell for /, /jobs/<id>,
-// /workers and /sweeps; lab.js draws each from the JSON API), the assets built
-// into the binary (lab_assets.h) and the API (lab_api.h).
+// /jobs/<id>/atlas, /workers and /sweeps; lab.js draws each from the JSON API),
+// the assets built into the binary (lab_assets.h) and the API (lab_api.h).
 //
 // Security, when the server has a token: every page, asset and API call needs
 // it. The API takes `Authorization: Bearer <token>`; a browser logs in with
@@ -14,7 +14,8 @@
 // put in the document as text, never as markup.
 //
 // Threading: civetweb's worker threads call the handler concurrently; the
-// sessions are behind mu_; the Hub is read through its public methods.
+// sessions are behind mu_; the Hub is read through its public methods; the
+// computed views (views_) guard their own caches.
 #ifndef SCOE_SERVER_LAB_LAB_SERVER_H_
 #define SCOE_SERVER_LAB_LAB_SERVER_H_
 
@@ -49,6 +50,8 @@ class LabServer final {
   // The answer to one request (what the civetweb handler sends), for tests.
   struct Request {
     std::string method, path, authorization, cookie, body;
+    // The URL's query string (after '?'), as sent.
+    std::string query = "";
   };
   HttpAnswer Handle(const Request& req);
 
@@ -60,6 +63,7 @@ class LabServer final {
   std::string NewSession();
 
   Hub* const hub_;
+  LabViews views_;
   const std::string token_;
   mg_context* ctx_ = nullptr;
   int port_ = 0;

@@ -6,7 +6,8 @@ evaluator from the build directory, submits a small job named
 `<img src=x onerror=alert(1)>` and drives headless Chromium (Debian's
 chromium + chromium-driver, python3-selenium) through every page: the login
 form, the jobs list, the job page while its curve gains points and once it has
-finished, the workers and the sweeps. The numbers on the page must equal
+finished (its population grid and the path view of one member, stepped), the
+failure atlas of a second job that certifies, the workers and the sweeps. The numbers on the page must equal
 `scoe status` / `scoe results` of the same job, every grid must have rows x
 cols cells with the obstacles of hardest.csv, user-named things must show as
 text, and without the token every page and API call must answer 401 (and a
@@ -17,6 +18,7 @@ or selenium is missing. Bounded in time; always kills what it started.
 """
 import csv
 import http.client
+import json
 import os
 import re
 import shutil
@@ -41,6 +43,9 @@ ga { mu: 10 generations: 3 tournament: 5 }
 eval { test_count: 50 snapshot_every: 20 hardest_count: 5 }
 eval_unit_size: 10
 """
+# A job on a 3x5 layout that certifies at every snapshot (the atlas).
+CERTIFY_SPEC = os.path.join(os.path.dirname(os.path.abspath(__file__)),
+                            "certify_job.textproto")
 SWEEP = """name: "%s"
 base { preset: "quick" episodes: 20 ga { mu: 10 generations: 1 }
        eval { test_count: 20 snapshot_every: 20 hardest_count: 3 } }
@@ -122,10 +127,13 @@ def main():
     procs = []
     driver = None
 
+    # The server keeps the certifying job's optima in its own cache here.
+    env = dict(os.environ, XDG_CACHE_HOME=os.path.join(work, "cache"))
+
     def start(args, name):
         p = subprocess.Popen(args, stdout=subprocess.DEVNULL,
                              stderr=open(os.path.join(work, name + ".log"), "w"),
-                             start_new_session=True)
+                             start_new_session=True, env=env)
         procs.append(p)
         return p
 
@@ -156,12 +164,18 @@ def main():
         job = run([SCOE, "submit", "--config", spec, "--seed", "7", "--name",
                    XSS] + remote).strip().splitlines()[-1]
         log("submitted job " + job)
+        cjob = run([SCOE, "submit", "--config", CERTIFY_SPEC, "--seed", "3", "--name",
+                    "certified"] + remote).strip().splitlines()[-1]
+        log("submitted job %s (certifies)" % cjob)
 
         # ---- Without the token: 401 everywhere; the API is GET only. ----
-        for path in ["/", "/jobs/" + job, "/workers", "/sweeps",
-                     "/assets/lab.js", "/api/v1/jobs", "/api/v1/jobs/" + job,
-                     "/api/v1/jobs/%s/curve" % job, "/api/v1/workers",
-                     "/api/v1/sweeps"]:
+        for path in ["/", "/jobs/" + job, "/jobs/%s/atlas" % job, "/workers",
+                     "/sweeps", "/assets/lab.js", "/api/v1/jobs",
+                     "/api/v1/jobs/" + job, "/api/v1/jobs/%s/curve" % job,
+                     "/api/v1/jobs/%s/population" % job,
+                     "/api/v1/jobs/%s/certify" % job,
+                     "/api/v1/jobs/%s/episode?scenario=0" % job,
+                     "/api/v1/workers", "/api/v1/sweeps"]:
             code, headers, _ = request(port, "GET", path)
             check(code == 401, "GET %s without the token answers 401" % path)
             check("default-src 'self'" in
@@ -182,6 +196,16 @@ def main():
         check(code == 404 and '"error"' in body, "an unknown API path is 404")
         code, _, body = request(port, "GET", "/api/v1/jobs/nojob", auth)
         check(code == 404, "an unknown job is 404")
+        for q in ["", "?scenario=", "?scenario=-1", "?scenario=229765",
+                  "?scenario=x"]:
+            code, _, body = request(port, "GET", "/api/v1/jobs/%s/episode%s"
+                                    % (job, q), auth)
+            check(code == 400 and "0..229764" in body,
+                  "episode%s is 400 naming the range" % q)
+        for method in ["POST", "DELETE"]:
+            code, _, _ = request(port, method, "/api/v1/jobs/%s/episode"
+                                 "?scenario=0" % job, auth)
+            check(code == 405, "%s on the episode API answers 405" % method)
 
         # ---- The browser. ----
         opts = webdriver.ChromeOptions()
@@ -318,6 +342,115 @@ def main():
             "document.getElementById('hardest').scrollIntoView()")
         shot("job-hardest")
 
+        # ---- The population now, and one member's path view. ----
+        code, _, body = request(port, "GET", "/api/v1/jobs/%s/population" % job,
+                                auth)
+        pop = json.loads(body)
+        members = pop.get("members", [])
+        check(code == 200 and len(members) == 10,
+              "the population API lists ga.mu = 10 members")
+        picks = wait_for(lambda: driver.find_elements(
+            By.CSS_SELECTOR, "#population .grid-card"), "the population grid",
+            30)
+        check([p.get_attribute("data-scenario-id") for p in picks] ==
+              [str(m["id"]) for m in members],
+              "the population grid shows the API's members, in order")
+        for p, m in zip(picks, members):
+            obst = {(int(c.get_attribute("data-x")),
+                     int(c.get_attribute("data-y")))
+                    for c in p.find_elements(By.CSS_SELECTOR, "rect.obstacle")}
+            want = {tuple(int(v) for v in xy.split(","))
+                    for xy in m["text"].split(";")}
+            if obst != want:
+                raise Failure("member %s: obstacles %s, want %s"
+                              % (m["id"], obst, want))
+        log("ok: every population grid has its member's obstacles")
+        driver.execute_script(
+            "document.getElementById('population').scrollIntoView()")
+        shot("job-population")
+        picks[0].click()
+        gsvg = wait_for(lambda: driver.find_element(By.ID, "greedy-grid"),
+                        "the path view", 30)
+        psvg = driver.find_element(By.ID, "plan-grid")
+        check(len(gsvg.find_elements(By.CSS_SELECTOR, "rect.cell")) == 56 and
+              len(psvg.find_elements(By.CSS_SELECTOR, "rect.cell")) == 56,
+              "the path view draws both grids (7 x 8 cells)")
+        code, _, body = request(port, "GET", "/api/v1/jobs/%s/episode?scenario=%s"
+                                % (job, members[0]["id"]), auth)
+        ep = json.loads(body)
+
+        def mark(svg):
+            m = svg.find_element(By.CSS_SELECTOR, "circle.agent-mark")
+            return (m.get_attribute("cx"), m.get_attribute("cy"),
+                    svg.get_attribute("data-agent-cell"))
+        at0 = mark(psvg)
+        check(at0[2] == str(ep["plan"]["cells"][0]),
+              "step 0: the plan's agent is at the start")
+        driver.find_element(By.ID, "step-next").click()
+        at1 = mark(psvg)
+        moved = ep["plan"]["cells"][1] != ep["plan"]["cells"][0]
+        check(at1[2] == str(ep["plan"]["cells"][1]) and
+              (at1[:2] != at0[:2]) == moved,
+              "next: the plan's agent is at its cell after step 1 (moved: %s)"
+              % moved)
+        driver.find_element(By.ID, "step-end").click()
+        last = len(ep["plan"]["cells"]) - 1
+        check(mark(psvg)[2] == str(ep["plan"]["cells"][last]),
+              "end: the plan's agent is at its last cell")
+        g = ep["greedy"]["cells"]
+        check(mark(gsvg)[2] == str(g[-1]),
+              "end: the greedy agent is at its last recorded cell")
+        if ep["greedy"].get("looped"):
+            check(len(gsvg.find_elements(By.CSS_SELECTOR, "rect.loop-cell")) ==
+                  len(ep["greedy"]["loopCells"]), "the loop's cells are marked")
+        driver.execute_script(
+            "document.getElementById('path-view').scrollIntoView()")
+        driver.execute_script(
+            "document.getElementById('step-slider').value = '2';"
+            "document.getElementById('step-slider')"
+            ".dispatchEvent(new Event('input'))")
+        check(driver.find_element(By.ID, "step-label").text.startswith(
+            "step 2 /"), "the slider steps the view")
+        shot("path")
+
+        # ---- The failure atlas of the job that certifies. ----
+        wait_for(lambda: "succeeded" in run([SCOE, "status", cjob] + remote),
+                 "the certifying job to finish", 180)
+        code, _, body = request(port, "GET", "/api/v1/jobs/%s/certify" % cjob,
+                                auth)
+        cert = json.loads(body)
+        check(code == 200 and cert.get("certified"),
+              "the certifying job has a certify report")
+        report = cert["report"]
+        cres = os.path.join(work, "cresults")
+        run([SCOE, "results", cjob, "--out", cres] + remote)
+        with open(os.path.join(cres, "curve.csv")) as f:
+            crows = list(csv.DictReader(f))
+        check(int(crows[-1]["whole_space_failed"]) ==
+              int(report.get("failed", 0)),
+              "the report's failed count is curve.csv's last whole_space_failed "
+              "(%s)" % report.get("failed", 0))
+        driver.get(base + "/jobs/%s/atlas" % cjob)
+        ms = ready()
+        log("atlas page usable after %.0f ms" % ms)
+        wait_for(lambda: field("failed") == str(report.get("failed", 0)),
+                 "the atlas's failed count", 30)
+        log("ok: the atlas's failed count equals the certify report's")
+        heat = driver.find_elements(By.CSS_SELECTOR, "#heat-svg rect.cell")
+        counts = [int(c.get_attribute("data-count")) for c in heat]
+        check(len(heat) == 15 and counts == [int(v) for v in
+              report["atlas"].get("obstacleCounts", [])],
+              "the heat map has the atlas's 15 per-cell counts")
+        worst = report["atlas"].get("worst", [])
+        cards = driver.find_elements(By.CSS_SELECTOR, ".atlas-card")
+        check(len(cards) == len(worst), "the atlas draws its %d worst failures"
+              % len(worst))
+        groups = driver.find_elements(By.CSS_SELECTOR, ".atlas-group")
+        check(len(groups) == len({f.get("loopKey") for f in worst}),
+              "the failures are grouped by where the loop happens (%d groups)"
+              % len(groups))
+        shot("atlas")
+
         # ---- Workers. ----
         driver.get(base + "/workers")
         ready()
@@ -346,7 +479,7 @@ def main():
         driver.get(base + "/")
         ready()
         wait_for(lambda: len(driver.find_elements(
-            By.CSS_SELECTOR, "#jobs tbody tr")) == 3, "3 jobs listed", 30)
+            By.CSS_SELECTOR, "#jobs tbody tr")) == 4, "4 jobs listed", 30)
         shot("jobs")
 
         # ---- A browser without the session cookie is sent to log in. ----

@@ -7,6 +7,7 @@
 // directory.
 #include <stdlib.h>
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -19,6 +20,7 @@
 #include "absl/strings/str_split.h"
 #include "common/eval/certify.h"
 #include "common/eval/certify_units.h"
+#include "common/eval/failure_atlas.h"
 #include "common/evolution/coordinator.h"
 #include "common/learner/dqn.h"
 #include "common/runner/local_runner.h"
@@ -118,6 +120,45 @@ std::string Outcome(const Coordinator& c) {
     absl::StrAppend(&out, e.SerializeAsString(), "|");
   return absl::StrCat(out, c.model().SerializeAsString(),
                       c.learner().SerializeAsString());
+}
+
+// The latest certification is kept whole (its figures and the failure atlas
+// of common/eval/failure_atlas.h), agrees with its curve point, and survives
+// a checkpoint.
+TEST_F(CertifyPhaseTest, KeepsTheLatestReportWithItsFailureAtlas) {
+  auto c = MustCreate(Job("scoe"));
+  EXPECT_EQ(c->last_certify().scenarios(), 0);
+  Drive(*c);
+  ASSERT_TRUE(c->done());
+  const CertifyReport& r = c->last_certify();
+  const CurvePoint& last = c->curve().back();
+  EXPECT_EQ(r.scenarios(), 48);
+  EXPECT_EQ(r.failed(), last.whole_space_failed());
+  EXPECT_DOUBLE_EQ(r.success_rate(), last.whole_space_success_rate());
+  EXPECT_EQ(r.model_version(), c->model_version());
+  EXPECT_EQ(r.model_episodes(), 12);
+  const FailureAtlas& a = r.atlas();
+  EXPECT_EQ(a.failed(), r.failed());
+  EXPECT_EQ(a.rows(), 3);
+  EXPECT_EQ(a.cols(), 5);
+  ASSERT_EQ(a.obstacle_counts_size(), 15);
+  int obstacles = 0;
+  for (const int n : a.obstacle_counts()) obstacles += n;
+  EXPECT_EQ(obstacles, 2 * r.failed());  // two obstacles per scenario
+  EXPECT_EQ(a.worst_size(), std::min(r.failed(), kAtlasWorst));
+  for (const AtlasFailure& f : a.worst()) {
+    EXPECT_FALSE(f.scenario().success());
+    // Its id is its position in the whole space.
+    ASSERT_TRUE(f.scenario().has_id());
+    uint64_t mask = 0;
+    for (const int cell : f.obstacles()) mask |= uint64_t{1} << cell;
+    EXPECT_EQ(c->whole_space()->masks[f.scenario().id()], mask);
+  }
+  JobCheckpoint cp;
+  c->Save(&cp);
+  auto back = Coordinator::Restore(cp);
+  ASSERT_TRUE(back.ok()) << back.status();
+  EXPECT_EQ((*back)->last_certify().SerializeAsString(), r.SerializeAsString());
 }
 
 TEST_F(CertifyPhaseTest, CertifiesAfterTheSnapshotsAtMultiplesAndTheLast) {

@@ -18,6 +18,7 @@
 #include "common/runner/unit_runner.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/testing/hub_worker.h"
 #include "tests/testing/temp_dir.h"
 
 namespace scoe {
@@ -96,29 +97,9 @@ class HubNumerics : public ::testing::Test {
   // Runs the leased unit and hands in its result, which must be accepted.
   void RunAndComplete(const std::string& worker,
                       const v1::LeaseUnitResponse& lease) {
-    const WorkUnit& u = lease.unit();
-    std::unique_ptr<UnitRunner>& runner = runners_[u.job_id()];
+    std::unique_ptr<UnitRunner>& runner = runners_[lease.unit().job_id()];
     if (!runner) runner = std::make_unique<UnitRunner>();
-    v1::CompleteUnitRequest req;
-    req.set_worker_id(worker);
-    req.set_lease_id(lease.lease_id());
-    req.mutable_result()->set_job_id(u.job_id());
-    req.mutable_result()->set_unit_id(u.unit_id());
-    if (u.has_train()) {
-      auto t = runner->RunTrain(u.train());
-      ASSERT_TRUE(t.ok()) << t.status();
-      *req.mutable_result()->mutable_train() = *t;
-    } else {
-      v1::GetModelRequest m;
-      m.set_job_id(u.job_id());
-      m.set_version(u.eval().model_version());
-      auto model = hub_->GetModel(m);
-      ASSERT_TRUE(model.ok()) << model.status();
-      auto e = runner->RunEval(u.eval(), model->model());
-      ASSERT_TRUE(e.ok()) << e.status();
-      *req.mutable_result()->mutable_eval() = *e;
-    }
-    auto r = hub_->CompleteUnit(req);
+    auto r = testing::RunAndComplete(*hub_, *runner, worker, lease);
     ASSERT_TRUE(r.ok()) << r.status();
     EXPECT_TRUE(r->accepted());
   }

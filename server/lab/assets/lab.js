@@ -101,6 +101,130 @@
     node.replaceChildren(...build());
   }
 
+  // ---- Grids: the server's RenderSvg drawing, marked up in place ----
+  const SVG_NS = 'http://www.w3.org/2000/svg';
+  // The server's SVG (RenderSvg: numbers and workstation letters only,
+  // nothing a user named) as a node of this document.
+  function svgNode(text) {
+    const svg = new DOMParser().parseFromString(text, 'image/svg+xml')
+        .documentElement;
+    return document.importNode(svg, true);
+  }
+  function svgEl(tag, attrs) {
+    const e = document.createElementNS(SVG_NS, tag);
+    for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, String(v));
+    return e;
+  }
+  // Pixel centre of cell index `c` (x * cols + y) of a RenderSvg grid.
+  function centre(svg, c) {
+    const cols = Number(svg.dataset.cols);
+    const px = Number(svg.getAttribute('width')) / cols;
+    return [(c % cols) * px + px / 2, Math.floor(c / cols) * px + px / 2, px];
+  }
+  function cellText(svg, c) {
+    const cols = Number(svg.dataset.cols);
+    return '(' + Math.floor(c / cols) + ',' + (c % cols) + ')';
+  }
+  // Draws `cells` (a path of cell indices) on `svg` up to index `upto` as a
+  // line with a dot per visited cell, outlines `loopCells` in red, and puts
+  // the agent's mark (RenderSvg's circle.agent-mark) on cells[upto].
+  function drawPath(svg, path, upto, colour) {
+    let layer = svg.querySelector('g.path-layer');
+    if (!layer) {
+      layer = svgEl('g', {class: 'path-layer'});
+      svg.append(layer);
+    }
+    layer.replaceChildren();
+    const cells = path.cells || [];
+    if (cells.length === 0) return;
+    const k = Math.max(0, Math.min(upto, cells.length - 1));
+    for (const c of (path.loopCells || [])) {
+      const [cx, cy, px] = centre(svg, c);
+      layer.append(svgEl('rect', {class: 'loop-cell', x: cx - px / 2 + 2,
+        y: cy - px / 2 + 2, width: px - 4, height: px - 4, fill: 'none',
+        stroke: '#c92a2a', 'stroke-width': 3}));
+    }
+    const pts = cells.slice(0, k + 1).map((c) => centre(svg, c));
+    layer.append(svgEl('polyline', {class: 'path-line',
+      points: pts.map((p) => p[0] + ',' + p[1]).join(' '), fill: 'none',
+      stroke: colour, 'stroke-width': 2, 'stroke-opacity': 0.7}));
+    for (const [cx, cy, px] of pts) {
+      layer.append(svgEl('circle', {class: 'path-dot', cx: cx, cy: cy,
+                                    r: px / 8, fill: colour}));
+    }
+    const mark = svg.querySelector('circle.agent-mark');
+    if (mark) {
+      const [cx, cy] = pts[pts.length - 1];
+      mark.setAttribute('cx', String(cx));
+      mark.setAttribute('cy', String(cy));
+      svg.append(mark);  // on top of the path
+    }
+    svg.dataset.step = String(k);
+    svg.dataset.agentCell = String(cells[k]);
+  }
+  const ACTIONS = ['N', 'E', 'S', 'W', 'P', 'D'];
+
+  // The path view: the agent's greedy path beside the optimal plan, stepped
+  // together with buttons or a slider.
+  function pathView(box, ep) {
+    const greedy = ep.greedy || {}, plan = ep.plan || {};
+    const gSvg = svgNode(ep.svg), pSvg = svgNode(ep.svg);
+    gSvg.id = 'greedy-grid';
+    pSvg.id = 'plan-grid';
+    const last = Math.max((greedy.cells || []).length,
+                          (plan.cells || []).length) - 1;
+    const slider = el('input', {type: 'range', id: 'step-slider', min: '0',
+                                max: String(Math.max(last, 0)), value: '0'});
+    const label = el('span', {id: 'step-label'});
+    const gInfo = el('div', {class: 'caption', id: 'greedy-info'});
+    const pInfo = el('div', {class: 'caption', id: 'plan-info'});
+    function stepText(p, k) {
+      const cells = p.cells || [];
+      if (cells.length === 0) return '-';
+      const i = Math.min(k, cells.length - 1);
+      const act = i > 0 ? ACTIONS[num(p.actions[i - 1])] + ' (' +
+          num(p.rewards[i - 1]) + ')' : 'start';
+      return 'step ' + i + ' of ' + (cells.length - 1) + ': ' + act + ' at ' +
+          cellText(gSvg, cells[i]) +
+          (p.looped && i >= num(p.loopStart) ? ' · in the loop' : '');
+    }
+    function show(k) {
+      k = Math.max(0, Math.min(k, last));
+      slider.value = String(k);
+      label.textContent = 'step ' + k + ' / ' + last;
+      drawPath(gSvg, greedy, k, '#d9480f');
+      drawPath(pSvg, plan, k, '#2b8a3e');
+      gInfo.textContent = stepText(greedy, k);
+      pInfo.textContent = ep.planFound ? stepText(plan, k) : 'no plan fits';
+    }
+    slider.addEventListener('input', () => show(Number(slider.value)));
+    const prev = el('button', {type: 'button', id: 'step-prev'}, '◀ prev');
+    const next = el('button', {type: 'button', id: 'step-next'}, 'next ▶');
+    const end = el('button', {type: 'button', id: 'step-end'}, 'end');
+    prev.addEventListener('click', () => show(Number(slider.value) - 1));
+    next.addEventListener('click', () => show(Number(slider.value) + 1));
+    end.addEventListener('click', () => show(last));
+    const loopText = greedy.looped
+        ? 'loops from step ' + num(greedy.loopStart) + ' over ' +
+          (greedy.loopCells || []).map((c) => cellText(gSvg, c)).join(' ')
+        : (greedy.success ? 'solves it' : 'runs out of steps');
+    box.replaceChildren(
+        el('h2', {}, 'Scenario ' + ep.scenarioId + ' (' + ep.text + '), model ' +
+           num(ep.modelVersion)),
+        el('div', {class: 'controls'}, prev, slider, next, end, ' ', label),
+        el('div', {class: 'grids'},
+           el('div', {class: 'grid-card', id: 'greedy-card'},
+              el('div', {}, 'agent (greedy): score ' + num(greedy.score) +
+                 ', ' + loopText), gSvg, gInfo),
+           el('div', {class: 'grid-card', id: 'plan-card'},
+              el('div', {}, ep.planFound ? 'optimal plan (solver): score ' +
+                 num(ep.optimum) + ', regret ' +
+                 (num(ep.optimum) - num(greedy.score)) : 'no plan'),
+              pSvg, pInfo)));
+    box.hidden = false;
+    show(0);
+  }
+
   // ---- Jobs ----
   function jobsPage() {
     document.title = 'SCoE Lab: jobs';
@@ -169,12 +293,17 @@
     const roundsBox = el('div', {class: 'chart-box', hidden: ''}, roundsCanvas);
     const curveBody = el('tbody');
     const grids = el('div', {class: 'grids', id: 'hardest'});
+    const popInfo = el('p', {class: 'muted', id: 'population-info'});
+    const popGrids = el('div', {class: 'grids', id: 'population'});
+    const pathBox = el('section', {id: 'path-view', hidden: ''});
+    const partnerNote = el('p', {class: 'muted', id: 'partner'});
     const enc = encodeURIComponent(id);
     main.replaceChildren(
         el('h1', {}, 'Job ' + id + ' ', name),
         summary,
         el('h2', {}, 'Test curve (success %, mean score and optimality gap vs episodes)'),
         el('div', {class: 'chart-box'}, curveCanvas),
+        partnerNote,
         el('h2', {}, 'GA rounds (distinct scenarios, mean distance)'),
         roundsBox,
         el('h2', {}, 'Curve points'),
@@ -182,12 +311,30 @@
            el('thead', {}, el('tr', {}, ...['episodes', 'success_rate',
              'mean_score', 'mean_gap', 'model_version'].map((h) => el('th', {}, h)))),
            curveBody),
+        el('h2', {}, 'Population now (click a scenario: its greedy path)'),
+        popInfo, popGrids, pathBox,
         el('h2', {}, 'Hardest test scenarios (last snapshot)'),
         grids,
+        el('p', {}, link('/jobs/' + enc + '/atlas', 'Failure atlas'),
+           ' (from the latest certification, eval.certify_every)'),
         el('p', {class: 'muted'}, 'API: ',
            link('/api/v1/jobs/' + enc, 'status'), ' · ',
            link('/api/v1/jobs/' + enc + '/curve', 'curve'), ' · ',
-           link('/api/v1/jobs/' + enc + '/hardest', 'hardest')));
+           link('/api/v1/jobs/' + enc + '/hardest', 'hardest'), ' · ',
+           link('/api/v1/jobs/' + enc + '/population', 'population'), ' · ',
+           link('/api/v1/jobs/' + enc + '/certify', 'certify')));
+    async function openEpisode(sid) {
+      try {
+        pathBox.replaceChildren(el('p', {class: 'muted'}, 'Playing…'));
+        pathBox.hidden = false;
+        pathView(pathBox, await api('jobs/' + enc + '/episode?scenario=' +
+                                    encodeURIComponent(sid)));
+        pathBox.scrollIntoView();
+      } catch (e) {
+        pathBox.replaceChildren(el('p', {class: 'error'}, String(e.message || e)));
+      }
+    }
+    let popKey = null;
     const chart = makeChart(curveCanvas, [
       {label: 'test success %', data: [], yAxisID: 'pct', borderColor: '#2b8a3e',
        backgroundColor: '#2b8a3e'},
@@ -195,6 +342,9 @@
        backgroundColor: '#1864ab'},
       {label: 'optimality gap', data: [], yAxisID: 'score', borderColor: '#d9480f',
        backgroundColor: '#d9480f'},
+      {label: 'random partner success %', data: [], yAxisID: 'pct',
+       borderColor: '#868e96', backgroundColor: '#868e96', borderDash: [6, 4],
+       hidden: true},
     ], {
       x: {title: {display: true, text: 'training episodes'}},
       pct: {position: 'left', min: 0, max: 100,
@@ -235,15 +385,30 @@
         ['error', j.error || '-'],
       ].flatMap(([k, v]) => [el('dt', {}, k), el('dd', {'data-field': k}, v)]));
       const points = curve.points || [];
-      update(curveBody, JSON.stringify(points), () => {
+      partnerNote.replaceChildren(...(curve.partnerJobId ? [
+        'Dashed: the random partner ',
+        link('/jobs/' + encodeURIComponent(curve.partnerJobId),
+             curve.partnerJobId),
+        ' (' + curve.partnerLabel + '), ' +
+            (curve.partnerPoints || []).length + ' points'] : []));
+      update(curveBody, JSON.stringify([points, curve.partnerPoints]), () => {
         if (chart) {
           chart.data.labels = points.map((p) => num(p.episodes));
           chart.data.datasets[0].data = points.map((p) => 100 * num(p.successRate));
           chart.data.datasets[1].data = points.map((p) => num(p.meanScore));
           chart.data.datasets[2].data = points.map((p) => num(p.meanGap));
+          // The partner's success at the same episode counts (its snapshots
+          // follow the same schedule); missing points are gaps.
+          const at = new Map((curve.partnerPoints || []).map(
+              (q) => [num(q.episodes), 100 * num(q.successRate)]));
+          chart.data.datasets[3].data = points.map((p) =>
+              at.has(num(p.episodes)) ? at.get(num(p.episodes)) : null);
+          chart.data.datasets[3].hidden = !curve.partnerJobId;
           chart.update();
         }
         curveCanvas.dataset.points = String(points.length);
+        curveCanvas.dataset.partnerPoints =
+            String((curve.partnerPoints || []).length);
         return points.map((p) => el('tr', {},
             el('td', {class: 'num'}, String(num(p.episodes))),
             el('td', {class: 'num'}, fixed(p.successRate, 4)),
@@ -263,11 +428,7 @@
       update(grids, JSON.stringify(sc.map((s) => [s.text, s.scored])), () =>
         sc.map((s, i) => {
           const card = el('div', {class: 'grid-card', 'data-scenario': s.text});
-          // The SVG is the server's drawing (RenderSvg: numbers and
-          // workstation letters only, nothing a user named).
-          const svg = new DOMParser().parseFromString(s.svg, 'image/svg+xml')
-              .documentElement;
-          card.append(document.importNode(svg, true));
+          card.append(svgNode(s.svg));
           card.append(el('div', {class: 'caption'},
               '#' + (i + 1) + ' ' + s.text + ' · fitness ' +
               num(s.scored.fitness) + ' · ' +
@@ -278,6 +439,129 @@
         grids.replaceChildren(el('p', {class: 'muted'}, 'No snapshot yet.'));
         grids.dataset.key = '';
       }
+      // The population changes with the GA's generations and its scores with
+      // the model: asked for again only when one of them moved.
+      const key = [j.modelVersion, j.generation, j.state].join('/');
+      if (key !== popKey) {
+        popKey = key;
+        const pop = await api('jobs/' + enc + '/population');
+        const ms = pop.members || [];
+        popInfo.textContent = pop.kind
+            ? pop.kind + ': ' + num(pop.total) + ' scenarios' +
+              (num(pop.total) > ms.length ? ' (first ' + ms.length + ' shown)'
+                                          : '') +
+              ', scored against model ' + num(pop.modelVersion) +
+              '; ' + pop.fitnessName + ', greedy score, optimum, regret'
+            : 'No population (random mode).';
+        update(popGrids, JSON.stringify(ms.map((m) => [m.id, m.fitness,
+                                                   m.score])), () =>
+          ms.map((m) => {
+            const card = el('button', {type: 'button',
+              class: 'grid-card pick', 'data-scenario-id': String(m.id),
+              'data-scenario': m.text});
+            card.append(svgNode(m.svg));
+            card.append(el('div', {class: 'caption'},
+                'id ' + m.id + ' · ' + pop.fitnessName + ' ' +
+                +num(m.fitness).toFixed(3) + ' · score ' + num(m.score) +
+                ' · optimum ' + (m.hasPlan ? num(m.optimum) : '-') +
+                ' · regret ' + (m.hasPlan ? num(m.regret) : '-')));
+            card.addEventListener('click', () => openEpisode(m.id));
+            return card;
+          }));
+      }
+      return live(j.state);
+    });
+  }
+
+  // ---- The failure atlas of a job's latest certification ----
+  function atlasPage(id) {
+    document.title = 'SCoE Lab: failure atlas of ' + id;
+    const enc = encodeURIComponent(id);
+    const summary = el('dl', {class: 'summary', id: 'atlas-summary'});
+    const heat = el('div', {class: 'grid-card', id: 'heatmap'});
+    const groups = el('div', {id: 'atlas-groups'});
+    main.replaceChildren(
+        el('h1', {}, 'Failure atlas: job ', link('/jobs/' + enc, id)),
+        summary,
+        el('h2', {}, 'Obstacle cells over the failed scenarios'), heat,
+        el('h2', {}, 'The worst failures, grouped by where the loop happens'),
+        groups,
+        el('p', {class: 'muted'}, 'API: ',
+           link('/api/v1/jobs/' + enc + '/certify', 'certify')));
+    poll(async () => {
+      const [j, c] = await Promise.all([api('jobs/' + enc),
+                                        api('jobs/' + enc + '/certify')]);
+      if (!c.certified) {
+        summary.replaceChildren(el('dt', {}, 'certify'),
+            el('dd', {'data-field': 'failed'}, 'no certification yet ' +
+               '(the job certifies with eval.certify_every)'));
+        summary.dataset.key = '';
+        return live(j.state);
+      }
+      const r = c.report, a = r.atlas || {};
+      update(summary, JSON.stringify([r.modelVersion, r.failed]), () => [
+        ['model', 'version ' + num(r.modelVersion) + ' (' +
+         num(r.modelEpisodes) + ' episodes)'],
+        ['scenarios', String(num(r.scenarios))],
+        ['failed', String(num(r.failed))],
+        ['success', (100 * num(r.successRate)).toFixed(2) + '%'],
+        ['mean score', fixed(r.score && r.score.mean, 2)],
+        ['mean gap', fixed(r.gap && r.gap.mean, 2)],
+        ['loop cuts', String(num(r.loopCuts))],
+      ].flatMap(([k, v]) => [el('dt', {}, k), el('dd', {'data-field': k}, v)]));
+      update(heat, JSON.stringify([r.modelVersion, a.obstacleCounts]), () => {
+        const svg = svgNode(c.blankSvg);
+        svg.id = 'heat-svg';
+        const counts = (a.obstacleCounts || []).map(num);
+        const most = Math.max(1, ...counts);
+        for (const rect of svg.querySelectorAll('rect.cell')) {
+          const cell = Number(rect.dataset.x) * Number(svg.dataset.cols) +
+              Number(rect.dataset.y);
+          const n = counts[cell] || 0;
+          rect.dataset.count = String(n);
+          if (rect.classList.contains('ws')) continue;
+          // White (none) to dark red (the most): obstacles of failures.
+          const t = n / most;
+          const g = Math.round(255 * (1 - t)), b = Math.round(255 * (1 - t));
+          rect.setAttribute('fill', 'rgb(255,' + g + ',' + b + ')');
+          const title = svgEl('title', {});
+          title.textContent = cellText(svg, cell) + ': ' + n;
+          rect.append(title);
+        }
+        return [svg, el('div', {class: 'caption'}, 'an obstacle there in ' +
+            'how many of the ' + num(a.failed) + ' failed scenarios (darkest: ' +
+            most + ')')];
+      });
+      const worst = a.worst || [];
+      update(groups, JSON.stringify([r.modelVersion, worst.length]), () => {
+        const byKey = new Map();
+        worst.forEach((f, i) => {
+          const k = f.loopKey || 'no loop';
+          if (!byKey.has(k)) byKey.set(k, []);
+          byKey.get(k).push([f, c.svgs[i]]);
+        });
+        const sorted = [...byKey.entries()].sort((x, y) => y[1].length -
+                                                 x[1].length);
+        return sorted.map(([k, list]) => el('section',
+            {class: 'atlas-group', 'data-loop': k},
+            el('h3', {}, (k === 'no loop' ? 'no loop' : 'loop over ' +
+               k.split(';').map((xy) => '(' + xy + ')').join(' ')) + ': ' +
+               list.length + ' scenario' + (list.length > 1 ? 's' : '')),
+            el('div', {class: 'grids'}, ...list.map(([f, text]) => {
+              const s = f.scenario || {};
+              const card = el('div', {class: 'grid-card atlas-card',
+                                      'data-scenario': s.scenario});
+              const svg = svgNode(text);
+              card.append(svg);
+              drawPath(svg, {cells: f.path, loopCells: f.loopCells},
+                       (f.path || []).length, '#d9480f');
+              card.append(el('div', {class: 'caption'}, 'id ' + num(s.id) +
+                  ' · rank ' + num(s.rank) + ' · score ' + num(s.score) +
+                  ' · optimum ' + (s.hasPlan ? num(s.optimum) : '-') +
+                  (f.looped ? ' · loops from step ' + num(f.loopStart) : '')));
+              return card;
+            }))));
+      });
       return live(j.state);
     });
   }
@@ -350,7 +634,11 @@
 
   const path = location.pathname;
   if (path === '/' || path === '/jobs') jobsPage();
-  else if (path.startsWith('/jobs/')) jobPage(decodeURIComponent(path.slice(6)));
+  else if (path.startsWith('/jobs/') && path.endsWith('/atlas')) {
+    atlasPage(decodeURIComponent(path.slice(6, -'/atlas'.length)));
+  } else if (path.startsWith('/jobs/')) {
+    jobPage(decodeURIComponent(path.slice(6)));
+  }
   else if (path === '/workers') workersPage();
   else if (path === '/sweeps') sweepsPage();
   else main.replaceChildren(el('p', {class: 'error'}, 'No such page.'));
