@@ -58,7 +58,8 @@ absl::StatusOr<FactoryLayout> LayoutOf(const JobSpec& spec) {
 // there is none (or `id` is the random one).
 void FindPartner(Hub& hub, const std::string& id, std::string* partner,
                  std::string* label) {
-  for (const v1::SweepStatus& st : hub.ListSweeps().sweeps()) {
+  const v1::ListSweepsResponse all = hub.ListSweeps();
+  for (const v1::SweepStatus& st : all.sweeps()) {
     const SweepRecord& rec = st.sweep();
     int mode = -1;
     for (int f = 0; f < rec.fields_size(); ++f) {

@@ -15,16 +15,22 @@
 #include "common/eval/evaluation.h"
 #include "common/eval/evaluator.h"
 #include "common/eval/failure_atlas.h"
-#include "common/learner/dqn.h"
 #include "gtest/gtest.h"
-#include "tests/testing/dqn_fixtures.h"
 
 namespace scoe {
 namespace {
 
-// The tiny learner's network with random weights: an agent that loops a lot.
+// A small network with random weights (one conv layer, unlike the
+// evaluator test's): an agent that loops a lot.
 nn::Network Untrained(uint64_t seed) {
-  nn::Network net(LearnerNetworkConfig(testing::TinyConfig(), DefaultLayout()));
+  const FactoryLayout& l = DefaultLayout();
+  nn::NetworkConfig c;
+  c.height = l.rows;
+  c.width = l.cols;
+  c.conv_layers = 1;
+  c.filters = 8;
+  c.dense_units = 16;
+  nn::Network net(c);
   Rng rng(seed);
   net.InitParams(rng);
   return net;

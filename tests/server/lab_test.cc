@@ -195,7 +195,7 @@ TEST_F(LabTest, PopulationAndEpisodeOfARunningJob) {
     EXPECT_THAT(m.svg(), StartsWith("<svg"));
   }
   // The episode of the first member: the greedy path and the plan.
-  const std::string id = absl::StrCat(pop.members(0).id());
+  const std::string id = absl::StrCat("scenario=", pop.members(0).id());
   const auto ep = Parse<v1::LabEpisode>(
       lab->Handle(Get("/api/v1/jobs/" + job_ + "/episode", "", "", id)));
   EXPECT_EQ(ep.scenario_id(), pop.members(0).id());
