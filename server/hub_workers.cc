@@ -161,6 +161,7 @@ absl::StatusOr<v1::LeaseUnitResponse> Hub::LeaseUnit(
     if (auto it = refused.find(id); it != refused.end())
       resp.add_refusals(it->second);
   }
+  if (resp.refusals_size() > 0) metrics_.numerics_refusals(role).Increment();
   return resp;
 }
 
@@ -198,6 +199,7 @@ absl::StatusOr<v1::CompleteUnitResponse> Hub::CompleteUnit(
       resp.set_accepted(false);
       return resp;
     }
+    metrics_.unknown_unit_completions().Increment();
     return absl::NotFoundError(absl::StrCat("job ", job.id, ": unit ",
                                             r.unit_id(), " was never issued"));
   }

@@ -69,6 +69,20 @@ ServerMetrics::ServerMetrics()
                         .Help("GetModel calls served.")
                         .Register(*registry_)
                         .Add({});
+  unknown_unit_completions_ =
+      &BuildCounter()
+           .Name("scoe_unknown_unit_completions_total")
+           .Help(
+               "Results for units this server process never issued (from "
+               "before a restart), refused NOT_FOUND.")
+           .Register(*registry_)
+           .Add({});
+  auto& refusals = BuildCounter()
+                       .Name("scoe_numerics_refusals_total")
+                       .Help(
+                           "LeaseUnit answers without work that carried "
+                           "numerics refusals.")
+                       .Register(*registry_);
   auto& workers = BuildGauge()
                       .Name("scoe_connected_workers")
                       .Help(
@@ -100,6 +114,7 @@ ServerMetrics::ServerMetrics()
                        .Register(*registry_);
   for (int r = 0; r < 2; ++r) {
     connected_workers_[r] = &workers.Add({{"role", kRoles[r]}});
+    numerics_refusals_[r] = &refusals.Add({{"role", kRoles[r]}});
     // 1 ms .. ~17 min.
     unit_run_[r] = &run.Add({{"role", kRoles[r]}}, Exponential(1e-3, 4, 11));
     // 10 us .. ~40 s.

@@ -51,6 +51,16 @@ class ServerMetrics {
   JobSeries ForJob(const std::string& job, const std::string& mode);
 
   prometheus::Counter& model_fetches() { return *model_fetches_; }
+  // LeaseUnit answers without work that carried numerics refusals (the
+  // worker's fingerprint is not the one of any job it could serve).
+  prometheus::Counter& numerics_refusals(v1::Role role) {
+    return *numerics_refusals_[RoleIndex(role)];
+  }
+  // Results for units this server process never issued (sent before a
+  // restart, for a phase that is not issued again), refused NOT_FOUND.
+  prometheus::Counter& unknown_unit_completions() {
+    return *unknown_unit_completions_;
+  }
   prometheus::Gauge& connected_workers(v1::Role role) {
     return *connected_workers_[RoleIndex(role)];
   }
@@ -84,6 +94,8 @@ class ServerMetrics {
   prometheus::Family<prometheus::Gauge>& units_leased_;
   prometheus::Family<prometheus::Gauge>& cache_hit_ratio_;
   prometheus::Counter* model_fetches_;
+  std::array<prometheus::Counter*, 2> numerics_refusals_;
+  prometheus::Counter* unknown_unit_completions_;
   std::array<prometheus::Gauge*, 2> connected_workers_;
   std::array<prometheus::Gauge*, 5> jobs_;
   std::array<prometheus::Histogram*, 2> unit_run_;

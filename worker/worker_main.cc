@@ -14,8 +14,11 @@
 // fingerprint only; docs/distributed.md, "Mixed fleets"). The first
 // SIGTERM/SIGINT stops leasing and lets the units in hand finish and be handed
 // in; a second one abandons them (their leases simply expire on the server).
+// Test hooks (hidden from --help, for tests/deploy/chaos_test.py):
+// --numerics-fingerprint-override and --test-resend-completions.
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -49,6 +52,22 @@ namespace {
 std::atomic<int> g_signals{0};
 void OnSignal(int) { g_signals.fetch_add(1); }
 bool Stopping() { return g_signals.load() > 0; }
+
+// Test hook (--test-resend-completions): each SIGUSR1 asks for the next
+// accepted completion to be sent once more at once (a duplicate), each
+// SIGUSR2 for one to be sent once more two lease periods later (late: its
+// lease is long gone). The server must ignore both.
+std::atomic<int> g_resend_now{0};
+std::atomic<int> g_resend_late{0};
+void OnResendNow(int) { g_resend_now.fetch_add(1); }
+void OnResendLate(int) { g_resend_late.fetch_add(1); }
+// Takes one request from `pending`, if there is one.
+bool TakeOne(std::atomic<int>& pending) {
+  int n = pending.load();
+  while (n > 0 && !pending.compare_exchange_weak(n, n - 1)) {
+  }
+  return n > 0;
+}
 
 // The service's log format (common/base/log.h), as "scoe-worker <name>".
 template <typename... Args>
@@ -102,6 +121,8 @@ struct WorkerOptions {
   // (nn::NumericsFingerprint()), to play a worker with other numerics. The
   // arithmetic itself is unchanged. Empty: the real one.
   std::string numerics_override;
+  // Test hook: resend completions on SIGUSR1 / SIGUSR2 (see OnResendNow).
+  bool test_resend = false;
 };
 
 // One leased unit, from the lease to its completion.
@@ -131,6 +152,8 @@ class Worker {
     std::thread leaser([this]() { LeaseLoop(); });
     std::thread completer([this]() { CompleteLoop(); });
     std::thread extender([this]() { ExtendLoop(); });
+    std::thread resender;
+    if (o_.test_resend) resender = std::thread([this]() { ResendLoop(); });
     int64_t units = 0;
     while (g_signals.load() < 2) {
       Held h;
@@ -171,6 +194,7 @@ class Worker {
       extender_stop_ = true;
     }
     extender.join();
+    if (resender.joinable()) resender.join();
     Log(o_.name, "stopping after %d units", units);
     return exit_code_;
   }
@@ -421,14 +445,58 @@ class Worker {
         ++completing_;
         req.set_worker_id(worker_id_);
       }
-      Complete(req);
+      const bool accepted = Complete(req);
       absl::MutexLock lock(&mu_);
       --completing_;
       held_.erase(req.lease_id());
+      if (accepted && o_.test_resend) {
+        std::optional<Resend> r;
+        if (TakeOne(g_resend_now)) {
+          r = Resend{absl::Now(), "a duplicate", req};
+        } else if (TakeOne(g_resend_late)) {
+          r = Resend{absl::Now() + 2 * absl::Milliseconds(lease_ms_), "late",
+                     req};
+        }
+        if (r) {
+          auto at =
+              std::find_if(resends_.begin(), resends_.end(),
+                           [&r](const Resend& q) { return q.due > r->due; });
+          resends_.insert(at, std::move(*r));
+        }
+      }
     }
   }
 
-  void Complete(const CompleteUnitRequest& req) {
+  // The test hook's thread: sends each queued resend once, when it is due,
+  // and logs what the server answered. Resends not yet due when the worker
+  // stops are dropped.
+  void ResendLoop() {
+    absl::MutexLock lock(&mu_);
+    auto stop = [this]() {
+      mu_.AssertHeld();
+      return extender_stop_;
+    };
+    while (
+        !mu_.AwaitWithTimeout(absl::Condition(&stop), absl::Milliseconds(50))) {
+      if (resends_.empty() || resends_.front().due > absl::Now()) continue;
+      Resend r = std::move(resends_.front());
+      resends_.pop_front();
+      mu_.Unlock();
+      v1::CompleteUnitResponse resp;
+      auto ctx = rpc::MakeContext(token_, absl::Seconds(10));
+      absl::Status s =
+          rpc::FromGrpc(stub_->CompleteUnit(ctx.get(), r.req, &resp));
+      Log(o_.name, "test hook: resent job %s unit %d (%s): %s",
+          r.req.result().job_id(), r.req.result().unit_id(), r.kind,
+          !s.ok()           ? absl::StrCat("refused: ", s.ToString())
+          : resp.accepted() ? std::string("ACCEPTED")
+                            : std::string("ignored as a duplicate"));
+      mu_.Lock();
+    }
+  }
+
+  // True if the server accepted the result (false: ignored or dropped).
+  bool Complete(const CompleteUnitRequest& req) {
     const UnitResult& r = req.result();
     // The result is worth keeping across a short server outage.
     const absl::Time give_up = absl::Now() + absl::Seconds(60);
@@ -443,12 +511,12 @@ class Worker {
           Log(o_.name, "job %s unit %d: result ignored (already completed)",
               r.job_id(), r.unit_id());
         }
-        return;
+        return resp.accepted();
       }
       if (!Retryable(c) || absl::Now() > give_up || g_signals.load() >= 2) {
         Log(o_.name, "job %s unit %d: completion dropped: %s", r.job_id(),
             r.unit_id(), c.ToString());
-        return;
+        return false;
       }
       backoff.Sleep();
     }
@@ -479,6 +547,13 @@ class Worker {
   bool runner_done_ ABSL_GUARDED_BY(mu_) = false;
   bool extender_stop_ ABSL_GUARDED_BY(mu_) = false;
   int exit_code_ ABSL_GUARDED_BY(mu_) = 0;
+  // The test hook's resends, in the order they are due.
+  struct Resend {
+    absl::Time due;
+    const char* kind;
+    CompleteUnitRequest req;
+  };
+  std::deque<Resend> resends_ ABSL_GUARDED_BY(mu_);
 
   // UnitRunner caches its network by model version only, and versions of
   // different jobs collide: one runner per job (the last few jobs). Used by
@@ -548,6 +623,10 @@ int main(int argc, char** argv) {
                  "Test hook: register with this numerics fingerprint instead "
                  "of this binary's own")
       ->group("");
+  app.add_flag("--test-resend-completions", o.test_resend,
+               "Test hook: on SIGUSR1 send the next accepted completion again "
+               "at once, on SIGUSR2 again two lease periods later")
+      ->group("");
   app.set_version_flag(
       "--version",
       [] {
@@ -582,6 +661,14 @@ int main(int argc, char** argv) {
   sigaction(SIGTERM, &sa, nullptr);
   sigaction(SIGINT, &sa, nullptr);
   std::signal(SIGPIPE, SIG_IGN);
+  if (o.test_resend) {
+    struct sigaction now {
+    }, late{};
+    now.sa_handler = scoe::OnResendNow;
+    late.sa_handler = scoe::OnResendLate;
+    sigaction(SIGUSR1, &now, nullptr);
+    sigaction(SIGUSR2, &late, nullptr);
+  }
   scoe::Worker worker(o, *channel, *token);
   return worker.Run();
 }

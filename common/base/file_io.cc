@@ -5,16 +5,50 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
+#include <csignal>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <system_error>
 
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 
 namespace scoe {
+namespace {
+
+// TEST HOOK (tests/deploy/chaos_test.py), off unless the environment sets
+// SCOE_TEST_CRASH_AT_WRITE=N (N >= 1): the Nth WriteFileAtomic of this
+// process writes the first half of its data to the temporary file and then
+// SIGKILLs its own process, leaving what a process killed in the middle of
+// a write leaves: a torn `.tmp` and the old file in place.
+void MaybeCrashMidWrite(int fd, const std::string& tmp,
+                        absl::string_view data) {
+  static const int64_t crash_at = [] {
+    const char* v = std::getenv("SCOE_TEST_CRASH_AT_WRITE");
+    int64_t n = 0;
+    return v != nullptr && absl::SimpleAtoi(v, &n) && n > 0 ? n : int64_t{0};
+  }();
+  if (crash_at == 0) return;
+  static std::atomic<int64_t> writes{0};
+  if (writes.fetch_add(1) + 1 != crash_at) return;
+  std::fprintf(stderr,
+               "test hook SCOE_TEST_CRASH_AT_WRITE=%lld: killed in the middle "
+               "of writing '%s'\n",
+               static_cast<long long>(crash_at), tmp.c_str());
+  if (::write(fd, data.data(), data.size() / 2) < 0) {
+    // Torn or empty: the crash is the point either way.
+  }
+  ::kill(::getpid(), SIGKILL);
+}
+
+}  // namespace
 
 absl::StatusOr<std::string> ReadFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -36,6 +70,7 @@ absl::Status WriteFileAtomic(const std::string& path, absl::string_view data) {
     return absl::PermissionDeniedError(
         absl::StrCat("cannot create '", tmp, "': ", std::strerror(errno)));
   }
+  MaybeCrashMidWrite(fd, tmp, data);
   size_t done = 0;
   while (done < data.size()) {
     const ssize_t n = ::write(fd, data.data() + done, data.size() - done);

@@ -15,7 +15,9 @@ namespace scoe {
 
 absl::StatusOr<std::string> ReadFile(const std::string& path);
 // Writes to `path.tmp`, fsyncs, renames over `path`: a reader sees the old or
-// the new file, never a torn one.
+// the new file, never a torn one. (Test hook: SCOE_TEST_CRASH_AT_WRITE=N in
+// the environment kills the process in the middle of its Nth write; see
+// file_io.cc.)
 absl::Status WriteFileAtomic(const std::string& path, absl::string_view data);
 // mkdir -p: creates `path` and any missing parents; an existing directory is
 // fine. PermissionDenied naming the path otherwise.

@@ -18,3 +18,12 @@ add_test(NAME deploy.multihost
     ${CMAKE_SOURCE_DIR})
 set_tests_properties(deploy.multihost PROPERTIES LABELS multihost TIMEOUT 900
   SKIP_RETURN_CODE 77 COST 5000)
+
+# The chaos test (tests/deploy/chaos_test.py, docs/testing.md): a seeded
+# schedule of faults against a fleet in network namespaces; every job must end
+# exactly as `scoe run` of its spec. About 3 to 6 minutes on 2 cores.
+add_test(NAME deploy.chaos
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/chaos_test.py
+    ${CMAKE_BINARY_DIR})
+set_tests_properties(deploy.chaos PROPERTIES LABELS chaos TIMEOUT 900
+  SKIP_RETURN_CODE 77 COST 8000)
