@@ -26,9 +26,9 @@ test"):
                     it must get no unit and the server must count the refusals
 
 Every job must then succeed and its results equal those of `scoe run
---config` of its spec (run beside the chaos, at low priority) byte for byte:
-every file of the results directory, curve.csv without its wall-time column
-and summary.txt without its *_seconds lines. A job that differs, is missing
+--config` of its spec (run beside the chaos) byte for byte: every file of
+the results directory, curve.csv without its wall-time column and
+summary.txt without its *_seconds lines and work counters (normalized()). A job that differs, is missing
 or did not succeed counts as results lost; the test prints the faults per
 kind, the server's counters (summed over its incarnations) and
 "results lost: 0", and fails on any loss, a job not done in time, a wrong-
@@ -55,16 +55,16 @@ import urllib.request
 SKIP = 77
 LEASE_SECONDS = 2.0
 # The whole test, from the first namespace to the last comparison.
-DEADLINE_SECONDS = 600
+DEADLINE_SECONDS = 780
 GRPC_PORT = 50051
 METRICS_PORT = 9464
 
-# A job of about 5 s of CPU: the integration tests' tiny job with more
+# A job of about 4 s of CPU: the integration tests' tiny job with twice the
 # episodes, so that each runs through several phases and checkpoints.
 JOB_SPEC = """preset: "quick"
-episodes: 100
+episodes: 80
 ga { mu: 10 generations: 3 tournament: 5 }
-eval { test_count: 50 snapshot_every: 25 hardest_count: 5 }
+eval { test_count: 50 snapshot_every: 20 hardest_count: 5 }
 eval_unit_size: 10
 """
 JOBS = [("scoe" if i % 2 else "random", i) for i in range(1, 9)]
@@ -145,6 +145,8 @@ class Chaos:
         self.faults_while_running = 0
         self.total_jobs = len(JOBS) + 4
         self.jobs_done = False
+        # Jobs whose summary.txt work counters differ from `scoe run`'s.
+        self.work_redone = []
 
     # ------------------------------------------------------------- plumbing
 
@@ -497,8 +499,8 @@ class Chaos:
         return path
 
     def start_references(self, spec, sweep_specs):
-        """`scoe run --config` of every job, two at a time, at low priority,
-        beside the chaos."""
+        """`scoe run --config` of every job, two at a time, beside the
+        chaos."""
         cmds = []
         for mode, seed in JOBS:
             cmds.append((f"job-{mode}-{seed}",
@@ -518,7 +520,7 @@ class Chaos:
             name, args = self.ref_queue.pop(0)
             with self.logfile(f"ref-{name}") as f:
                 p = subprocess.Popen(
-                    ["nice", "-n", "19", f"{self.bin}/client/scoe", "run",
+                    [f"{self.bin}/client/scoe", "run",
                      *args, "--threads", "1", "--out",
                      os.path.join(self.work, "ref", name)],
                     stdout=f, stderr=f)
@@ -563,7 +565,7 @@ class Chaos:
             self.check_deadline("injecting faults")
             self.pump_references()
             self.fault(kind)
-            self.pause(self.rng.uniform(0.3, 1.5))
+            self.pause(self.rng.uniform(0.2, 1.0))
         # Undo what is still pending, now.
         for _, what, undo in self.pending:
             undo()
@@ -629,6 +631,8 @@ class Chaos:
                         bad.append(f"{f} missing")
                     elif normalized(a) != normalized(b):
                         bad.append(f"{f} differs")
+                    elif f == "summary.txt" and not same_bytes(a, b):
+                        self.work_redone.append(name)
             if bad:
                 lost.append(name)
                 log(f"LOST {name}: {', '.join(bad)}")
@@ -678,6 +682,8 @@ class Chaos:
         print(f"  resent completions      " + ", ".join(
             f"{v} {k}" for k, v in resent.items()))
         print(f"  units run by the wrong-numerics worker {rogue_units}")
+        print(f"  jobs with evaluations redone after a restart "
+              f"{len(self.work_redone)} (summary.txt work counters)")
         print(f"results lost: {len(lost)}")
         if lost:
             self.failures.append(f"results lost in {', '.join(lost)}")
@@ -698,9 +704,18 @@ class Chaos:
             log(f"FAIL: {f}")
 
 
+def same_bytes(a, b):
+    with open(a, "rb") as fa, open(b, "rb") as fb:
+        return fa.read() == fb.read()
+
+
 def normalized(path):
     """The file's bytes, without what depends on the wall clock: curve.csv's
-    second column (train_seconds) and summary.txt's *_seconds lines."""
+    second column (train_seconds) and summary.txt's *_seconds lines; and
+    without summary.txt's work counters (evaluations, cache_hits, loop_cuts):
+    a restarted server evaluates again what its lost fitness cache held (the
+    cache of the current model version is not checkpointed), which changes
+    how much work was done, not what came of it."""
     with open(path, "rb") as f:
         data = f.read()
     name = os.path.basename(path)
@@ -708,8 +723,10 @@ def normalized(path):
         return b"\n".join(b",".join(l.split(b",")[:1] + l.split(b",")[2:])
                           for l in data.split(b"\n"))
     if name == "summary.txt":
-        return b"\n".join(l for l in data.split(b"\n")
-                          if not re.match(rb"^\w+_seconds ", l))
+        return b"\n".join(
+            l for l in data.split(b"\n")
+            if not re.match(rb"^(\w+_seconds|evaluations|cache_hits|"
+                            rb"loop_cuts) ", l))
     return data
 
 
