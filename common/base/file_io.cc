@@ -30,12 +30,11 @@ namespace {
 // a write leaves: a torn `.tmp` and the old file in place.
 void MaybeCrashMidWrite(int fd, const std::string& tmp,
                         absl::string_view data) {
-  static const int64_t crash_at = [] {
-    const char* v = std::getenv("SCOE_TEST_CRASH_AT_WRITE");
-    int64_t n = 0;
-    return v != nullptr && absl::SimpleAtoi(v, &n) && n > 0 ? n : int64_t{0};
-  }();
-  if (crash_at == 0) return;
+  // Read at every write (a getenv beside an fsync costs nothing); only the
+  // writes made while it is set are counted.
+  const char* v = std::getenv("SCOE_TEST_CRASH_AT_WRITE");
+  int64_t crash_at = 0;
+  if (v == nullptr || !absl::SimpleAtoi(v, &crash_at) || crash_at <= 0) return;
   static std::atomic<int64_t> writes{0};
   if (writes.fetch_add(1) + 1 != crash_at) return;
   std::fprintf(stderr,

@@ -4,6 +4,8 @@
 
 #include <sys/stat.h>
 
+#include <csignal>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -66,6 +68,27 @@ TEST_F(FileIoTest, ListDirIsSortedAndEmptyForAMissingDirectory) {
   }
   EXPECT_THAT(ListDir(tmp_.path()), ElementsAre("a", "b", "c"));
   EXPECT_TRUE(ListDir(tmp_.path() + "/nope").empty());
+}
+
+// The chaos test's hook (SCOE_TEST_CRASH_AT_WRITE=N): the Nth write of the
+// process dies half way, by SIGKILL, leaving the old file and a torn
+// temporary. The hook reads the variable at every write and
+// counts only the writes made while the variable is set: the forked child's
+// first two.
+TEST_F(FileIoTest, CrashHookKillsTheProcessInTheMiddleOfTheNthWrite) {
+  const std::string path = tmp_.path() + "/c.txt";
+  ASSERT_TRUE(WriteFileAtomic(path, "old").ok());
+  EXPECT_EXIT(
+      {
+        setenv("SCOE_TEST_CRASH_AT_WRITE", "2", 1);
+        if (!WriteFileAtomic(path + ".first", "first").ok()) std::exit(3);
+        WriteFileAtomic(path, "new content").IgnoreError();
+        std::exit(4);  // not reached
+      },
+      ::testing::KilledBySignal(SIGKILL), "SCOE_TEST_CRASH_AT_WRITE=2");
+  EXPECT_EQ(*ReadFile(path), "old");
+  EXPECT_EQ(*ReadFile(path + ".first"), "first");
+  EXPECT_EQ(*ReadFile(path + ".tmp"), "new c");
 }
 
 TEST(LogTest, OneLineWithAUtcTimestampAndTheSpeaker) {
