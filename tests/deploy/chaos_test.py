@@ -374,9 +374,19 @@ class Chaos:
                 if self.procs[h].poll() is None
                 and time.monotonic() - self.started[h] > 1.0]
 
+    def let_stops_expire(self):
+        """Waits (at most 5 s) until every SIGSTOPped worker is continued: a
+        lease expires only in the server that issued it, so killing the
+        server while a worker is stopped would hide the expiry the stop is
+        there to cause."""
+        end = time.monotonic() + 5
+        while self.stopped and time.monotonic() < end:
+            self.pause(0.1)
+
     def fault(self, kind):
         r = self.rng
         if kind == "kill-server":
+            self.let_stops_expire()
             self.scrape()
             self.kill("server")
             delay = r.uniform(0.0, 1.0)
@@ -388,6 +398,7 @@ class Chaos:
             # writes), then checkpoints at every phase boundary (3 writes
             # each): N up to 30 crashes it in either.
             n = r.randint(1, 30)
+            self.let_stops_expire()
             self.scrape()
             self.kill("server")
             self.start_server(crash_at=n)
@@ -420,7 +431,9 @@ class Chaos:
             self.record(kind, h)
             self.start_worker(h)
         elif kind == "stop-worker":
-            h = r.choice(LEARNERS + EVALUATORS)
+            # Mostly a learner: it holds its training unit's lease all the
+            # time it trains, where an evaluator is often between units.
+            h = r.choice(LEARNERS) if r.random() < 0.75 else r.choice(EVALUATORS)
             hold = LEASE_SECONDS + r.uniform(0.5, 1.5)
             if h in self.stopped or self.procs[h].poll() is not None:
                 h = next((x for x in LEARNERS + EVALUATORS
