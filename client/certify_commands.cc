@@ -1,7 +1,8 @@
 // `scoe certify`: a model's greedy agent on every valid scenario of its
 // layout against the exact optimum (common/eval/certify.h), with the
 // optima cached per layout (common/eval/optima_cache.h), and optionally
-// where a job's hardest.csv falls in the whole space.
+// where a job's hardest.csv falls in the whole space and how much of the
+// worst 1% a job's buffer (--members) holds.
 #include <unistd.h>
 
 #include <chrono>
@@ -41,6 +42,7 @@ struct CertifyArgs {
   std::optional<int> threads;  // default: all cores
   std::optional<int> batch;    // default 500
   std::string hardest;
+  std::string members;
   std::optional<std::string> cache_dir;  // default DefaultCacheDir()
   bool no_cache = false;
 };
@@ -170,6 +172,24 @@ int RunCertify(const CertifyArgs& a) {
     hardest = std::move(*parsed);
     hardest_text = std::move(*text);
   }
+  std::vector<uint64_t> members;
+  std::string members_path = a.members;
+  if (!members_path.empty()) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(members_path, ec)) {
+      // A results directory: its curriculum buffer, else the GA's
+      // population (written with eval.audit_every).
+      const std::string buffer = members_path + "/buffer.csv";
+      members_path = std::filesystem::exists(buffer, ec)
+                         ? buffer
+                         : members_path + "/population.csv";
+    }
+    auto text = ReadFile(members_path);
+    if (!text.ok()) return Fail(text.status());
+    auto parsed = ParseMembersCsv(*layout, *text, members_path);
+    if (!parsed.ok()) return Fail(parsed.status());
+    members = std::move(*parsed);
+  }
 
   auto t = std::chrono::steady_clock::now();
   auto enumerated = EnumerateWholeSpace(*layout);
@@ -202,6 +222,12 @@ int RunCertify(const CertifyArgs& a) {
     if (!check.ok()) return Fail(check.status());
     check->set_source(hardest_path);
     *report.mutable_hardest() = std::move(*check);
+  }
+  if (!members.empty()) {
+    auto check = CheckMembers(*layout, masks, *optima, outcomes, members);
+    if (!check.ok()) return Fail(check.status());
+    check->set_source(members_path);
+    *report.mutable_members() = std::move(*check);
   }
   CertifyTiming* timing = report.mutable_timing();
   timing->set_enumerate_seconds(enumerate_seconds);
@@ -257,6 +283,10 @@ void AddCertifyCommands(CLI::App& app) {
                   "A results directory's hardest.csv (or the directory): "
                   "how many of its scenarios are among the worst 1%, and "
                   "the rank of each");
+  cmd->add_option("--members", a->members,
+                  "A results directory's buffer.csv or population.csv (or "
+                  "the directory; any CSV with a quoted scenario column): "
+                  "how many of the agent's true worst 1% it holds");
   cmd->add_option_function<std::string>(
       "--cache-dir", [a](const std::string& dir) { a->cache_dir = dir; },
       "Where the optima of each layout are cached (default "

@@ -53,6 +53,13 @@ void JobOptions::Add(CLI::App* cmd, bool with_mode_and_seed) {
                    "snapshot at every multiple of this many episodes (and "
                    "the last), a multiple of the snapshot interval, "
                    "0..10000000 (default 0: off)");
+  flags::AddNumber(cmd, "--audit-every", &audit_every, 0, 10000000,
+                   "Audit the approximate scores (learnability, pvl, maxmc) "
+                   "against exact regret on the buffer and a fixed sample "
+                   "after the snapshot at every multiple of this many "
+                   "episodes (and the last), a multiple of the snapshot "
+                   "interval, 0..10000000 (default 0: off; writes "
+                   "audit.csv)");
   cmd->add_option("--layout", layout,
                   "Layout textproto (default: the shipped layout)");
   flags::AddNumber(cmd, "--max-steps", &max_steps, 1, 10000,
@@ -88,6 +95,7 @@ absl::StatusOr<JobSpec> JobOptions::Build() const {
     spec.mutable_curriculum()->set_replay_fraction(*replay_fraction);
   if (min_distance) spec.mutable_ga()->set_min_distance(*min_distance);
   if (certify_every) spec.mutable_eval()->set_certify_every(*certify_every);
+  if (audit_every) spec.mutable_eval()->set_audit_every(*audit_every);
   if (!name.empty()) spec.set_name(name);
   if (!layout.empty() || max_steps) {
     auto l = LoadLayout(layout);

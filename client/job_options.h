@@ -31,6 +31,7 @@ struct JobOptions {
   std::optional<double> replay_fraction;
   std::optional<int> min_distance;
   std::optional<int> certify_every;  // eval.certify_every
+  std::optional<int> audit_every;    // eval.audit_every
   std::string layout;
   std::optional<int> max_steps;
   std::string name;

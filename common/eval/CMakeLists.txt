@@ -8,4 +8,5 @@ add_library(scoe_eval
   optima_cache.cc
   score_terms.cc)
 target_link_libraries(scoe_eval PUBLIC scoe_learner scoe_base absl::time
-  absl::flat_hash_map absl::synchronization Threads::Threads)
+  absl::flat_hash_map absl::flat_hash_set absl::synchronization
+  Threads::Threads)

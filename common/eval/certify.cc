@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "absl/container/flat_hash_map.h"
+#include "absl/container/flat_hash_set.h"
 #include "absl/strings/ascii.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
@@ -18,6 +19,25 @@
 
 namespace scoe {
 namespace {
+
+// A scenario cell of a results CSV: parsed and valid for `layout`, or an
+// error starting with `where` (file and line).
+absl::StatusOr<Scenario> ParseValidScenario(const FactoryLayout& layout,
+                                            const ScenarioSpace& space,
+                                            absl::string_view text,
+                                            absl::string_view where) {
+  auto s = ParseScenario(layout, text);
+  if (!s.ok()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(where, s.status().message()));
+  }
+  if (auto st = space.Check(*s); !st.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        where, "scenario \"", FormatScenario(layout, *s),
+        "\" is not a valid scenario of the model's layout: ", st.message()));
+  }
+  return s;
+}
 
 // Runs body(t) for t in [0, threads) on that many threads; meanwhile the
 // calling thread reports `done` of `total` every quarter second.
@@ -321,16 +341,9 @@ absl::StatusOr<std::vector<uint64_t>> ParseHardestCsv(
       return absl::InvalidArgumentError(
           absl::StrCat(where, "\"", line, "\" is not a row; ", expected));
     }
-    auto s = ParseScenario(layout, line.substr(open + 2, close - open - 2));
-    if (!s.ok()) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(where, s.status().message()));
-    }
-    if (auto st = space.Check(*s); !st.ok()) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          where, "scenario \"", FormatScenario(layout, *s),
-          "\" is not a valid scenario of the model's layout: ", st.message()));
-    }
+    auto s = ParseValidScenario(layout, space,
+                                line.substr(open + 2, close - open - 2), where);
+    if (!s.ok()) return s.status();
     if (index != nullptr && id >= 0) {
       auto actual = index->IdOf(*s);
       if (!actual.ok()) {
@@ -391,6 +404,77 @@ absl::StatusOr<HardestCheck> CheckHardest(
   }
   h.set_in_worst1(in);
   return h;
+}
+
+absl::StatusOr<std::vector<uint64_t>> ParseMembersCsv(
+    const FactoryLayout& layout, absl::string_view text,
+    absl::string_view source_name) {
+  const std::string expected =
+      "expected a results directory's buffer.csv, population.csv or "
+      "hardest.csv: a header with a \"scenario\" column, then rows with the "
+      "scenario quoted, such as 1,\"0,3;2,5;4,1;6,6\",0.5,12";
+  std::vector<absl::string_view> lines = absl::StrSplit(text, '\n');
+  const absl::string_view header =
+      lines.empty() ? "" : absl::StripTrailingAsciiWhitespace(lines[0]);
+  const std::vector<absl::string_view> columns = absl::StrSplit(header, ',');
+  if (std::find(columns.begin(), columns.end(), "scenario") == columns.end()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(source_name, " line 1: \"", header,
+                     "\" has no scenario column; ", expected));
+  }
+  ScenarioSpace space(layout);
+  std::vector<uint64_t> out;
+  for (size_t i = 1; i < lines.size(); ++i) {
+    const absl::string_view line = absl::StripTrailingAsciiWhitespace(lines[i]);
+    if (line.empty()) continue;
+    const std::string where = absl::StrCat(source_name, " line ", i + 1, ": ");
+    const size_t open = line.find('"');
+    const size_t close = open == absl::string_view::npos
+                             ? absl::string_view::npos
+                             : line.find('"', open + 1);
+    if (close == absl::string_view::npos) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          where, "\"", line, "\" has no quoted scenario; ", expected));
+    }
+    auto s = ParseValidScenario(layout, space,
+                                line.substr(open + 1, close - open - 1), where);
+    if (!s.ok()) return s.status();
+    out.push_back(s->Mask());
+  }
+  if (out.empty()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(source_name,
+                     " has no scenarios (a job's buffer is empty before its "
+                     "first scoring phase; random-mode jobs have none)"));
+  }
+  return out;
+}
+
+absl::StatusOr<MembersCheck> CheckMembers(
+    const FactoryLayout& layout, absl::Span<const uint64_t> masks,
+    absl::Span<const int> optima, absl::Span<const EpisodeOutcome> outcomes,
+    absl::Span<const uint64_t> members) {
+  std::vector<uint64_t> distinct;
+  absl::flat_hash_set<uint64_t> seen;
+  for (uint64_t m : members) {
+    if (seen.insert(m).second) distinct.push_back(m);
+  }
+  auto h = CheckHardest(layout, masks, optima, outcomes, distinct);
+  if (!h.ok()) return h.status();
+  MembersCheck c;
+  c.set_rows(static_cast<int32_t>(members.size()));
+  c.set_distinct(static_cast<int32_t>(distinct.size()));
+  c.set_worst1_size(h->worst1_size());
+  c.set_worst1_threshold(h->worst1_threshold());
+  int32_t in_worst = 0;
+  for (const EpisodeOutcome& o : outcomes) {
+    in_worst += o.score <= h->worst1_threshold();
+  }
+  c.set_worst1_scenarios(in_worst);
+  c.set_held(h->in_worst1());
+  c.set_share(in_worst > 0 ? static_cast<double>(h->in_worst1()) / in_worst
+                           : 0.0);
+  return c;
 }
 
 std::string FormatReport(const CertifyReport& r) {
@@ -469,6 +553,15 @@ std::string FormatReport(const CertifyReport& r) {
         h.source(), h.in_worst1(), h.count(), h.worst1_size(),
         h.worst1_threshold());
     table(h.scenarios(), true);
+  }
+  if (r.has_members()) {
+    const MembersCheck& m = r.members();
+    absl::StrAppendFormat(
+        &out,
+        "\n%s: held %d of the worst 1%% (%d scenarios: score <= %d; %d "
+        "distinct of %d rows): %.2f%%\n",
+        m.source(), m.held(), m.worst1_scenarios(), m.worst1_threshold(),
+        m.distinct(), m.rows(), 100 * m.share());
   }
   const CertifyTiming& t = r.timing();
   absl::StrAppendFormat(&out,

@@ -90,6 +90,22 @@ absl::StatusOr<HardestCheck> CheckHardest(
     absl::Span<const int> optima, absl::Span<const EpisodeOutcome> outcomes,
     absl::Span<const uint64_t> hardest, const ScenarioIndex* index = nullptr);
 
+// Parses a CSV of scenarios from a results directory (buffer.csv,
+// population.csv, hardest.csv): a header with a "scenario" column, then one
+// row per scenario with the scenario quoted ("x,y;x,y;..."); the other
+// columns are ignored. Returns the masks in file order. Errors name the file,
+// the line and what is wrong (a scenario invalid for `layout` included).
+absl::StatusOr<std::vector<uint64_t>> ParseMembersCsv(
+    const FactoryLayout& layout, absl::string_view text,
+    absl::string_view source_name);
+
+// How many distinct `members` are in the agent's true worst 1% W (the same
+// arguments as BuildReport). InvalidArgument for a member not among `masks`.
+absl::StatusOr<MembersCheck> CheckMembers(
+    const FactoryLayout& layout, absl::Span<const uint64_t> masks,
+    absl::Span<const int> optima, absl::Span<const EpisodeOutcome> outcomes,
+    absl::Span<const uint64_t> members);
+
 // The human-readable report (what `scoe certify` prints without --json).
 std::string FormatReport(const CertifyReport& report);
 

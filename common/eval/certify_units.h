@@ -83,6 +83,9 @@ class CertifyReducer {
   // unknown unit, one already stored, or a result of the wrong size.
   absl::Status Add(int unit, const EvalResult& result);
   bool complete() const { return stored_ == units(); }
+  // Each scenario's outcome, in the order of the space; only when
+  // complete().
+  const std::vector<EpisodeOutcome>& outcomes() const { return outcomes_; }
 
   // The report BuildReport makes of these outcomes (`worst` scenarios
   // listed), with loop_cuts the sum of the units' loop cuts (a unit reports

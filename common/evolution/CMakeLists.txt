@@ -1,7 +1,9 @@
 # scoe_evolution: the GA, fitness functions, job specs, the coordinator of a
 # job and suites of hard scenarios.
 add_library(scoe_evolution
+  audit.cc
   coordinator.cc
+  coordinator_audit.cc
   coordinator_curricula.cc
   curriculum.cc
   fitness.cc

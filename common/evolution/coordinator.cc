@@ -44,6 +44,8 @@ const char* Coordinator::PhaseName(Phase p) {
       return "score";
     case Phase::kCertify:
       return "certify";
+    case Phase::kAudit:
+      return "audit";
   }
   return "?";
 }
@@ -88,6 +90,7 @@ absl::Status Coordinator::Init() {
     }
     whole_space_ = std::make_unique<WholeSpace>(std::move(*whole));
   }
+  if (spec_.eval().audit_every() > 0) DrawAuditSample();
   return absl::OkStatus();
 }
 
@@ -131,9 +134,11 @@ absl::StatusOr<std::unique_ptr<Coordinator>> Coordinator::Restore(
   if (!spec.ok()) return spec.status();
   auto layout = LayoutFromProto(spec->layout());
   if (!layout.ok()) return layout.status();
-  if (cp.phase() < 0 || cp.phase() > static_cast<int>(Phase::kCertify) ||
+  if (cp.phase() < 0 || cp.phase() > static_cast<int>(Phase::kAudit) ||
       (cp.phase() == static_cast<int>(Phase::kCertify) &&
-       spec->eval().certify_every() <= 0)) {
+       spec->eval().certify_every() <= 0) ||
+      (cp.phase() == static_cast<int>(Phase::kAudit) &&
+       spec->eval().audit_every() <= 0)) {
     return absl::InvalidArgumentError(
         absl::StrCat("checkpoint.phase: ", cp.phase()));
   }
@@ -169,6 +174,7 @@ absl::StatusOr<std::unique_ptr<Coordinator>> Coordinator::Restore(
   c->curve_.assign(cp.curve().begin(), cp.curve().end());
   c->rounds_.assign(cp.rounds().begin(), cp.rounds().end());
   c->hardest_.assign(cp.hardest().begin(), cp.hardest().end());
+  c->audit_.assign(cp.audit().begin(), cp.audit().end());
   c->time_ = cp.time();
   c->train_episodes_.assign(cp.train_episodes().begin(),
                             cp.train_episodes().end());
@@ -214,6 +220,7 @@ void Coordinator::Save(JobCheckpoint* out) const {
   *out->mutable_learner() = learner_;
   if (kind_ != CurriculumKind::kGa)
     *out->mutable_curriculum_state() = entry_cur_;
+  for (const auto& a : audit_) *out->add_audit() = a;
 }
 
 void Coordinator::SetModelFromLearner() {
@@ -378,6 +385,9 @@ void Coordinator::Enter(Phase p) {
     case Phase::kCertify:
       QueueCertify();
       break;
+    case Phase::kAudit:
+      QueueAudit();
+      break;
   }
 }
 
@@ -436,12 +446,16 @@ void Coordinator::FinishPhase() {
       if (CertifyDue()) {
         Enter(Phase::kCertify);
       } else {
-        NextAfterTraining();
+        AfterSnapshot();
       }
       break;
     }
     case Phase::kCertify:
       FinishCertify(secs);
+      AfterSnapshot();
+      break;
+    case Phase::kAudit:
+      FinishAudit(secs);
       NextAfterTraining();
       break;
     case Phase::kTrain:
@@ -599,6 +613,8 @@ absl::Status Coordinator::Complete(const UnitResult& r) {
     }
     if (phase_ == Phase::kCertify) {
       if (auto s = CompleteCertify(r.unit_id(), r.eval()); !s.ok()) return s;
+    } else if (phase_ == Phase::kAudit) {
+      CompleteAudit(e, er);
     } else {
       for (int i = 0; i < n; ++i) {
         cache_[e.scenarios(i)] = r.eval().outcomes(i);
@@ -699,6 +715,9 @@ void Coordinator::FinishCertify(double seconds) {
   p.set_whole_space_mean_gap(r.gap().mean());
   p.set_whole_space_loop_cuts(r.loop_cuts());
   p.set_whole_space_seconds(seconds);
+  if (spec_.eval().audit_every() > 0 && scoe_mode_) {
+    RecordWorst1(certify_->outcomes());
+  }
   certify_.reset();
   certify_unit_of_.clear();
 }

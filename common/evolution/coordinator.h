@@ -17,6 +17,13 @@
 // one) is followed by kCertify: the model on every valid scenario
 // (common/eval/certify_units.h), whose figures complete that snapshot's
 // curve point; then the job goes on as after the snapshot.
+// With eval.audit_every, a snapshot at a multiple of it (or the last one) is
+// followed (after kCertify, when that is due too) by kAudit: the buffer (GA:
+// population) and a fixed sample scored with every term, each approximate
+// score compared with exact regret (common/evolution/audit.h) into audit().
+// The audit is observation only: it draws from its own streams and keeps
+// its terms, optima and counters apart, so a job trains the same with it
+// as without it.
 //
 // Every phase draws its randomness when it starts, so Save() at any moment
 // records the state as of the start of the current phase; a restored
@@ -64,6 +71,7 @@ class Coordinator {
     kDone = 5,
     kScore = 6,
     kCertify = 7,
+    kAudit = 8,
   };
   static const char* PhaseName(Phase p);
 
@@ -117,6 +125,10 @@ class Coordinator {
   const CurriculumState& curriculum_state() const { return cur_; }
   // eval.certify_every > 0: the whole space and its optima; else null.
   const WholeSpace* whole_space() const { return whole_space_.get(); }
+  // eval.audit_every > 0: every comparison so far, and the fixed sample
+  // (distinct scenarios in draw order); else empty.
+  const std::vector<AuditRow>& audit() const { return audit_; }
+  const std::vector<uint64_t>& audit_sample() const { return audit_sample_; }
 
  private:
   Coordinator(const JobSpec& spec, const FactoryLayout& layout);
@@ -168,6 +180,18 @@ class Coordinator {
   void QueueCertify();
   absl::Status CompleteCertify(int64_t unit_id, const EvalResult& result);
   void FinishCertify(double seconds);
+  // The audit (eval.audit_every; coordinator_audit.cc): whether it follows
+  // the snapshot just taken (and its certification); drawing the fixed
+  // sample (Init); its units; one unit's result; the comparisons; the share
+  // of the certified worst 1% the buffer holds (FinishCertify).
+  bool AuditDue() const;
+  void DrawAuditSample();
+  void QueueAudit();
+  void CompleteAudit(const EvalUnit& unit, const EvalResult& result);
+  void FinishAudit(double seconds);
+  void RecordWorst1(const std::vector<EpisodeOutcome>& outcomes);
+  // The phase after a snapshot and its certification: kAudit when due.
+  void AfterSnapshot();
 
   JobSpec spec_;
   FactoryLayout layout_;
@@ -239,6 +263,14 @@ class Coordinator {
   absl::flat_hash_map<uint64_t, ScoreInputs> terms_;
   int64_t terms_version_ = -1;
   int64_t entry_next_unit_id_ = 1;
+  // The audit: the fixed sample, the rows so far, the distinct buffer
+  // members being audited and the terms of the current kAudit (its own map,
+  // never terms_ or cache_), and the optima it has needed.
+  std::vector<uint64_t> audit_sample_;
+  std::vector<AuditRow> audit_;
+  std::vector<uint64_t> audit_buffer_;
+  absl::flat_hash_map<uint64_t, ScoreInputs> audit_terms_;
+  std::unique_ptr<SolvedOptima> audit_optima_;
 };
 
 }  // namespace scoe

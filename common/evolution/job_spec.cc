@@ -243,16 +243,40 @@ absl::StatusOr<JobSpec> ResolveJobSpec(const JobSpec& overrides) {
   check.Range("eval.hardest_count", ev->hardest_count(), 0, 100000);
   // Unset stays unset (off), so the resolved spec of a job without it keeps
   // its bytes.
-  if (ev->has_certify_every() && ev->snapshot_every() >= 1 &&
-      (ev->certify_every() < 0 || ev->certify_every() > 1e7 ||
-       ev->certify_every() % ev->snapshot_every() != 0)) {
-    check.Add(absl::InvalidArgumentError(absl::StrFormat(
-        "eval.certify_every: %d is out of range (allowed 0 = off, or a "
-        "multiple of eval.snapshot_every %d up to 10000000)",
-        ev->certify_every(), ev->snapshot_every())));
-  }
+  // The cadence of certify_every and audit_every: 0 = off, or a multiple of
+  // snapshot_every.
+  auto every = [&](const char* field, bool has, int value) {
+    if (has && ev->snapshot_every() >= 1 &&
+        (value < 0 || value > 1e7 || value % ev->snapshot_every() != 0)) {
+      check.Add(absl::InvalidArgumentError(absl::StrFormat(
+          "eval.%s: %d is out of range (allowed 0 = off, or a multiple of "
+          "eval.snapshot_every %d up to 10000000)",
+          field, value, ev->snapshot_every())));
+    }
+  };
+  every("certify_every", ev->has_certify_every(), ev->certify_every());
   if (ev->has_certify_unit_size()) {
     check.Range("eval.certify_unit_size", ev->certify_unit_size(), 1, 100000);
+  }
+  every("audit_every", ev->has_audit_every(), ev->audit_every());
+  if (ev->audit_every() > 0) {
+    // Resolved only for jobs that audit, so every other job's resolved spec
+    // keeps its bytes.
+    if (!ev->has_audit_sample()) ev->set_audit_sample(1000);
+    if (!ev->has_audit_top_share()) ev->set_audit_top_share(0.1);
+  }
+  if (ev->has_audit_sample() &&
+      (ev->audit_sample() < 1 || ev->audit_sample() > 1000000)) {
+    check.Add(absl::InvalidArgumentError(absl::StrFormat(
+        "eval.audit_sample: %d is out of range (allowed 1 to 1000000)",
+        ev->audit_sample())));
+  }
+  if (ev->has_audit_top_share() &&
+      !(ev->audit_top_share() > 0 && ev->audit_top_share() <= 1)) {
+    check.Add(absl::InvalidArgumentError(absl::StrFormat(
+        "eval.audit_top_share: %g is out of range (allowed more than 0, up "
+        "to 1)",
+        ev->audit_top_share())));
   }
   if (!check.status().ok()) return check.status();
 

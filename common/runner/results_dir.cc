@@ -30,6 +30,51 @@ void AppendWholeSpace(const CurvePoint& p, std::string* out) {
                         p.whole_space_loop_cuts(), p.whole_space_seconds());
 }
 
+// audit.csv (one row per snapshot, set and score; an undefined Spearman is
+// empty), for GA jobs population.csv (the final population), and for SCoE
+// jobs that certify worst1.csv (per certified snapshot, the share of the
+// true worst 1% the buffer held).
+absl::Status WriteAudit(const Coordinator& job, const std::string& dir) {
+  std::string audit =
+      "episodes,model_version,set,score,scenarios,k,spearman,top_overlap\n";
+  for (const AuditRow& r : job.audit()) {
+    absl::StrAppendFormat(&audit, "%d,%d,%s,%s,%d,%d,", r.episodes(),
+                          r.model_version(), r.set(), r.score(), r.scenarios(),
+                          r.k());
+    if (r.has_spearman()) absl::StrAppendFormat(&audit, "%.6f", r.spearman());
+    absl::StrAppendFormat(&audit, ",%.6f\n", r.top_overlap());
+  }
+  if (auto s = WriteFileAtomic(dir + "/audit.csv", audit); !s.ok()) return s;
+  if (job.spec().mode() == "scoe" &&
+      job.curriculum_kind() == CurriculumKind::kGa) {
+    // The GA's final population: what `scoe certify --members` reads, as
+    // it reads a curriculum's buffer.csv.
+    std::string population = "slot,scenario\n";
+    int slot = 0;
+    for (uint64_t m : job.population()) {
+      absl::StrAppendFormat(&population, "%d,\"%s\"\n", ++slot,
+                            FormatScenario(job.layout(), ScenarioFromMask(m)));
+    }
+    if (auto s = WriteFileAtomic(dir + "/population.csv", population); !s.ok())
+      return s;
+  }
+  if (job.spec().mode() != "scoe" || job.spec().eval().certify_every() <= 0) {
+    return absl::OkStatus();
+  }
+  std::string worst =
+      "episodes,model_version,worst1_scenarios,members,held,share\n";
+  for (const CurvePoint& p : job.curve()) {
+    if (!p.has_worst1_scenarios()) continue;
+    absl::StrAppendFormat(
+        &worst, "%d,%d,%d,%d,%d,%.6f\n", p.episodes(), p.model_version(),
+        p.worst1_scenarios(), p.worst1_members(), p.worst1_held(),
+        p.worst1_scenarios() > 0
+            ? static_cast<double>(p.worst1_held()) / p.worst1_scenarios()
+            : 0.0);
+  }
+  return WriteFileAtomic(dir + "/worst1.csv", worst);
+}
+
 }  // namespace
 
 absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
@@ -57,6 +102,9 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
     absl::StrAppend(&curve, "\n");
   }
   if (auto s = WriteFileAtomic(dir + "/curve.csv", curve); !s.ok()) return s;
+  if (job.spec().eval().audit_every() > 0) {
+    if (auto s = WriteAudit(job, dir); !s.ok()) return s;
+  }
   if (job.spec().mode() == "scoe") {
     std::string rounds =
         "round,first_episode,episodes,replayed,distinct,mean_distance\n";

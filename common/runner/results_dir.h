@@ -1,7 +1,9 @@
 // The results directory of a job, the same layout whether `scoe run` wrote
 // it or `scoe results` fetched it from a server: spec.textproto (resolved),
 // curve.csv, train.csv, hardest.csv and hardest.txt, rounds.csv and
-// suite.textproto (SCoE mode), model.pb, learner.pb, summary.txt.
+// suite.textproto (SCoE mode), model.pb, learner.pb, summary.txt; with
+// eval.audit_every, audit.csv, population.csv (GA jobs) and worst1.csv (SCoE
+// jobs that certify).
 #ifndef SCOE_COMMON_RUNNER_RESULTS_DIR_H_
 #define SCOE_COMMON_RUNNER_RESULTS_DIR_H_
 

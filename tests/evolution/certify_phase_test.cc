@@ -27,7 +27,7 @@
 #include "gmock/gmock.h"
 #include "google/protobuf/text_format.h"
 #include "gtest/gtest.h"
-#include "tests/testing/small_layout.h"
+#include "tests/testing/small_job.h"
 #include "tests/testing/temp_dir.h"
 
 namespace scoe {
@@ -36,28 +36,11 @@ namespace {
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 
-// mu 4, G 2, snapshots every 4 of 12 episodes on the small layout; certify
-// at 0, 8 and 12 (the last) in units of 5 scenarios (10 units).
+// The small job (tests/testing/small_job.h), certified at 0, 8 and 12 (the
+// last) in units of 5 scenarios (10 units) unless `extra` says otherwise.
 JobSpec Job(const std::string& mode = "scoe",
             const std::string& extra = "eval { certify_every: 8 }") {
-  JobSpec s;
-  const std::string text = absl::StrCat(
-      "mode: '", mode,
-      "' seed: 3 episodes: 12 eval_unit_size: 6 "
-      "ga { mu: 4 generations: 2 tournament: 2 migration_rate: 0.5 } "
-      "eval { snapshot_every: 4 test_count: 20 hardest_count: 3 "
-      "certify_unit_size: 5 } "
-      "dqn { network { conv_layers: 1 filters: 8 padding: 'same' "
-      "dense_units: 16 } replay_capacity: 2000 warmup: 20 train_every: 1 "
-      "learning_rate: 0.01 batch_size: 8 "
-      "target_sync: 50 } layout { ",
-      kSmallLayout, " }");
-  EXPECT_TRUE(google::protobuf::TextFormat::ParseFromString(text, &s)) << text;
-  JobSpec more;
-  EXPECT_TRUE(google::protobuf::TextFormat::ParseFromString(extra, &more))
-      << extra;
-  s.MergeFrom(more);
-  return s;
+  return SmallJob(mode, extra);
 }
 
 class CertifyPhaseTest : public ::testing::Test {
@@ -69,39 +52,6 @@ class CertifyPhaseTest : public ::testing::Test {
   }
   TempDir cache_{"scoe-certify-phase-"};
 };
-
-std::unique_ptr<Coordinator> MustCreate(const JobSpec& spec) {
-  auto c = Coordinator::Create(spec);
-  EXPECT_TRUE(c.ok()) << c.status();
-  return c.ok() ? std::move(*c) : nullptr;
-}
-
-UnitResult RunUnit(UnitRunner& runner, const WorkUnit& u, const Model& model) {
-  UnitResult r;
-  r.set_unit_id(u.unit_id());
-  if (u.has_train()) {
-    *r.mutable_train() = *runner.RunTrain(u.train());
-  } else {
-    *r.mutable_eval() = *runner.RunEval(u.eval(), model);
-  }
-  return r;
-}
-
-// Completes the units of `c` batch by batch until it is done (or `batches`
-// batches were run); `seen` gets the phase name of each batch.
-void Drive(Coordinator& c, std::vector<std::string>* seen = nullptr,
-           int batches = 1 << 30) {
-  UnitRunner runner;
-  for (int b = 0; b < batches && !c.done(); ++b) {
-    const std::vector<WorkUnit> units = c.TakeUnits();
-    ASSERT_FALSE(units.empty()) << c.status();
-    if (seen) seen->push_back(Coordinator::PhaseName(c.phase()));
-    const Model model = c.model();
-    for (const WorkUnit& u : units) {
-      ASSERT_TRUE(c.Complete(RunUnit(runner, u, model)).ok());
-    }
-  }
-}
 
 // The job's outcome apart from wall-clock time: every curve figure, the
 // hardest scenarios, the training returns, model and learner.
@@ -202,25 +152,11 @@ TEST_F(CertifyPhaseTest, SameBytesOnOneOrThreeThreadsAndAfterARestore) {
     if (phases[stop] != "certify") continue;
     for (int completed : {0, 3, 9}) {
       SCOPED_TRACE(absl::StrCat("batch ", stop, ", ", completed, " done"));
-      auto c = MustCreate(spec);
-      Drive(*c, nullptr, static_cast<int>(stop));
-      ASSERT_EQ(c->phase(), Coordinator::Phase::kCertify);
-      const std::vector<WorkUnit> units = c->TakeUnits();
-      ASSERT_EQ(units.size(), 10u);
-      UnitRunner runner;
-      for (int k = 0; k < completed; ++k) {
-        ASSERT_TRUE(c->Complete(RunUnit(runner, units[k], c->model())).ok());
-      }
-      JobCheckpoint cp, wire;
-      c->Save(&cp);
-      c.reset();
-      ASSERT_TRUE(wire.ParseFromString(cp.SerializeAsString()));
-      EXPECT_EQ(wire.phase(), static_cast<int>(Coordinator::Phase::kCertify));
-      auto restored = Coordinator::Restore(wire);
-      ASSERT_TRUE(restored.ok()) << restored.status();
-      Drive(**restored);
-      ASSERT_TRUE((*restored)->done());
-      EXPECT_EQ(Outcome(**restored), expected);
+      auto restored =
+          FinishAfterARestore(spec, static_cast<int>(stop),
+                              Coordinator::Phase::kCertify, completed);
+      ASSERT_NE(restored, nullptr);
+      EXPECT_EQ(Outcome(*restored), expected);
       ++restores;
     }
   }

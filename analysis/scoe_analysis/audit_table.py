@@ -1,0 +1,164 @@
+"""The audit of the approximate curriculum scores, over arms and seeds.
+
+Reads each arm's jobs' audit.csv (eval.audit_every; docs/coevolution.md,
+"The audit": one row per snapshot, set and score with Spearman's rho and the
+top-k overlap against exact regret) and prints two markdown tables:
+  1. per arm, set (buffer, sample) and score (learnability, pvl, maxmc):
+     Spearman's rho and the top-k overlap, early and late, as mean ± sd over
+     seeds of each seed's mean over its audits in the window (early: at most
+     half of the seed's last audited episode; late: the rest; an undefined
+     rho, an empty cell, is left out of the seed's mean);
+  2. per arm, the share of the final agent's true worst 1% its buffer held:
+     from certify.json's "members" (`scoe certify --members`), else the last
+     row of worst1.csv (eval.certify_every with the audit).
+
+Usage: python3 -m scoe_analysis.audit_table NAME=DIR[:FILTER] [NAME=DIR[:FILTER] ...]
+The arms are read as scoe_analysis.arms_table does (DIR holds one folder per
+job, FILTER a comma-separated list of axis=value pairs the name must contain,
+the seed from `seed=N`).
+"""
+import json
+import os
+import sys
+
+import numpy as np
+
+from scoe_analysis.loader import ArmError, arm_files, read_rows
+from scoe_analysis.stats import sd
+
+SETS = ("buffer", "sample")
+SCORES = ("learnability", "pvl", "maxmc")
+COLUMNS = ("episodes", "model_version", "set", "score", "scenarios", "k",
+           "spearman", "top_overlap")
+
+
+class AuditError(ValueError):
+    """An audit.csv that is not the audit's."""
+
+
+def read_audit(path):
+    """An audit.csv as a list of rows: {column: value}, spearman None when empty."""
+    rows = read_rows(path)
+    if rows and tuple(rows[0]) != COLUMNS:
+        raise AuditError(f"{path}: the header is {','.join(rows[0])}, "
+                         f"expected {','.join(COLUMNS)}")
+    out = []
+    for r in rows:
+        out.append({
+            "episodes": int(r["episodes"]), "set": r["set"], "score": r["score"],
+            "scenarios": int(r["scenarios"]), "k": int(r["k"]),
+            "spearman": float(r["spearman"]) if r["spearman"] else None,
+            "top_overlap": float(r["top_overlap"]),
+        })
+    return out
+
+
+def load(specs):
+    """{arm: {seed: rows}} and the arms in order, from NAME=DIR[:FILTER]."""
+    audits, order = {}, []
+    for spec in specs:
+        name, files = arm_files(spec, "audit.csv")
+        order.append(name)
+        audits[name] = {seed: read_audit(path) for seed, path in sorted(files.items())}
+    return audits, order
+
+
+def window(rows, which):
+    """The rows of the early or late half of a seed's audits."""
+    if not rows:
+        return []
+    half = max(r["episodes"] for r in rows) / 2
+    if which == "early":
+        return [r for r in rows if r["episodes"] <= half]
+    return [r for r in rows if r["episodes"] > half]
+
+
+def seed_means(seeds, set_name, score, which, figure):
+    """Per seed, the mean of `figure` over its audits in the window (seeds
+    with no defined value there are left out)."""
+    means = []
+    for rows in seeds.values():
+        values = [r[figure] for r in window(rows, which)
+                  if r["set"] == set_name and r["score"] == score
+                  and r[figure] is not None]
+        if values:
+            means.append(float(np.mean(values)))
+    return means
+
+
+def cell(values):
+    if not values:
+        return "–"
+    if len(values) == 1:
+        return f"{values[0]:+.3f} (1 seed)"
+    return f"{np.mean(values):+.3f} ± {sd(values):.3f}"
+
+
+def worst1_share(job_dir):
+    """(held, |W|) of the final agent's worst 1%, or None."""
+    cert = os.path.join(job_dir, "certify.json")
+    if os.path.isfile(cert):
+        with open(cert) as f:
+            members = json.load(f).get("members")
+        if members:
+            return int(members["held"]), int(members["worst1_scenarios"])
+    worst = os.path.join(job_dir, "worst1.csv")
+    if os.path.isfile(worst):
+        rows = read_rows(worst)
+        if rows:
+            return int(rows[-1]["held"]), int(rows[-1]["worst1_scenarios"])
+    return None
+
+
+def print_tables(audits, order, job_dirs_of):
+    print("| arm | set | score | seeds | Spearman ρ, early | Spearman ρ, late |"
+          " top-k overlap, early | top-k overlap, late |")
+    print("|---|---|---|---|---|---|---|---|")
+    for arm in order:
+        seeds = audits[arm]
+        for set_name in SETS:
+            if not any(r["set"] == set_name for rows in seeds.values() for r in rows):
+                continue
+            for score in SCORES:
+                cells = [cell(seed_means(seeds, set_name, score, w, f))
+                         for f in ("spearman", "top_overlap") for w in ("early", "late")]
+                print(f"| {arm} | {set_name} | {score} | {len(seeds)} | " + " | ".join(cells) + " |")
+    shares = {}
+    for arm in order:
+        for seed, job in sorted(job_dirs_of(arm).items()):
+            s = worst1_share(job)
+            if s is not None:
+                shares.setdefault(arm, []).append((seed, s))
+    if not shares:
+        return
+    print()
+    print("| arm | seeds | share of the final agent's worst 1% its buffer held | per seed (held of W) |")
+    print("|---|---|---|---|")
+    for arm in order:
+        if arm not in shares:
+            continue
+        per = shares[arm]
+        values = [100 * h / w if w else 0.0 for _, (h, w) in per]
+        spread = f" ± {sd(values):.2f}" if len(values) > 1 else ""
+        seeds = ", ".join(f"{h} of {w}" for _, (h, w) in per)
+        print(f"| {arm} | {len(per)} | {np.mean(values):.2f}%{spread} | {seeds} |")
+
+
+def main(argv):
+    if len(argv) < 2 or not all("=" in a for a in argv[1:]):
+        print(__doc__, file=sys.stderr)
+        return 2
+    try:
+        audits, order = load(argv[1:])
+    except (ArmError, AuditError, ValueError, FileNotFoundError) as e:
+        sys.exit(str(e))
+    dirs = {}
+    for spec in argv[1:]:
+        name, files = arm_files(spec, "audit.csv")
+        dirs[name] = {seed: os.path.dirname(p) for seed, p in files.items()}
+    print_tables(audits, order, lambda arm: dirs[arm])
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
