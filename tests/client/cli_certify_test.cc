@@ -200,6 +200,76 @@ TEST_F(CliCertifyTest, TableAndHardest) {
                              " of 3 scenarios are among the worst 1%")));
 }
 
+// --members: how much of the worst 1% a results directory's buffer holds,
+// checked against the report's own list of every scenario and --hardest on
+// the same scenarios.
+TEST_F(CliCertifyTest, MembersOfABuffer) {
+  const FactoryLayout layout = *ParseLayout(kSmallLayout, "layout");
+  const std::vector<uint64_t> masks = ScenarioSpace(layout).EnumerateMasks();
+  std::string buffer = "slot,scenario,score,last_sampled\n";
+  std::string hardest = "rank,scenario,fitness,success\n";
+  int slot = 0;
+  for (int i : {0, 20, 47, 20}) {  // one duplicate
+    const std::string sc = FormatScenario(layout, ScenarioFromMask(masks[i]));
+    absl::StrAppend(&buffer, ++slot, ",\"", sc, "\",0.5,", slot, "\n");
+    if (slot < 4) absl::StrAppend(&hardest, slot, ",\"", sc, "\",-1,0\n");
+  }
+  const std::string results = Path("buffer-results");
+  std::filesystem::create_directories(results);
+  WriteFile(results + "/buffer.csv", buffer);
+  WriteFile(results + "/hardest.csv", hardest);
+  const Result json =
+      RunScoe({"certify", "--model", Path("model.pb"), "--json", "--worst",
+               "48", "--members", results, "--hardest",
+               results + "/hardest.csv", "--cache-dir", Path("cache3")});
+  ASSERT_EQ(json.code, 0) << json.err;
+  const CertifyReport r = ParseReport(json);
+  ASSERT_TRUE(r.has_members());
+  const MembersCheck& m = r.members();
+  EXPECT_EQ(m.source(), results + "/buffer.csv");
+  EXPECT_EQ(m.rows(), 4);
+  EXPECT_EQ(m.distinct(), 3);
+  EXPECT_EQ(m.worst1_size(), 1);
+  EXPECT_EQ(m.worst1_threshold(), static_cast<int>(r.score().min()));
+  int in_worst = 0;
+  ASSERT_EQ(r.worst_size(), 48);
+  for (const CertifiedScenario& c : r.worst()) {
+    in_worst += c.score() <= m.worst1_threshold();
+  }
+  EXPECT_EQ(m.worst1_scenarios(), in_worst);
+  EXPECT_EQ(m.held(), r.hardest().in_worst1());
+  EXPECT_DOUBLE_EQ(m.share(), static_cast<double>(m.held()) / in_worst);
+
+  const Result table =
+      RunScoe({"certify", "--model", Path("model.pb"), "--members",
+               results + "/buffer.csv", "--cache-dir", Path("cache3")});
+  ASSERT_EQ(table.code, 0) << table.err;
+  EXPECT_THAT(table.out,
+              HasSubstr(absl::StrCat(
+                  results, "/buffer.csv: held ", m.held(), " of the worst 1% (",
+                  in_worst, " scenarios: score <= ", m.worst1_threshold(),
+                  "; 3 distinct of 4 rows)")));
+
+  // Bad files are errors naming the file and the line.
+  WriteFile(Path("no-column.csv"), "slot,cells\n1,\"0,1;0,2\"\n");
+  WriteFile(Path("unquoted.csv"), "slot,scenario\n1,0\n");
+  WriteFile(Path("no-rows.csv"), "slot,scenario\n");
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"no-column.csv",
+       "no-column.csv line 1: \"slot,cells\" has no scenario "
+       "column"},
+      {"unquoted.csv", "unquoted.csv line 2: \"1,0\" has no quoted scenario"},
+      {"no-rows.csv", "no-rows.csv has no scenarios"},
+  };
+  for (const auto& [file, message] : bad) {
+    const Result e =
+        RunScoe({"certify", "--model", Path("model.pb"), "--members",
+                 Path(file), "--cache-dir", Path("cache3")});
+    EXPECT_EQ(e.code, 2) << e.err;
+    EXPECT_THAT(e.err, HasSubstr(message));
+  }
+}
+
 TEST_F(CliCertifyTest, BadInputExits2NamingTheProblem) {
   struct Case {
     std::vector<std::string> args;

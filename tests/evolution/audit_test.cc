@@ -97,11 +97,11 @@ TEST(AuditStatsTest, TopOverlapByHandWithTiesShared) {
   EXPECT_DOUBLE_EQ(TopOverlap(std::vector<double>{3, 2, 2, 0},
                               std::vector<double>{3, 2, 1, 0}, 2),
                    0.75);
-  // Ties on both sides: weights {1, 1/2, 1/2, 0} and {1/3, 1/3, 1/3, 0}
-  // with k = 2: (1/3 + 1/6 + 1/6) / 2.
+  // Ties on both sides: weights {1, 1/2, 1/2, 0} and {2/3, 2/3, 2/3, 0}
+  // (three tied for the two places) with k = 2: (2/3 + 1/3 + 1/3) / 2.
   EXPECT_NEAR(TopOverlap(std::vector<double>{3, 2, 2, 0},
                          std::vector<double>{1, 1, 1, 0}, 2),
-              1.0 / 3, 1e-15);
+              2.0 / 3, 1e-15);
   // The order of the scenarios does not matter.
   EXPECT_DOUBLE_EQ(TopOverlap(std::vector<double>{0, 2, 3, 2},
                               std::vector<double>{0, 2, 3, 1}, 2),
@@ -115,6 +115,11 @@ TEST(AuditStatsTest, TopOverlapByHandWithTiesShared) {
 // The audit at 0, 8 and 12 (the last) of the small job
 // (tests/testing/small_job.h) over a sample of 30 draws.
 constexpr char kAudit[] = "eval { audit_every: 8 audit_sample: 30 } ";
+// With certification too (every `every` episodes).
+std::string AuditAndCertify(int every) {
+  return absl::StrCat(
+      "eval { audit_every: 8 audit_sample: 30 certify_every: ", every, " } ");
+}
 
 // The arms of the experiment: mode random, the GA, and the curricula.
 struct Arm {
@@ -148,8 +153,11 @@ class AuditPhaseTest : public ::testing::Test {
 
 // What the job trained and reports apart from the audit and wall-clock
 // time: every curve figure, rounds, hardest, training returns, buffer,
-// population, model and learner, the evaluation counters.
-std::string Training(const Coordinator& c) {
+// population, model and learner, and (`counters`) the evaluation counters.
+// A restore does not keep those counters (the fitness cache and the score
+// terms are not saved, so a restored job evaluates again what an
+// uninterrupted one finds cached), with or without the audit.
+std::string Training(const Coordinator& c, bool counters = true) {
   std::string out;
   for (CurvePoint p : c.curve()) {
     p.clear_train_seconds();
@@ -166,8 +174,10 @@ std::string Training(const Coordinator& c) {
   for (const EpisodeSummary& e : c.train_episodes())
     absl::StrAppend(&out, e.SerializeAsString(), "|");
   for (uint64_t m : c.population()) absl::StrAppend(&out, m, ",");
-  absl::StrAppend(&out, "|", c.time().evaluations(), " ", c.time().cache_hits(),
-                  " ", c.time().loop_cuts(), "|");
+  if (counters) {
+    absl::StrAppend(&out, "|", c.time().evaluations(), " ",
+                    c.time().cache_hits(), " ", c.time().loop_cuts(), "|");
+  }
   return absl::StrCat(out, c.curriculum_state().SerializeAsString(),
                       c.model().SerializeAsString(),
                       c.learner().SerializeAsString());
@@ -322,11 +332,12 @@ TEST_F(AuditPhaseTest, AJobTrainsTheSameWithTheAuditAsWithout) {
   for (const Arm& arm : kArms) {
     SCOPED_TRACE(arm.name);
     // With certification too, so that the worst-1% figures are recorded.
-    const std::string certify = "eval { certify_every: 8 } ";
-    auto off = RunJob(SmallJob(arm.mode, absl::StrCat(certify, arm.curriculum)),
-                      2, nullptr);
+    auto off = RunJob(
+        SmallJob(arm.mode,
+                 absl::StrCat("eval { certify_every: 8 } ", arm.curriculum)),
+        2, nullptr);
     auto on = RunJob(
-        SmallJob(arm.mode, absl::StrCat(certify, kAudit, arm.curriculum)), 2,
+        SmallJob(arm.mode, absl::StrCat(AuditAndCertify(8), arm.curriculum)), 2,
         nullptr);
     ASSERT_TRUE(off.ok() && on.ok());
     EXPECT_TRUE((*off)->audit().empty());
@@ -361,8 +372,9 @@ TEST_F(AuditPhaseTest, SameBytesOnOneOrThreeThreadsAndAfterARestore) {
             FinishAfterARestore(spec, static_cast<int>(stop),
                                 Coordinator::Phase::kAudit, completed);
         ASSERT_NE(restored, nullptr);
-        EXPECT_EQ(absl::StrCat(Training(*restored), AuditBytes(*restored)),
-                  expected);
+        EXPECT_EQ(
+            absl::StrCat(Training(*restored, false), AuditBytes(*restored)),
+            absl::StrCat(Training(**one, false), AuditBytes(**one)));
         ++restores;
       }
     }
@@ -376,9 +388,8 @@ TEST_F(AuditPhaseTest, SameBytesOnOneOrThreeThreadsAndAfterARestore) {
 TEST_F(AuditPhaseTest, RecordsTheShareOfTheWorstOnePercentTheBufferHolds) {
   for (const Arm& arm : {kArms[1], kArms[2]}) {
     SCOPED_TRACE(arm.name);
-    auto c =
-        MustCreate(SmallJob(arm.mode, absl::StrCat("eval { certify_every: 4 } ",
-                                                   kAudit, arm.curriculum)));
+    auto c = MustCreate(
+        SmallJob(arm.mode, absl::StrCat(AuditAndCertify(4), arm.curriculum)));
     UnitRunner runner;
     std::vector<HardestCheck> expected;
     std::vector<int> members;
@@ -408,7 +419,6 @@ TEST_F(AuditPhaseTest, RecordsTheShareOfTheWorstOnePercentTheBufferHolds) {
     }
     ASSERT_EQ(expected.size(), 4u);  // 0, 4, 8, 12
     ASSERT_EQ(c->curve().size(), 4u);
-    int held = 0;
     for (size_t i = 0; i < expected.size(); ++i) {
       const CurvePoint& p = c->curve()[i];
       ASSERT_TRUE(p.has_worst1_scenarios());
@@ -417,7 +427,6 @@ TEST_F(AuditPhaseTest, RecordsTheShareOfTheWorstOnePercentTheBufferHolds) {
       // ceil(48 / 100) = 1 scenario, plus every tie at its score.
       EXPECT_GE(p.worst1_scenarios(), 1);
       EXPECT_LE(p.worst1_held(), std::min(p.worst1_scenarios(), members[i]));
-      held += p.worst1_held();
     }
     // Without the audit, no worst-1% figures.
     auto plain = RunJob(
@@ -441,9 +450,7 @@ std::string ReadAll(const std::string& path) {
 TEST_F(AuditPhaseTest, WritesAuditCsvAndWorst1Csv) {
   const TempDir out("scoe-audit-csv-");
   ASSERT_TRUE(out.ok());
-  auto job = RunJob(
-      SmallJob("scoe", absl::StrCat("eval { certify_every: 8 } ", kAudit)), 2,
-      nullptr);
+  auto job = RunJob(SmallJob("scoe", AuditAndCertify(8)), 2, nullptr);
   ASSERT_TRUE(job.ok()) << job.status();
   ASSERT_TRUE(WriteResults(**job, out.path()).ok());
   const std::vector<std::string> lines = absl::StrSplit(

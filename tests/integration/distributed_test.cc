@@ -156,6 +156,29 @@ TEST_F(Distributed, OneAndThreeEvaluatorsGiveTheReferenceResult) {
   (void)e1;
 }
 
+// The audit (eval.audit_every) over the evaluators: its rows are those of
+// the in-process run, and the job trains as the reference without it.
+TEST_F(Distributed, AnAuditedJobOnTwoEvaluatorsIsTheReferenceAndAuditsAlike) {
+  const std::string audited = dir_ + "/audited";
+  ASSERT_EQ(Cli({"run", "--config", spec_, "--seed", "7", "--threads", "1",
+                 "--audit-every", "20", "--out", audited}),
+            0);
+  it::ExpectSameResults(audited, dir_ + "/reference");
+  const std::string audit = Slurp(audited + "/audit.csv");
+  // Three audits (0, 20, 40) of the population and the sample, three scores.
+  EXPECT_EQ(std::count(audit.begin(), audit.end(), '\n'), 1 + 3 * 2 * 3)
+      << audit;
+  StartServer(0);
+  StartWorker("learner");
+  StartWorker("evaluator");
+  StartWorker("evaluator");
+  const std::string job = CliLastLine(Remote(
+      {"submit", "--config", spec_, "--seed", "7", "--audit-every", "20"}));
+  ExpectSameAsReference(job);
+  EXPECT_EQ(Slurp(absl::StrCat(dir_, "/results-", job, "-1/audit.csv")),
+            audit);
+}
+
 TEST_F(Distributed, TwoJobsShareOneWorkerPool) {
   ASSERT_EQ(Cli({"run", "--config", spec_, "--seed", "8", "--threads", "1",
                  "--out", dir_ + "/reference8"}),
