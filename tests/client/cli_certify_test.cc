@@ -211,7 +211,8 @@ TEST_F(CliCertifyTest, MembersOfABuffer) {
   int slot = 0;
   for (int i : {0, 20, 47, 20}) {  // one duplicate
     const std::string sc = FormatScenario(layout, ScenarioFromMask(masks[i]));
-    absl::StrAppend(&buffer, ++slot, ",\"", sc, "\",0.5,", slot, "\n");
+    ++slot;
+    absl::StrAppend(&buffer, slot, ",\"", sc, "\",0.5,", slot, "\n");
     if (slot < 4) absl::StrAppend(&hardest, slot, ",\"", sc, "\",-1,0\n");
   }
   const std::string results = Path("buffer-results");
