@@ -159,9 +159,17 @@ TEST_F(Distributed, OneAndThreeEvaluatorsGiveTheReferenceResult) {
 // The audit (eval.audit_every) over the evaluators: its rows are those of
 // the in-process run, and the job trains as the reference without it.
 TEST_F(Distributed, AnAuditedJobOnTwoEvaluatorsIsTheReferenceAndAuditsAlike) {
+  // kTinySpec with the audit at 0, 20 and 40 over a sample of 50 draws.
+  std::string text = kTinySpec;
+  const std::string eval = "hardest_count: 5 }";
+  ASSERT_NE(text.find(eval), std::string::npos);
+  text.replace(text.find(eval), eval.size(),
+               "hardest_count: 5 audit_every: 20 audit_sample: 50 }");
+  const std::string spec = dir_ + "/audited.textproto";
+  std::ofstream(spec) << text;
   const std::string audited = dir_ + "/audited";
-  ASSERT_EQ(Cli({"run", "--config", spec_, "--seed", "7", "--threads", "1",
-                 "--audit-every", "20", "--out", audited}),
+  ASSERT_EQ(Cli({"run", "--config", spec, "--seed", "7", "--threads", "1",
+                 "--out", audited}),
             0);
   it::ExpectSameResults(audited, dir_ + "/reference");
   const std::string audit = Slurp(audited + "/audit.csv");
@@ -172,11 +180,10 @@ TEST_F(Distributed, AnAuditedJobOnTwoEvaluatorsIsTheReferenceAndAuditsAlike) {
   StartWorker("learner");
   StartWorker("evaluator");
   StartWorker("evaluator");
-  const std::string job = CliLastLine(Remote(
-      {"submit", "--config", spec_, "--seed", "7", "--audit-every", "20"}));
+  const std::string job =
+      CliLastLine(Remote({"submit", "--config", spec, "--seed", "7"}));
   ExpectSameAsReference(job);
-  EXPECT_EQ(Slurp(absl::StrCat(dir_, "/results-", job, "-1/audit.csv")),
-            audit);
+  EXPECT_EQ(Slurp(absl::StrCat(dir_, "/results-", job, "-1/audit.csv")), audit);
 }
 
 TEST_F(Distributed, TwoJobsShareOneWorkerPool) {
