@@ -156,6 +156,36 @@ TEST_F(Distributed, OneAndThreeEvaluatorsGiveTheReferenceResult) {
   (void)e1;
 }
 
+// The audit (eval.audit_every) over the evaluators: its rows are those of
+// the in-process run, and the job trains as the reference without it.
+TEST_F(Distributed, AnAuditedJobOnTwoEvaluatorsIsTheReferenceAndAuditsAlike) {
+  // kTinySpec with the audit at 0, 20 and 40 over a sample of 50 draws.
+  std::string text = kTinySpec;
+  const std::string eval = "hardest_count: 5 }";
+  ASSERT_NE(text.find(eval), std::string::npos);
+  text.replace(text.find(eval), eval.size(),
+               "hardest_count: 5 audit_every: 20 audit_sample: 50 }");
+  const std::string spec = dir_ + "/audited.textproto";
+  std::ofstream(spec) << text;
+  const std::string audited = dir_ + "/audited";
+  ASSERT_EQ(Cli({"run", "--config", spec, "--seed", "7", "--threads", "1",
+                 "--out", audited}),
+            0);
+  it::ExpectSameResults(audited, dir_ + "/reference");
+  const std::string audit = Slurp(audited + "/audit.csv");
+  // Three audits (0, 20, 40) of the population and the sample, three scores.
+  EXPECT_EQ(std::count(audit.begin(), audit.end(), '\n'), 1 + 3 * 2 * 3)
+      << audit;
+  StartServer(0);
+  StartWorker("learner");
+  StartWorker("evaluator");
+  StartWorker("evaluator");
+  const std::string job =
+      CliLastLine(Remote({"submit", "--config", spec, "--seed", "7"}));
+  ExpectSameAsReference(job);
+  EXPECT_EQ(Slurp(absl::StrCat(dir_, "/results-", job, "-1/audit.csv")), audit);
+}
+
 TEST_F(Distributed, TwoJobsShareOneWorkerPool) {
   ASSERT_EQ(Cli({"run", "--config", spec_, "--seed", "8", "--threads", "1",
                  "--out", dir_ + "/reference8"}),
