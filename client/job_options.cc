@@ -33,6 +33,10 @@ void JobOptions::Add(CLI::App* cmd, bool with_mode_and_seed) {
                    "Generations per resume, 0..100000");
   flags::AddNumber(cmd, "--learning-rate", &learning_rate, 1e-8, 1.0,
                    "Adam learning rate, 1e-8..1");
+  cmd->add_option("--loop-rule", loop_rule,
+                  "dqn.loop_rule, training only: off (default), mark or cut "
+                  "(a greedy cycle in a training episode becomes a terminal "
+                  "failure; docs/learning.md, The loop rule)");
   cmd->add_option("--fitness", fitness,
                   "What the GA minimises: score (default), regret or failure");
   cmd->add_option("--curriculum", curriculum_kind,
@@ -80,6 +84,7 @@ absl::StatusOr<JobSpec> JobOptions::Build() const {
   if (generations) spec.mutable_ga()->set_generations(*generations);
   if (learning_rate)
     spec.mutable_dqn()->set_learning_rate(static_cast<float>(*learning_rate));
+  if (!loop_rule.empty()) spec.mutable_dqn()->set_loop_rule(loop_rule);
   if (!fitness.empty()) spec.mutable_ga()->set_fitness(fitness);
   if (!curriculum_kind.empty())
     spec.mutable_curriculum()->set_kind(curriculum_kind);

@@ -25,6 +25,7 @@ struct JobOptions {
   std::optional<int> mu;
   std::optional<int> generations;
   std::optional<double> learning_rate;
+  std::string loop_rule;        // dqn.loop_rule; empty: not given
   std::string fitness;          // ga.fitness; empty: not given
   std::string curriculum_kind;  // curriculum.kind; empty: not given
   std::string score;            // curriculum.score; empty: not given

@@ -16,6 +16,7 @@ scoe_test(domain_test SOURCES
   LIBS scoe_domain)
 scoe_test(learner_test SOURCES
   learner/dqn_test.cc learner/dqn_golden_test.cc learner/dqn_options_test.cc
+  learner/loop_rule_test.cc
   LIBS scoe_runner)
 scoe_test(eval_test SOURCES eval/evaluator_test.cc eval/certify_test.cc
   eval/score_terms_test.cc LIBS scoe_runner)

@@ -85,7 +85,8 @@ DqnLearner::DqnLearner(const DqnConfig& config, const FactoryLayout& layout)
       target_(online_),
       adam_(online_.num_params(), AdamFor(config)),
       replay_(config.replay_capacity(), config.prioritized_replay()),
-      head_outputs_(config.dueling() ? kNumActions + 1 : kNumActions) {
+      head_outputs_(config.dueling() ? kNumActions + 1 : kNumActions),
+      loop_rule_(GetLoopRule(config)) {
   const int in = online_.input_size();
   const int b = config.batch_size();
   obs_.resize(in);
@@ -111,6 +112,10 @@ DqnLearner::DqnLearner(const DqnConfig& config, const FactoryLayout& layout)
     abs_td_.resize(b);
   }
   if (config.grad_clip_norm() > 0) clipped_.resize(online_.num_params());
+  if (loop_rule_ != LoopRule::kOff) {
+    loop_seen_.resize(kMaxCells);
+    loop_rewards_.resize(layout.max_steps + 1);
+  }
   pending_.reserve(config.n_step());
   gamma_pow_.resize(config.n_step() + 1);
   for (int k = 0; k <= config.n_step(); ++k) {
@@ -228,11 +233,11 @@ void DqnLearner::set_parallel(bool on) {
   if (!on) background_.reset();
 }
 
-int DqnLearner::Act(const Factory& factory, const FactoryState& s) {
+int DqnLearner::Act(const Factory& factory, const FactoryState& s,
+                    bool* explored) {
   const double eps = Epsilon(config_, actions_);
-  if (rng_.UniformDouble() < eps) {
-    return static_cast<int>(rng_.Uniform(kNumActions));
-  }
+  *explored = rng_.UniformDouble() < eps;
+  if (*explored) return static_cast<int>(rng_.Uniform(kNumActions));
   factory.WriteObservation(s, obs_.data());
   online_.Forward(obs_, 1, absl::MakeSpan(q1_));
   if (!config_.dueling()) return ArgMax(q1_.data(), kNumActions);
@@ -368,6 +373,22 @@ void DqnLearner::Emit(size_t from, bool terminal) {
   replay_.Add(t);
 }
 
+LoopContinuation ContinueLoop(absl::Span<const float> rewards, int prev,
+                              int now, int max_steps, double gamma) {
+  // From `now` the greedy policy repeats the steps prev+1..now until
+  // max_steps (the state is the same and it sees no clock).
+  LoopContinuation c;
+  const int period = now - prev;
+  double discount = 1;
+  for (int k = 0; k < max_steps - now; ++k) {
+    const float r = rewards[prev + 1 + k % period];
+    c.score += static_cast<int>(r);
+    c.value += discount * r;
+    discount *= gamma;
+  }
+  return c;
+}
+
 TrainEpisodeResult DqnLearner::TrainEpisode(const Scenario& scenario) {
   const Factory factory(layout_, scenario);
   FactoryState s = factory.Initial();
@@ -375,11 +396,19 @@ TrainEpisodeResult DqnLearner::TrainEpisode(const Scenario& scenario) {
   double loss_sum = 0;
   const size_t n = config_.n_step();
   pending_.clear();
+  const bool track_loops = loop_rule_ != LoopRule::kOff;
+  int last_explored = -1;  // time of the last action epsilon drew
+  if (track_loops) {
+    std::fill(loop_seen_.begin(), loop_seen_.end(), int16_t{-1});
+    loop_seen_[s.agent] = 0;
+  }
   while (true) {
-    const int a = Act(factory, s);
+    bool explored;
+    const int a = Act(factory, s, &explored);
     Transition t{};
     t.set_obstacles(factory.obstacles());
     t.state = s;
+    const int8_t carried_before = s.carried;
     const StepResult r = factory.Step(s, a);
     ++actions_;
     t.next = s;
@@ -387,6 +416,28 @@ TrainEpisodeResult DqnLearner::TrainEpisode(const Scenario& scenario) {
     t.terminal = r.success ? 1 : 0;
     t.steps = 1;
     t.reward = static_cast<float>(r.reward);
+    bool loop_cut = false;
+    if (track_loops && !r.done) {
+      const int now = s.t;
+      if (explored) last_explored = now;
+      loop_rewards_[now] = r.reward;
+      if (s.carried != carried_before) {
+        std::fill(loop_seen_.begin(), loop_seen_.end(), int16_t{-1});
+      } else if (const int prev = loop_seen_[s.agent];
+                 prev >= 0 && last_explored <= prev) {
+        // A greedy cycle: what the evaluator would cut as a failure.
+        const LoopContinuation c = ContinueLoop(
+            loop_rewards_, prev, now, layout_.max_steps, config_.gamma());
+        t.terminal = 1;
+        t.reward = static_cast<float>(r.reward + config_.gamma() * c.value);
+        ++result.loop_closures;
+        if (loop_rule_ == LoopRule::kCut) {
+          loop_cut = true;
+          result.score += c.score;
+        }
+      }
+      loop_seen_[s.agent] = static_cast<int16_t>(now);
+    }
     if (n == 1) {
       replay_.Add(t);
     } else {
@@ -406,7 +457,7 @@ TrainEpisodeResult DqnLearner::TrainEpisode(const Scenario& scenario) {
       loss_sum += TrainStep();
       ++result.gradient_steps;
     }
-    if (r.done) {
+    if (r.done || loop_cut) {
       result.success = r.success;
       result.steps = s.t;
       break;

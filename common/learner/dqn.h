@@ -2,7 +2,8 @@
 // epsilon-greedy exploration, a replay buffer of compact states, and the
 // sample-efficiency options of DqnConfig (Double DQN, Huber loss, reward
 // scaling, n-step returns, a dueling head, prioritized replay, gradient
-// clipping, soft target updates), each off by default. Its whole
+// clipping, soft target updates) and the loop rule against greedy cycles,
+// each off by default. Its whole
 // state saves to and restores from a `LearnerState` message; a restored learner
 // continues bit-identically to one that never stopped. Not thread-safe.
 #ifndef SCOE_COMMON_LEARNER_DQN_H_
@@ -30,7 +31,19 @@ struct TrainEpisodeResult {
   int steps = 0;
   int gradient_steps = 0;  // done during the episode
   double td_loss = 0;      // mean over those gradient steps, 0 if none
+  int loop_closures = 0;   // greedy cycles the loop rule acted on
 };
+
+// What a greedy agent that is back at the state of time `prev` at time `now`
+// gets until max_steps by repeating the steps prev+1..now, whose rewards are
+// rewards[prev + 1 .. now]: the evaluator's closed-form score and its
+// discounted value sum_k gamma^k r_k (k from 0, the step after `now`).
+struct LoopContinuation {
+  int score = 0;
+  double value = 0;
+};
+LoopContinuation ContinueLoop(absl::Span<const float> rewards, int prev,
+                              int now, int max_steps, double gamma);
 
 class DqnLearner {
  public:
@@ -70,7 +83,8 @@ class DqnLearner {
 
  private:
   DqnLearner(const DqnConfig& config, const FactoryLayout& layout);
-  int Act(const Factory& factory, const FactoryState& s);
+  // `explored`: whether epsilon drew the action (rather than the argmax).
+  int Act(const Factory& factory, const FactoryState& s, bool* explored);
   float TrainStep();
   // n-step: stores pending_[from..] as one transition.
   void Emit(size_t from, bool terminal);
@@ -98,6 +112,13 @@ class DqnLearner {
   // ones (at most n_step), and gamma^k for k = 0..n_step.
   std::vector<Transition> pending_;
   std::vector<float> gamma_pow_;
+
+  // Loop rule (DqnConfig.loop_rule), per episode: the time each cell was
+  // last visited since the carried item last changed (-1: not since), and
+  // the reward of the step at each time.
+  const LoopRule loop_rule_;
+  std::vector<int16_t> loop_seen_;
+  std::vector<float> loop_rewards_;
 
   // Workspaces, allocated once.
   std::vector<float> obs_;  // one observation

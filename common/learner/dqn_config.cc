@@ -26,6 +26,14 @@ void SetFastOptions(DqnConfig* c) {
   c->set_target_tau(0.005f);
 }
 
+std::vector<std::string> LoopRuleNames() { return {"off", "mark", "cut"}; }
+
+LoopRule GetLoopRule(const DqnConfig& c) {
+  if (c.loop_rule() == "mark") return LoopRule::kMark;
+  if (c.loop_rule() == "cut") return LoopRule::kCut;
+  return LoopRule::kOff;
+}
+
 std::vector<std::string> DqnPresetNames() {
   return {"paper", "standard", "fast"};
 }
@@ -112,6 +120,20 @@ absl::StatusOr<DqnConfig> ResolveDqnConfig(const DqnConfig& in) {
   check.Range("priority_epsilon", c.priority_epsilon(), 1e-12, 1e6);
   check.Range("grad_clip_norm", c.grad_clip_norm(), 0, 1e9);
   check.Range("target_tau", c.target_tau(), 0, 1);
+  // Unset stays unset and an explicit "off" is cleared: the default adds no
+  // byte to a resolved config (job ids, learner states, golden hashes).
+  if (c.has_loop_rule() && c.loop_rule() == "off") c.clear_loop_rule();
+  if (c.has_loop_rule()) {
+    if (c.loop_rule() != "mark" && c.loop_rule() != "cut") {
+      check.Add(absl::InvalidArgumentError(absl::StrCat(
+          "dqn.loop_rule: '", c.loop_rule(),
+          "' (allowed: ", absl::StrJoin(LoopRuleNames(), ", "), ")")));
+    } else if (c.n_step() != 1) {
+      check.Add(absl::InvalidArgumentError(
+          absl::StrCat("dqn.loop_rule: '", c.loop_rule(),
+                       "' needs n_step 1 (n_step is ", c.n_step(), ")")));
+    }
+  }
   if (!check.status().ok()) return check.status();
   return c;
 }

@@ -31,6 +31,13 @@ absl::StatusOr<DqnConfig> ResolveDqnConfig(const DqnConfig& config);
 nn::NetworkConfig ToNetworkConfig(const NetworkSpec& spec,
                                   const FactoryLayout& layout);
 
+// DqnConfig.loop_rule (proto/dqn.proto): what a training episode does when
+// the greedy policy closes a cycle.
+enum class LoopRule { kOff, kMark, kCut };
+std::vector<std::string> LoopRuleNames();
+// The rule of a resolved config (unset: off).
+LoopRule GetLoopRule(const DqnConfig& config);
+
 // epsilon after `actions` actions (SPEC: 0.1^(t/40000), then 0.1).
 double Epsilon(const DqnConfig& config, int64_t actions);
 
