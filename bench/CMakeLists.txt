@@ -19,3 +19,9 @@ if(TARGET scoe-server)
   target_compile_definitions(certify_bench PRIVATE SCOE_BENCH_BIN_DIR="${CMAKE_BINARY_DIR}")
   add_dependencies(certify_bench scoe-server scoe-worker)
 endif()
+if(TARGET scoe_server_lib)
+  # The cost of the directory fsync and of the sealed, two-deep checkpoint
+  # (docs/distributed.md, "Durability").
+  add_executable(durability_bench durability_bench.cc)
+  target_link_libraries(durability_bench PRIVATE scoe_server_lib)
+endif()

@@ -13,6 +13,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
+#include "absl/time/time.h"
 #include "client/cli_common.h"
 #include "client/job_options.h"
 #include "client/remote.h"
@@ -37,6 +38,20 @@ std::string LastTest(const v1::JobStatus& st) {
 const char* Numerics(const v1::JobStatus& st) {
   return st.numerics_fingerprint().empty() ? "-"
                                            : st.numerics_fingerprint().c_str();
+}
+
+// "stalled: cannot persist ..." for a job whose writes keep failing
+// (JobStatus.persist_stall), else "".
+std::string Stall(const v1::JobStatus& st) {
+  if (!st.has_persist_stall() || st.persist_stall().file().empty()) return "";
+  const v1::PersistStall& p = st.persist_stall();
+  return absl::StrCat("stalled: cannot persist '", p.file(), "': ", p.error(),
+                      " since ",
+                      absl::FormatTime("%Y-%m-%dT%H:%M:%SZ",
+                                       absl::FromUnixSeconds(p.since_unix()),
+                                       absl::UTCTimeZone()),
+                      " (", p.attempts(),
+                      " attempts; no units leased until it can be written)");
 }
 
 void PrintStatus(const v1::JobStatus& st) {
@@ -67,6 +82,8 @@ void PrintStatus(const v1::JobStatus& st) {
       static_cast<long long>(st.time().evaluations()),
       static_cast<long long>(st.time().cache_hits()), st.wall_seconds(),
       st.restarts(), numerics.c_str());
+  if (const std::string stall = Stall(st); !stall.empty())
+    std::printf("  %s\n", stall.c_str());
 }
 
 struct SubmitArgs {
@@ -122,6 +139,8 @@ int RunList(const JobArgs& a) {
                 j.phase().c_str(), static_cast<long long>(j.episodes()),
                 static_cast<long long>(j.total_episodes()), j.wall_seconds(),
                 Numerics(j), j.name().c_str());
+    if (const std::string stall = Stall(j); !stall.empty())
+      std::printf("       %s\n", stall.c_str());
   }
   return 0;
 }

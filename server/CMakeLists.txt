@@ -3,7 +3,8 @@
 find_package(prometheus-cpp CONFIG REQUIRED)
 find_package(civetweb CONFIG REQUIRED)
 add_library(scoe_server_lib hub.cc hub_jobs.cc hub_workers.cc job.cc job_store.cc
-  lease_table.cc metrics.cc numerics_admission.cc services.cc sweep_scheduler.cc)
+  lease_table.cc metrics.cc numerics_admission.cc sealed_file.cc services.cc
+  sweep_scheduler.cc)
 target_link_libraries(scoe_server_lib PUBLIC scoe_experiment scoe_rpc absl::synchronization
   prometheus-cpp::core)
 

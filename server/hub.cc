@@ -8,6 +8,7 @@
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
 #include "absl/time/clock.h"
 #include "common/base/log.h"
 #include "common/runner/results_dir.h"
@@ -16,7 +17,7 @@
 namespace scoe {
 Hub::Hub(HubOptions options)
     : options_(std::move(options)),
-      store_(options_.data_dir),
+      store_(options_.data_dir, options_.write_retry),
       leases_(options_.lease) {}
 
 Hub::~Hub() {
@@ -71,11 +72,26 @@ absl::Status Hub::Start() {
 absl::Status Hub::LoadJob(const std::string& id) {
   auto job = std::make_unique<Job>();
   job->id = id;
-  if (auto s = store_.ReadMeta(id, &job->meta); !s.ok()) return s;
   job->run_start = absl::Now();
+  if (auto s = store_.ReadMeta(id, &job->meta); !s.ok()) {
+    // Listed as failed, naming the file, rather than missing; the damaged
+    // file is left as it is for a person to look at.
+    job->meta.Clear();
+    job->meta.set_job_id(id);
+    job->meta.set_state(v1::JOB_STATE_FAILED);
+    job->meta.set_error(absl::StrCat("cannot load: ", s.message()));
+    Log("scoe-server", "job %s: %s", id, job->meta.error());
+  }
   if (job->meta.state() == v1::JOB_STATE_RUNNING) {
     JobCheckpoint cp;
-    absl::Status s = store_.ReadCheckpoint(id, &cp);
+    std::vector<std::string> damaged;
+    absl::Status s = store_.LoadCheckpoint(id, &cp, &damaged);
+    if (s.ok() && !damaged.empty()) {
+      Log("scoe-server",
+          "job %s: %s; resuming from the previous checkpoint "
+          "(checkpoint.prev.pb)",
+          id, absl::StrJoin(damaged, "; "));
+    }
     absl::StatusOr<std::unique_ptr<Coordinator>> c =
         s.ok() ? Coordinator::Restore(cp)
                : absl::StatusOr<std::unique_ptr<Coordinator>>(s);
@@ -191,13 +207,33 @@ void Hub::Pump(Job& job) {
   }
   if (c.boundaries() != job.boundary_saved) SaveCheckpoint(job);
   if (c.done()) {
-    absl::Status s = WriteResults(c, store_.ResultsDir(job.id));
+    const std::string dir = store_.ResultsDir(job.id);
+    const absl::Status s = WriteResults(c, dir);
+    const absl::Time now = absl::Now();
     if (!s.ok()) {
-      Finish(job, v1::JOB_STATE_FAILED,
-             absl::StrCat("writing results: ", s.ToString()));
-    } else {
-      Finish(job, v1::JOB_STATE_SUCCEEDED, "");
+      // Disk full or an I/O error: the job waits, done, and the reaper tries
+      // again (the same bytes: the coordinator no longer changes).
+      if (!job.results_pending) {
+        job.stall.set_file(dir);
+        job.stall.set_since_unix(absl::ToUnixSeconds(now));
+        Log("scoe-server",
+            "job %s: write failed: %s: results not written, retrying every "
+            "%.1f s",
+            job.id, s.ToString(), absl::ToDoubleSeconds(options_.write_retry));
+      }
+      job.results_pending = true;
+      job.stall.set_error(std::string(s.message()));
+      job.stall.set_attempts(job.stall.attempts() + 1);
+      job.results_retry = now + options_.write_retry;
+      return;
     }
+    if (job.results_pending) {
+      Log("scoe-server", "job %s: results written after %d failed attempts",
+          job.id, job.stall.attempts());
+      job.results_pending = false;
+      job.stall.Clear();
+    }
+    Finish(job, v1::JOB_STATE_SUCCEEDED, "");
     return;
   }
   std::vector<WorkUnit> units = c.TakeUnits();
@@ -245,6 +281,36 @@ void Hub::Finish(Job& job, v1::JobState state, const std::string& error) {
   scheduler_.Wake();
 }
 
+void Hub::SyncStalls(absl::Time now) {
+  const std::map<std::string, JobStore::Stall> stalls = store_.Stalls();
+  for (auto& [id, job] : jobs_) {
+    if (job->results_pending) {
+      if (now >= job->results_retry) {
+        Pump(*job);
+        Touch(*job);
+      }
+      continue;
+    }
+    auto it = stalls.find(id);
+    if (it == stalls.end()) {
+      if (Stalled(*job)) {
+        job->stall.Clear();
+        Touch(*job);
+        work_cv_.SignalAll();  // its units may be leased again
+      }
+      continue;
+    }
+    const JobStore::Stall& st = it->second;
+    if (job->stall.attempts() == st.attempts && job->stall.file() == st.file)
+      continue;
+    job->stall.set_file(st.file);
+    job->stall.set_error(st.error);
+    job->stall.set_since_unix(absl::ToUnixSeconds(st.since));
+    job->stall.set_attempts(st.attempts);
+    Touch(*job);
+  }
+}
+
 void Hub::ReapLoop() {
   absl::MutexLock lock(&mu_);
   absl::Time last_server_metrics = absl::InfinitePast();
@@ -252,6 +318,7 @@ void Hub::ReapLoop() {
     progress_cv_.WaitWithTimeout(&mu_, absl::Milliseconds(100));
     const absl::Time now = absl::Now();
     ExpireLeases(now);
+    SyncStalls(now);
     if (now - last_server_metrics >= absl::Milliseconds(100)) {
       UpdateServerMetrics();
       last_server_metrics = now;

@@ -54,6 +54,9 @@ struct HubOptions {
   std::string data_dir;
   // How long a lease lasts without ExtendLease. Default 30 s.
   absl::Duration lease = absl::Seconds(30);
+  // How often a failed write of the data directory (disk full, I/O error)
+  // is tried again. Default 1 s.
+  absl::Duration write_retry = absl::Seconds(1);
 };
 
 class Hub final {
@@ -151,6 +154,9 @@ class Hub final {
   void ReapLoop();
   // Puts the units of expired leases back at the front of their queues.
   void ExpireLeases(absl::Time now) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // Copies the store's stalls into the jobs (waking LeaseUnit when one
+  // clears) and tries a pending results directory again; from the reaper.
+  void SyncStalls(absl::Time now) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // scoe_jobs{state}, scoe_connected_workers{role} and every job's queue
   // gauges; from the reaper, every 100 ms.
   void UpdateServerMetrics() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);

@@ -54,7 +54,12 @@ absl::StatusOr<v1::SubmitResponse> Hub::Submit(const v1::SubmitRequest& req) {
     ticket = store_.WriteTicket();
   }
   // Durable before the client hears the id.
-  store_.WaitForWrites(ticket);
+  if (absl::Status s = store_.WaitForWrites(ticket); !s.ok()) {
+    return absl::UnavailableError(absl::StrCat(
+        "job ", resp.job_id(), " is accepted but not durable: ", s.message(),
+        "; it runs once its files can be written (and is lost if the server "
+        "stops before)"));
+  }
   return resp;
 }
 
@@ -143,7 +148,8 @@ absl::StatusOr<JobCheckpoint> Hub::Progress(const std::string& job_id) {
   }
   // The final checkpoint was queued before the job was marked finished, and
   // the writer may not have written it yet.
-  store_.WaitForWrites(ticket);
+  // A stalled final checkpoint: the one before it is what the disk has.
+  store_.WaitForWrites(ticket).IgnoreError();
   JobCheckpoint disk;
   // A job that ended before its first checkpoint has nothing more to show.
   if (!store_.ReadCheckpointOnly(job_id, &disk).ok()) return cp;
@@ -293,7 +299,13 @@ absl::StatusOr<v1::SubmitSweepResponse> Hub::SubmitSweep(
     scheduler_.Wake();
     ticket = store_.WriteTicket();
   }
-  store_.WaitForWrites(ticket);
+  if (absl::Status s = store_.WaitForWrites(ticket); !s.ok()) {
+    return absl::UnavailableError(
+        absl::StrCat("sweep ", resp.sweep_id(),
+                     " is accepted but not durable: ", s.message(),
+                     "; its writes are retried (and lost if the server "
+                     "stops before they succeed)"));
+  }
   return resp;
 }
 

@@ -119,7 +119,9 @@ absl::StatusOr<v1::LeaseUnitResponse> Hub::LeaseUnit(
     const size_t n = job_order_.size();
     for (size_t k = 0; k < n; ++k) {
       Job& job = *jobs_[job_order_[(round_robin_ + k) % n]];
-      if (job.meta.state() != v1::JOB_STATE_RUNNING) continue;
+      // A stalled job's results could not be made durable: none of its
+      // units until its writes go through again.
+      if (job.meta.state() != v1::JOB_STATE_RUNNING || Stalled(job)) continue;
       const std::string& pinned = job.meta.numerics_fingerprint();
       if (reads_learners && pinned.empty() && !learners_read) {
         learners = leases_.ConnectedLearnerNumerics(now);

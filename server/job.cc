@@ -40,7 +40,11 @@ v1::JobStatus StatusFromMeta(const Job& job) {
 }  // namespace
 
 v1::JobStatus StatusOf(const Job& job) {
-  if (!job.coord) return StatusFromMeta(job);
+  if (!job.coord) {
+    v1::JobStatus st = StatusFromMeta(job);
+    if (Stalled(job)) *st.mutable_persist_stall() = job.stall;
+    return st;
+  }
   const Coordinator& c = *job.coord;
   v1::JobStatus st;
   st.set_job_id(job.id);
@@ -71,6 +75,7 @@ v1::JobStatus StatusOf(const Job& job) {
   *st.mutable_time() = c.time();
   st.set_restarts(job.meta.restarts());
   st.set_numerics_fingerprint(job.meta.numerics_fingerprint());
+  if (Stalled(job)) *st.mutable_persist_stall() = job.stall;
   return st;
 }
 

@@ -49,7 +49,18 @@ struct Job {
   ServerMetrics::JobSeries metrics;
   // Progress already counted in metrics.episodes / metrics.evaluations.
   int64_t episodes_counted = 0, evals_counted = 0;
+  // Set (file non-empty) while a write of the job keeps failing: the store's
+  // stall (JobStore::Stalls, copied by the reaper) or, once the coordinator
+  // is done, the results directory's. No unit of a stalled job is leased.
+  v1::PersistStall stall;
+  // The results directory could not be written; Pump tries again from the
+  // reaper at results_retry.
+  bool results_pending = false;
+  absl::Time results_retry;
 };
+
+// Whether the job's latest state is not durable (JobStatus.persist_stall).
+inline bool Stalled(const Job& job) { return !job.stall.file().empty(); }
 
 // The job's status: live from its coordinator, else from its meta.
 v1::JobStatus StatusOf(const Job& job);

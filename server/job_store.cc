@@ -3,12 +3,17 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <utility>
 
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "absl/time/clock.h"
 #include "common/base/file_io.h"
 #include "common/base/log.h"
 #include "common/base/text_proto.h"
+#include "server/sealed_file.h"
 
 namespace scoe {
 namespace {
@@ -17,9 +22,32 @@ std::string LearnerPath(const std::string& dir, int64_t version) {
   return absl::StrCat(dir, "/learner-", version, ".pb");
 }
 
+// Removes the learner-<v>.pb files of `dir` whose v is neither `a` nor `b`.
+void RemoveLearnersBut(const std::string& dir, int64_t a, int64_t b) {
+  for (const std::string& name : ListDir(dir)) {
+    int64_t v;
+    if (name.rfind("learner-", 0) != 0 || name.size() < 12 ||
+        name.substr(name.size() - 3) != ".pb" ||
+        !absl::SimpleAtoi(name.substr(8, name.size() - 11), &v)) {
+      continue;
+    }
+    if (v != a && v != b) ::unlink((dir + "/" + name).c_str());
+  }
+}
+
+// One checkpoint file with the learner state it names.
+absl::Status ReadOneCheckpoint(const std::string& dir, const std::string& path,
+                               JobCheckpoint* cp) {
+  cp->Clear();
+  if (auto s = ReadSealedProto(path, cp); !s.ok()) return s;
+  return ReadSealedProto(LearnerPath(dir, cp->model_version()),
+                         cp->mutable_learner());
+}
+
 }  // namespace
 
-JobStore::JobStore(std::string data_dir) : data_dir_(std::move(data_dir)) {}
+JobStore::JobStore(std::string data_dir, absl::Duration retry)
+    : data_dir_(std::move(data_dir)), retry_(retry) {}
 
 JobStore::~JobStore() {
   Shutdown();
@@ -79,25 +107,38 @@ absl::Status JobStore::MakeJobDir(const std::string& id) const {
 
 absl::Status JobStore::ReadMeta(const std::string& id,
                                 v1::JobMeta* meta) const {
-  return ReadBinaryProto(JobDir(id) + "/meta.pb", meta);
+  return ReadSealedProto(JobDir(id) + "/meta.pb", meta);
 }
 
-absl::Status JobStore::ReadCheckpoint(const std::string& id,
-                                      JobCheckpoint* cp) const {
+absl::Status JobStore::LoadCheckpoint(const std::string& id, JobCheckpoint* cp,
+                                      std::vector<std::string>* damaged) const {
   const std::string dir = JobDir(id);
-  if (auto s = ReadBinaryProto(dir + "/checkpoint.pb", cp); !s.ok()) return s;
-  return ReadBinaryProto(LearnerPath(dir, cp->model_version()),
-                         cp->mutable_learner());
+  const std::string current = dir + "/checkpoint.pb";
+  absl::Status s = ReadOneCheckpoint(dir, current, cp);
+  if (s.ok()) return s;
+  damaged->push_back(std::string(s.message()));
+  if (::access(current.c_str(), F_OK) == 0) {
+    // Never linked over the good previous one by the next save.
+    ::rename(current.c_str(), (current + ".damaged").c_str());
+  }
+  absl::Status prev = ReadOneCheckpoint(dir, dir + "/checkpoint.prev.pb", cp);
+  if (prev.ok()) return prev;
+  damaged->push_back(std::string(prev.message()));
+  return absl::DataLossError(
+      absl::StrCat("no good checkpoint: ", absl::StrJoin(*damaged, "; ")));
 }
 
 absl::Status JobStore::ReadCheckpointOnly(const std::string& id,
                                           JobCheckpoint* cp) const {
-  return ReadBinaryProto(JobDir(id) + "/checkpoint.pb", cp);
+  const std::string dir = JobDir(id);
+  if (ReadSealedProto(dir + "/checkpoint.pb", cp).ok()) return absl::OkStatus();
+  cp->Clear();
+  return ReadSealedProto(dir + "/checkpoint.prev.pb", cp);
 }
 
 absl::Status JobStore::ReadSweep(const std::string& path,
                                  SweepRecord* rec) const {
-  return ReadBinaryProto(path, rec);
+  return ReadSealedProto(path, rec);
 }
 
 absl::StatusOr<v1::FetchResultsResponse> JobStore::ReadResults(
@@ -116,37 +157,39 @@ absl::StatusOr<v1::FetchResultsResponse> JobStore::ReadResults(
 }
 
 void JobStore::SaveMeta(const std::string& id, const v1::JobMeta& meta) {
-  QueueWrite(JobDir(id) + "/meta.pb", meta.SerializeAsString());
+  QueueWrite(id, JobDir(id) + "/meta.pb", SealMessage(meta));
 }
 
 void JobStore::SaveSpec(const std::string& id, const JobSpec& spec) {
-  QueueWrite(JobDir(id) + "/spec.textproto", ToTextProto(spec));
+  QueueWrite(id, JobDir(id) + "/spec.textproto", ToTextProto(spec));
 }
 
 int64_t JobStore::SaveCheckpoint(const std::string& id, JobCheckpoint cp,
                                  int64_t learner_saved) {
   const std::string dir = JobDir(id);
-  const bool new_learner = cp.model_version() != learner_saved;
-  if (new_learner) {
-    QueueWrite(LearnerPath(dir, cp.model_version()),
-               cp.learner().SerializeAsString());
+  const int64_t version = cp.model_version();
+  if (version != learner_saved) {
+    QueueWrite(id, LearnerPath(dir, version), SealMessage(cp.learner()));
   }
   cp.clear_learner();
-  QueueWrite(
-      dir + "/checkpoint.pb", cp.SerializeAsString(),
-      new_learner && learner_saved >= 0 ? LearnerPath(dir, learner_saved) : "");
-  return cp.model_version();
+  // checkpoint.prev.pb (after the link) names learner_saved.
+  QueueWrite(id, dir + "/checkpoint.pb", SealMessage(cp),
+             dir + "/checkpoint.prev.pb", [dir, version, learner_saved]() {
+               RemoveLearnersBut(dir, version, learner_saved);
+             });
+  return version;
 }
 
 void JobStore::SaveSweep(const SweepRecord& rec) {
-  QueueWrite(absl::StrCat(data_dir_, "/sweeps/", rec.sweep_id(), ".pb"),
-             rec.SerializeAsString());
+  QueueWrite("sweep:" + rec.sweep_id(),
+             absl::StrCat(data_dir_, "/sweeps/", rec.sweep_id(), ".pb"),
+             SealMessage(rec));
 }
 
 void JobStore::ForgetRun(const std::string& id) const {
   const std::string dir = JobDir(id);
   for (const std::string& name : ListDir(dir)) {
-    if (name == "checkpoint.pb" || name.rfind("learner-", 0) == 0) {
+    if (name.rfind("checkpoint.", 0) == 0 || name.rfind("learner-", 0) == 0) {
       ::unlink((dir + "/" + name).c_str());
     }
   }
@@ -157,33 +200,129 @@ int64_t JobStore::WriteTicket() {
   return writes_queued_;
 }
 
-void JobStore::WaitForWrites(int64_t ticket) {
+absl::Status JobStore::WaitForWrites(int64_t ticket) {
   absl::MutexLock lock(&mu_);
-  while (writes_done_ < ticket && writer_running_) write_cv_.Wait(&mu_);
+  while (writer_running_ && !writes_.empty() && writes_.front().seq <= ticket) {
+    for (const Write& w : writes_) {
+      if (w.seq > ticket) break;
+      if (auto it = stalls_.find(w.key); it != stalls_.end())
+        return absl::DataLossError(it->second.stall.error);
+    }
+    write_cv_.Wait(&mu_);
+  }
+  return absl::OkStatus();
 }
 
-void JobStore::QueueWrite(std::string path, std::string data,
-                          std::string unlink_after) {
+std::map<std::string, JobStore::Stall> JobStore::Stalls() {
   absl::MutexLock lock(&mu_);
-  writes_.push_back(
-      Write{std::move(path), std::move(data), std::move(unlink_after)});
-  ++writes_queued_;
+  std::map<std::string, Stall> out;
+  for (const auto& [key, ks] : stalls_) out[key] = ks.stall;
+  return out;
+}
+
+void JobStore::QueueWrite(std::string key, std::string path, std::string data,
+                          std::string keep_previous,
+                          std::function<void()> after) {
+  Write w;
+  w.key = std::move(key);
+  w.path = std::move(path);
+  w.data = std::move(data);
+  w.keep_previous = std::move(keep_previous);
+  w.after = std::move(after);
+  absl::MutexLock lock(&mu_);
+  w.seq = ++writes_queued_;
+  writes_.push_back(std::move(w));
   write_cv_.SignalAll();
+}
+
+JobStore::Write* JobStore::NextWrite(absl::Time now, absl::Time* wake) {
+  // Keys with an earlier write still pending (or waiting for its retry).
+  std::vector<const std::string*> blocked;
+  for (Write& w : writes_) {
+    if (std::any_of(blocked.begin(), blocked.end(),
+                    [&](const std::string* k) { return *k == w.key; })) {
+      continue;
+    }
+    auto it = stalls_.find(w.key);
+    if (it != stalls_.end() && !shutdown_ && it->second.next_try > now) {
+      *wake = std::min(*wake, it->second.next_try);
+      blocked.push_back(&w.key);
+      continue;
+    }
+    return &w;
+  }
+  return nullptr;
+}
+
+absl::Status JobStore::DoWrite(const Write& w) {
+  if (!w.keep_previous.empty() && ::access(w.path.c_str(), F_OK) == 0) {
+    if (auto s = LinkOver(w.path, w.keep_previous); !s.ok()) return s;
+  }
+  if (auto s = WriteFileAtomic(w.path, w.data); !s.ok()) return s;
+  if (w.after) w.after();
+  return absl::OkStatus();
 }
 
 void JobStore::WriteLoop() {
   absl::MutexLock lock(&mu_);
   while (true) {
-    while (writes_.empty() && !shutdown_) write_cv_.Wait(&mu_);
-    if (writes_.empty()) break;  // shut down and drained
-    Write w = std::move(writes_.front());
-    writes_.pop_front();
+    if (writes_.empty() && shutdown_) break;  // shut down and drained
+    absl::Time wake = absl::InfiniteFuture();
+    Write* w = NextWrite(absl::Now(), &wake);
+    if (w == nullptr) {
+      if (wake == absl::InfiniteFuture()) {
+        write_cv_.Wait(&mu_);
+      } else {
+        write_cv_.WaitWithDeadline(&mu_, wake);
+      }
+      continue;
+    }
+    // Elements of a deque stay where they are while others are pushed at
+    // the back, and only this thread removes any: `*w` stays valid.
     mu_.Unlock();
-    absl::Status s = WriteFileAtomic(w.path, w.data);
-    if (!s.ok()) Log("scoe-server", "write failed: %s", s.ToString());
-    if (s.ok() && !w.unlink_after.empty()) ::unlink(w.unlink_after.c_str());
+    const absl::Status s = DoWrite(*w);
     mu_.Lock();
-    ++writes_done_;
+    const int64_t seq = w->seq;
+    const std::string key = w->key;
+    const absl::Time now = absl::Now();
+    if (s.ok()) {
+      if (auto it = stalls_.find(key); it != stalls_.end()) {
+        Log("scoe-server", "%s: '%s' written after %d failed attempts (%.1f s)",
+            key, w->path, it->second.stall.attempts,
+            absl::ToDoubleSeconds(now - it->second.stall.since));
+        stalls_.erase(it);
+      }
+      writes_.erase(
+          std::find_if(writes_.begin(), writes_.end(),
+                       [seq](const Write& x) { return x.seq == seq; }));
+    } else {
+      KeyStall& ks = stalls_[key];
+      if (ks.stall.attempts == 0) {
+        ks.stall.file = w->path;
+        ks.stall.since = now;
+        Log("scoe-server",
+            "write failed: %s: %s: stalled, retrying every %.1f s (no units "
+            "of it are leased meanwhile)",
+            key, s.ToString(), absl::ToDoubleSeconds(retry_));
+      }
+      ++ks.stall.attempts;
+      ks.stall.error = std::string(s.message());
+      ks.next_try = now + retry_;
+      if (shutdown_) {
+        // The last try failed: this key's pending writes are lost, in order
+        // (none of them may land without the ones before it).
+        for (auto it = writes_.begin(); it != writes_.end();) {
+          if (it->key != key) {
+            ++it;
+            continue;
+          }
+          Log("scoe-server", "%s: '%s' not written at shutdown: %s", key,
+              it->path, ks.stall.error);
+          it = writes_.erase(it);
+        }
+        stalls_.erase(key);
+      }
+    }
     write_cv_.SignalAll();
   }
   writer_running_ = false;

@@ -2,15 +2,25 @@
 // startup, and writing them behind the caller's back on one thread, in the
 // order they were queued.
 //
-// Threading: every method may be called from any thread. The write queue is
-// guarded by the store's own mutex, held only briefly by callers (the Hub
-// calls in with its jobs mutex held: Hub::mu_ before JobStore::mu_, never the
-// reverse) and released by the writer while a file is written. Reads
-// (ReadMeta, ReadCheckpoint[Only], ReadSweep, ReadResults) and ForgetRun touch
-// only
-// files and take no lock. The writer thread runs from StartWriter until
-// Shutdown, then drains what is queued and exits; Join waits for it.
+// Threading: every method may be called from any thread. The write queue and
+// the stalls are guarded by the store's own mutex, held only briefly by
+// callers (the Hub calls in with its jobs mutex held: Hub::mu_ before
+// JobStore::mu_, never the reverse) and released by the writer while a file
+// is written. Reads (ReadMeta, LoadCheckpoint, ReadCheckpointOnly, ReadSweep,
+// ReadResults) and ForgetRun touch only files and take no lock. The writer
+// thread runs from StartWriter until Shutdown, then drains what is queued
+// (one last try for a stalled write) and exits; Join waits for it.
 //
+// Failed writes: the writes of one job (or one sweep) land in the order they
+// were queued. When one fails (disk full, I/O error) it stays at the head of
+// its job's writes, the job is stalled (Stalls(): which file, the error,
+// since when) and the writer tries it again every `retry` (default 1 s)
+// while it goes on with other jobs' writes; the first success clears the
+// stall. Nothing already on disk is damaged: WriteFileAtomic leaves the old
+// file in place, and a later write of the job (a checkpoint naming a learner
+// file that is not down) never overtakes the failed one.
+//
+// Every binary file is a v1::SealedFile (sealed_file.h), checked when read.
 // Data directory layout:
 //   jobs/<job id>/meta.pb          JobMeta: state, error, submission time,
 //                                  wall seconds, the numerics fingerprint
@@ -20,9 +30,16 @@
 //                                  the server does not read it back)
 //   jobs/<job id>/checkpoint.pb    JobCheckpoint at the last phase boundary,
 //                                  learner removed
+//   jobs/<job id>/checkpoint.prev.pb  the checkpoint before it (a hard link
+//                                  made just before checkpoint.pb is
+//                                  replaced): what a restart falls back to
+//                                  when checkpoint.pb or its learner file is
+//                                  damaged
 //   jobs/<job id>/learner-<v>.pb   the LearnerState of model version v
 //                                  (written only when the version changes;
-//                                  the checkpoint names v)
+//                                  the checkpoints name v; the files neither
+//                                  names are removed once checkpoint.pb is
+//                                  down)
 //   jobs/<job id>/results/         WriteResults output once the job has
 //                                  succeeded
 //   sweeps/<sweep id>.pb           SweepRecord: the sweep file, its axes and
@@ -32,6 +49,8 @@
 
 #include <cstdint>
 #include <deque>
+#include <functional>
+#include <map>
 #include <string>
 #include <thread>
 #include <vector>
@@ -40,6 +59,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
+#include "absl/time/time.h"
 #include "proto/scoe_service.pb.h"
 #include "proto/sweep.pb.h"
 
@@ -47,7 +67,9 @@ namespace scoe {
 
 class JobStore final {
  public:
-  explicit JobStore(std::string data_dir);
+  // `retry`: how long the writer waits before trying a failed write again.
+  explicit JobStore(std::string data_dir,
+                    absl::Duration retry = absl::Seconds(1));
   // Shuts the writer down and joins it (after draining).
   ~JobStore();
   JobStore(const JobStore&) = delete;
@@ -68,10 +90,16 @@ class JobStore final {
   absl::Status MakeJobDir(const std::string& id) const;
 
   absl::Status ReadMeta(const std::string& id, v1::JobMeta* meta) const;
-  // The checkpoint with the learner state it names put back in.
-  absl::Status ReadCheckpoint(const std::string& id, JobCheckpoint* cp) const;
+  // The checkpoint with the learner state it names put back in: from
+  // checkpoint.pb, or, when it or its learner file is missing or damaged,
+  // from checkpoint.prev.pb. A damaged checkpoint.pb is renamed
+  // checkpoint.pb.damaged (so that it never becomes the previous one) and
+  // each problem met is added to `*damaged` (naming the file). DataLoss
+  // naming every file tried when neither is good.
+  absl::Status LoadCheckpoint(const std::string& id, JobCheckpoint* cp,
+                              std::vector<std::string>* damaged) const;
   // The checkpoint alone, without the learner state it names (what the Lab
-  // shows of a finished job).
+  // shows of a finished job); checkpoint.prev.pb if checkpoint.pb is bad.
   absl::Status ReadCheckpointOnly(const std::string& id,
                                   JobCheckpoint* cp) const;
   absl::Status ReadSweep(const std::string& path, SweepRecord* rec) const;
@@ -84,9 +112,11 @@ class JobStore final {
   void SaveMeta(const std::string& id, const v1::JobMeta& meta);
   void SaveSpec(const std::string& id, const JobSpec& spec);
   // Writes `cp` without its learner state, and the learner state (~3.3 MB)
-  // only if its version is not `learner_saved` (-1: none yet); the old
-  // learner file goes once the checkpoint naming the new one is down.
-  // Returns the version of the learner file the checkpoint names.
+  // only if its version is not `learner_saved` (-1: none yet), the version
+  // the checkpoint queued before names. The old checkpoint.pb becomes
+  // checkpoint.prev.pb just before the new one replaces it; once it is down,
+  // learner files named by neither are removed. Returns the version of the
+  // learner file the checkpoint names.
   int64_t SaveCheckpoint(const std::string& id, JobCheckpoint cp,
                          int64_t learner_saved);
   void SaveSweep(const SweepRecord& rec);
@@ -95,26 +125,57 @@ class JobStore final {
   void ForgetRun(const std::string& id) const;
 
   // How many writes have been queued so far; WaitForWrites(ticket) returns
-  // once that many are on disk (at once if the writer is not running).
+  // OK once the first `ticket` are on disk (at once if the writer is not
+  // running), or the error of a stalled one among them (DataLoss naming the
+  // file; the write is still retried).
   int64_t WriteTicket();
-  void WaitForWrites(int64_t ticket);
+  absl::Status WaitForWrites(int64_t ticket);
+
+  // A job (or sweep) whose next write keeps failing.
+  struct Stall {
+    std::string file;   // the file being written
+    std::string error;  // the last attempt's error
+    absl::Time since;   // the first failed attempt
+    int attempts = 0;   // failed attempts so far
+  };
+  // The stalls now, by job id ("sweep:<id>" for a sweep record).
+  std::map<std::string, Stall> Stalls();
 
  private:
   struct Write {
-    std::string path, data, unlink_after;
+    int64_t seq = 0;  // 1, 2, ... in queue order (WriteTicket)
+    std::string key;  // job id or "sweep:<id>": one key's writes stay in order
+    std::string path, data;
+    // When set and `path` exists: link `path` to it before replacing `path`.
+    std::string keep_previous;
+    // Runs on the writer once `path` is down.
+    std::function<void()> after;
   };
-  void QueueWrite(std::string path, std::string data,
-                  std::string unlink_after = "");
+  void QueueWrite(std::string key, std::string path, std::string data,
+                  std::string keep_previous = "",
+                  std::function<void()> after = nullptr);
+  // The first write whose key has no earlier pending write and is not
+  // waiting for its retry time; null if none (`*wake`: the earliest retry).
+  Write* NextWrite(absl::Time now, absl::Time* wake)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  static absl::Status DoWrite(const Write& w);
   void WriteLoop();
 
   const std::string data_dir_;
+  const absl::Duration retry_;
   absl::Mutex mu_;
-  absl::CondVar write_cv_;  // a write was queued, done, or shutdown
+  absl::CondVar write_cv_;  // a write was queued, done, failed, or shutdown
   bool shutdown_ ABSL_GUARDED_BY(mu_) = false;
   bool writer_running_ ABSL_GUARDED_BY(mu_) = false;
+  // Pending writes in queue order; the writer removes a write once it is
+  // down (or dropped at shutdown), so writes_.front() is the oldest pending.
   std::deque<Write> writes_ ABSL_GUARDED_BY(mu_);
   int64_t writes_queued_ ABSL_GUARDED_BY(mu_) = 0;
-  int64_t writes_done_ ABSL_GUARDED_BY(mu_) = 0;
+  struct KeyStall {
+    Stall stall;
+    absl::Time next_try;
+  };
+  std::map<std::string, KeyStall> stalls_ ABSL_GUARDED_BY(mu_);
   std::thread writer_;
 };
 

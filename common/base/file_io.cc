@@ -29,43 +29,110 @@ absl::StatusOr<std::string> ReadFile(const std::string& path) {
   return ss.str();
 }
 
+namespace {
+
+std::string DirOf(const std::string& path) {
+  const size_t slash = path.rfind('/');
+  if (slash == std::string::npos) return ".";
+  return slash == 0 ? "/" : path.substr(0, slash);
+}
+
+std::string Errno() { return std::strerror(errno); }
+
+}  // namespace
+
+absl::Status SyncDir(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_DIRECTORY);
+  if (fd < 0) {
+    return absl::DataLossError(
+        absl::StrCat("cannot open directory '", path, "': ", Errno()));
+  }
+  const int rc = ::fsync(fd);
+  const std::string err = rc != 0 ? Errno() : "";
+  ::close(fd);
+  if (rc != 0) {
+    return absl::DataLossError(
+        absl::StrCat("cannot sync directory '", path, "': ", err));
+  }
+  return absl::OkStatus();
+}
+
 absl::Status WriteFileAtomic(const std::string& path, absl::string_view data) {
   const std::string tmp = path + ".tmp";
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   if (fd < 0) {
-    return absl::PermissionDeniedError(
-        absl::StrCat("cannot create '", tmp, "': ", std::strerror(errno)));
+    const int e = errno;
+    const std::string msg =
+        absl::StrCat("cannot write '", path, "': cannot create '", tmp,
+                     "': ", std::strerror(e));
+    return e == EACCES || e == EPERM ? absl::PermissionDeniedError(msg)
+                                     : absl::DataLossError(msg);
   }
+  // Every failure below removes the temporary: no partial file stays behind
+  // (under either name).
+  auto fail = [&](absl::string_view what, bool close_fd) {
+    const std::string err = Errno();
+    if (close_fd) ::close(fd);
+    ::unlink(tmp.c_str());
+    return absl::DataLossError(
+        absl::StrCat("cannot write '", path, "': ", what, ": ", err));
+  };
   size_t done = 0;
   while (done < data.size()) {
     const ssize_t n = ::write(fd, data.data() + done, data.size() - done);
     if (n < 0) {
       if (errno == EINTR) continue;
-      const std::string err = std::strerror(errno);
-      ::close(fd);
-      ::unlink(tmp.c_str());
-      return absl::DataLossError(
-          absl::StrCat("cannot write '", tmp, "': ", err));
+      return fail("write", true);
     }
     done += static_cast<size_t>(n);
   }
-  if (::fsync(fd) != 0 || ::close(fd) != 0) {
+  if (::fsync(fd) != 0) return fail("fsync", true);
+  if (::close(fd) != 0) return fail("close", false);
+  if (::rename(tmp.c_str(), path.c_str()) != 0) return fail("rename", false);
+  return SyncDir(DirOf(path));
+}
+
+absl::Status LinkOver(const std::string& from, const std::string& to) {
+  const std::string tmp = to + ".tmp";
+  ::unlink(tmp.c_str());
+  if (::link(from.c_str(), tmp.c_str()) != 0) {
+    if (errno != EPERM && errno != EXDEV && errno != ENOTSUP) {
+      return absl::DataLossError(
+          absl::StrCat("cannot link '", from, "' to '", tmp, "': ", Errno()));
+    }
+    // No hard links here: a copy, through the one writer.
+    auto content = ReadFile(from);
+    if (!content.ok()) return content.status();
+    return WriteFileAtomic(to, *content);
+  }
+  if (::rename(tmp.c_str(), to.c_str()) != 0) {
+    const std::string err = Errno();
     ::unlink(tmp.c_str());
-    return absl::DataLossError(absl::StrCat("cannot sync '", tmp, "'"));
+    return absl::DataLossError(
+        absl::StrCat("cannot rename '", tmp, "' to '", to, "': ", err));
   }
-  if (::rename(tmp.c_str(), path.c_str()) != 0) {
-    return absl::DataLossError(absl::StrCat("cannot rename '", tmp, "' to '",
-                                            path, "': ", std::strerror(errno)));
-  }
-  return absl::OkStatus();
+  return SyncDir(DirOf(to));
 }
 
 absl::Status MakeDirs(const std::string& path) {
+  // The directories that do not exist yet, outermost first: each one's
+  // parent is synced once it is made.
+  std::vector<std::string> missing;
+  for (std::filesystem::path p(path); !p.empty() && p != p.root_path();
+       p = p.parent_path()) {
+    std::error_code exists_ec;
+    if (std::filesystem::exists(p, exists_ec)) break;
+    missing.push_back(p.string());
+    if (p.parent_path() == p) break;
+  }
   std::error_code ec;
   std::filesystem::create_directories(path, ec);
   if (ec) {
     return absl::PermissionDeniedError(
         absl::StrCat("cannot create '", path, "': ", ec.message()));
+  }
+  for (auto it = missing.rbegin(); it != missing.rend(); ++it) {
+    if (auto s = SyncDir(DirOf(*it)); !s.ok()) return s;
   }
   return absl::OkStatus();
 }

@@ -1,6 +1,7 @@
 // The one module for files and directories: whole-file reads, the atomic
 // write every persisted file goes through, directory creation and listing.
-// Errors name the path. Stateless; safe from any thread.
+// Errors name the path and carry the OS error. Stateless; safe from any
+// thread.
 #ifndef SCOE_COMMON_BASE_FILE_IO_H_
 #define SCOE_COMMON_BASE_FILE_IO_H_
 
@@ -14,11 +15,24 @@
 namespace scoe {
 
 absl::StatusOr<std::string> ReadFile(const std::string& path);
-// Writes to `path.tmp`, fsyncs, renames over `path`: a reader sees the old or
-// the new file, never a torn one.
+// Writes to `path.tmp`, fsyncs it, renames it over `path` and fsyncs the
+// directory, so that once it returns OK the new file survives a power loss,
+// and a reader sees the old or the new file, never a torn one. On any error
+// (open, write, fsync, close, rename, the directory's fsync) the temporary
+// file is removed, `path` is left as it was (unless only the directory's
+// fsync failed: then `path` may hold either version), and the error names
+// `path` and the OS error (e.g. "No space left on device").
 absl::Status WriteFileAtomic(const std::string& path, absl::string_view data);
-// mkdir -p: creates `path` and any missing parents; an existing directory is
-// fine. PermissionDenied naming the path otherwise.
+// Makes `to` a second name of the file `from` (a hard link, atomically
+// replacing `to`; a copy where the filesystem has no hard links), then
+// fsyncs the directory. Both must be in one directory.
+absl::Status LinkOver(const std::string& from, const std::string& to);
+// fsyncs directory `path` (so that renames and new entries in it are
+// durable).
+absl::Status SyncDir(const std::string& path);
+// mkdir -p: creates `path` and any missing parents, fsyncing the parent of
+// each directory it creates; an existing directory is fine.
+// PermissionDenied naming the path otherwise.
 absl::Status MakeDirs(const std::string& path);
 // The names in directory `path` (not "." or ".."), sorted; empty when it
 // cannot be read.

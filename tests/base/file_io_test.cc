@@ -11,6 +11,7 @@
 #include "common/base/log.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/testing/small_fs.h"
 #include "tests/testing/temp_dir.h"
 
 namespace scoe {
@@ -66,6 +67,48 @@ TEST_F(FileIoTest, ListDirIsSortedAndEmptyForAMissingDirectory) {
   }
   EXPECT_THAT(ListDir(tmp_.path()), ElementsAre("a", "b", "c"));
   EXPECT_TRUE(ListDir(tmp_.path() + "/nope").empty());
+}
+
+TEST_F(FileIoTest, LinkOverGivesASecondNameThatOutlivesTheFirst) {
+  const std::string a = tmp_.path() + "/a", b = tmp_.path() + "/b";
+  ASSERT_TRUE(WriteFileAtomic(a, "one").ok());
+  ASSERT_TRUE(WriteFileAtomic(b, "old").ok());
+  ASSERT_TRUE(LinkOver(a, b).ok());
+  ASSERT_TRUE(WriteFileAtomic(a, "two").ok());  // a new inode under `a`
+  EXPECT_EQ(*ReadFile(b), "one");
+  EXPECT_EQ(*ReadFile(a), "two");
+  EXPECT_THAT(ListDir(tmp_.path()), ElementsAre("a", "b"));
+  absl::Status s = LinkOver(tmp_.path() + "/missing", b);
+  EXPECT_THAT(std::string(s.message()), HasSubstr("missing"));
+  EXPECT_EQ(*ReadFile(b), "one");
+}
+
+TEST_F(FileIoTest, SyncDirNamesAMissingDirectory) {
+  EXPECT_TRUE(SyncDir(tmp_.path()).ok());
+  absl::Status s = SyncDir(tmp_.path() + "/nope");
+  ASSERT_FALSE(s.ok());
+  EXPECT_THAT(std::string(s.message()), HasSubstr("nope"));
+}
+
+// A real full filesystem (a 64 KiB tmpfs): the failed write names the file
+// and the OS error, leaves the old file as it was and no temporary behind.
+TEST(FileIoFullDiskTest, AFailedWriteLeavesTheOldFileAndNoTemporary) {
+  SmallFs fs(64 << 10);
+  if (!fs.ok()) GTEST_SKIP() << fs.why();
+  const std::string path = fs.path() + "/state.pb";
+  ASSERT_TRUE(WriteFileAtomic(path, "the durable version").ok());
+  const std::string big(1 << 20, 'x');
+  absl::Status s = WriteFileAtomic(path, big);
+  ASSERT_FALSE(s.ok());
+  EXPECT_TRUE(absl::IsDataLoss(s)) << s;
+  EXPECT_THAT(std::string(s.message()), HasSubstr("'" + path + "'"));
+  EXPECT_THAT(std::string(s.message()), HasSubstr("No space left on device"));
+  EXPECT_EQ(*ReadFile(path), "the durable version");
+  EXPECT_THAT(ListDir(fs.path()), ElementsAre("state.pb"));
+  // Once there is room the same write goes through.
+  ASSERT_TRUE(fs.Resize(4 << 20)) << fs.why();
+  ASSERT_TRUE(WriteFileAtomic(path, big).ok());
+  EXPECT_EQ(ReadFile(path)->size(), big.size());
 }
 
 TEST(LogTest, OneLineWithAUtcTimestampAndTheSpeaker) {

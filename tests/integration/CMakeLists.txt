@@ -23,3 +23,12 @@ target_link_libraries(load_test PRIVATE scoe_runner scoe_rpc GTest::gtest GTest:
 add_dependencies(load_test scoe scoe-server scoe-worker)
 gtest_discover_tests(load_test TEST_PREFIX "load." DISCOVERY_TIMEOUT 60
   PROPERTIES ENVIRONMENT "SCOE_BIN_DIR=${CMAKE_BINARY_DIR}" TIMEOUT 300 LABELS load)
+
+# Durability (docs/distributed.md): a full disk mid-job on a small tmpfs
+# (label `disk`: mounting needs root, as in CI; skipped, saying why,
+# otherwise) and a restart with damaged checkpoints and metas.
+add_executable(durability_test durability_test.cc)
+target_link_libraries(durability_test PRIVATE scoe_rpc GTest::gtest GTest::gtest_main)
+add_dependencies(durability_test scoe scoe-server scoe-worker)
+gtest_discover_tests(durability_test TEST_PREFIX "integration." DISCOVERY_TIMEOUT 60
+  PROPERTIES ENVIRONMENT "SCOE_BIN_DIR=${CMAKE_BINARY_DIR}" TIMEOUT 400 LABELS disk)

@@ -6,12 +6,16 @@
 #include "server/hub.h"
 
 #include <stdlib.h>
+#include <unistd.h>
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <set>
 #include <string>
 
+#include "absl/time/clock.h"
+#include "common/base/file_io.h"
 #include "common/base/text_proto.h"
 #include "common/runner/local_runner.h"
 #include "common/runner/results_dir.h"
@@ -373,6 +377,78 @@ TEST_F(HubProgress, IsTheCoordinatorsWhileRunningAndTheCheckpointsAfter) {
     EXPECT_FALSE(p->has_learner());
     EXPECT_TRUE(p->spec().has_layout());
     Restart();  // the second pass reads it back from disk
+  }
+}
+
+}  // namespace
+}  // namespace scoe
+
+namespace scoe {
+namespace {
+
+// A job whose files cannot be written (its directory replaced by a plain
+// file: every write fails with ENOTDIR, without root) stalls: no unit of it
+// is leased while the other job runs to its end, its status names the file
+// and the error; once its directory is back the retry goes through and it
+// ends with the bytes of the job run in-process.
+class HubDurability : public HubNumerics {};
+
+TEST_F(HubDurability, AJobThatCannotPersistGetsNoUnitsUntilItCan) {
+  options_.write_retry = absl::Milliseconds(20);
+  Restart();
+  const std::string a = Submit(), b = Submit();
+  const std::string jobs = dir_ + "/data/jobs/";
+  ASSERT_EQ(::rename((jobs + a).c_str(), (jobs + a + ".away").c_str()), 0);
+  ASSERT_TRUE(WriteFileAtomic(jobs + a, "not a directory").ok());
+  const std::string learner = Register(v1::ROLE_LEARNER, "fp");
+  const std::string eval = Register(v1::ROLE_EVALUATOR, "fp");
+  // Runs every unit leased, until `done` holds.
+  auto drive = [&](const std::function<bool()>& done, int* of_a) {
+    for (int i = 0; i < 10000 && !done(); ++i) {
+      for (const std::string& w : {learner, eval}) {
+        v1::LeaseUnitResponse lease = Lease(w);
+        if (!lease.has_unit()) continue;
+        if (lease.unit().job_id() == a) ++*of_a;
+        RunAndComplete(w, lease);
+      }
+      absl::SleepFor(absl::Milliseconds(1));  // lets the reaper run
+    }
+    return done();
+  };
+  int of_a = 0;
+  ASSERT_TRUE(drive([&] { return Status(a).has_persist_stall(); }, &of_a));
+  const v1::JobStatus st = Status(a);
+  EXPECT_EQ(st.state(), v1::JOB_STATE_RUNNING);
+  EXPECT_THAT(st.persist_stall().file(), HasSubstr("/jobs/" + a + "/"));
+  EXPECT_THAT(st.persist_stall().error(), HasSubstr("Not a directory"));
+  EXPECT_GT(st.persist_stall().since_unix(), 0);
+  EXPECT_EQ(st.units_leased(), 0);
+  of_a = 0;
+  ASSERT_TRUE(
+      drive([&] { return Status(b).state() != v1::JOB_STATE_RUNNING; }, &of_a));
+  EXPECT_EQ(Status(b).state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(of_a, 0) << "units of the stalled job were leased";
+  EXPECT_TRUE(Status(a).has_persist_stall());
+  EXPECT_GE(Status(a).persist_stall().attempts(), 2);
+
+  ASSERT_EQ(::unlink((jobs + a).c_str()), 0);
+  ASSERT_EQ(::rename((jobs + a + ".away").c_str(), (jobs + a).c_str()), 0);
+  ASSERT_TRUE(
+      drive([&] { return Status(a).state() != v1::JOB_STATE_RUNNING; }, &of_a));
+  ASSERT_EQ(Status(a).state(), v1::JOB_STATE_SUCCEEDED) << Status(a).error();
+  EXPECT_FALSE(Status(a).has_persist_stall());
+  EXPECT_GT(of_a, 0);
+  auto reference = RunJob(TinySpec(), 1, nullptr);
+  ASSERT_TRUE(reference.ok()) << reference.status();
+  ASSERT_TRUE(WriteResults(**reference, dir_ + "/reference").ok());
+  for (const std::string& job : {a, b}) {
+    auto results = hub_->FetchResults(job);
+    ASSERT_TRUE(results.ok()) << results.status();
+    for (const v1::ResultFile& f : results->files()) {
+      if (f.name() != "model.pb" && f.name() != "hardest.csv") continue;
+      EXPECT_EQ(f.content(), *ReadFile(dir_ + "/reference/" + f.name()))
+          << job << " " << f.name();
+    }
   }
 }
 

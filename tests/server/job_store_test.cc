@@ -1,23 +1,31 @@
 // The job store alone (server/job_store.h): the data-directory layout, the
 // write-behind writer (in order, drained on shutdown), the learner file
 // written only when its version changes and the old one removed after the
-// checkpoint naming the new one.
+// checkpoint naming the new one; sealed files checked on read, the fallback
+// to the previous checkpoint, and a full disk (a real small tmpfs): the
+// stall, the retry, other jobs going on.
 #include "server/job_store.h"
 
 #include <unistd.h>
 
+#include <chrono>
 #include <string>
+#include <thread>
 
+#include "absl/time/clock.h"
 #include "common/base/file_io.h"
 #include "common/base/text_proto.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "server/sealed_file.h"
+#include "tests/testing/small_fs.h"
 #include "tests/testing/temp_dir.h"
 
 namespace scoe {
 namespace {
 
 using ::testing::ElementsAre;
+using ::testing::HasSubstr;
 using ::testing::IsEmpty;
 using ::testing::UnorderedElementsAre;
 
@@ -64,16 +72,16 @@ TEST_F(JobStoreTest, QueuedWritesLandInOrderAndShutdownDrainsThem) {
   meta.set_job_id("j1");
   meta.set_order(1);
   store.SaveMeta("j1", meta);
-  store.WaitForWrites(store.WriteTicket());
+  ASSERT_TRUE(store.WaitForWrites(store.WriteTicket()).ok());
   EXPECT_FALSE(Exists("jobs/j1/meta.pb"));
   meta.set_order(2);
   store.SaveMeta("j1", meta);  // the later write wins
   store.StartWriter();
-  store.WaitForWrites(store.WriteTicket());
+  ASSERT_TRUE(store.WaitForWrites(store.WriteTicket()).ok());
   v1::JobMeta back;
   ASSERT_TRUE(store.ReadMeta("j1", &back).ok());
   EXPECT_EQ(back.order(), 2);
-  EXPECT_EQ(*ReadFile(data_ + "/jobs/j1/meta.pb"), meta.SerializeAsString());
+  EXPECT_EQ(*ReadFile(data_ + "/jobs/j1/meta.pb"), SealMessage(meta));
 
   SweepRecord rec;
   rec.set_sweep_id("s1");
@@ -92,30 +100,198 @@ TEST_F(JobStoreTest, TheLearnerFileIsWrittenOnlyForANewVersion) {
   ASSERT_TRUE(store.MakeJobDir("j1").ok());
   store.StartWriter();
   EXPECT_EQ(store.SaveCheckpoint("j1", Checkpoint(3, 0.5f), -1), 3);
-  store.WaitForWrites(store.WriteTicket());
+  ASSERT_TRUE(store.WaitForWrites(store.WriteTicket()).ok());
   EXPECT_TRUE(Exists("jobs/j1/learner-3.pb"));
   JobCheckpoint on_disk;
-  ASSERT_TRUE(ReadBinaryProto(data_ + "/jobs/j1/checkpoint.pb", &on_disk).ok());
+  ASSERT_TRUE(ReadSealedProto(data_ + "/jobs/j1/checkpoint.pb", &on_disk).ok());
   EXPECT_FALSE(on_disk.has_learner());
   EXPECT_EQ(on_disk.episodes(), 30);
 
   // Same version: the learner file is not written again.
   ASSERT_EQ(::unlink((data_ + "/jobs/j1/learner-3.pb").c_str()), 0);
   EXPECT_EQ(store.SaveCheckpoint("j1", Checkpoint(3, 0.5f), 3), 3);
-  store.WaitForWrites(store.WriteTicket());
+  ASSERT_TRUE(store.WaitForWrites(store.WriteTicket()).ok());
   EXPECT_FALSE(Exists("jobs/j1/learner-3.pb"));
 
-  // A new version replaces the old file once the checkpoint names it.
+  // A new version: the previous checkpoint keeps its learner file until a
+  // checkpoint after the new one is down.
   EXPECT_EQ(store.SaveCheckpoint("j1", Checkpoint(3, 0.5f), -1), 3);
   EXPECT_EQ(store.SaveCheckpoint("j1", Checkpoint(4, 0.25f), 3), 4);
-  store.WaitForWrites(store.WriteTicket());
+  ASSERT_TRUE(store.WaitForWrites(store.WriteTicket()).ok());
+  EXPECT_TRUE(Exists("jobs/j1/learner-3.pb"));
+  EXPECT_TRUE(Exists("jobs/j1/learner-4.pb"));
+  JobCheckpoint prev;
+  ASSERT_TRUE(
+      ReadSealedProto(data_ + "/jobs/j1/checkpoint.prev.pb", &prev).ok());
+  EXPECT_EQ(prev.model_version(), 3);
+  EXPECT_EQ(store.SaveCheckpoint("j1", Checkpoint(5, 0.125f), 4), 5);
+  ASSERT_TRUE(store.WaitForWrites(store.WriteTicket()).ok());
   EXPECT_FALSE(Exists("jobs/j1/learner-3.pb"));
   EXPECT_TRUE(Exists("jobs/j1/learner-4.pb"));
   JobCheckpoint cp;
-  ASSERT_TRUE(store.ReadCheckpoint("j1", &cp).ok());
-  EXPECT_EQ(cp.model_version(), 4);
+  std::vector<std::string> damaged;
+  ASSERT_TRUE(store.LoadCheckpoint("j1", &cp, &damaged).ok());
+  EXPECT_THAT(damaged, IsEmpty());
+  EXPECT_EQ(cp.model_version(), 5);
   ASSERT_EQ(cp.learner().online_size(), 1);
-  EXPECT_EQ(cp.learner().online(0), 0.25f);
+  EXPECT_EQ(cp.learner().online(0), 0.125f);
+}
+
+// Two checkpoints down (versions 1 and 2) in a fresh store.
+class DamagedCheckpointTest : public JobStoreTest {
+ protected:
+  void SetUp() override {
+    JobStoreTest::SetUp();
+    JobStore store(data_);
+    ASSERT_TRUE(store.Open().ok());
+    ASSERT_TRUE(store.MakeJobDir("j1").ok());
+    store.StartWriter();
+    store.SaveCheckpoint("j1", Checkpoint(1, 1.0f), -1);
+    store.SaveCheckpoint("j1", Checkpoint(2, 2.0f), 1);
+    ASSERT_TRUE(store.WaitForWrites(store.WriteTicket()).ok());
+  }
+  std::string Path(const std::string& name) {
+    return data_ + "/jobs/j1/" + name;
+  }
+  void Truncate(const std::string& name) {
+    auto content = ReadFile(Path(name));
+    ASSERT_TRUE(content.ok());
+    ASSERT_TRUE(
+        WriteFileAtomic(Path(name), content->substr(0, content->size() - 3))
+            .ok());
+  }
+  void FlipAByte(const std::string& name) {
+    auto content = ReadFile(Path(name));
+    ASSERT_TRUE(content.ok());
+    (*content)[content->size() - 1] ^= 0x40;  // in the payload
+    ASSERT_TRUE(WriteFileAtomic(Path(name), *content).ok());
+  }
+  // Loads j1 from a new store: the version it resumed from, -1 if none.
+  int64_t Load(std::vector<std::string>* damaged, absl::Status* status) {
+    JobStore store(data_);
+    JobCheckpoint cp;
+    *status = store.LoadCheckpoint("j1", &cp, damaged);
+    return status->ok() ? cp.model_version() : -1;
+  }
+};
+
+TEST_F(DamagedCheckpointTest, ATruncatedCheckpointFallsBackToThePrevious) {
+  Truncate("checkpoint.pb");
+  std::vector<std::string> damaged;
+  absl::Status s;
+  EXPECT_EQ(Load(&damaged, &s), 1) << s;
+  ASSERT_EQ(damaged.size(), 1u);
+  EXPECT_THAT(damaged[0], HasSubstr(Path("checkpoint.pb")));
+  EXPECT_THAT(damaged[0], HasSubstr("truncated"));
+  // Set aside: the next save does not make it the previous checkpoint.
+  EXPECT_FALSE(Exists("jobs/j1/checkpoint.pb"));
+  EXPECT_TRUE(Exists("jobs/j1/checkpoint.pb.damaged"));
+}
+
+TEST_F(DamagedCheckpointTest, ACorruptedLearnerFileFallsBackToThePrevious) {
+  FlipAByte("learner-2.pb");
+  std::vector<std::string> damaged;
+  absl::Status s;
+  EXPECT_EQ(Load(&damaged, &s), 1) << s;
+  ASSERT_EQ(damaged.size(), 1u);
+  EXPECT_THAT(damaged[0], HasSubstr(Path("learner-2.pb")));
+  EXPECT_THAT(damaged[0], HasSubstr("does not match its digest"));
+}
+
+TEST_F(DamagedCheckpointTest, WithNoGoodCheckpointTheErrorNamesEveryFile) {
+  FlipAByte("checkpoint.pb");
+  Truncate("checkpoint.prev.pb");
+  std::vector<std::string> damaged;
+  absl::Status s;
+  EXPECT_EQ(Load(&damaged, &s), -1);
+  EXPECT_TRUE(absl::IsDataLoss(s)) << s;
+  EXPECT_THAT(std::string(s.message()), HasSubstr(Path("checkpoint.pb")));
+  EXPECT_THAT(std::string(s.message()), HasSubstr(Path("checkpoint.prev.pb")));
+}
+
+TEST_F(JobStoreTest, SealedFilesAreCheckedAndBareOnesStillRead) {
+  v1::JobMeta meta;
+  meta.set_job_id("j1");
+  meta.set_error(std::string(200, 'e'));
+  const std::string sealed = SealMessage(meta);
+  v1::JobMeta back;
+  ASSERT_TRUE(UnsealMessage("m", sealed, &back).ok());
+  EXPECT_EQ(back.error(), meta.error());
+  // Every truncation is caught (a bare JobMeta cut short may still parse).
+  for (size_t n = 0; n < sealed.size(); n += 7) {
+    absl::Status s = UnsealMessage("m.pb", sealed.substr(0, n), &back);
+    EXPECT_FALSE(s.ok()) << "cut at " << n;
+    EXPECT_THAT(std::string(s.message()), HasSubstr("'m.pb' is damaged"));
+  }
+  std::string flipped = sealed;
+  flipped[sealed.size() / 2] ^= 1;
+  EXPECT_FALSE(UnsealMessage("m.pb", flipped, &back).ok());
+  // Written before the envelope: read as it is.
+  ASSERT_TRUE(UnsealMessage("m.pb", meta.SerializeAsString(), &back).ok());
+  EXPECT_EQ(back.job_id(), "j1");
+}
+
+// A 1 MiB tmpfs: a 1.5 MB learner file of j1 cannot be written. j1 stalls
+// (file and error named), its checkpoint does not overtake the learner file
+// it names, and what was down stays as it was; j2's small writes go on; once
+// the filesystem grows the retry goes through and the stall clears.
+TEST_F(JobStoreTest, AFullDiskStallsTheJobUntilThereIsRoom) {
+  SmallFs fs(1 << 20);
+  if (!fs.ok()) GTEST_SKIP() << fs.why();
+  const std::string data = fs.path() + "/data";
+  JobStore store(data, absl::Milliseconds(50));
+  ASSERT_TRUE(store.Open().ok());
+  ASSERT_TRUE(store.MakeJobDir("j1").ok());
+  ASSERT_TRUE(store.MakeJobDir("j2").ok());
+  store.StartWriter();
+  store.SaveCheckpoint("j1", Checkpoint(1, 1.0f), -1);
+  ASSERT_TRUE(store.WaitForWrites(store.WriteTicket()).ok());
+  const std::string dir = data + "/jobs/j1";
+  const std::string cp1 = *ReadFile(dir + "/checkpoint.pb");
+
+  JobCheckpoint big = Checkpoint(2, 2.0f);
+  big.mutable_learner()->mutable_online()->Resize(400000, 0.5f);  // 1.6 MB
+  store.SaveCheckpoint("j1", big, 1);
+  const int64_t j1_ticket = store.WriteTicket();
+  v1::JobMeta meta;
+  meta.set_job_id("j2");
+  store.SaveMeta("j2", meta);
+  absl::Status s = store.WaitForWrites(j1_ticket);
+  EXPECT_TRUE(absl::IsDataLoss(s)) << s;
+  EXPECT_THAT(std::string(s.message()), HasSubstr("learner-2.pb"));
+  EXPECT_THAT(std::string(s.message()), HasSubstr("No space left on device"));
+  auto stalls = store.Stalls();
+  ASSERT_EQ(stalls.count("j1"), 1u);
+  EXPECT_EQ(stalls["j1"].file, dir + "/learner-2.pb");
+  EXPECT_THAT(stalls["j1"].error, HasSubstr("No space left on device"));
+  EXPECT_EQ(stalls.count("j2"), 0u);
+  // j2 is not held up by j1.
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (::access((data + "/jobs/j2/meta.pb").c_str(), F_OK) != 0 &&
+         std::chrono::steady_clock::now() < end) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_EQ(::access((data + "/jobs/j2/meta.pb").c_str(), F_OK), 0);
+  // Nothing durable was touched, nothing partial left.
+  EXPECT_EQ(*ReadFile(dir + "/checkpoint.pb"), cp1);
+  EXPECT_THAT(ListDir(dir), ElementsAre("checkpoint.pb", "learner-1.pb"));
+  // Retried (every 50 ms here) until there is room.
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  EXPECT_GE(store.Stalls()["j1"].attempts, 2);
+  ASSERT_TRUE(fs.Resize(8 << 20)) << fs.why();
+  const auto end2 = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (!store.Stalls().empty() && std::chrono::steady_clock::now() < end2) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_THAT(store.Stalls(), IsEmpty());
+  ASSERT_TRUE(store.WaitForWrites(store.WriteTicket()).ok());
+  JobCheckpoint cp;
+  std::vector<std::string> damaged;
+  ASSERT_TRUE(store.LoadCheckpoint("j1", &cp, &damaged).ok());
+  EXPECT_EQ(cp.model_version(), 2);
+  EXPECT_EQ(cp.learner().online_size(), 400000);
+  EXPECT_THAT(ListDir(dir), ElementsAre("checkpoint.pb", "checkpoint.prev.pb",
+                                        "learner-1.pb", "learner-2.pb"));
 }
 
 TEST_F(JobStoreTest, ForgetRunKeepsTheMetaAndResultsSkipTemporaryFiles) {
@@ -125,7 +301,7 @@ TEST_F(JobStoreTest, ForgetRunKeepsTheMetaAndResultsSkipTemporaryFiles) {
   store.StartWriter();
   store.SaveMeta("j1", v1::JobMeta());
   store.SaveCheckpoint("j1", Checkpoint(1, 1.0f), -1);
-  store.WaitForWrites(store.WriteTicket());
+  ASSERT_TRUE(store.WaitForWrites(store.WriteTicket()).ok());
   store.ForgetRun("j1");
   EXPECT_TRUE(Exists("jobs/j1/meta.pb"));
   EXPECT_FALSE(Exists("jobs/j1/checkpoint.pb"));

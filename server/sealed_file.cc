@@ -1,0 +1,87 @@
+// See sealed_file.h.
+#include "server/sealed_file.h"
+
+#include <cstdint>
+
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "common/base/file_io.h"
+#include "common/base/fnv1a.h"
+#include "proto/scoe_service.pb.h"
+
+namespace scoe {
+namespace {
+
+constexpr uint64_t kSealMagic = 0x53434f4553454131ULL;  // "SCOESEA1"
+
+// A serialized SealedFile starts with the tag of its field 1 (fixed64) and
+// the magic, little-endian: fields are serialized in number order.
+std::string SealHeader() {
+  std::string h(1, '\x09');
+  for (int i = 0; i < 8; ++i)
+    h.push_back(static_cast<char>((kSealMagic >> (8 * i)) & 0xff));
+  return h;
+}
+
+}  // namespace
+
+std::string SealMessage(const google::protobuf::Message& message) {
+  v1::SealedFile sealed;
+  sealed.set_magic(kSealMagic);
+  std::string* payload = sealed.mutable_payload();
+  message.SerializeToString(payload);
+  sealed.set_length(payload->size());
+  sealed.set_fnv1a64(Fnv1a64(*payload));
+  return sealed.SerializeAsString();
+}
+
+absl::Status UnsealMessage(const std::string& path, absl::string_view data,
+                           google::protobuf::Message* message) {
+  const std::string type = message->GetTypeName();
+  static const std::string* const kHeader = new std::string(SealHeader());
+  // Shorter than the header and a beginning of it (an empty file too): a
+  // sealed file cut short.
+  if (data.size() < kHeader->size() &&
+      absl::string_view(*kHeader).substr(0, data.size()) == data) {
+    return absl::DataLossError(absl::StrCat("'", path,
+                                            "' is damaged: truncated (",
+                                            data.size(), " bytes)"));
+  }
+  if (!absl::StartsWith(data, *kHeader)) {
+    if (!message->ParseFromArray(data.data(), static_cast<int>(data.size()))) {
+      return absl::DataLossError(
+          absl::StrCat("'", path, "' is damaged: not a valid ", type, " file (",
+                       data.size(), " bytes, no SCoE envelope)"));
+    }
+    return absl::OkStatus();
+  }
+  v1::SealedFile sealed;
+  if (!sealed.ParseFromArray(data.data(), static_cast<int>(data.size()))) {
+    return absl::DataLossError(absl::StrCat(
+        "'", path, "' is damaged: truncated or corrupted envelope (",
+        data.size(), " bytes)"));
+  }
+  if (sealed.payload().size() != sealed.length()) {
+    return absl::DataLossError(absl::StrCat(
+        "'", path, "' is damaged: truncated (", sealed.payload().size(), " of ",
+        sealed.length(), " payload bytes)"));
+  }
+  if (Fnv1a64(sealed.payload()) != sealed.fnv1a64()) {
+    return absl::DataLossError(absl::StrCat(
+        "'", path, "' is damaged: its content does not match its digest"));
+  }
+  if (!message->ParseFromString(sealed.payload())) {
+    return absl::DataLossError(
+        absl::StrCat("'", path, "' is damaged: not a valid ", type, " file"));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status ReadSealedProto(const std::string& path,
+                             google::protobuf::Message* message) {
+  auto data = ReadFile(path);
+  if (!data.ok()) return data.status();
+  return UnsealMessage(path, *data, message);
+}
+
+}  // namespace scoe
