@@ -9,10 +9,13 @@
 //              for: sealing (length + FNV-1a digest), the learner file, the
 //              hard link to checkpoint.prev.pb, checkpoint.pb, each with its
 //              directory fsync, and the old learner file's removal
-// Prints the median milliseconds of each and its ratio to the baseline.
+// and, to tell the costs apart, `seal`: sealing the two files in memory
+// alone (no I/O). Prints the median milliseconds of each and its ratio to the
+// baseline.
 //
 // Usage: durability_bench [--dir DIR] [--repeats R] [--mb MB]
 #include <fcntl.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -49,6 +52,13 @@ bool WriteNoDirSync(const std::string& path, const std::string& data) {
   }
   const bool ok = ::fsync(fd) == 0;
   return ::close(fd) == 0 && ok && ::rename(tmp.c_str(), path.c_str()) == 0;
+}
+
+// CPU time of the process so far, in milliseconds.
+double CpuMs() {
+  timespec ts;
+  ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
 }
 
 double Median(std::vector<double> v) {
@@ -106,9 +116,11 @@ int Main(int argc, char** argv) {
     return 1;
   }
   store.StartWriter();
-  std::vector<double> t_base, t_sync, t_store;
+  std::vector<double> t_base, t_sync, t_store, t_seal;
+  std::vector<double> c_base, c_sync, c_store, c_seal;
   int64_t version = 0;
   for (int r = 0; r < repeats; ++r) {
+    const double u0 = CpuMs();
     absl::Time t0 = absl::Now();
     if (!WriteNoDirSync(dir + "/learner-b.pb", learner) ||
         !WriteNoDirSync(dir + "/checkpoint-b.pb", checkpoint)) {
@@ -116,12 +128,14 @@ int Main(int argc, char** argv) {
       return 1;
     }
     absl::Time t1 = absl::Now();
+    const double u1 = CpuMs();
     if (!WriteFileAtomic(dir + "/learner-s.pb", learner).ok() ||
         !WriteFileAtomic(dir + "/checkpoint-s.pb", checkpoint).ok()) {
       std::fprintf(stderr, "durability_bench: dir-sync write failed\n");
       return 1;
     }
     absl::Time t2 = absl::Now();
+    const double u2 = CpuMs();
     cp.set_model_version(++version);
     store.SaveCheckpoint("j1", cp, version - 1 > 0 ? version - 1 : -1);
     if (auto s = store.WaitForWrites(store.WriteTicket()); !s.ok()) {
@@ -129,19 +143,36 @@ int Main(int argc, char** argv) {
       return 1;
     }
     absl::Time t3 = absl::Now();
+    const double u3 = CpuMs();
+    const size_t sealed =
+        SealMessage(cp.learner()).size() + SealMessage(small).size();
+    absl::Time t4 = absl::Now();
+    const double u4 = CpuMs();
+    c_base.push_back(u1 - u0);
+    c_sync.push_back(u2 - u1);
+    c_store.push_back(u3 - u2);
+    c_seal.push_back(u4 - u3);
+    if (sealed < learner.size()) return 1;
+    t_seal.push_back(absl::ToDoubleMilliseconds(t4 - t3));
     t_base.push_back(absl::ToDoubleMilliseconds(t1 - t0));
     t_sync.push_back(absl::ToDoubleMilliseconds(t2 - t1));
     t_store.push_back(absl::ToDoubleMilliseconds(t3 - t2));
   }
-  const double b = Median(t_base), s = Median(t_sync), st = Median(t_store);
+  const double b = Median(t_base), s = Median(t_sync), st = Median(t_store),
+               se = Median(t_seal);
   std::printf(
       "checkpoint of %.2f MB learner + %zu B checkpoint on %s, %d repeats "
       "(medians)\n",
       learner.size() / 1e6, checkpoint.size(), dir.c_str(), repeats);
-  std::printf("%-10s %10s %8s\n", "write", "ms", "ratio");
-  std::printf("%-10s %10.2f %8.2f\n", "baseline", b, 1.0);
-  std::printf("%-10s %10.2f %8.2f\n", "dir-sync", s, s / b);
-  std::printf("%-10s %10.2f %8.2f\n", "store", st, st / b);
+  std::printf("%-10s %10s %8s %10s\n", "write", "wall ms", "ratio", "cpu ms");
+  std::printf("%-10s %10.2f %8.2f %10.2f\n", "baseline", b, 1.0,
+              Median(c_base));
+  std::printf("%-10s %10.2f %8.2f %10.2f\n", "dir-sync", s, s / b,
+              Median(c_sync));
+  std::printf("%-10s %10.2f %8.2f %10.2f\n", "store", st, st / b,
+              Median(c_store));
+  std::printf("%-10s %10.2f %8.2f %10.2f\n", "seal", se, se / b,
+              Median(c_seal));
   return 0;
 }
 
