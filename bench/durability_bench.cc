@@ -6,7 +6,7 @@
 //              the directory's fsync (re-implemented here, as the baseline)
 //   dir-sync   WriteFileAtomic: the same plus the directory's fsync
 //   store      JobStore::SaveCheckpoint through the writer thread, waited
-//              for: sealing (length + FNV-1a digest), the learner file, the
+//              for: sealing (length + SHA-256 digest), the learner file, the
 //              hard link to checkpoint.prev.pb, checkpoint.pb, each with its
 //              directory fsync, and the old learner file's removal
 // and, to tell the costs apart, `seal`: sealing the two files in memory

@@ -12,6 +12,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/strip.h"
 #include "absl/time/clock.h"
 #include "absl/time/time.h"
 #include "client/cli_common.h"
@@ -45,7 +46,10 @@ const char* Numerics(const v1::JobStatus& st) {
 std::string Stall(const v1::JobStatus& st) {
   if (!st.has_persist_stall() || st.persist_stall().file().empty()) return "";
   const v1::PersistStall& p = st.persist_stall();
-  return absl::StrCat("stalled: cannot persist '", p.file(), "': ", p.error(),
+  // The error names the file too: said once.
+  absl::string_view error = p.error();
+  absl::ConsumePrefix(&error, absl::StrCat("cannot write '", p.file(), "': "));
+  return absl::StrCat("stalled: cannot persist '", p.file(), "': ", error,
                       " since ",
                       absl::FormatTime("%Y-%m-%dT%H:%M:%SZ",
                                        absl::FromUnixSeconds(p.since_unix()),

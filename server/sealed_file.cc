@@ -5,8 +5,8 @@
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "common/base/content_hash.h"
 #include "common/base/file_io.h"
-#include "common/base/fnv1a.h"
 #include "proto/scoe_service.pb.h"
 
 namespace scoe {
@@ -31,7 +31,7 @@ std::string SealMessage(const google::protobuf::Message& message) {
   std::string* payload = sealed.mutable_payload();
   message.SerializeToString(payload);
   sealed.set_length(payload->size());
-  sealed.set_fnv1a64(Fnv1a64(*payload));
+  sealed.set_sha256(Sha256Hex(*payload));
   return sealed.SerializeAsString();
 }
 
@@ -43,9 +43,8 @@ absl::Status UnsealMessage(const std::string& path, absl::string_view data,
   // sealed file cut short.
   if (data.size() < kHeader->size() &&
       absl::string_view(*kHeader).substr(0, data.size()) == data) {
-    return absl::DataLossError(absl::StrCat("'", path,
-                                            "' is damaged: truncated (",
-                                            data.size(), " bytes)"));
+    return absl::DataLossError(absl::StrCat(
+        "'", path, "' is damaged: truncated (", data.size(), " bytes)"));
   }
   if (!absl::StartsWith(data, *kHeader)) {
     if (!message->ParseFromArray(data.data(), static_cast<int>(data.size()))) {
@@ -66,7 +65,7 @@ absl::Status UnsealMessage(const std::string& path, absl::string_view data,
         "'", path, "' is damaged: truncated (", sealed.payload().size(), " of ",
         sealed.length(), " payload bytes)"));
   }
-  if (Fnv1a64(sealed.payload()) != sealed.fnv1a64()) {
+  if (Sha256Hex(sealed.payload()) != sealed.sha256()) {
     return absl::DataLossError(absl::StrCat(
         "'", path, "' is damaged: its content does not match its digest"));
   }

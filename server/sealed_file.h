@@ -1,5 +1,5 @@
 // The envelope of the binary files the server reads back from its data
-// directory (v1::SealedFile): a message's bytes with their length and FNV-1a
+// directory (v1::SealedFile): a message's bytes with their length and SHA-256
 // digest, so that a truncated or corrupted file is an error naming it rather
 // than a message that parses into something else. Stateless; safe from any
 // thread.
