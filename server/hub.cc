@@ -284,6 +284,12 @@ void Hub::Finish(Job& job, v1::JobState state, const std::string& error) {
 void Hub::SyncStalls(absl::Time now) {
   const std::map<std::string, JobStore::Stall> stalls = store_.Stalls();
   for (auto& [id, job] : jobs_) {
+    if (job->results_pending && !job->coord) {  // cancelled meanwhile
+      job->results_pending = false;
+      job->stall.Clear();
+      Touch(*job);
+      continue;
+    }
     if (job->results_pending) {
       if (now >= job->results_retry) {
         Pump(*job);
@@ -318,8 +324,8 @@ void Hub::ReapLoop() {
     progress_cv_.WaitWithTimeout(&mu_, absl::Milliseconds(100));
     const absl::Time now = absl::Now();
     ExpireLeases(now);
-    SyncStalls(now);
     if (now - last_server_metrics >= absl::Milliseconds(100)) {
+      SyncStalls(now);  // O(jobs): at most every 100 ms too
       UpdateServerMetrics();
       last_server_metrics = now;
     }

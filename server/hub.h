@@ -155,7 +155,8 @@ class Hub final {
   // Puts the units of expired leases back at the front of their queues.
   void ExpireLeases(absl::Time now) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // Copies the store's stalls into the jobs (waking LeaseUnit when one
-  // clears) and tries a pending results directory again; from the reaper.
+  // clears) and tries a pending results directory again; from the reaper,
+  // every 100 ms.
   void SyncStalls(absl::Time now) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // scoe_jobs{state}, scoe_connected_workers{role} and every job's queue
   // gauges; from the reaper, every 100 ms.
