@@ -241,7 +241,7 @@ TEST_F(AuditPhaseTest, AuditsAfterTheSnapshotsAtMultiplesAndTheLast) {
     std::map<std::string, int> rows;
     for (const AuditRow& r : c->audit()) {
       ++rows[absl::StrCat(r.episodes(), " ", r.set())];
-      EXPECT_THAT(r.score(), testing::AnyOf("learnability", "pvl", "maxmc"));
+      EXPECT_THAT(r.score(), ::testing::AnyOf("learnability", "pvl", "maxmc"));
       EXPECT_EQ(r.k(), TopK(r.scenarios(), 0.1));
       EXPECT_GE(r.top_overlap(), 0);
       EXPECT_LE(r.top_overlap(), 1);
