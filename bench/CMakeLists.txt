@@ -19,3 +19,18 @@ if(TARGET scoe-server)
   target_compile_definitions(certify_bench PRIVATE SCOE_BENCH_BIN_DIR="${CMAKE_BINARY_DIR}")
   add_dependencies(certify_bench scoe-server scoe-worker)
 endif()
+# The capacity bench (bench/capacity_bench.cc): a real server and learner, a
+# simulated fleet of evaluators answering from a recording. Its --quick mode
+# is a ctest (under a minute), so that the bench and its check that every job
+# ends byte-identical to `scoe run` keep working.
+if(TARGET scoe-server)
+  add_executable(capacity_bench capacity_bench.cc)
+  target_link_libraries(capacity_bench PRIVATE scoe_runner scoe_rpc)
+  target_compile_definitions(capacity_bench PRIVATE SCOE_BENCH_BIN_DIR="${CMAKE_BINARY_DIR}")
+  add_dependencies(capacity_bench scoe scoe-server scoe-worker)
+  if(SCOE_BUILD_TESTS)
+    add_test(NAME capacity_bench_quick COMMAND capacity_bench --quick)
+    set_tests_properties(capacity_bench_quick PROPERTIES TIMEOUT 180
+      ENVIRONMENT "SCOE_BIN_DIR=${CMAKE_BINARY_DIR}")
+  endif()
+endif()

@@ -30,6 +30,7 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
+#include "bench/fleet.h"
 #include "common/base/file_io.h"
 #include "common/base/text_proto.h"
 #include "common/eval/certify.h"
@@ -39,26 +40,14 @@
 #include "proto/scoe_service.grpc.pb.h"
 #include "rpc/transport.h"
 #include "tests/testing/process_cpu.h"
-#include "tests/testing/spawn.h"
 #include "tests/testing/temp_dir.h"
 
 namespace {
 
-std::string Bin(const std::string& rel) {
-  const char* dir = std::getenv("SCOE_BIN_DIR");
-  return absl::StrCat(dir ? dir : SCOE_BENCH_BIN_DIR, "/", rel);
-}
+using scoe::bench::LoadAverage;
 
 [[noreturn]] void Die(const std::string& what) {
-  std::fprintf(stderr, "certify_bench: %s\n", what.c_str());
-  std::exit(2);
-}
-
-std::string LoadAverage() {
-  std::ifstream in("/proc/loadavg");
-  std::string a, b, c;
-  in >> a >> b >> c;
-  return absl::StrCat(a, " ", b, " ", c);
+  scoe::bench::Die("certify_bench", what);
 }
 
 struct Distributed {
@@ -71,27 +60,18 @@ struct Distributed {
 
 Distributed RunDistributed(const scoe::JobSpec& spec, int evaluators,
                            const std::string& dir) {
-  const std::string port_file = dir + "/port";
-  std::vector<pid_t> pids;
-  pids.push_back(scoe::testing::Spawn(
-      {Bin("server/scoe-server"), "--listen", "127.0.0.1:0", "--port-file",
-       port_file, "--data-dir", dir + "/data"},
-      dir + "/server.log"));
-  std::string port;
-  for (int i = 0; i < 500 && port.empty(); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    std::ifstream in(port_file);
-    std::getline(in, port);
+  const scoe::bench::ServerProcess server = scoe::bench::StartServer(dir);
+  if (server.addr.empty()) {
+    scoe::bench::StopAll({server.pid});
+    Die("the server did not start (see server.log)");
   }
-  if (port.empty()) Die("the server did not start (see server.log)");
-  const std::string addr = "127.0.0.1:" + port;
-  pids.push_back(scoe::testing::Spawn(
-      {Bin("worker/scoe-worker"), "--server", addr, "--role", "learner"},
-      dir + "/learner.log"));
+  std::vector<pid_t> pids = {server.pid};
+  const std::string& addr = server.addr;
+  pids.push_back(
+      scoe::bench::StartWorker(addr, "learner", dir + "/learner.log"));
   for (int i = 0; i < evaluators; ++i) {
-    pids.push_back(scoe::testing::Spawn(
-        {Bin("worker/scoe-worker"), "--server", addr, "--role", "evaluator"},
-        absl::StrCat(dir, "/evaluator-", i, ".log")));
+    pids.push_back(scoe::bench::StartWorker(
+        addr, "evaluator", absl::StrCat(dir, "/evaluator-", i, ".log")));
   }
   scoe::rpc::ClientOptions o;
   o.server = addr;
@@ -130,8 +110,7 @@ Distributed RunDistributed(const scoe::JobSpec& spec, int evaluators,
     if (st.state() == scoe::v1::JOB_STATE_SUCCEEDED) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
-  for (pid_t p : pids) kill(p, SIGTERM);
-  for (pid_t p : pids) waitpid(p, nullptr, 0);
+  scoe::bench::StopAll(pids);
   if (!cpu_end.empty()) {
     out.server_cpu = cpu_end[0] - cpu_start[0];
     for (size_t p = 2; p < pids.size(); ++p)

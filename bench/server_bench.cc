@@ -35,32 +35,18 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "absl/time/clock.h"
+#include "bench/fleet.h"
 #include "common/evolution/coordinator.h"
 #include "common/evolution/job_spec.h"
 #include "common/runner/unit_runner.h"
 #include "proto/scoe_service.grpc.pb.h"
 #include "rpc/transport.h"
 #include "tests/testing/process_cpu.h"
-#include "tests/testing/spawn.h"
 #include "tests/testing/temp_dir.h"
 
 namespace {
 
-std::string Bin(const std::string& rel) {
-  const char* dir = std::getenv("SCOE_BIN_DIR");
-  return absl::StrCat(dir ? dir : SCOE_BENCH_BIN_DIR, "/", rel);
-}
-
-pid_t Spawn(const std::vector<std::string>& args, const std::string& log) {
-  return scoe::testing::Spawn(args, log, scoe::testing::LogMode::kTruncate);
-}
-
-// The middle element of `v` by `less` (the upper one of an even count).
-template <typename T, typename Less = std::less<T>>
-T Median(std::vector<T> v, Less less = Less()) {
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end(), less);
-  return v[v.size() / 2];
-}
+using scoe::bench::Median;
 
 // One distributed snapshot: its rate and the CPU seconds the server and all
 // evaluators spent while it ran.
@@ -165,24 +151,17 @@ double InProcessCopies(const Work& work, int copies) {
 Snapshot Distributed(const scoe::JobSpec& spec, int evaluators,
                      const std::string& dir,
                      const std::vector<std::string>& worker_flags) {
-  const std::string port_file = dir + "/port";
-  unlink(port_file.c_str());
-  std::vector<pid_t> pids;
-  pids.push_back(Spawn({Bin("server/scoe-server"), "--listen", "127.0.0.1:0",
-                        "--port-file", port_file, "--data-dir", dir + "/data"},
-                       dir + "/server.log"));
-  std::string port;
-  for (int i = 0; i < 200 && port.empty(); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    std::ifstream in(port_file);
-    std::getline(in, port);
+  const scoe::bench::ServerProcess server = scoe::bench::StartServer(dir);
+  if (server.addr.empty()) {
+    scoe::bench::StopAll({server.pid});
+    scoe::bench::Die("server_bench", "the server did not start");
   }
-  const std::string addr = "127.0.0.1:" + port;
+  std::vector<pid_t> pids = {server.pid};
+  const std::string& addr = server.addr;
   for (int i = 0; i < evaluators; ++i) {
-    std::vector<std::string> args = {Bin("worker/scoe-worker"), "--server",
-                                     addr, "--role", "evaluator"};
-    args.insert(args.end(), worker_flags.begin(), worker_flags.end());
-    pids.push_back(Spawn(args, absl::StrCat(dir, "/evaluator-", i, ".log")));
+    pids.push_back(scoe::bench::StartWorker(
+        addr, "evaluator", absl::StrCat(dir, "/evaluator-", i, ".log"),
+        worker_flags));
   }
   scoe::rpc::ClientOptions o;
   o.server = addr;
@@ -222,8 +201,7 @@ Snapshot Distributed(const scoe::JobSpec& spec, int evaluators,
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
   }
-  for (pid_t p : pids) kill(p, SIGTERM);
-  for (pid_t p : pids) waitpid(p, nullptr, 0);
+  scoe::bench::StopAll(pids);
   return out;
 }
 

@@ -1,0 +1,584 @@
+// Capacity of scoe-server against a simulated fleet: a real scoe-server, a
+// real scoe-worker learner, and N simulated evaluators (threads of this
+// process, each with its own channel and TCP connection) that answer every
+// evaluation unit at once from a recording of the same job, so the server is
+// the only thing that does evaluation work at its own speed. Every job must
+// still end byte-identical to `scoe run` (curve scores, hardest.csv,
+// model.pb): the bench checks that and exits 1 on a mismatch.
+//
+// The recording is taken once, in this process, by driving the job's
+// Coordinator with a UnitRunner (what `scoe run --threads 1` does): every
+// evaluation unit's bytes -> its EvalResult. Jobs of one spec and seed issue
+// the same units, so one recording serves any number of jobs at once.
+//
+// For each cell (evaluators, jobs, server CPUs) the jobs are submitted
+// first (Submit's work per job stays out of the figures), then the learner
+// and the evaluators start; it reports, medians of --repeats runs, from
+// their start to the last job's end:
+//   - server CPU (utime + stime of the server process, /proc/PID/stat) per
+//     1,000 evaluated episodes and per evaluation unit, over the whole run
+//     and over its busy slots (20 ms sampling slots in which at least one
+//     evaluation result was accepted; the rest is the learner's units and
+//     idle long polls);
+//   - evaluation units/s and episodes/s absorbed during the busy slots;
+//   - LeaseUnit round trip p50/p99 (calls with wait_ms 0 that returned a
+//     unit; an empty one is followed by a 1 s long poll, not timed) and
+//     CompleteUnit round trip p50/p99, as the evaluators saw them;
+//   - the server's peak resident memory (VmHWM).
+//
+// Usage: capacity_bench [--quick | --matrix] [--evaluators N,N..]
+//                       [--jobs N,N..] [--unit-size U] [--test-count T]
+//                       [--server-cpus C,C..] [--repeats R]
+// --quick: 16 evaluators, 2 jobs, units of 100, 1 repeat (the ctest).
+// --matrix: 16, 64 and 256 evaluators x 1, 8 and 32 jobs.
+// Defaults: 64 evaluators, 8 jobs, units of 500, 2,000 test scenarios, the
+// server on CPUs 0..C-1 for each C of --server-cpus (default: not pinned),
+// 3 repeats. Binaries from $SCOE_BIN_DIR (default: this build's).
+#include <signal.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include "absl/container/flat_hash_map.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
+#include "bench/fleet.h"
+#include "common/base/text_proto.h"
+#include "common/evolution/coordinator.h"
+#include "common/evolution/job_spec.h"
+#include "common/nn/numerics.h"
+#include "common/runner/unit_runner.h"
+#include "proto/scoe_service.grpc.pb.h"
+#include "rpc/transport.h"
+#include "tests/testing/process_cpu.h"
+#include "tests/testing/temp_dir.h"
+
+namespace scoe {
+namespace {
+
+using bench::Median;
+using bench::Percentile;
+using Clock = std::chrono::steady_clock;
+
+[[noreturn]] void Die(const std::string& what) {
+  bench::Die("capacity_bench", what);
+}
+
+double Since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// The job every cell runs J copies of: the `quick` learner and a small GA
+// on one 10-episode round, with a large test set snapshot at 0 and at the
+// end, so that evaluation dominates.
+JobSpec Spec(int unit_size, int test_count) {
+  JobSpec spec = *JobPreset("quick");
+  spec.set_seed(1);
+  spec.set_episodes(10);
+  spec.mutable_ga()->set_mu(10);
+  spec.mutable_ga()->set_generations(2);
+  spec.mutable_ga()->set_tournament(5);
+  spec.mutable_eval()->set_test_count(test_count);
+  spec.mutable_eval()->set_snapshot_every(10);
+  spec.mutable_eval()->set_hardest_count(5);
+  spec.set_eval_unit_size(unit_size);
+  return spec;
+}
+
+// Every evaluation unit of the job (its bytes) and its result.
+struct Recording {
+  absl::flat_hash_map<std::string, EvalResult> results;
+  int64_t eval_units = 0, episodes = 0, train_units = 0;
+};
+
+Recording Record(const JobSpec& spec) {
+  auto made = Coordinator::Create(spec);
+  if (!made.ok()) Die(made.status().ToString());
+  Coordinator& c = **made;
+  UnitRunner runner;
+  Recording rec;
+  while (!c.done()) {
+    std::vector<WorkUnit> units = c.TakeUnits();
+    if (units.empty()) Die("recording: the coordinator has no work");
+    for (const WorkUnit& u : units) {
+      UnitResult r;
+      r.set_unit_id(u.unit_id());
+      if (u.has_train()) {
+        auto t = runner.RunTrain(u.train());
+        if (!t.ok()) Die(t.status().ToString());
+        *r.mutable_train() = std::move(*t);
+        ++rec.train_units;
+      } else {
+        auto e = runner.RunEval(u.eval(), c.model());
+        if (!e.ok()) Die(e.status().ToString());
+        rec.results[u.eval().SerializeAsString()] = *e;
+        *r.mutable_eval() = std::move(*e);
+        ++rec.eval_units;
+        rec.episodes += r.eval().outcomes_size();
+      }
+      if (auto s = c.Complete(r); !s.ok()) Die(s.ToString());
+    }
+  }
+  return rec;
+}
+
+// What the evaluator threads saw, merged.
+struct Tally {
+  std::atomic<int64_t> units{0}, episodes{0};
+  std::atomic<bool> stop{false};
+  std::mutex mu;
+  std::vector<double> lease_ms, complete_ms;
+  std::vector<std::string> errors;
+};
+
+// One simulated evaluator: registers with this binary's numerics, leases as
+// scoe-worker does (up to 16 units, about 1,000 scenarios per response),
+// fetches each (job, model version) once as a real evaluator would, and
+// answers each unit from the recording.
+void Evaluator(const std::string& addr, int index, const Recording& rec,
+               Tally* tally) {
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(rpc::kMaxMessageBytes);
+  args.SetMaxSendMessageSize(rpc::kMaxMessageBytes);
+  args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);  // its own connection
+  auto stub = v1::WorkerService::NewStub(grpc::CreateCustomChannel(
+      addr, grpc::InsecureChannelCredentials(), args));
+  auto fail = [&](const std::string& what) {
+    std::lock_guard<std::mutex> lock(tally->mu);
+    tally->errors.push_back(absl::StrCat("evaluator ", index, ": ", what));
+    tally->stop = true;
+  };
+  v1::RegisterRequest reg;
+  reg.set_role(v1::ROLE_EVALUATOR);
+  reg.set_name(absl::StrCat("sim-", index));
+  reg.set_numerics_fingerprint(nn::NumericsFingerprint());
+  v1::RegisterResponse me;
+  {
+    auto ctx = rpc::MakeContext("", absl::Seconds(10));
+    ctx->set_wait_for_ready(true);
+    if (grpc::Status s = stub->Register(ctx.get(), reg, &me); !s.ok())
+      return fail(absl::StrCat("register: ", s.error_message()));
+  }
+  std::vector<double> lease_ms, complete_ms;
+  std::map<std::pair<std::string, int64_t>, bool> models;
+  while (!tally->stop.load()) {
+    v1::LeaseUnitRequest lreq;
+    lreq.set_worker_id(me.worker_id());
+    lreq.set_max_units(16);
+    lreq.set_max_scenarios(1000);
+    lreq.set_wait_ms(0);
+    v1::LeaseUnitResponse lease;
+    const auto t0 = Clock::now();
+    auto ctx = rpc::MakeContext("", absl::Seconds(15));
+    grpc::Status s = stub->LeaseUnit(ctx.get(), lreq, &lease);
+    if (s.ok() && lease.has_unit()) {
+      lease_ms.push_back(1000 * Since(t0));
+    } else if (s.ok()) {
+      lreq.set_wait_ms(1000);
+      auto wait_ctx = rpc::MakeContext("", absl::Seconds(15));
+      s = stub->LeaseUnit(wait_ctx.get(), lreq, &lease);
+    }
+    if (!s.ok()) {
+      if (tally->stop.load()) break;
+      return fail(absl::StrCat("lease: ", s.error_message()));
+    }
+    if (!lease.has_unit()) continue;
+    std::vector<std::pair<const WorkUnit*, int64_t>> units;
+    units.emplace_back(&lease.unit(), lease.lease_id());
+    for (const v1::LeasedUnit& m : lease.more())
+      units.emplace_back(&m.unit(), m.lease_id());
+    for (const auto& [unit, lease_id] : units) {
+      if (!unit->has_eval()) return fail("an evaluator got a training unit");
+      const auto key =
+          std::make_pair(unit->job_id(), unit->eval().model_version());
+      if (!models[key]) {
+        v1::GetModelRequest greq;
+        greq.set_job_id(key.first);
+        greq.set_version(key.second);
+        v1::GetModelResponse model;
+        auto mctx = rpc::MakeContext("", absl::Seconds(30));
+        if (!stub->GetModel(mctx.get(), greq, &model).ok()) continue;
+        models[key] = true;
+      }
+      auto it = rec.results.find(unit->eval().SerializeAsString());
+      if (it == rec.results.end()) {
+        return fail(absl::StrCat("job ", unit->job_id(), " unit ",
+                                 unit->unit_id(), " is not in the recording"));
+      }
+      v1::CompleteUnitRequest creq;
+      creq.set_worker_id(me.worker_id());
+      creq.set_lease_id(lease_id);
+      creq.set_run_seconds(0);
+      creq.mutable_result()->set_job_id(unit->job_id());
+      creq.mutable_result()->set_unit_id(unit->unit_id());
+      *creq.mutable_result()->mutable_eval() = it->second;
+      v1::CompleteUnitResponse cresp;
+      const auto c0 = Clock::now();
+      auto cctx = rpc::MakeContext("", absl::Seconds(60));
+      grpc::Status c = stub->CompleteUnit(cctx.get(), creq, &cresp);
+      complete_ms.push_back(1000 * Since(c0));
+      if (!c.ok()) return fail(absl::StrCat("complete: ", c.error_message()));
+      if (cresp.accepted()) {
+        tally->units.fetch_add(1);
+        tally->episodes.fetch_add(it->second.outcomes_size());
+      }
+    }
+  }
+  std::lock_guard<std::mutex> lock(tally->mu);
+  tally->lease_ms.insert(tally->lease_ms.end(), lease_ms.begin(),
+                         lease_ms.end());
+  tally->complete_ms.insert(tally->complete_ms.end(), complete_ms.begin(),
+                            complete_ms.end());
+}
+
+// VmHWM of the process, in MiB (0 if unreadable).
+double PeakRssMiB(pid_t pid) {
+  std::ifstream in(absl::StrCat("/proc/", pid, "/status"));
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("VmHWM:", 0) != 0) continue;
+    std::vector<std::string> f =
+        absl::StrSplit(line, ' ', absl::SkipWhitespace());
+    double kb = 0;
+    if (f.size() >= 2 && absl::SimpleAtod(f[1], &kb)) return kb / 1024;
+  }
+  return 0;
+}
+
+// curve.csv without the wall-clock column (train_seconds).
+std::string CurveScores(const std::string& csv) {
+  std::string out;
+  for (absl::string_view line : absl::StrSplit(csv, '\n')) {
+    std::vector<std::string> f = absl::StrSplit(line, ',');
+    if (f.size() < 2) continue;
+    f.erase(f.begin() + 1);
+    absl::StrAppend(&out, absl::StrJoin(f, ","), "\n");
+  }
+  return out;
+}
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// The reference result files `scoe run` wrote.
+struct Reference {
+  std::string curve, hardest, model;
+};
+
+// Empty if the job's results are the reference's, else what differs.
+std::string Compare(const v1::FetchResultsResponse& got, const Reference& ref) {
+  std::map<std::string, std::string> files;
+  for (const v1::ResultFile& f : got.files()) files[f.name()] = f.content();
+  std::string diff;
+  if (CurveScores(files["curve.csv"]) != ref.curve) diff += " curve.csv";
+  if (files["hardest.csv"] != ref.hardest) diff += " hardest.csv";
+  if (files["model.pb"] != ref.model) diff += " model.pb";
+  return diff;
+}
+
+struct Measured {
+  int evaluators = 0, jobs = 0, cpus = 0;
+  double wall = 0, cpu = 0, busy_cpu = 0, busy_seconds = 0, rss_mib = 0;
+  int64_t units = 0, episodes = 0;
+  double lease_p50 = 0, lease_p99 = 0, complete_p50 = 0, complete_p99 = 0;
+
+  double MsPer1000() const {
+    return 1e6 * cpu / std::max<int64_t>(episodes, 1);
+  }
+  double BusyMsPer1000() const {
+    return 1e6 * busy_cpu / std::max<int64_t>(episodes, 1);
+  }
+  double UsPerUnit() const { return 1e6 * cpu / std::max<int64_t>(units, 1); }
+  double UnitsPerSecond() const { return units / std::max(busy_seconds, 1e-9); }
+  double EpisodesPerSecond() const {
+    return episodes / std::max(busy_seconds, 1e-9);
+  }
+};
+
+// One run: server, learner, `evaluators` simulated evaluators, `jobs` jobs
+// submitted at once, to the end; then every job's results against `ref`.
+Measured RunCell(const JobSpec& spec, const Recording& rec,
+                 const Reference& ref, int evaluators, int jobs, int cpus,
+                 const std::string& dir) {
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const bench::ServerProcess server = bench::StartServer(dir, {}, cpus);
+  if (server.addr.empty()) {
+    bench::StopAll({server.pid});
+    Die(absl::StrCat("the server did not start (see ", dir, "/server.log)"));
+  }
+  rpc::ClientOptions o;
+  o.server = server.addr;
+  auto stub = v1::JobService::NewStub(*rpc::MakeChannel(o));
+  // Every job submitted before any worker exists: Submit's own work
+  // (resolving the spec, solving the test set's optima, the first
+  // checkpoint) is a cost per job, not per episode, and stays out of the
+  // measurement.
+  std::vector<std::string> ids;
+  for (int j = 0; j < jobs; ++j) {
+    v1::SubmitRequest req;
+    *req.mutable_spec() = spec;
+    v1::SubmitResponse resp;
+    auto ctx = rpc::MakeContext("", absl::Seconds(120));
+    ctx->set_wait_for_ready(true);
+    grpc::Status s = stub->Submit(ctx.get(), req, &resp);
+    if (!s.ok()) Die(absl::StrCat("submit: ", s.error_message()));
+    ids.push_back(resp.job_id());
+  }
+
+  // The sampler: the server's CPU and the accepted evaluation units, every
+  // 20 ms, from just before the workers start to the last job's end.
+  Tally tally;
+  struct Sample {
+    double t, cpu;
+    int64_t units;
+  };
+  std::vector<Sample> samples;
+  std::atomic<bool> sampling{true};
+  const auto t0 = Clock::now();
+  samples.push_back({0, ProcessCpuSeconds(server.pid), 0});
+  std::thread sampler([&]() {
+    while (sampling.load()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      samples.push_back(
+          {Since(t0), ProcessCpuSeconds(server.pid), tally.units.load()});
+    }
+  });
+  const pid_t learner =
+      bench::StartWorker(server.addr, "learner", dir + "/learner.log");
+  std::vector<std::thread> threads;
+  for (int i = 0; i < evaluators; ++i)
+    threads.emplace_back(Evaluator, server.addr, i, std::cref(rec), &tally);
+  std::string failure;
+  for (const std::string& id : ids) {
+    const auto deadline = Clock::now() + std::chrono::seconds(900);
+    v1::JobStatus st;
+    while (Clock::now() < deadline && !tally.stop.load()) {
+      v1::GetJobRequest g;
+      g.set_job_id(id);
+      auto ctx = rpc::MakeContext("", absl::Seconds(5));
+      if (stub->Get(ctx.get(), g, &st).ok() &&
+          st.state() != v1::JOB_STATE_RUNNING)
+        break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    if (st.state() != v1::JOB_STATE_SUCCEEDED) {
+      failure = absl::StrCat("job ", id, " did not succeed (state ", st.state(),
+                             "): ", st.error());
+      break;
+    }
+  }
+  sampling = false;
+  sampler.join();
+  Measured cell;
+  cell.evaluators = evaluators;
+  cell.jobs = jobs;
+  cell.cpus = cpus;
+  cell.wall = samples.back().t - samples.front().t;
+  cell.cpu = samples.back().cpu - samples.front().cpu;
+  for (size_t i = 1; i < samples.size(); ++i) {
+    if (samples[i].units == samples[i - 1].units) continue;
+    cell.busy_seconds += samples[i].t - samples[i - 1].t;
+    cell.busy_cpu += samples[i].cpu - samples[i - 1].cpu;
+  }
+  cell.rss_mib = PeakRssMiB(server.pid);
+  tally.stop = true;
+  for (std::thread& t : threads) t.join();
+  cell.units = tally.units.load();
+  cell.episodes = tally.episodes.load();
+  cell.lease_p50 = Percentile(tally.lease_ms, 0.5);
+  cell.lease_p99 = Percentile(tally.lease_ms, 0.99);
+  cell.complete_p50 = Percentile(tally.complete_ms, 0.5);
+  cell.complete_p99 = Percentile(tally.complete_ms, 0.99);
+  for (const std::string& e : tally.errors)
+    std::fprintf(stderr, "capacity_bench: %s\n", e.c_str());
+  if (failure.empty() && !tally.errors.empty()) failure = tally.errors[0];
+  if (failure.empty() && cell.units != jobs * rec.eval_units) {
+    failure = absl::StrCat(cell.units, " evaluation units accepted, ",
+                           jobs * rec.eval_units, " expected");
+  }
+  for (size_t j = 0; j < ids.size() && failure.empty(); ++j) {
+    v1::FetchResultsRequest req;
+    req.set_job_id(ids[j]);
+    v1::FetchResultsResponse resp;
+    auto ctx = rpc::MakeContext("", absl::Seconds(60));
+    grpc::Status s = stub->FetchResults(ctx.get(), req, &resp);
+    if (!s.ok()) {
+      failure = absl::StrCat("fetch ", ids[j], ": ", s.error_message());
+    } else if (std::string diff = Compare(resp, ref); !diff.empty()) {
+      failure =
+          absl::StrCat("job ", ids[j], " differs from `scoe run` in", diff);
+    }
+  }
+  bench::StopAll({learner, server.pid});
+  if (!failure.empty()) {
+    std::printf("MISMATCH: %s (logs in %s)\n", failure.c_str(), dir.c_str());
+    std::fflush(stdout);
+    std::_Exit(1);  // keep the directory for the logs
+  }
+  return cell;
+}
+
+std::vector<int> IntList(const std::string& flag, const std::string& text) {
+  std::vector<int> out;
+  for (absl::string_view part : absl::StrSplit(text, ',')) {
+    int v = 0;
+    if (!absl::SimpleAtoi(part, &v) || v < 0 || v > 4096) {
+      Die(absl::StrCat(flag, " ", text,
+                       ": expected a comma-separated list of integers "
+                       "0..4096"));
+    }
+    out.push_back(v);
+  }
+  return out;
+}
+
+int IntFlag(const std::string& flag, const std::string& text, int lo, int hi) {
+  int v = 0;
+  if (!absl::SimpleAtoi(text, &v) || v < lo || v > hi)
+    Die(absl::StrCat(flag, " ", text, ": expected an integer ", lo, "..", hi));
+  return v;
+}
+
+int Main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
+  std::vector<int> evaluators = {64}, jobs = {8}, cpus = {0};
+  int unit_size = 500, test_count = 2000, repeats = 3;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--quick") {
+      evaluators = {16};
+      jobs = {2};
+      unit_size = 100;
+      test_count = 500;
+      repeats = 1;
+      continue;
+    }
+    if (a == "--matrix") {
+      evaluators = {16, 64, 256};
+      jobs = {1, 8, 32};
+      continue;
+    }
+    if (i + 1 >= argc) Die(absl::StrCat(a, " needs a value"));
+    const std::string v = argv[++i];
+    if (a == "--evaluators") {
+      evaluators = IntList(a, v);
+    } else if (a == "--jobs") {
+      jobs = IntList(a, v);
+    } else if (a == "--server-cpus") {
+      cpus = IntList(a, v);
+    } else if (a == "--unit-size") {
+      unit_size = IntFlag(a, v, 1, 100000);
+    } else if (a == "--test-count") {
+      test_count = IntFlag(a, v, 1, 200000);
+    } else if (a == "--repeats") {
+      repeats = IntFlag(a, v, 1, 100);
+    } else {
+      Die(absl::StrCat("unknown flag ", a,
+                       " (--quick, --matrix, --evaluators, --jobs, "
+                       "--server-cpus, --unit-size, --test-count, --repeats)"));
+    }
+  }
+  for (int e : evaluators)
+    if (e < 1) Die("--evaluators: every count must be at least 1");
+  for (int j : jobs)
+    if (j < 1) Die("--jobs: every count must be at least 1");
+  const int ncpu = static_cast<int>(std::thread::hardware_concurrency());
+  for (int c : cpus) {
+    if (c > ncpu)
+      Die(absl::StrCat("--server-cpus ", c, ": this machine has ", ncpu));
+  }
+  const JobSpec spec = Spec(unit_size, test_count);
+  const TempDir tmp("scoe-capacity-bench-");
+  if (!tmp.ok()) Die(tmp.error());
+
+  // The reference: `scoe run` of the same spec.
+  const std::string spec_path = tmp.path() + "/spec.textproto";
+  std::ofstream(spec_path) << ToTextProto(spec);
+  const std::string ref_dir = tmp.path() + "/reference";
+  const pid_t run =
+      testing::Spawn({bench::Bin("client/scoe"), "run", "--config", spec_path,
+                      "--threads", "1", "--out", ref_dir},
+                     tmp.path() + "/reference.log");
+  int status = 0;
+  waitpid(run, &status, 0);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    Die(absl::StrCat("scoe run failed: ",
+                     Slurp(tmp.path() + "/reference.log")));
+  const Reference ref{CurveScores(Slurp(ref_dir + "/curve.csv")),
+                      Slurp(ref_dir + "/hardest.csv"),
+                      Slurp(ref_dir + "/model.pb")};
+  const auto r0 = Clock::now();
+  const Recording rec = Record(spec);
+  std::printf(
+      "job: `quick` learner, %d episodes, GA mu %d x %d generations, %d test "
+      "scenarios, units of %d: %ld evaluation units (%ld episodes) and %ld "
+      "training units per job; recorded in %.1f s\n",
+      static_cast<int>(spec.episodes()), spec.ga().mu(),
+      spec.ga().generations(), test_count, unit_size,
+      static_cast<long>(rec.eval_units), static_cast<long>(rec.episodes),
+      static_cast<long>(rec.train_units), Since(r0));
+  std::printf("load average: %s; %d CPUs; median of %d\n",
+              bench::LoadAverage().c_str(), ncpu, repeats);
+  std::printf("%5s %4s %4s | %9s %9s %8s | %8s %9s | %13s %13s | %6s %6s\n",
+              "evals", "jobs", "cpus", "ms/1k ep", "busy", "us/unit", "units/s",
+              "episodes/s", "lease p50/99", "compl p50/99", "RSS MB", "wall s");
+  for (int c : cpus) {
+    for (int j : jobs) {
+      for (int e : evaluators) {
+        std::vector<Measured> runs;
+        for (int r = 0; r < repeats; ++r) {
+          runs.push_back(RunCell(spec, rec, ref, e, j, c,
+                                 absl::StrCat(tmp.path(), "/run")));
+        }
+        auto med = [&](auto field) {
+          std::vector<double> v;
+          for (const Measured& cell : runs) v.push_back(field(cell));
+          return Median(v);
+        };
+        std::printf(
+            "%5d %4d %4s | %9.3f %9.3f %8.0f | %8.0f %9.0f | %6.2f %6.2f "
+            "%6.2f %6.2f | %6.0f %6.1f\n",
+            e, j, c == 0 ? "all" : absl::StrCat(c).c_str(),
+            med([](const Measured& x) { return x.MsPer1000(); }),
+            med([](const Measured& x) { return x.BusyMsPer1000(); }),
+            med([](const Measured& x) { return x.UsPerUnit(); }),
+            med([](const Measured& x) { return x.UnitsPerSecond(); }),
+            med([](const Measured& x) { return x.EpisodesPerSecond(); }),
+            med([](const Measured& x) { return x.lease_p50; }),
+            med([](const Measured& x) { return x.lease_p99; }),
+            med([](const Measured& x) { return x.complete_p50; }),
+            med([](const Measured& x) { return x.complete_p99; }),
+            med([](const Measured& x) { return x.rss_mib; }),
+            med([](const Measured& x) { return x.wall; }));
+      }
+    }
+  }
+  std::printf("every job byte-identical to `scoe run`\n");
+  return 0;
+}
+
+}  // namespace
+}  // namespace scoe
+
+int main(int argc, char** argv) { return scoe::Main(argc, argv); }
