@@ -31,7 +31,9 @@
 //                       [--server-cpus C,C..] [--repeats R]
 // --quick: 16 evaluators, 2 jobs, units of 100, 1 repeat (the ctest).
 // --matrix: 16, 64 and 256 evaluators x 1, 8 and 32 jobs.
-// Defaults: 64 evaluators, 8 jobs, units of 500, 2,000 test scenarios, the
+//                       [--mu M] [--generations G]
+// Defaults: 64 evaluators, 8 jobs, units of 500, 1,000 test scenarios, a
+// population of 500 for 10 generations, the
 // server on CPUs 0..C-1 for each C of --server-cpus (default: not pinned),
 // 3 repeats. Binaries from $SCOE_BIN_DIR (default: this build's).
 #include <signal.h>
@@ -84,18 +86,22 @@ double Since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-// The job every cell runs J copies of: the `quick` learner and a small GA
-// on one 10-episode round, with a large test set snapshot at 0 and at the
-// end, so that evaluation dominates.
-JobSpec Spec(int unit_size, int test_count) {
+// The job every cell runs J copies of: the shape of a `paper` job's
+// evaluation stream (a population of `mu` re-evaluated after each round, a
+// unit or more of new children per generation, a phase boundary and a
+// checkpoint after each, a 1,000-scenario test set) on the `quick` learner,
+// cut to two 10-episode training rounds (curriculum.population_share) so
+// that evaluation, not the learner, dominates.
+JobSpec Spec(int unit_size, int test_count, int mu, int generations) {
   JobSpec spec = *JobPreset("quick");
   spec.set_seed(1);
-  spec.set_episodes(10);
-  spec.mutable_ga()->set_mu(10);
-  spec.mutable_ga()->set_generations(2);
-  spec.mutable_ga()->set_tournament(5);
+  spec.set_episodes(20);
+  spec.mutable_ga()->set_mu(mu);
+  spec.mutable_ga()->set_generations(generations);
+  spec.mutable_ga()->set_tournament(std::max(2, mu / 2));
+  spec.mutable_curriculum()->set_population_share(10.0 / mu);
   spec.mutable_eval()->set_test_count(test_count);
-  spec.mutable_eval()->set_snapshot_every(10);
+  spec.mutable_eval()->set_snapshot_every(20);
   spec.mutable_eval()->set_hardest_count(5);
   spec.set_eval_unit_size(unit_size);
   return spec;
@@ -308,6 +314,9 @@ struct Measured {
   double BusyMsPer1000() const {
     return 1e6 * busy_cpu / std::max<int64_t>(episodes, 1);
   }
+  // Server CPU outside the busy slots (training units, idle long polls), per
+  // job.
+  double OtherMsPerJob() const { return 1e3 * (cpu - busy_cpu) / jobs; }
   double UsPerUnit() const { return 1e6 * cpu / std::max<int64_t>(units, 1); }
   double UnitsPerSecond() const { return units / std::max(busy_seconds, 1e-9); }
   double EpisodesPerSecond() const {
@@ -463,14 +472,17 @@ int IntFlag(const std::string& flag, const std::string& text, int lo, int hi) {
 int Main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
   std::vector<int> evaluators = {64}, jobs = {8}, cpus = {0};
-  int unit_size = 500, test_count = 2000, repeats = 3;
+  int unit_size = 500, test_count = 1000, mu = 500, generations = 10,
+      repeats = 3;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--quick") {
       evaluators = {16};
       jobs = {2};
       unit_size = 100;
-      test_count = 500;
+      test_count = 200;
+      mu = 50;
+      generations = 2;
       repeats = 1;
       continue;
     }
@@ -489,6 +501,10 @@ int Main(int argc, char** argv) {
       cpus = IntList(a, v);
     } else if (a == "--unit-size") {
       unit_size = IntFlag(a, v, 1, 100000);
+    } else if (a == "--mu") {
+      mu = IntFlag(a, v, 10, 100000);
+    } else if (a == "--generations") {
+      generations = IntFlag(a, v, 1, 10000);
     } else if (a == "--test-count") {
       test_count = IntFlag(a, v, 1, 200000);
     } else if (a == "--repeats") {
@@ -496,7 +512,8 @@ int Main(int argc, char** argv) {
     } else {
       Die(absl::StrCat("unknown flag ", a,
                        " (--quick, --matrix, --evaluators, --jobs, "
-                       "--server-cpus, --unit-size, --test-count, --repeats)"));
+                       "--server-cpus, --unit-size, --test-count, --mu, "
+                       "--generations, --repeats)"));
     }
   }
   for (int e : evaluators)
@@ -508,7 +525,7 @@ int Main(int argc, char** argv) {
     if (c > ncpu)
       Die(absl::StrCat("--server-cpus ", c, ": this machine has ", ncpu));
   }
-  const JobSpec spec = Spec(unit_size, test_count);
+  const JobSpec spec = Spec(unit_size, test_count, mu, generations);
   const TempDir tmp("scoe-capacity-bench-");
   if (!tmp.ok()) Die(tmp.error());
 
@@ -540,9 +557,10 @@ int Main(int argc, char** argv) {
       static_cast<long>(rec.train_units), Since(r0));
   std::printf("load average: %s; %d CPUs; median of %d\n",
               bench::LoadAverage().c_str(), ncpu, repeats);
-  std::printf("%5s %4s %4s | %9s %9s %8s | %8s %9s | %13s %13s | %6s %6s\n",
-              "evals", "jobs", "cpus", "ms/1k ep", "busy", "us/unit", "units/s",
-              "episodes/s", "lease p50/99", "compl p50/99", "RSS MB", "wall s");
+  std::printf("%5s %4s %4s | %9s %9s %8s %8s | %8s %9s | %13s %13s | %6s %6s\n",
+              "evals", "jobs", "cpus", "ms/1k ep", "busy", "us/unit", "ms/job",
+              "units/s", "episodes/s", "lease p50/99", "compl p50/99", "RSS MB",
+              "wall s");
   for (int c : cpus) {
     for (int j : jobs) {
       for (int e : evaluators) {
@@ -557,12 +575,13 @@ int Main(int argc, char** argv) {
           return Median(v);
         };
         std::printf(
-            "%5d %4d %4s | %9.3f %9.3f %8.0f | %8.0f %9.0f | %6.2f %6.2f "
+            "%5d %4d %4s | %9.3f %9.3f %8.0f %8.1f | %8.0f %9.0f | %6.2f %6.2f "
             "%6.2f %6.2f | %6.0f %6.1f\n",
             e, j, c == 0 ? "all" : absl::StrCat(c).c_str(),
             med([](const Measured& x) { return x.MsPer1000(); }),
             med([](const Measured& x) { return x.BusyMsPer1000(); }),
             med([](const Measured& x) { return x.UsPerUnit(); }),
+            med([](const Measured& x) { return x.OtherMsPerJob(); }),
             med([](const Measured& x) { return x.UnitsPerSecond(); }),
             med([](const Measured& x) { return x.EpisodesPerSecond(); }),
             med([](const Measured& x) { return x.lease_p50; }),

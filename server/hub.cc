@@ -40,16 +40,20 @@ absl::Status Hub::Start() {
     }
     // Submission order; jobs from before it was recorded (order 0) first,
     // j2 before j10.
+    // No other thread runs yet: the jobs' metas are read without their
+    // locks.
     std::sort(job_order_.begin(), job_order_.end(),
-              [this](const std::string& a, const std::string& b) {
-                mu_.AssertHeld();
-                const int64_t oa = jobs_[a]->meta.order();
-                const int64_t ob = jobs_[b]->meta.order();
-                if (oa != ob) return oa < ob;
-                return a.size() != b.size() ? a.size() < b.size() : a < b;
-              });
+              [this](const std::string& a, const std::string& b)
+                  ABSL_NO_THREAD_SAFETY_ANALYSIS {
+                    mu_.AssertHeld();
+                    const int64_t oa = jobs_[a]->meta.order();
+                    const int64_t ob = jobs_[b]->meta.order();
+                    if (oa != ob) return oa < ob;
+                    return a.size() != b.size() ? a.size() < b.size() : a < b;
+                  });
     for (const std::string& id : job_order_) {
       next_order_ = std::max(next_order_, jobs_[id]->meta.order() + 1);
+      jobs_in_order_.push_back(jobs_[id].get());
     }
     for (const std::string& path : store_.SweepPaths()) {
       SweepRecord rec;
@@ -71,6 +75,8 @@ absl::Status Hub::Start() {
 absl::Status Hub::LoadJob(const std::string& id) {
   auto job = std::make_unique<Job>();
   job->id = id;
+  // Not published yet; locked for the functions that require it.
+  absl::MutexLock job_lock(&job->mu);
   if (auto s = store_.ReadMeta(id, &job->meta); !s.ok()) return s;
   job->run_start = absl::Now();
   if (job->meta.state() == v1::JOB_STATE_RUNNING) {
@@ -120,10 +126,16 @@ absl::Status Hub::LoadJob(const std::string& id) {
 }
 
 void Hub::Shutdown() {
-  absl::MutexLock lock(&mu_);
   shutdown_ = true;
-  work_cv_.SignalAll();
-  progress_cv_.SignalAll();
+  {
+    absl::MutexLock lock(&work_mu_);
+    work_cv_.SignalAll();
+    reap_cv_.SignalAll();
+  }
+  for (Job* job : JobsInOrder()) {
+    absl::MutexLock lock(&job->mu);
+    job->changed.SignalAll();
+  }
   scheduler_.Shutdown();
   store_.Shutdown();  // the writer drains what is queued, then exits
 }
@@ -141,23 +153,42 @@ absl::StatusOr<Job*> Hub::FindJobOrError(const std::string& id) {
   return j;
 }
 
+absl::StatusOr<Job*> Hub::LookUp(const std::string& id) {
+  absl::MutexLock lock(&mu_);
+  return FindJobOrError(id);
+}
+
+std::vector<Job*> Hub::JobsInOrder() {
+  absl::MutexLock lock(&mu_);
+  return jobs_in_order_;
+}
+
 void Hub::Touch(Job& job) {
   ++job.seq;
-  progress_cv_.SignalAll();
+  job.changed.SignalAll();
   UpdateJobMetrics(job);
+}
+
+void Hub::NotifyWork() {
+  absl::MutexLock lock(&work_mu_);
+  ++work_epoch_;
+  work_cv_.SignalAll();
 }
 
 void Hub::UpdateServerMetrics() {
   const absl::Time now = absl::Now();
   // Queue gauges here, not on every change: counting costs O(units
   // outstanding), and a snapshot of units of 1 has thousands.
-  for (const auto& [id, job] : jobs_) UpdateQueueGauges(*job);
+  std::map<v1::JobState, int> by_state;
+  for (Job* job : JobsInOrder()) {
+    absl::MutexLock lock(&job->mu);
+    UpdateQueueGauges(*job);
+    by_state[job->meta.state()]++;
+  }
   metrics_.connected_workers(v1::ROLE_LEARNER)
       .Set(leases_.Connected(v1::ROLE_LEARNER, now));
   metrics_.connected_workers(v1::ROLE_EVALUATOR)
       .Set(leases_.Connected(v1::ROLE_EVALUATOR, now));
-  std::map<v1::JobState, int> by_state;
-  for (const auto& [id, j] : jobs_) by_state[j->meta.state()]++;
   for (v1::JobState s :
        {v1::JOB_STATE_RUNNING, v1::JOB_STATE_SUCCEEDED, v1::JOB_STATE_FAILED,
         v1::JOB_STATE_CANCELLED, v1::JOB_STATE_QUEUED}) {
@@ -176,7 +207,9 @@ void Hub::SaveMeta(Job& job) {
 
 void Hub::SaveCheckpoint(Job& job) {
   JobCheckpoint cp;
-  job.coord->Save(&cp);
+  // The learner state is copied only when its version is not on disk yet:
+  // most phase boundaries (a generation, a snapshot) do not train.
+  job.coord->Save(&cp, job.coord->model_version() != job.learner_saved);
   job.learner_saved =
       store_.SaveCheckpoint(job.id, std::move(cp), job.learner_saved);
   job.boundary_saved = job.coord->boundaries();
@@ -208,7 +241,7 @@ void Hub::Pump(Job& job) {
     job.queue.push_back(id);
     job.out[id] = Job::Outstanding{std::move(u), 0};
   }
-  if (!units.empty()) work_cv_.SignalAll();
+  if (!units.empty()) NotifyWork();
   if (job.out.empty()) {
     Finish(job, v1::JOB_STATE_FAILED,
            c.status().ok() ? "coordinator has no work but is not done"
@@ -246,10 +279,14 @@ void Hub::Finish(Job& job, v1::JobState state, const std::string& error) {
 }
 
 void Hub::ReapLoop() {
-  absl::MutexLock lock(&mu_);
   absl::Time last_server_metrics = absl::InfinitePast();
-  while (!shutdown_) {
-    progress_cv_.WaitWithTimeout(&mu_, absl::Milliseconds(100));
+  while (true) {
+    {
+      absl::MutexLock lock(&work_mu_);
+      if (!shutdown_)
+        reap_cv_.WaitWithTimeout(&work_mu_, absl::Milliseconds(100));
+      if (shutdown_) return;
+    }
     const absl::Time now = absl::Now();
     ExpireLeases(now);
     if (now - last_server_metrics >= absl::Milliseconds(100)) {

@@ -7,19 +7,26 @@
 // The definition is in three files: hub.cc (startup, threads, job
 // lifecycle), hub_workers.cc (WorkerService), hub_jobs.cc (JobService).
 //
-// Threading: every public method may be called from any thread. The jobs
-// (Job, job.h) and the Hub's own fields are behind mu_; every method takes
-// it except ExtendLease, which needs only the lease table. Lock order: mu_
-// before the mutex of any part, never the reverse; a part never calls into
-// the Hub with its own mutex held. Threads: the reaper (ReapLoop: expires
-// leases into their jobs' queues and updates the server metrics, every
-// 100 ms and whenever a job changes; it stays here, not in the lease table,
-// because it works on the jobs' queues and waits on progress_cv_), the
-// store's writer, and the scheduler's starter (which calls StartNext).
-// LeaseUnit waits on work_cv_ and WaitForChange on progress_cv_, both with
-// mu_. Shutdown wakes them all; the destructor joins the threads (reaper,
-// starter, then writer, so that the writer drains the starter's last
-// writes).
+// Threading: every public method may be called from any thread. Each job
+// (Job, job.h) is behind its own mutex, Job::mu, so that jobs do not wait on
+// each other: a completion, a lease or a checkpoint of one job never holds a
+// lock another job needs. mu_ guards only the job map, the submission order
+// and the id counters, and is held only to find a job or to add one (and, for
+// the rare sweep submissions and the starter's choice, while they look at
+// every job). A checkpoint (the learner state copied out of the coordinator
+// and serialised) is taken under its job's lock alone. Lock order: mu_
+// before any Job::mu (one at a time) before work_mu_ and the mutex of any
+// part; nothing holding a Job::mu takes mu_; a part never calls into the Hub
+// with its own mutex held. LeaseUnit looks at the jobs round-robin, one job
+// lock at a time, and waits for new work on work_cv_ (work_mu_, with a
+// counter bumped whenever a unit enters some queue, so that no wakeup is
+// lost between its pass and its wait); WaitForChange waits on the job's own
+// Job::changed. Threads: the reaper (ReapLoop: every 100 ms, expires leases
+// into their jobs' queues and updates the server metrics; it stays here, not
+// in the lease table, because it works on the jobs' queues), the store's
+// writer, and the scheduler's starter (which calls StartNext). Shutdown
+// wakes them all; the destructor joins the threads (reaper, starter, then
+// writer, so that the writer drains the starter's last writes).
 //
 // Sweep jobs are named by a hash of their resolved spec
 // (common/experiment/sweep.h), other jobs "j1", "j2", ...; a sweep job waits in
@@ -28,6 +35,7 @@
 #ifndef SCOE_SERVER_HUB_H_
 #define SCOE_SERVER_HUB_H_
 
+#include <atomic>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -100,8 +108,8 @@ class Hub final {
   // Read-only views for the Lab (server/lab/).
   // A JobCheckpoint holding only the job's spec (resolved: its layout is
   // filled in), curve, hardest, rounds and population: live from the
-  // coordinator (copied with mu_ held) while the job runs; from its last
-  // checkpoint on disk once it has finished (read without the lock, after
+  // coordinator (copied with the job's lock held) while the job runs; from its
+  // last checkpoint on disk once it has finished (read without the lock, after
   // the store's writer has written what was queued until then, the final
   // checkpoint included: a finished job's files no longer change);
   // only the spec (for a sweep job) while it is queued or when it ended
@@ -119,60 +127,73 @@ class Hub final {
   Job* FindJob(const std::string& id) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::StatusOr<Job*> FindJobOrError(const std::string& id)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // FindJobOrError with mu_ taken and released: the job is then locked by
+  // the caller (jobs are never removed, so the pointer stays valid).
+  absl::StatusOr<Job*> LookUp(const std::string& id) ABSL_LOCKS_EXCLUDED(mu_);
+  // Every job, in submission order (a copy of jobs_in_order_).
+  std::vector<Job*> JobsInOrder() ABSL_LOCKS_EXCLUDED(mu_);
   absl::Status LoadJob(const std::string& id)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // Moves new units from the coordinator into the queue, checkpoints at a
   // phase boundary, finishes the job when it is done.
-  void Pump(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  void SaveCheckpoint(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void Pump(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
+  void SaveCheckpoint(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
   // The meta, with the wall time of the current run added while it runs.
-  void SaveMeta(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void SaveMeta(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
   void Finish(Job& job, v1::JobState state, const std::string& error)
-      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  void DropWork(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
+  void DropWork(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
   // Bumps the job's sequence number (waking Watch) and brings its metrics up
   // to date.
-  void Touch(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void Touch(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
+  // A unit entered some queue: wakes the waiting LeaseUnit calls.
+  void NotifyWork() ABSL_LOCKS_EXCLUDED(work_mu_);
   // Leases queued units of `job` that `role` serves to the worker, as many
   // as `max_units` and the request's max_scenarios allow, into `resp`;
   // returns how many.
   int LeaseFrom(Job& job, const std::string& worker_id, v1::Role role,
                 int max_units, const v1::LeaseUnitRequest& req,
-                v1::LeaseUnitResponse* resp) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+                v1::LeaseUnitResponse* resp)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
   v1::SweepStatus SweepStatusOf(const SweepRecord& sweep) const
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // The starter's step (SweepScheduler::StartThread): starts the queued job
   // NextToStart names, creating its coordinator (which solves the test set)
-  // outside the lock. False if there was none to start.
+  // outside every lock. False if there was none to start.
   bool StartNext();
   // A failed or cancelled sweep job, queued to run again from the start.
   void Requeue(Job& job, const JobSpec& spec)
-      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
   void ReapLoop();
   // Puts the units of expired leases back at the front of their queues.
-  void ExpireLeases(absl::Time now) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void ExpireLeases(absl::Time now) ABSL_LOCKS_EXCLUDED(mu_);
   // scoe_jobs{state}, scoe_connected_workers{role} and every job's queue
   // gauges; from the reaper, every 100 ms.
-  void UpdateServerMetrics() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void UpdateServerMetrics() ABSL_LOCKS_EXCLUDED(mu_);
 
   const HubOptions options_;
-  // The parts, each behind its own mutex (taken after mu_, never before).
+  // The parts, each behind its own mutex (taken after mu_ and Job::mu,
+  // never before).
   JobStore store_;
   LeaseTable leases_;
   SweepScheduler scheduler_;
   ServerMetrics metrics_;
 
+  std::atomic<bool> shutdown_{false};
   absl::Mutex mu_;
-  absl::CondVar work_cv_;      // a unit entered some queue
-  absl::CondVar progress_cv_;  // some job changed
-  bool shutdown_ ABSL_GUARDED_BY(mu_) = false;
   std::map<std::string, std::unique_ptr<Job>> jobs_ ABSL_GUARDED_BY(mu_);
-  // Submission order (JobMeta.order).
+  // Submission order (JobMeta.order), as ids and as the jobs themselves.
   std::vector<std::string> job_order_ ABSL_GUARDED_BY(mu_);
+  std::vector<Job*> jobs_in_order_ ABSL_GUARDED_BY(mu_);
   int64_t next_order_ ABSL_GUARDED_BY(mu_) = 1;
   int64_t next_job_ ABSL_GUARDED_BY(mu_) = 1;
-  // Where LeaseUnit's pass over job_order_ starts.
-  size_t round_robin_ ABSL_GUARDED_BY(mu_) = 0;
+  // Where LeaseUnit's pass over the jobs starts.
+  std::atomic<size_t> round_robin_{0};
+
+  absl::Mutex work_mu_;
+  absl::CondVar work_cv_;  // a unit entered some queue (work_epoch_ moved)
+  absl::CondVar reap_cv_;  // shutdown, for the reaper
+  int64_t work_epoch_ ABSL_GUARDED_BY(work_mu_) = 0;
   std::thread reaper_;
 };
 

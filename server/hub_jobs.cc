@@ -24,75 +24,89 @@ absl::StatusOr<v1::SubmitResponse> Hub::Submit(const v1::SubmitRequest& req) {
         absl::StrCat("invalid job spec: ", c.status().message()));
   }
   v1::SubmitResponse resp;
-  int64_t ticket;
+  auto job = std::make_unique<Job>();
+  int64_t order;
   {
     absl::MutexLock lock(&mu_);
-    auto job = std::make_unique<Job>();
     job->id = absl::StrCat("j", next_job_++);
-    if (auto s = store_.MakeJobDir(job->id); !s.ok()) return s;
-    job->coord = std::move(*c);
-    job->ran_here = true;
-    job->meta.set_job_id(job->id);
-    job->meta.set_state(v1::JOB_STATE_RUNNING);
-    job->meta.set_submitted_unix(absl::ToUnixSeconds(absl::Now()));
-    job->meta.set_order(next_order_++);
-    job->run_start = absl::Now();
-    store_.SaveSpec(job->id, job->coord->spec());
-    SaveCheckpoint(*job);
-    resp.set_job_id(job->id);
-    *resp.mutable_spec() = job->coord->spec();
+    order = next_order_++;
+  }
+  if (auto s = store_.MakeJobDir(job->id); !s.ok()) return s;
+  Job& ref = *job;
+  ref.metrics = metrics_.ForJob(ref.id, (*c)->spec().mode());
+  {
+    // Not published yet: its first checkpoint (the learner state copied and
+    // serialised) is taken under its own lock alone.
+    absl::MutexLock job_lock(&ref.mu);
+    ref.coord = std::move(*c);
+    ref.ran_here = true;
+    ref.meta.set_job_id(ref.id);
+    ref.meta.set_state(v1::JOB_STATE_RUNNING);
+    ref.meta.set_submitted_unix(absl::ToUnixSeconds(absl::Now()));
+    ref.meta.set_order(order);
+    ref.run_start = absl::Now();
+    store_.SaveSpec(ref.id, ref.coord->spec());
+    SaveCheckpoint(ref);
+    resp.set_job_id(ref.id);
+    *resp.mutable_spec() = ref.coord->spec();
     Log("scoe-server",
-        "job %s: submitted (%s, seed %d, %d episodes, name '%s')", job->id,
-        job->coord->spec().mode(), job->coord->spec().seed(),
-        job->coord->spec().episodes(), job->coord->spec().name());
-    Job& ref = *job;
-    ref.metrics = metrics_.ForJob(ref.id, ref.coord->spec().mode());
-    jobs_[job->id] = std::move(job);
+        "job %s: submitted (%s, seed %d, %d episodes, name '%s')", ref.id,
+        ref.coord->spec().mode(), ref.coord->spec().seed(),
+        ref.coord->spec().episodes(), ref.coord->spec().name());
+  }
+  {
+    absl::MutexLock lock(&mu_);
+    jobs_in_order_.push_back(&ref);
     job_order_.push_back(ref.id);
+    jobs_[ref.id] = std::move(job);
+  }
+  {
+    absl::MutexLock job_lock(&ref.mu);
     Pump(ref);
     Touch(ref);
-    ticket = store_.WriteTicket();
   }
   // Durable before the client hears the id.
-  store_.WaitForWrites(ticket);
+  store_.WaitForWrites(store_.WriteTicket());
   return resp;
 }
 
 absl::StatusOr<v1::JobStatus> Hub::Get(const std::string& job_id) {
-  absl::MutexLock lock(&mu_);
-  auto found = FindJobOrError(job_id);
+  auto found = LookUp(job_id);
   if (!found.ok()) return found.status();
-  return StatusOf(**found);
+  Job& job = **found;
+  absl::MutexLock job_lock(&job.mu);
+  return StatusOf(job);
 }
 
 absl::StatusOr<v1::JobStatus> Hub::WaitForChange(const std::string& job_id,
                                                  int64_t* seq,
                                                  absl::Duration timeout) {
   const absl::Time deadline = absl::Now() + timeout;
-  absl::MutexLock lock(&mu_);
-  auto found = FindJobOrError(job_id);
+  auto found = LookUp(job_id);
   if (!found.ok()) return found.status();
   Job& job = **found;
+  absl::MutexLock job_lock(&job.mu);
   while (job.seq <= *seq && !shutdown_ && absl::Now() < deadline) {
-    progress_cv_.WaitWithDeadline(&mu_, deadline);
+    job.changed.WaitWithDeadline(&job.mu, deadline);
   }
   *seq = job.seq;
   return StatusOf(job);
 }
 
 v1::ListResponse Hub::List() {
-  absl::MutexLock lock(&mu_);
   v1::ListResponse resp;
-  for (const std::string& id : job_order_)
-    *resp.add_jobs() = StatusOf(*jobs_[id]);
+  for (Job* job : JobsInOrder()) {
+    absl::MutexLock job_lock(&job->mu);
+    *resp.add_jobs() = StatusOf(*job);
+  }
   return resp;
 }
 
 absl::StatusOr<v1::JobStatus> Hub::Cancel(const std::string& job_id) {
-  absl::MutexLock lock(&mu_);
-  auto found = FindJobOrError(job_id);
+  auto found = LookUp(job_id);
   if (!found.ok()) return found.status();
   Job& job = **found;
+  absl::MutexLock job_lock(&job.mu);
   if (job.meta.state() == v1::JOB_STATE_RUNNING ||
       job.meta.state() == v1::JOB_STATE_QUEUED) {
     Finish(job, v1::JOB_STATE_CANCELLED, "cancelled by request");
@@ -103,10 +117,10 @@ absl::StatusOr<v1::JobStatus> Hub::Cancel(const std::string& job_id) {
 absl::StatusOr<v1::FetchResultsResponse> Hub::FetchResults(
     const std::string& job_id) {
   {
-    absl::MutexLock lock(&mu_);
-    auto found = FindJobOrError(job_id);
+    auto found = LookUp(job_id);
     if (!found.ok()) return found.status();
     Job& job = **found;
+    absl::MutexLock job_lock(&job.mu);
     if (job.meta.state() != v1::JOB_STATE_SUCCEEDED) {
       return absl::FailedPreconditionError(absl::StrCat(
           "job ", job.id, " is ", rpc::JobStateName(job.meta.state()),
@@ -122,10 +136,10 @@ absl::StatusOr<JobCheckpoint> Hub::Progress(const std::string& job_id) {
   JobCheckpoint cp;
   int64_t ticket = 0;
   {
-    absl::MutexLock lock(&mu_);
-    auto found = FindJobOrError(job_id);
+    auto found = LookUp(job_id);
     if (!found.ok()) return found.status();
-    const Job& job = **found;
+    Job& job = **found;
+    absl::MutexLock job_lock(&job.mu);
     if (job.coord) {
       const Coordinator& c = *job.coord;
       *cp.mutable_spec() = c.spec();
@@ -162,49 +176,59 @@ std::vector<LeaseTable::WorkerView> Hub::Workers() {
 // ---- sweeps ----
 
 bool Hub::StartNext() {
-  absl::MutexLock lock(&mu_);
-  if (shutdown_) return false;
-  std::vector<SweepScheduler::Slot> slots;
-  slots.reserve(job_order_.size());
-  for (const std::string& id : job_order_) {
-    const Job& j = *jobs_[id];
-    slots.push_back({j.meta.state(), j.starting});
+  Job* next_job = nullptr;
+  JobSpec spec;
+  {
+    absl::MutexLock lock(&mu_);
+    if (shutdown_) return false;
+    std::vector<SweepScheduler::Slot> slots;
+    slots.reserve(jobs_in_order_.size());
+    for (Job* j : jobs_in_order_) {
+      absl::MutexLock job_lock(&j->mu);
+      slots.push_back({j->meta.state(), j->starting});
+    }
+    const std::optional<size_t> next = SweepScheduler::NextToStart(
+        slots, leases_.Connected(v1::ROLE_LEARNER, absl::Now()));
+    if (!next) return false;
+    // Jobs are never removed: the pointer stays valid.
+    next_job = jobs_in_order_[*next];
+    absl::MutexLock job_lock(&next_job->mu);
+    next_job->starting = true;
+    spec = next_job->meta.spec();
   }
-  const std::optional<size_t> next = SweepScheduler::NextToStart(
-      slots, leases_.Connected(v1::ROLE_LEARNER, absl::Now()));
-  if (!next) return false;
-  // Jobs are never removed: the reference stays valid.
-  Job& job = *jobs_[job_order_[*next]];
-  job.starting = true;
-  const JobSpec spec = job.meta.spec();
-  mu_.Unlock();
+  Job& job = *next_job;
   auto c = Coordinator::Create(spec);
-  mu_.Lock();
-  job.starting = false;
-  if (job.meta.state() != v1::JOB_STATE_QUEUED) return true;  // cancelled
-  if (!c.ok()) {
-    Finish(job, v1::JOB_STATE_FAILED,
-           absl::StrCat("cannot start: ", c.status().message()));
-    return true;
+  {
+    absl::MutexLock job_lock(&job.mu);
+    job.starting = false;
+    if (job.meta.state() != v1::JOB_STATE_QUEUED) return true;  // cancelled
+    if (!c.ok()) {
+      Finish(job, v1::JOB_STATE_FAILED,
+             absl::StrCat("cannot start: ", c.status().message()));
+      return true;
+    }
+    job.coord = std::move(*c);
+    job.ran_here = true;
+    job.boundary_saved = -1;
+    job.learner_saved = -1;
+    job.episodes_counted = 0;
+    job.evals_counted = 0;
+    job.meta.set_state(v1::JOB_STATE_RUNNING);
+    job.run_start = absl::Now();
+    store_.SaveSpec(job.id, job.coord->spec());
+    SaveCheckpoint(job);
   }
-  job.coord = std::move(*c);
-  job.ran_here = true;
-  job.boundary_saved = -1;
-  job.learner_saved = -1;
-  job.episodes_counted = 0;
-  job.evals_counted = 0;
-  job.meta.set_state(v1::JOB_STATE_RUNNING);
-  job.run_start = absl::Now();
-  store_.SaveSpec(job.id, job.coord->spec());
-  SaveCheckpoint(job);
   int running = 0;
-  for (const auto& [id, j] : jobs_)
+  for (Job* j : JobsInOrder()) {
+    absl::MutexLock job_lock(&j->mu);
     running += j->meta.state() == v1::JOB_STATE_RUNNING;
+  }
   Log("scoe-server",
       "job %s: started from the queue (%s, seed %d, %d episodes, name "
       "'%s'); %d running, %d learners connected",
       job.id, spec.mode(), spec.seed(), spec.episodes(), spec.name(), running,
       leases_.Connected(v1::ROLE_LEARNER, absl::Now()));
+  absl::MutexLock job_lock(&job.mu);
   Pump(job);
   Touch(job);
   return true;
@@ -243,8 +267,9 @@ absl::StatusOr<v1::SubmitSweepResponse> Hub::SubmitSweep(
     // A job id names one computation: check them all before changing
     // anything.
     for (const SweepJob& sj : sweep->jobs) {
-      const Job* j = FindJob(sj.id);
+      Job* j = FindJob(sj.id);
       if (j == nullptr) continue;
+      absl::MutexLock job_lock(&j->mu);
       const JobSpec& have = j->coord ? j->coord->spec() : j->meta.spec();
       if (JobIdentityBytes(have) != JobIdentityBytes(sj.spec)) {
         return absl::InternalError(
@@ -255,6 +280,7 @@ absl::StatusOr<v1::SubmitSweepResponse> Hub::SubmitSweep(
     resp.set_sweep_id(sweep->id);
     for (const SweepJob& sj : sweep->jobs) {
       if (Job* j = FindJob(sj.id); j != nullptr) {
+        absl::MutexLock job_lock(&j->mu);
         const v1::JobState st = j->meta.state();
         if (st == v1::JOB_STATE_FAILED || st == v1::JOB_STATE_CANCELLED) {
           Requeue(*j, sj.spec);
@@ -267,17 +293,21 @@ absl::StatusOr<v1::SubmitSweepResponse> Hub::SubmitSweep(
       auto job = std::make_unique<Job>();
       job->id = sj.id;
       if (auto s = store_.MakeJobDir(job->id); !s.ok()) return s;
-      job->meta.set_job_id(job->id);
-      job->meta.set_state(v1::JOB_STATE_QUEUED);
-      job->meta.set_submitted_unix(absl::ToUnixSeconds(absl::Now()));
-      job->meta.set_order(next_order_++);
-      *job->meta.mutable_spec() = sj.spec;
-      SaveMeta(*job);
       job->metrics = metrics_.ForJob(job->id, sj.spec.mode());
-      job_order_.push_back(job->id);
       Job& ref = *job;
-      jobs_[job->id] = std::move(job);
-      Touch(ref);
+      {
+        absl::MutexLock job_lock(&ref.mu);
+        ref.meta.set_job_id(ref.id);
+        ref.meta.set_state(v1::JOB_STATE_QUEUED);
+        ref.meta.set_submitted_unix(absl::ToUnixSeconds(absl::Now()));
+        ref.meta.set_order(next_order_++);
+        *ref.meta.mutable_spec() = sj.spec;
+        SaveMeta(ref);
+        Touch(ref);
+      }
+      job_order_.push_back(ref.id);
+      jobs_in_order_.push_back(&ref);
+      jobs_[ref.id] = std::move(job);
       resp.set_created(resp.created() + 1);
     }
     bool known = false;
@@ -304,6 +334,7 @@ v1::SweepStatus Hub::SweepStatusOf(const SweepRecord& rec) const {
     v1::JobStatus* j = st.add_jobs();
     auto it = jobs_.find(r.job_id());
     if (it != jobs_.end()) {
+      absl::MutexLock job_lock(&it->second->mu);
       *j = StatusOf(*it->second);
     } else {
       j->set_job_id(r.job_id());

@@ -29,14 +29,14 @@ constexpr int kMaxUnitsPerLease = 64;
 
 absl::StatusOr<v1::RegisterResponse> Hub::Register(
     const v1::RegisterRequest& req, const std::string& peer) {
-  absl::MutexLock lock(&mu_);
+  // The lease table alone: registering waits for no job.
   absl::StatusOr<std::string> id = leases_.Register(req, peer);
   if (!id.ok()) return id.status();
   if (req.role() == v1::ROLE_LEARNER) {
     scheduler_.Wake();
     // A new learner's fingerprint can admit waiting evaluators to jobs not
     // pinned yet.
-    work_cv_.SignalAll();
+    NotifyWork();
   }
   v1::RegisterResponse resp;
   resp.set_worker_id(*id);
@@ -93,7 +93,6 @@ absl::StatusOr<v1::LeaseUnitResponse> Hub::LeaseUnit(
   const absl::Time arrived = absl::Now();
   const absl::Time give_up =
       arrived + absl::Milliseconds(std::min(req.wait_ms(), kMaxWaitMs));
-  absl::MutexLock lock(&mu_);
   const std::optional<LeaseTable::WorkerInfo> me =
       leases_.Find(req.worker_id());
   if (!me) {
@@ -110,15 +109,26 @@ absl::StatusOr<v1::LeaseUnitResponse> Hub::LeaseUnit(
   v1::LeaseUnitResponse resp;
   // Job id -> why `me` may not serve it (numerics), from the latest pass.
   std::map<std::string, std::string> refused;
+  std::vector<Job*> jobs;
   while (true) {
+    // Read before the pass: a unit queued after it moves the epoch, and the
+    // wait below then returns at once.
+    int64_t epoch;
+    {
+      absl::MutexLock lock(&work_mu_);
+      epoch = work_epoch_;
+    }
     const absl::Time now = absl::Now();
     leases_.Seen(req.worker_id(), now);
     refused.clear();
     std::vector<std::string> learners;
     bool learners_read = false;
-    const size_t n = job_order_.size();
+    jobs = JobsInOrder();
+    const size_t n = jobs.size();
+    const size_t start = n == 0 ? 0 : round_robin_.load() % n;
     for (size_t k = 0; k < n; ++k) {
-      Job& job = *jobs_[job_order_[(round_robin_ + k) % n]];
+      Job& job = *jobs[(start + k) % n];
+      absl::MutexLock job_lock(&job.mu);
       if (job.meta.state() != v1::JOB_STATE_RUNNING) continue;
       const std::string& pinned = job.meta.numerics_fingerprint();
       if (reads_learners && pinned.empty() && !learners_read) {
@@ -146,7 +156,7 @@ absl::StatusOr<v1::LeaseUnitResponse> Hub::LeaseUnit(
               req.worker_id(), me->name);
           SaveMeta(job);
         }
-        round_robin_ = (round_robin_ + k + 1) % n;
+        round_robin_.store((start + k + 1) % n);
         resp.set_lease_ms(absl::ToInt64Milliseconds(leases_.lease()));
         Touch(job);
         metrics_.lease_latency_seconds(role).Observe(
@@ -155,10 +165,13 @@ absl::StatusOr<v1::LeaseUnitResponse> Hub::LeaseUnit(
       }
     }
     if (shutdown_ || absl::Now() >= give_up) break;
-    work_cv_.WaitWithDeadline(&mu_, give_up);
+    absl::MutexLock lock(&work_mu_);
+    while (work_epoch_ == epoch && !shutdown_ && absl::Now() < give_up) {
+      work_cv_.WaitWithDeadline(&work_mu_, give_up);
+    }
   }
-  for (const std::string& id : job_order_) {
-    if (auto it = refused.find(id); it != refused.end())
+  for (Job* job : jobs) {
+    if (auto it = refused.find(job->id); it != refused.end())
       resp.add_refusals(it->second);
   }
   return resp;
@@ -183,11 +196,12 @@ absl::StatusOr<v1::CompleteUnitResponse> Hub::CompleteUnit(
   }
   const absl::Time arrived = absl::Now();
   const v1::Role role = r.has_train() ? v1::ROLE_LEARNER : v1::ROLE_EVALUATOR;
-  absl::MutexLock lock(&mu_);
   leases_.Seen(req.worker_id(), absl::Now());
-  auto found = FindJobOrError(r.job_id());
+  auto found = LookUp(r.job_id());
   if (!found.ok()) return found.status();
   Job& job = **found;
+  // This job's lock only: completions of other jobs go on meanwhile.
+  absl::MutexLock job_lock(&job.mu);
   v1::CompleteUnitResponse resp;
   auto it = job.out.find(r.unit_id());
   if (it == job.out.end() || job.meta.state() != v1::JOB_STATE_RUNNING) {
@@ -231,10 +245,10 @@ absl::StatusOr<v1::GetModelResponse> Hub::GetModel(
     const v1::GetModelRequest& req) {
   std::shared_ptr<const Model> model;
   {
-    absl::MutexLock lock(&mu_);
-    auto found = FindJobOrError(req.job_id());
+    auto found = LookUp(req.job_id());
     if (!found.ok()) return found.status();
     Job& job = **found;
+    absl::MutexLock job_lock(&job.mu);
     if (job.model == nullptr || job.model->version() != req.version()) {
       return absl::FailedPreconditionError(
           absl::StrCat("job ", job.id, ": model version ", req.version(),
@@ -252,7 +266,13 @@ absl::StatusOr<v1::GetModelResponse> Hub::GetModel(
 void Hub::ExpireLeases(absl::Time now) {
   const auto expired = leases_.TakeExpired(now);
   for (const auto& [lease_id, l] : expired) {
-    if (Job* job = FindJob(l.job_id); job != nullptr) {
+    Job* job;
+    {
+      absl::MutexLock lock(&mu_);
+      job = FindJob(l.job_id);
+    }
+    if (job != nullptr) {
+      absl::MutexLock job_lock(&job->mu);
       auto o = job->out.find(l.unit_id);
       if (o != job->out.end() && o->second.lease_id == lease_id) {
         o->second.lease_id = 0;
@@ -267,7 +287,7 @@ void Hub::ExpireLeases(absl::Time now) {
         "lease %d expired: job %s unit %d (worker %s); unit queued again",
         lease_id, l.job_id, l.unit_id, l.worker_id);
   }
-  if (!expired.empty()) work_cv_.SignalAll();
+  if (!expired.empty()) NotifyWork();
 }
 
 }  // namespace scoe

@@ -2,9 +2,14 @@
 // units taken from the coordinator and not yet completed (queued or leased),
 // its live counters and metrics; and the JobStatus it reports.
 //
-// Threading: a Job has no lock of its own. Every Job lives in Hub::jobs_ and
-// is read and written only with Hub::mu_ held (the functions below are
-// called with it held).
+// Threading: every field but `id` and `metrics` (set before the job is
+// published in Hub::jobs_, never changed after) is guarded by the job's own
+// `mu`, so that jobs do not wait on each other; the functions below are
+// called with it held. Lock order: Hub::mu_ (the job map) before Job::mu
+// before the mutex of any of the Hub's parts (job store, lease table,
+// scheduler) and Hub::work_mu_; nothing that holds a Job::mu takes Hub::mu_
+// or another job's mu. A Job is never destroyed before the Hub, so a Job*
+// found under Hub::mu_ stays valid after it is released.
 #ifndef SCOE_SERVER_JOB_H_
 #define SCOE_SERVER_JOB_H_
 
@@ -14,7 +19,9 @@
 #include <memory>
 #include <string>
 
+#include "absl/base/thread_annotations.h"
 #include "absl/container/flat_hash_set.h"
+#include "absl/synchronization/mutex.h"
 #include "absl/time/time.h"
 #include "common/evolution/coordinator.h"
 #include "proto/scoe_service.pb.h"
@@ -29,35 +36,47 @@ struct Job {
   };
 
   std::string id;
-  v1::JobMeta meta;
+  ServerMetrics::JobSeries metrics;
+
+  absl::Mutex mu;
+  // Signalled whenever seq moves (and at shutdown), for WaitForChange.
+  absl::CondVar changed;
+  v1::JobMeta meta ABSL_GUARDED_BY(mu);
   // Null while queued and once finished.
-  std::unique_ptr<Coordinator> coord;
+  std::unique_ptr<Coordinator> coord ABSL_GUARDED_BY(mu);
   // A queued job whose coordinator the starter is creating.
-  bool starting = false;
+  bool starting ABSL_GUARDED_BY(mu) = false;
   // The job ran in this server process: its live counters (completed,
   // duplicates, expired) are the ones to report.
-  bool ran_here = false;
-  std::deque<int64_t> queue;            // unit ids waiting for a worker
-  std::map<int64_t, Outstanding> out;   // taken from coord, not yet completed
-  absl::flat_hash_set<int64_t> issued;  // every unit id seen in this run
-  int64_t boundary_saved = -1;
-  int64_t learner_saved = -1;
-  int64_t seq = 0;  // bumped on every change, for Watch
-  absl::Time run_start;
-  int64_t completed = 0, duplicates = 0, expired = 0, leased = 0;
-  std::shared_ptr<const Model> model;  // the current model version
-  ServerMetrics::JobSeries metrics;
+  bool ran_here ABSL_GUARDED_BY(mu) = false;
+  // Unit ids waiting for a worker.
+  std::deque<int64_t> queue ABSL_GUARDED_BY(mu);
+  // Taken from coord, not yet completed.
+  std::map<int64_t, Outstanding> out ABSL_GUARDED_BY(mu);
+  // Every unit id seen in this run.
+  absl::flat_hash_set<int64_t> issued ABSL_GUARDED_BY(mu);
+  int64_t boundary_saved ABSL_GUARDED_BY(mu) = -1;
+  int64_t learner_saved ABSL_GUARDED_BY(mu) = -1;
+  int64_t seq ABSL_GUARDED_BY(mu) = 0;  // bumped on every change, for Watch
+  absl::Time run_start ABSL_GUARDED_BY(mu);
+  int64_t completed ABSL_GUARDED_BY(mu) = 0;
+  int64_t duplicates ABSL_GUARDED_BY(mu) = 0;
+  int64_t expired ABSL_GUARDED_BY(mu) = 0;
+  int64_t leased ABSL_GUARDED_BY(mu) = 0;
+  // The current model version.
+  std::shared_ptr<const Model> model ABSL_GUARDED_BY(mu);
   // Progress already counted in metrics.episodes / metrics.evaluations.
-  int64_t episodes_counted = 0, evals_counted = 0;
+  int64_t episodes_counted ABSL_GUARDED_BY(mu) = 0;
+  int64_t evals_counted ABSL_GUARDED_BY(mu) = 0;
 };
 
 // The job's status: live from its coordinator, else from its meta.
-v1::JobStatus StatusOf(const Job& job);
+v1::JobStatus StatusOf(const Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
 // Brings the job's episode, evaluation and cache-hit series up to date.
-void UpdateJobMetrics(Job& job);
+void UpdateJobMetrics(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
 // The job's queue_depth and units_leased gauges, counted over its
 // outstanding units.
-void UpdateQueueGauges(Job& job);
+void UpdateQueueGauges(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
 
 }  // namespace scoe
 

@@ -191,7 +191,9 @@ absl::StatusOr<std::unique_ptr<Coordinator>> Coordinator::Restore(
   return c;
 }
 
-void Coordinator::Save(JobCheckpoint* out) const {
+void Coordinator::Save(JobCheckpoint* out) const { Save(out, true); }
+
+void Coordinator::Save(JobCheckpoint* out, bool with_learner) const {
   out->Clear();
   *out->mutable_spec() = spec_;
   out->set_phase(static_cast<int>(phase_));
@@ -211,7 +213,7 @@ void Coordinator::Save(JobCheckpoint* out) const {
   for (const auto& h : hardest_) *out->add_hardest() = h;
   *out->mutable_time() = time_;
   for (const auto& e : train_episodes_) *out->add_train_episodes() = e;
-  *out->mutable_learner() = learner_;
+  if (with_learner) *out->mutable_learner() = learner_;
   if (kind_ != CurriculumKind::kGa)
     *out->mutable_curriculum_state() = entry_cur_;
 }

@@ -90,6 +90,10 @@ class Coordinator {
   int outstanding() const { return static_cast<int>(pending_.size()); }
 
   void Save(JobCheckpoint* out) const;
+  // Without the learner state (~3.5 MB) when `with_learner` is false: for a
+  // caller that has already saved the learner of this model version (the
+  // server's checkpoints at phase boundaries that did not train).
+  void Save(JobCheckpoint* out, bool with_learner) const;
 
   const JobSpec& spec() const { return spec_; }
   const FactoryLayout& layout() const { return layout_; }
