@@ -7,10 +7,13 @@
 
 #include <stdlib.h>
 
+#include <atomic>
 #include <map>
 #include <memory>
 #include <set>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "common/base/text_proto.h"
 #include "common/runner/local_runner.h"
@@ -122,6 +125,24 @@ class HubNumerics : public ::testing::Test {
     ASSERT_TRUE(r.ok()) << r.status();
     EXPECT_TRUE(r->accepted());
   }
+  // The job's model.pb and hardest.csv are those of `spec` run in-process.
+  void ExpectSameAsInProcess(const std::string& job, const JobSpec& spec) {
+    auto reference = RunJob(spec, 1, nullptr);
+    ASSERT_TRUE(reference.ok()) << reference.status();
+    const std::string ref_dir = absl::StrCat(dir_, "/reference-", job);
+    ASSERT_TRUE(WriteResults(**reference, ref_dir).ok());
+    auto results = hub_->FetchResults(job);
+    ASSERT_TRUE(results.ok()) << results.status();
+    int compared = 0;
+    for (const v1::ResultFile& f : results->files()) {
+      if (f.name() != "model.pb" && f.name() != "hardest.csv") continue;
+      auto want = ReadFile(ref_dir + "/" + f.name());
+      ASSERT_TRUE(want.ok()) << want.status();
+      EXPECT_EQ(f.content(), *want) << job << " " << f.name();
+      ++compared;
+    }
+    EXPECT_EQ(compared, 2);
+  }
   v1::JobStatus Status(const std::string& job) {
     auto st = hub_->Get(job);
     EXPECT_TRUE(st.ok()) << st.status();
@@ -196,21 +217,7 @@ TEST_F(HubNumerics, APinnedJobIsServedOnlyToItsNumericsAndGivesTheSameBytes) {
   EXPECT_GT(served, 10);
 
   // The same bytes as the job run in-process.
-  auto reference = RunJob(TinySpec(), 1, nullptr);
-  ASSERT_TRUE(reference.ok()) << reference.status();
-  const std::string ref_dir = dir_ + "/reference";
-  ASSERT_TRUE(WriteResults(**reference, ref_dir).ok());
-  auto results = hub_->FetchResults(job);
-  ASSERT_TRUE(results.ok()) << results.status();
-  int compared = 0;
-  for (const v1::ResultFile& f : results->files()) {
-    if (f.name() != "model.pb" && f.name() != "hardest.csv") continue;
-    auto want = ReadFile(ref_dir + "/" + f.name());
-    ASSERT_TRUE(want.ok()) << want.status();
-    EXPECT_EQ(f.content(), *want) << f.name();
-    ++compared;
-  }
-  EXPECT_EQ(compared, 2);
+  ExpectSameAsInProcess(job, TinySpec());
 
   // A finished job keeps its pin across a restart.
   Restart();
@@ -373,6 +380,103 @@ TEST_F(HubProgress, IsTheCoordinatorsWhileRunningAndTheCheckpointsAfter) {
     EXPECT_FALSE(p->has_learner());
     EXPECT_TRUE(p->spec().has_layout());
     Restart();  // the second pass reads it back from disk
+  }
+}
+
+// Per-job locks (hub.h): several jobs driven at once from many threads (a
+// learner, evaluators taking several units per lease, a watcher reading
+// every job's status, list and progress) all finish, and each gives the
+// bytes of its in-process run.
+TEST_F(HubNumerics, JobsDrivenFromManyThreadsAtOnceEndAsInProcess) {
+  constexpr int kJobs = 4, kEvaluators = 4;
+  std::vector<std::string> jobs;
+  for (int j = 0; j < kJobs; ++j) {
+    v1::SubmitRequest req;
+    *req.mutable_spec() = TinySpec();
+    req.mutable_spec()->set_seed(100 + j);
+    auto r = hub_->Submit(req);
+    ASSERT_TRUE(r.ok()) << r.status();
+    jobs.push_back(r->job_id());
+  }
+  std::atomic<bool> stop{false};
+  std::atomic<int> failures{0};
+  // A worker thread: leases (up to 3 units per answer for an evaluator) and
+  // hands in every result, with runners of its own, until `stop`.
+  auto work = [&](v1::Role role) {
+    v1::RegisterRequest reg;
+    reg.set_role(role);
+    reg.set_name("thread");
+    reg.set_numerics_fingerprint("fp-a");
+    auto me = hub_->Register(reg, "test");
+    if (!me.ok()) return failures.fetch_add(1), void();
+    std::map<std::string, std::unique_ptr<UnitRunner>> runners;
+    while (!stop.load()) {
+      v1::LeaseUnitRequest lreq;
+      lreq.set_worker_id(me->worker_id());
+      lreq.set_wait_ms(50);
+      lreq.set_max_units(3);
+      auto lease = hub_->LeaseUnit(lreq);
+      if (!lease.ok()) return failures.fetch_add(1), void();
+      if (!lease->has_unit()) continue;
+      std::vector<std::pair<WorkUnit, int64_t>> units = {
+          {lease->unit(), lease->lease_id()}};
+      for (const v1::LeasedUnit& m : lease->more())
+        units.emplace_back(m.unit(), m.lease_id());
+      for (const auto& [u, lease_id] : units) {
+        std::unique_ptr<UnitRunner>& runner = runners[u.job_id()];
+        if (!runner) runner = std::make_unique<UnitRunner>();
+        v1::CompleteUnitRequest req;
+        req.set_worker_id(me->worker_id());
+        req.set_lease_id(lease_id);
+        req.mutable_result()->set_job_id(u.job_id());
+        req.mutable_result()->set_unit_id(u.unit_id());
+        if (u.has_train()) {
+          auto t = runner->RunTrain(u.train());
+          if (!t.ok()) return failures.fetch_add(1), void();
+          *req.mutable_result()->mutable_train() = *t;
+        } else {
+          v1::GetModelRequest m;
+          m.set_job_id(u.job_id());
+          m.set_version(u.eval().model_version());
+          auto model = hub_->GetModel(m);
+          if (!model.ok()) return failures.fetch_add(1), void();
+          auto e = runner->RunEval(u.eval(), model->model());
+          if (!e.ok()) return failures.fetch_add(1), void();
+          *req.mutable_result()->mutable_eval() = *e;
+        }
+        auto done = hub_->CompleteUnit(req);
+        if (!done.ok() || !done->accepted()) failures.fetch_add(1);
+      }
+    }
+  };
+  std::vector<std::thread> threads;
+  threads.emplace_back(work, v1::ROLE_LEARNER);
+  for (int i = 0; i < kEvaluators; ++i)
+    threads.emplace_back(work, v1::ROLE_EVALUATOR);
+  threads.emplace_back([&]() {
+    int64_t seq = 0;
+    while (!stop.load()) {
+      (void)hub_->WaitForChange(jobs[0], &seq, absl::Milliseconds(20));
+      (void)hub_->List();
+      for (const std::string& j : jobs) (void)hub_->Progress(j);
+    }
+  });
+  const absl::Time deadline = absl::Now() + absl::Seconds(120);
+  for (const std::string& j : jobs) {
+    while (Status(j).state() == v1::JOB_STATE_RUNNING &&
+           absl::Now() < deadline) {
+      absl::SleepFor(absl::Milliseconds(10));
+    }
+  }
+  stop = true;
+  for (std::thread& t : threads) t.join();
+  EXPECT_EQ(failures.load(), 0);
+  for (int j = 0; j < kJobs; ++j) {
+    ASSERT_EQ(Status(jobs[j]).state(), v1::JOB_STATE_SUCCEEDED)
+        << jobs[j] << ": " << Status(jobs[j]).error();
+    JobSpec spec = TinySpec();
+    spec.set_seed(100 + j);
+    ExpectSameAsInProcess(jobs[j], spec);
   }
 }
 
