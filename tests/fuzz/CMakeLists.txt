@@ -29,7 +29,8 @@ endforeach()
 # The Hub (its parts and its metrics) without the gRPC services.
 find_package(prometheus-cpp CONFIG REQUIRED)
 set(scoe_fuzz_hub_src hub.cc hub_jobs.cc hub_workers.cc job.cc job_store.cc
-  lease_table.cc metrics.cc numerics_admission.cc sweep_scheduler.cc)
+  lease_table.cc metrics.cc numerics_admission.cc sealed_file.cc
+  sweep_scheduler.cc)
 list(TRANSFORM scoe_fuzz_hub_src PREPEND ${CMAKE_SOURCE_DIR}/server/)
 add_library(scoe_fuzz_hub ${scoe_fuzz_hub_src})
 target_link_libraries(scoe_fuzz_hub PUBLIC scoe_experiment scoe_rpc absl::synchronization
