@@ -39,9 +39,9 @@
 namespace scoe {
 namespace {
 
+using ::google::protobuf::util::MessageDifferencer;
 using ::scoe::testing::MustCreateCoordinator;
 using ::scoe::testing::MustRun;
-using ::google::protobuf::util::MessageDifferencer;
 using ::testing::ElementsAre;
 using ::testing::ElementsAreArray;
 using ::testing::HasSubstr;
