@@ -178,6 +178,17 @@ absl::StatusOr<std::unique_ptr<Coordinator>> Coordinator::Restore(
   c->last_certify_ = cp.last_certify();
   c->audit_.assign(cp.audit().begin(), cp.audit().end());
   c->time_ = cp.time();
+  if (cp.has_cache_version()) {
+    c->cache_version_ = cp.cache_version();
+    for (const CachedOutcome& o : cp.cache()) {
+      if (!c->cache_.emplace(o.scenario(), o.outcome()).second) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("checkpoint.cache: scenario ", o.scenario(),
+                         " appears twice (each scenario is cached once)"));
+      }
+      c->cache_order_.push_back(o.scenario());
+    }
+  }
   c->train_episodes_.assign(cp.train_episodes().begin(),
                             cp.train_episodes().end());
   c->learner_ = cp.learner();
@@ -221,7 +232,15 @@ void Coordinator::Save(JobCheckpoint* out, bool with_learner) const {
   for (const auto& h : hardest_) *out->add_hardest() = h;
   if (last_certify_.scenarios() > 0)
     *out->mutable_last_certify() = last_certify_;
-  *out->mutable_time() = time_;
+  *out->mutable_time() = entry_time_;
+  if (cache_version_ == entry_cache_version_ && entry_cache_count_ > 0) {
+    out->set_cache_version(cache_version_);
+    for (size_t i = 0; i < entry_cache_count_; ++i) {
+      CachedOutcome* c = out->add_cache();
+      c->set_scenario(cache_order_[i]);
+      *c->mutable_outcome() = cache_.at(cache_order_[i]);
+    }
+  }
   for (const auto& e : train_episodes_) *out->add_train_episodes() = e;
   if (with_learner) *out->mutable_learner() = learner_;
   if (kind_ != CurriculumKind::kGa)
@@ -287,6 +306,7 @@ bool Coordinator::FitnessOf(const std::vector<uint64_t>& masks,
 void Coordinator::QueueEvaluations(const std::vector<uint64_t>& masks) {
   if (cache_version_ != model_version_) {
     cache_.clear();
+    cache_order_.clear();
     cache_version_ = model_version_;
   }
   absl::flat_hash_set<uint64_t> queued;
@@ -327,6 +347,9 @@ void Coordinator::Enter(Phase p) {
   entry_curriculum_rng_ = curriculum_rng_;
   entry_next_unit_id_ = next_unit_id_;
   entry_cur_ = cur_;
+  entry_time_ = time_;
+  entry_cache_version_ = cache_version_;
+  entry_cache_count_ = cache_order_.size();
   ready_.clear();
   pending_.clear();
   switch (p) {
@@ -623,7 +646,10 @@ absl::Status Coordinator::Complete(const UnitResult& r) {
       CompleteAudit(e, er);
     } else {
       for (int i = 0; i < n; ++i) {
-        cache_[e.scenarios(i)] = r.eval().outcomes(i);
+        if (cache_.insert_or_assign(e.scenarios(i), r.eval().outcomes(i))
+                .second) {
+          cache_order_.push_back(e.scenarios(i));
+        }
       }
       if (phase_ == Phase::kScore) {
         for (int i = 0; i < n; ++i) {

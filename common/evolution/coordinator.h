@@ -254,6 +254,7 @@ class Coordinator {
   int64_t train_chunk_ = 0;
   int train_replays_ = 0;  // population members in the training unit
   absl::flat_hash_map<uint64_t, EpisodeSummary> cache_;
+  std::vector<uint64_t> cache_order_;  // cache_'s keys, as they came
   int64_t cache_version_ = -1;
   absl::Time phase_start_;
   std::unique_ptr<WholeSpace> whole_space_;  // only with certify_every
@@ -262,11 +263,16 @@ class Coordinator {
   absl::flat_hash_map<int64_t, int> certify_unit_of_;
   CertifyReport last_certify_;
   // The state that changes when a phase starts, as it was before: Save()
-  // writes these so a restore redraws the same units.
+  // writes these so a restore redraws the same units (and counts the same
+  // work: the counters, and the first entry_cache_count_ entries of
+  // cache_order_ while the cache is still of entry_cache_version_).
   Rng entry_ga_rng_;
   Rng entry_train_rng_;
   Rng entry_curriculum_rng_;
   CurriculumState entry_cur_;
+  TimeBreakdown entry_time_;
+  int64_t entry_cache_version_ = -1;
+  size_t entry_cache_count_ = 0;
   // kScore: what is being scored, and the replays the chunk will take.
   std::vector<uint64_t> score_rescore_, score_edits_, score_fresh_;
   int score_replays_ = 0;

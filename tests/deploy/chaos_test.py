@@ -28,8 +28,10 @@ test"):
 Every job must then succeed and its results equal those of `scoe run
 --config` of its spec (run beside the chaos) byte for byte: every file of
 the results directory, curve.csv without its wall-time column and
-summary.txt without its *_seconds lines and work counters (normalized()). A job that differs, is missing
-or did not succeed counts as results lost; the test prints the faults per
+summary.txt without its *_seconds lines (normalized()). A job that differs, is missing
+or did not succeed counts as results lost; one whose work counters alone
+differ (evaluations, cache_hits, loop_cuts: work done twice after a restart)
+fails the test too; the test prints the faults per
 kind, the server's counters (summed over its incarnations) and
 "results lost: 0", and fails on any loss, a job not done in time, a wrong-
 numerics worker that got work, or fewer than 50 faults injected while jobs
@@ -642,10 +644,12 @@ class Chaos:
                     a, b = os.path.join(ref, f), os.path.join(got, f)
                     if not os.path.exists(b):
                         bad.append(f"{f} missing")
-                    elif normalized(a) != normalized(b):
+                    elif normalized(a, False) != normalized(b, False):
                         bad.append(f"{f} differs")
-                    elif f == "summary.txt" and not same_bytes(a, b):
+                    elif normalized(a) != normalized(b):
                         self.work_redone.append(name)
+                        log(f"WORK REDONE {name}: summary.txt's work counters "
+                            f"differ from `scoe run`'s")
             if bad:
                 lost.append(name)
                 log(f"LOST {name}: {', '.join(bad)}")
@@ -695,11 +699,13 @@ class Chaos:
         print(f"  resent completions      " + ", ".join(
             f"{v} {k}" for k, v in resent.items()))
         print(f"  units run by the wrong-numerics worker {rogue_units}")
-        print(f"  jobs with evaluations redone after a restart "
-              f"{len(self.work_redone)} (summary.txt work counters)")
+        print(f"  jobs with work redone   {len(self.work_redone)} "
+              f"(summary.txt's work counters differ)")
         print(f"results lost: {len(lost)}")
         if lost:
             self.failures.append(f"results lost in {', '.join(lost)}")
+        if self.work_redone:
+            self.failures.append(f"work redone in {', '.join(self.work_redone)}")
         if self.faults_while_running < MIN_FAULTS:
             self.failures.append(f"only {self.faults_while_running} faults "
                                  f"while jobs ran (at least {MIN_FAULTS})")
@@ -717,18 +723,13 @@ class Chaos:
             log(f"FAIL: {f}")
 
 
-def same_bytes(a, b):
-    with open(a, "rb") as fa, open(b, "rb") as fb:
-        return fa.read() == fb.read()
-
-
-def normalized(path):
+def normalized(path, counters=True):
     """The file's bytes, without what depends on the wall clock: curve.csv's
-    second column (train_seconds) and summary.txt's *_seconds lines; and
-    without summary.txt's work counters (evaluations, cache_hits, loop_cuts):
-    a restarted server evaluates again what its lost fitness cache held (the
-    cache of the current model version is not checkpointed), which changes
-    how much work was done, not what came of it."""
+    second column (train_seconds) and summary.txt's *_seconds lines; with
+    counters=False also without summary.txt's work counters (evaluations,
+    cache_hits, loop_cuts), which tell how much work was done rather than
+    what came of it (the checkpoint keeps the fitness cache, so a restarted
+    server must not evaluate anything again)."""
     with open(path, "rb") as f:
         data = f.read()
     name = os.path.basename(path)
@@ -738,7 +739,8 @@ def normalized(path):
     if name == "summary.txt":
         return b"\n".join(
             l for l in data.split(b"\n")
-            if not re.match(rb"^(\w+_seconds|evaluations|cache_hits|"
+            if not re.match(rb"^\w+_seconds " if counters else
+                            rb"^(\w+_seconds|evaluations|cache_hits|"
                             rb"loop_cuts) ", l))
     return data
 

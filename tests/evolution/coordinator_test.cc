@@ -380,6 +380,17 @@ TEST(CoordinatorTest, CompleteRejectsBadResultsAndChangesNothing) {
   EXPECT_EQ(c->episodes(), 4);
 }
 
+// The work counters of the job's TimeBreakdown (all but the wall seconds).
+std::string WorkCounters(const Coordinator& c) {
+  const TimeBreakdown& t = c.time();
+  return absl::StrCat(t.evaluations(), " evaluations, ", t.cache_hits(),
+                      " cache hits, ", t.loop_cuts(), " loop cuts, ",
+                      t.generations(), " generations, ", t.audit_evaluations(),
+                      " audit evaluations");
+}
+
+// A restore also counts the same work: the fitness cache of the phase's start
+// is in the checkpoint, so nothing already evaluated is evaluated again.
 void ExpectRestoresLikeAnUninterruptedRun(const JobSpec& spec) {
   auto ref = MustCreateCoordinator(spec);
   Trace rt;
@@ -413,8 +424,54 @@ void ExpectRestoresLikeAnUninterruptedRun(const JobSpec& spec) {
       ASSERT_TRUE((*restored)->done());
       EXPECT_EQ(Outcome(**restored), expected);
       EXPECT_EQ(RoundsText(**restored), RoundsText(*ref));
+      EXPECT_EQ(WorkCounters(**restored), WorkCounters(*ref));
     }
   }
+}
+
+// Mid-round, after generations under one model version: the checkpoint holds
+// that version's cache; one without it (as written before the cache was
+// kept) still finishes with the same results, evaluating those again.
+TEST(CoordinatorTest, CheckpointKeepsTheFitnessCache) {
+  const JobSpec spec = Tiny("scoe", "eval_unit_size: 6");
+  auto ref = MustCreateCoordinator(spec);
+  Trace rt, t;
+  Drive(*ref, &rt);
+  auto c = MustCreateCoordinator(spec);
+  while (!c->done() && c->phase() != Coordinator::Phase::kGeneration) {
+    Drive(*c, &t, 1);
+  }
+  Drive(*c, &t, 1);
+  ASSERT_FALSE(c->done());
+  JobCheckpoint cp;
+  c->Save(&cp);
+  ASSERT_TRUE(cp.has_cache_version());
+  EXPECT_EQ(cp.cache_version(), c->model_version());
+  EXPECT_GE(cp.cache_size(), spec.ga().mu());
+  std::set<uint64_t> distinct;
+  for (const CachedOutcome& o : cp.cache()) distinct.insert(o.scenario());
+  EXPECT_EQ(distinct.size(), static_cast<size_t>(cp.cache_size()));
+
+  auto kept = Coordinator::Restore(cp);
+  ASSERT_TRUE(kept.ok()) << kept.status();
+  Drive(**kept, &t);
+  EXPECT_EQ(Outcome(**kept), Outcome(*ref));
+  EXPECT_EQ(WorkCounters(**kept), WorkCounters(*ref));
+
+  JobCheckpoint old = cp;
+  old.clear_cache_version();
+  old.clear_cache();
+  auto redone = Coordinator::Restore(old);
+  ASSERT_TRUE(redone.ok()) << redone.status();
+  Trace t2;
+  Drive(**redone, &t2);
+  EXPECT_EQ(Outcome(**redone), Outcome(*ref));
+  EXPECT_GT((*redone)->time().evaluations(), ref->time().evaluations());
+
+  JobCheckpoint twice = cp;
+  *twice.add_cache() = cp.cache(0);
+  EXPECT_THAT(std::string(Coordinator::Restore(twice).status().message()),
+              HasSubstr("appears twice"));
 }
 
 TEST(CoordinatorTest, RestoreMidPhaseFinishesLikeAnUninterruptedRun) {
