@@ -2,10 +2,8 @@
 # services, and the Lab (lab/: the read-only web view, --http-listen).
 find_package(prometheus-cpp CONFIG REQUIRED)
 find_package(civetweb CONFIG REQUIRED)
-add_library(scoe_server_lib hub.cc hub_jobs.cc hub_workers.cc job.cc job_store.cc
-  lease_table.cc metrics.cc numerics_admission.cc rpc_server.cc sealed_file.cc
-  services.cc
-  sweep_scheduler.cc)
+include(${CMAKE_CURRENT_SOURCE_DIR}/hub_sources.cmake)
+add_library(scoe_server_lib ${SCOE_HUB_SOURCES} rpc_server.cc services.cc)
 target_link_libraries(scoe_server_lib PUBLIC scoe_experiment scoe_rpc absl::synchronization
   prometheus-cpp::core gRPC::grpc++_reflection)
 

@@ -28,10 +28,7 @@ foreach(t ${SCOE_FUZZ_TARGETS})
 endforeach()
 # The Hub (its parts and its metrics) without the gRPC services.
 find_package(prometheus-cpp CONFIG REQUIRED)
-set(scoe_fuzz_hub_src hub.cc hub_jobs.cc hub_workers.cc job.cc job_store.cc
-  lease_table.cc metrics.cc numerics_admission.cc sealed_file.cc
-  sweep_scheduler.cc)
-list(TRANSFORM scoe_fuzz_hub_src PREPEND ${CMAKE_SOURCE_DIR}/server/)
-add_library(scoe_fuzz_hub ${scoe_fuzz_hub_src})
+include(${CMAKE_SOURCE_DIR}/server/hub_sources.cmake)
+add_library(scoe_fuzz_hub ${SCOE_HUB_SOURCES})
 target_link_libraries(scoe_fuzz_hub PUBLIC scoe_experiment scoe_rpc absl::synchronization
   prometheus-cpp::core)
