@@ -34,9 +34,10 @@ void JobOptions::Add(CLI::App* cmd, bool with_mode_and_seed) {
   flags::AddNumber(cmd, "--learning-rate", &learning_rate, 1e-8, 1.0,
                    "Adam learning rate, 1e-8..1");
   cmd->add_option("--loop-rule", loop_rule,
-                  "dqn.loop_rule, training only: off (default), mark or cut "
+                  "dqn.loop_rule, training only: off (default), mark, cut "
                   "(a greedy cycle in a training episode becomes a terminal "
-                  "failure; docs/learning.md, The loop rule)");
+                  "failure) or explore (it is broken by a random action); "
+                  "docs/learning.md, The loop rule");
   cmd->add_option("--fitness", fitness,
                   "What the GA minimises: score (default), regret or failure");
   cmd->add_option("--curriculum", curriculum_kind,

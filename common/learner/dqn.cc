@@ -237,13 +237,17 @@ int DqnLearner::Act(const Factory& factory, const FactoryState& s,
                     bool* explored) {
   const double eps = Epsilon(config_, actions_);
   *explored = rng_.UniformDouble() < eps;
-  if (*explored) return static_cast<int>(rng_.Uniform(kNumActions));
+  if (*explored) return Explore();
   factory.WriteObservation(s, obs_.data());
   online_.Forward(obs_, 1, absl::MakeSpan(q1_));
   if (!config_.dueling()) return ArgMax(q1_.data(), kNumActions);
   float q[kNumActions];
   DuelingQ(q1_, 1, kNumActions, absl::MakeSpan(q, kNumActions));
   return ArgMax(q, kNumActions);
+}
+
+int DqnLearner::Explore() {
+  return static_cast<int>(rng_.Uniform(kNumActions));
 }
 
 const float* DqnLearner::QFrom(const std::vector<float>& raw, int batch,
@@ -397,14 +401,16 @@ TrainEpisodeResult DqnLearner::TrainEpisode(const Scenario& scenario) {
   const size_t n = config_.n_step();
   pending_.clear();
   const bool track_loops = loop_rule_ != LoopRule::kOff;
-  int last_explored = -1;  // time of the last action epsilon drew
+  int last_explored = -1;   // time of the last action epsilon drew
+  bool break_loop = false;  // "explore": the next action is drawn at random
   if (track_loops) {
     std::fill(loop_seen_.begin(), loop_seen_.end(), int16_t{-1});
     loop_seen_[s.agent] = 0;
   }
   while (true) {
-    bool explored;
-    const int a = Act(factory, s, &explored);
+    bool explored = break_loop;
+    const int a = break_loop ? Explore() : Act(factory, s, &explored);
+    break_loop = false;
     Transition t{};
     t.set_obstacles(factory.obstacles());
     t.state = s;
@@ -426,14 +432,18 @@ TrainEpisodeResult DqnLearner::TrainEpisode(const Scenario& scenario) {
       } else if (const int prev = loop_seen_[s.agent];
                  prev >= 0 && last_explored <= prev) {
         // A greedy cycle: what the evaluator would cut as a failure.
-        const LoopContinuation c = ContinueLoop(
-            loop_rewards_, prev, now, layout_.max_steps, config_.gamma());
-        t.terminal = 1;
-        t.reward = static_cast<float>(r.reward + config_.gamma() * c.value);
         ++result.loop_closures;
-        if (loop_rule_ == LoopRule::kCut) {
-          loop_cut = true;
-          result.score += c.score;
+        if (loop_rule_ == LoopRule::kExplore) {
+          break_loop = true;  // the transition stays as it is
+        } else {
+          const LoopContinuation c = ContinueLoop(
+              loop_rewards_, prev, now, layout_.max_steps, config_.gamma());
+          t.terminal = 1;
+          t.reward = static_cast<float>(r.reward + config_.gamma() * c.value);
+          if (loop_rule_ == LoopRule::kCut) {
+            loop_cut = true;
+            result.score += c.score;
+          }
         }
       }
       loop_seen_[s.agent] = static_cast<int16_t>(now);

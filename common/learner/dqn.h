@@ -85,6 +85,8 @@ class DqnLearner {
   DqnLearner(const DqnConfig& config, const FactoryLayout& layout);
   // `explored`: whether epsilon drew the action (rather than the argmax).
   int Act(const Factory& factory, const FactoryState& s, bool* explored);
+  // An action at random, as epsilon draws it (loop rule "explore").
+  int Explore();
   float TrainStep();
   // n-step: stores pending_[from..] as one transition.
   void Emit(size_t from, bool terminal);

@@ -26,11 +26,14 @@ void SetFastOptions(DqnConfig* c) {
   c->set_target_tau(0.005f);
 }
 
-std::vector<std::string> LoopRuleNames() { return {"off", "mark", "cut"}; }
+std::vector<std::string> LoopRuleNames() {
+  return {"off", "mark", "cut", "explore"};
+}
 
 LoopRule GetLoopRule(const DqnConfig& c) {
   if (c.loop_rule() == "mark") return LoopRule::kMark;
   if (c.loop_rule() == "cut") return LoopRule::kCut;
+  if (c.loop_rule() == "explore") return LoopRule::kExplore;
   return LoopRule::kOff;
 }
 
@@ -124,11 +127,12 @@ absl::StatusOr<DqnConfig> ResolveDqnConfig(const DqnConfig& in) {
   // byte to a resolved config (job ids, learner states, golden hashes).
   if (c.has_loop_rule() && c.loop_rule() == "off") c.clear_loop_rule();
   if (c.has_loop_rule()) {
-    if (c.loop_rule() != "mark" && c.loop_rule() != "cut") {
+    if (c.loop_rule() != "mark" && c.loop_rule() != "cut" &&
+        c.loop_rule() != "explore") {
       check.Add(absl::InvalidArgumentError(absl::StrCat(
           "dqn.loop_rule: '", c.loop_rule(),
           "' (allowed: ", absl::StrJoin(LoopRuleNames(), ", "), ")")));
-    } else if (c.n_step() != 1) {
+    } else if (c.loop_rule() != "explore" && c.n_step() != 1) {
       check.Add(absl::InvalidArgumentError(
           absl::StrCat("dqn.loop_rule: '", c.loop_rule(),
                        "' needs n_step 1 (n_step is ", c.n_step(), ")")));

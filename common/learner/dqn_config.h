@@ -33,7 +33,7 @@ nn::NetworkConfig ToNetworkConfig(const NetworkSpec& spec,
 
 // DqnConfig.loop_rule (proto/dqn.proto): what a training episode does when
 // the greedy policy closes a cycle.
-enum class LoopRule { kOff, kMark, kCut };
+enum class LoopRule { kOff, kMark, kCut, kExplore };
 std::vector<std::string> LoopRuleNames();
 // The rule of a resolved config (unset: off).
 LoopRule GetLoopRule(const DqnConfig& config);

@@ -4,7 +4,7 @@
 # thread), its results (without model files) copied into results/.
 #   experiments/loops/run.sh screen [BUILD_DIR]  the screen (screen.textproto):
 #       results/screen/dqn.loop_rule=R,seed=101/
-#   experiments/loops/run.sh RULE [BUILD_DIR]    RULE mark or cut: the arms
+#   experiments/loops/run.sh RULE [BUILD_DIR]    RULE mark, cut or explore: the arms
 #       robust-RULE and random-RULE, seed by seed (robust first), into
 #       results/<arm>/seed=S/
 # The binary is copied to out/bin/ first, so a rebuild cannot swap it in the
@@ -12,7 +12,7 @@
 # skipped; an interrupted job runs again from the start.
 set -euo pipefail
 cd "$(dirname "$0")"
-what=${1:?usage: run.sh screen|mark|cut [BUILD_DIR]}
+what=${1:?usage: run.sh screen|mark|cut|explore [BUILD_DIR]}
 build=$(cd "${2:-../../build}" && pwd)
 mkdir -p out/bin
 cp "$build/client/scoe" out/bin/scoe.new
@@ -41,12 +41,12 @@ specs() { "$scoe" sweep show "$1.textproto" --specs "out/specs/$1" >/dev/null; }
 case "$what" in
   screen)
     specs screen
-    for rule in off mark cut; do
+    for rule in off mark cut explore; do
       label="dqn.loop_rule=$rule,seed=101"
       job screen "$label" "results/screen/$label"
     done
     ;;
-  mark | cut)
+  mark | cut | explore)
     specs "robust-$what"
     specs "random-$what"
     for seed in 1 2 3 4 5; do
@@ -56,7 +56,7 @@ case "$what" in
     done
     ;;
   *)
-    echo "run.sh: unknown '$what' (allowed: screen, mark, cut)" >&2
+    echo "run.sh: unknown '$what' (allowed: screen, mark, cut, explore)" >&2
     exit 2
     ;;
 esac

@@ -4,6 +4,7 @@
 // against a naive reference built from the replay, and that `cut` ends a
 // training episode where the evaluator cuts the same greedy episode, with
 // its score; exploratory actions never count; validation; and save/restore.
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -53,7 +54,7 @@ TEST(LoopRuleConfigTest, OffIsTheUnsetDefaultAndOthersAreRefused) {
   EXPECT_FALSE(b->has_loop_rule());
   EXPECT_EQ(a->SerializeAsString(), b->SerializeAsString());
   EXPECT_EQ(GetLoopRule(*a), LoopRule::kOff);
-  for (const char* rule : {"mark", "cut"}) {
+  for (const char* rule : {"mark", "cut", "explore"}) {
     DqnConfig c;
     c.set_loop_rule(rule);
     auto r = ResolveDqnConfig(c);
@@ -68,7 +69,8 @@ TEST(LoopRuleConfigTest, OffIsTheUnsetDefaultAndOthersAreRefused) {
   auto r = ResolveDqnConfig(bad);
   ASSERT_FALSE(r.ok());
   EXPECT_THAT(std::string(r.status().message()),
-              HasSubstr("dqn.loop_rule: 'break' (allowed: off, mark, cut)"));
+              HasSubstr("dqn.loop_rule: 'break' (allowed: off, mark, cut, "
+                        "explore)"));
   DqnConfig nstep;
   nstep.set_loop_rule("cut");
   nstep.set_n_step(3);
@@ -76,6 +78,9 @@ TEST(LoopRuleConfigTest, OffIsTheUnsetDefaultAndOthersAreRefused) {
   ASSERT_FALSE(r.ok());
   EXPECT_THAT(std::string(r.status().message()),
               HasSubstr("dqn.loop_rule: 'cut' needs n_step 1 (n_step is 3)"));
+  // explore changes no target, so n-step returns are fine.
+  nstep.set_loop_rule("explore");
+  EXPECT_TRUE(ResolveDqnConfig(nstep).ok());
 }
 
 // A learner that never trains and never explores (epsilon 0, no gradient
@@ -231,12 +236,58 @@ TEST(LoopRuleTest, CutEndsWhereTheEvaluatorCutsWithItsScore) {
   EXPECT_GT(cuts, 10);
 }
 
+TEST(LoopRuleTest, ExploreBreaksEachGreedyCycleWithARandomAction) {
+  const FactoryLayout& l = DefaultLayout();
+  const std::vector<Scenario> scenarios = Scenarios(l, 30, 3);
+  const std::vector<Episode> off = RunFrozen(Frozen(""), l, scenarios);
+  const std::vector<Episode> exp = RunFrozen(Frozen("explore"), l, scenarios);
+  int closures = 0, changed = 0;
+  for (size_t e = 0; e < scenarios.size(); ++e) {
+    const std::vector<Transition>& a = off[e].records;
+    const std::vector<Transition>& b = exp[e].records;
+    // No target changes: terminal only on success, rewards as the domain's.
+    for (size_t k = 0; k < b.size(); ++k) {
+      EXPECT_EQ(b[k].terminal, exp[e].result.success && k + 1 == b.size());
+      Factory f(l, scenarios[e]);
+      FactoryState st = b[k].state;
+      EXPECT_EQ(static_cast<float>(f.Step(st, b[k].action).reward),
+                b[k].reward);
+    }
+    const std::vector<bool> naive = NaiveClosures(a, l.max_steps);
+    size_t first = 0;
+    while (first < a.size() && !naive[first]) ++first;
+    if (first == a.size()) {
+      // No greedy cycle: the rule never acts, the same episode.
+      EXPECT_EQ(exp[e].result.loop_closures, 0);
+      ASSERT_EQ(a.size(), b.size());
+      continue;
+    }
+    // The same greedy episode up to its first closure; then a draw.
+    EXPECT_GE(exp[e].result.loop_closures, 1) << "episode " << e;
+    ASSERT_GT(b.size(), first);
+    for (size_t k = 0; k <= first; ++k) {
+      EXPECT_TRUE(a[k].state == b[k].state && a[k].action == b[k].action)
+          << "episode " << e << " step " << k;
+    }
+    // The frozen greedy policy loops to max_steps after `first`; the draws
+    // take this one somewhere else at least once.
+    bool differs = b.size() != a.size();
+    for (size_t k = first + 1; k < std::min(a.size(), b.size()); ++k) {
+      differs = differs || a[k].action != b[k].action;
+    }
+    changed += differs;
+    closures += exp[e].result.loop_closures;
+  }
+  EXPECT_GT(closures, 30);
+  EXPECT_GT(changed, 5);
+}
+
 TEST(LoopRuleTest, ExploratoryActionsNeverCount) {
   // epsilon 1: every action is drawn, so no cycle is greedy and the rule
   // changes nothing (the same draws, the same replay).
   const FactoryLayout& l = DefaultLayout();
   const std::vector<Scenario> scenarios = Scenarios(l, 20, 4);
-  for (const char* rule : {"mark", "cut"}) {
+  for (const char* rule : {"mark", "cut", "explore"}) {
     const std::vector<Episode> off = RunFrozen(Frozen("", 1), l, scenarios);
     const std::vector<Episode> on = RunFrozen(Frozen(rule, 1), l, scenarios);
     for (size_t e = 0; e < scenarios.size(); ++e) {
@@ -267,7 +318,7 @@ DqnConfig FastTiny(const std::string& rule) {
 TEST(LoopRuleTest, RestoreAndSecondCoreAreBitIdentical) {
   const FactoryLayout& l = DefaultLayout();
   const std::vector<Scenario> scenarios = Scenarios(l, 40, 5);
-  for (const char* rule : {"mark", "cut"}) {
+  for (const char* rule : {"mark", "cut", "explore"}) {
     auto a = MustCreate(FastTiny(rule), l, 7);
     int closures = 0;
     for (int i = 0; i < 20; ++i)
