@@ -193,6 +193,9 @@ void Hub::NotifyWork() {
 
 void Hub::UpdateServerMetrics() {
   const absl::Time now = absl::Now();
+  const int64_t coalesced = store_.Coalesced();
+  metrics_.writes_coalesced().Increment(static_cast<double>(coalesced) -
+                                        metrics_.writes_coalesced().Value());
   // Queue gauges here, not on every change: counting costs O(units
   // outstanding), and a snapshot of units of 1 has thousands.
   std::map<v1::JobState, int> by_state;

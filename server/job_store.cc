@@ -157,7 +157,8 @@ absl::StatusOr<v1::FetchResultsResponse> JobStore::ReadResults(
 }
 
 void JobStore::SaveMeta(const std::string& id, const v1::JobMeta& meta) {
-  QueueWrite(id, JobDir(id) + "/meta.pb", SealMessage(meta));
+  QueueSealed(id, JobDir(id) + "/meta.pb",
+              std::make_shared<const v1::JobMeta>(meta));
 }
 
 void JobStore::SaveSpec(const std::string& id, const JobSpec& spec) {
@@ -172,11 +173,16 @@ int64_t JobStore::SaveCheckpoint(const std::string& id, JobCheckpoint cp,
     QueueWrite(id, LearnerPath(dir, version), SealMessage(cp.learner()));
   }
   cp.clear_learner();
-  // checkpoint.prev.pb (after the link) names learner_saved.
-  QueueWrite(id, dir + "/checkpoint.pb", SealMessage(cp),
-             dir + "/checkpoint.prev.pb", [dir, version, learner_saved]() {
-               RemoveLearnersBut(dir, version, learner_saved);
-             });
+  // checkpoint.prev.pb (after the link) names learner_saved. A checkpoint
+  // that replaces this one before its turn names the same version (a new
+  // version queues its learner file first, which nothing coalesces across),
+  // and the previous checkpoint on disk is still the one that names
+  // learner_saved: this `after` stays right for it.
+  QueueSealed(id, dir + "/checkpoint.pb",
+              std::make_shared<const JobCheckpoint>(std::move(cp)),
+              dir + "/checkpoint.prev.pb", [dir, version, learner_saved]() {
+                RemoveLearnersBut(dir, version, learner_saved);
+              });
   return version;
 }
 
@@ -235,6 +241,39 @@ void JobStore::QueueWrite(std::string key, std::string path, std::string data,
   write_cv_.SignalAll();
 }
 
+void JobStore::QueueSealed(
+    std::string key, std::string path,
+    std::shared_ptr<const google::protobuf::Message> message,
+    std::string keep_previous, std::function<void()> after) {
+  absl::MutexLock lock(&mu_);
+  // The newest write of this file, if every write of the key after it is
+  // coalescable too and none of them (nor it) is being written.
+  for (auto it = writes_.rbegin(); it != writes_.rend(); ++it) {
+    if (it->key != key) continue;
+    if (!it->coalescable || it->in_progress) break;
+    if (it->path == path) {
+      it->message = std::move(message);
+      ++coalesced_;
+      return;
+    }
+  }
+  Write w;
+  w.key = std::move(key);
+  w.path = std::move(path);
+  w.message = std::move(message);
+  w.coalescable = true;
+  w.keep_previous = std::move(keep_previous);
+  w.after = std::move(after);
+  w.seq = ++writes_queued_;
+  writes_.push_back(std::move(w));
+  write_cv_.SignalAll();
+}
+
+int64_t JobStore::Coalesced() {
+  absl::MutexLock lock(&mu_);
+  return coalesced_;
+}
+
 JobStore::Write* JobStore::NextWrite(absl::Time now, absl::Time* wake) {
   // Keys with an earlier write still pending (or waiting for its retry).
   std::vector<const std::string*> blocked;
@@ -258,7 +297,11 @@ absl::Status JobStore::DoWrite(const Write& w) {
   if (!w.keep_previous.empty() && ::access(w.path.c_str(), F_OK) == 0) {
     if (auto s = LinkOver(w.path, w.keep_previous); !s.ok()) return s;
   }
-  if (auto s = WriteFileAtomic(w.path, w.data); !s.ok()) return s;
+  if (auto s = WriteFileAtomic(
+          w.path, w.message != nullptr ? SealMessage(*w.message) : w.data);
+      !s.ok()) {
+    return s;
+  }
   if (w.after) w.after();
   return absl::OkStatus();
 }
@@ -278,10 +321,13 @@ void JobStore::WriteLoop() {
       continue;
     }
     // Elements of a deque stay where they are while others are pushed at
-    // the back, and only this thread removes any: `*w` stays valid.
+    // the back, and only this thread removes any: `*w` stays valid, and
+    // in_progress keeps QueueSealed from changing its content meanwhile.
+    w->in_progress = true;
     mu_.Unlock();
     const absl::Status s = DoWrite(*w);
     mu_.Lock();
+    w->in_progress = false;
     const int64_t seq = w->seq;
     const std::string key = w->key;
     const absl::Time now = absl::Now();

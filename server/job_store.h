@@ -51,6 +51,7 @@
 #include <deque>
 #include <functional>
 #include <map>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
@@ -130,6 +131,13 @@ class JobStore final {
   // file; the write is still retried).
   int64_t WriteTicket();
   absl::Status WaitForWrites(int64_t ticket);
+  // Checkpoints and metas are coalesced: one queued while an older one of
+  // the same file waits (not yet being written, with nothing but other
+  // coalescable writes of its job after it) replaces that one's content in
+  // place, so a writer that falls behind a job's phase boundaries writes
+  // only the newest. How many writes were replaced so; never changes what
+  // the disk ends with.
+  int64_t Coalesced();
 
   // A job (or sweep) whose next write keeps failing.
   struct Stall {
@@ -146,6 +154,11 @@ class JobStore final {
     int64_t seq = 0;  // 1, 2, ... in queue order (WriteTicket)
     std::string key;  // job id or "sweep:<id>": one key's writes stay in order
     std::string path, data;
+    // When set, the content is SealMessage(*message), made by the writer (so
+    // a write that is replaced before its turn is never serialised).
+    std::shared_ptr<const google::protobuf::Message> message;
+    bool coalescable = false;  // see Coalesced()
+    bool in_progress = false;  // the writer has it (its content is fixed)
     // When set and `path` exists: link `path` to it before replacing `path`.
     std::string keep_previous;
     // Runs on the writer once `path` is down.
@@ -154,6 +167,12 @@ class JobStore final {
   void QueueWrite(std::string key, std::string path, std::string data,
                   std::string keep_previous = "",
                   std::function<void()> after = nullptr);
+  // A coalescable write of `message`, sealed by the writer. When it replaces
+  // an older write, that one keeps its `keep_previous` and `after`.
+  void QueueSealed(std::string key, std::string path,
+                   std::shared_ptr<const google::protobuf::Message> message,
+                   std::string keep_previous = "",
+                   std::function<void()> after = nullptr);
   // The first write whose key has no earlier pending write and is not
   // waiting for its retry time; null if none (`*wake`: the earliest retry).
   Write* NextWrite(absl::Time now, absl::Time* wake)
@@ -171,6 +190,7 @@ class JobStore final {
   // down (or dropped at shutdown), so writes_.front() is the oldest pending.
   std::deque<Write> writes_ ABSL_GUARDED_BY(mu_);
   int64_t writes_queued_ ABSL_GUARDED_BY(mu_) = 0;
+  int64_t coalesced_ ABSL_GUARDED_BY(mu_) = 0;
   struct KeyStall {
     Stall stall;
     absl::Time next_try;

@@ -69,6 +69,14 @@ ServerMetrics::ServerMetrics()
                         .Help("GetModel calls served.")
                         .Register(*registry_)
                         .Add({});
+  writes_coalesced_ =
+      &BuildCounter()
+           .Name("scoe_writes_coalesced_total")
+           .Help(
+               "Checkpoint and meta writes replaced by a newer one of the "
+               "same file before the writer reached them.")
+           .Register(*registry_)
+           .Add({});
   unknown_unit_completions_ =
       &BuildCounter()
            .Name("scoe_unknown_unit_completions_total")

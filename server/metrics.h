@@ -61,6 +61,9 @@ class ServerMetrics {
   prometheus::Counter& unknown_unit_completions() {
     return *unknown_unit_completions_;
   }
+  // Checkpoint and meta writes replaced by a newer one before their turn
+  // (JobStore::Coalesced).
+  prometheus::Counter& writes_coalesced() { return *writes_coalesced_; }
   prometheus::Gauge& connected_workers(v1::Role role) {
     return *connected_workers_[RoleIndex(role)];
   }
@@ -96,6 +99,7 @@ class ServerMetrics {
   prometheus::Counter* model_fetches_;
   std::array<prometheus::Counter*, 2> numerics_refusals_;
   prometheus::Counter* unknown_unit_completions_;
+  prometheus::Counter* writes_coalesced_;
   std::array<prometheus::Gauge*, 2> connected_workers_;
   std::array<prometheus::Gauge*, 5> jobs_;
   std::array<prometheus::Histogram*, 2> unit_run_;

@@ -137,6 +137,54 @@ TEST_F(JobStoreTest, TheLearnerFileIsWrittenOnlyForANewVersion) {
   EXPECT_EQ(cp.learner().online(0), 0.125f);
 }
 
+// A writer that falls behind writes only the newest checkpoint and meta of a
+// job: a newer one replaces one still waiting, never across a learner file.
+TEST_F(JobStoreTest, ANewerCheckpointReplacesOneNotWrittenYet) {
+  JobStore store(data_);
+  ASSERT_TRUE(store.Open().ok());
+  ASSERT_TRUE(store.MakeJobDir("j1").ok());
+  v1::JobMeta meta;
+  meta.set_job_id("j1");
+  // No writer yet: everything waits in the queue.
+  EXPECT_EQ(store.SaveCheckpoint("j1", Checkpoint(3, 0.5f), -1), 3);
+  meta.set_order(1);
+  store.SaveMeta("j1", meta);
+  JobCheckpoint later = Checkpoint(3, 0.5f);
+  later.set_episodes(31);
+  EXPECT_EQ(store.SaveCheckpoint("j1", later, 3), 3);
+  meta.set_order(2);
+  store.SaveMeta("j1", meta);
+  EXPECT_EQ(store.Coalesced(), 2);
+  EXPECT_EQ(store.WriteTicket(), 3);  // learner-3, checkpoint, meta
+  // A new version queues its learner file, and nothing is replaced across
+  // it: the checkpoint naming version 3 still lands before version 4's.
+  EXPECT_EQ(store.SaveCheckpoint("j1", Checkpoint(4, 0.25f), 3), 4);
+  meta.set_order(3);
+  store.SaveMeta("j1", meta);
+  EXPECT_EQ(store.Coalesced(), 2);
+  EXPECT_EQ(store.WriteTicket(), 6);
+  store.StartWriter();
+  ASSERT_TRUE(store.WaitForWrites(store.WriteTicket()).ok());
+  JobCheckpoint cp, prev;
+  ASSERT_TRUE(ReadSealedProto(data_ + "/jobs/j1/checkpoint.pb", &cp).ok());
+  ASSERT_TRUE(
+      ReadSealedProto(data_ + "/jobs/j1/checkpoint.prev.pb", &prev).ok());
+  EXPECT_EQ(cp.model_version(), 4);
+  EXPECT_EQ(prev.model_version(), 3);
+  EXPECT_EQ(prev.episodes(), 31);  // the replacement's content
+  EXPECT_TRUE(Exists("jobs/j1/learner-3.pb"));
+  EXPECT_TRUE(Exists("jobs/j1/learner-4.pb"));
+  v1::JobMeta back;
+  ASSERT_TRUE(store.ReadMeta("j1", &back).ok());
+  EXPECT_EQ(back.order(), 3);
+  std::vector<std::string> damaged;
+  ASSERT_TRUE(store.LoadCheckpoint("j1", &cp, &damaged).ok());
+  EXPECT_THAT(damaged, IsEmpty());
+  EXPECT_EQ(cp.learner().online(0), 0.25f);
+  store.Shutdown();
+  store.Join();
+}
+
 // Two checkpoints down (versions 1 and 2) in a fresh store.
 class DamagedCheckpointTest : public JobStoreTest {
  protected:
