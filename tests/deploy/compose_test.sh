@@ -103,6 +103,58 @@ SCOE_GRPC_PORT=$(free_port)
 SCOE_METRICS_PORT=$(free_port)
 export SCOE_GRPC_PORT SCOE_METRICS_PORT
 
+# Does `docker exec` work on this engine? Not where dockerd runs inside a
+# chroot (e.g. ../shared/tools/fresh-debian's): runc joins the container's
+# mount namespace, whose root is then the chroot's outer root, so every exec
+# fails with "chdir to cwd (...) set in config.json failed: no such file or
+# directory" and the image's health check (an exec) never passes. There the
+# same commands run on docker-compose.no-exec.yml (COMPOSE_FILE), made here
+# from docker-compose.yml with the server's health check off and every
+# "service_healthy" condition "service_started" (an override file cannot
+# remove the health check's options in Compose 1.29): the workers start with
+# the server and connect when it answers (they retry), the test waits for the
+# server's health (asked from a cli container), and what it checks inside a
+# container it checks in a new container of the same service
+# (docker-compose run) instead of an exec.
+probe=$(docker run -d --rm --entrypoint /bin/sleep debian:bookworm-slim 120)
+if docker exec "$probe" true 2>"$root/exec.err"; then
+  exec_works=1
+else
+  exec_works=0
+  log "docker exec does not work on this engine ($(tr -s '\n' ' ' <"$root/exec.err" | head -c 300)); running on docker-compose.no-exec.yml"
+  /usr/bin/python3 - docker-compose.yml docker-compose.no-exec.yml <<'PY'
+import sys, yaml
+with open(sys.argv[1]) as f:
+    compose = yaml.safe_load(f)
+for name, service in compose["services"].items():
+    if name == "server":
+        service["healthcheck"] = {"disable": True}
+    for dep in (service.get("depends_on") or {}).values():
+        if dep.get("condition") == "service_healthy":
+            dep["condition"] = "service_started"
+with open(sys.argv[2], "w") as f:
+    yaml.safe_dump({k: v for k, v in compose.items() if not k.startswith("x-")}, f)
+PY
+  export COMPOSE_FILE=docker-compose.no-exec.yml
+fi
+docker rm -f "$probe" >/dev/null
+# inside SERVICE CMD...: CMD in that service's running container, or where exec
+# does not work in a new container of the service (same image, user,
+# volumes and network; without its dependencies).
+inside() {
+  local service=$1
+  shift
+  if [ "$exec_works" = 1 ]; then
+    docker-compose exec -T "$service" "$@" </dev/null
+  else
+    docker-compose run --rm --no-deps -T --entrypoint "$1" "$service" "${@:2}" </dev/null
+  fi
+}
+# The server's grpc.health.v1 answer, asked from a new cli container.
+server_healthy() {
+  docker-compose run --rm --no-deps -T cli scoe health --server server:50051 --timeout 3 </dev/null
+}
+
 # ---- The README's commands, exactly (tests/deploy/manifests_test.py checks
 # that every docker-compose line of the README appears here).
 (umask 077; head -c 32 /dev/urandom | base64 > .scoe-admin-token; head -c 32 /dev/urandom | base64 > .scoe-worker-token)
@@ -112,6 +164,7 @@ timeout 1200 docker-compose build </dev/null >"$root/build.log" 2>&1 ||
   { tail -n 30 "$root/build.log" >&2; fail "docker-compose build failed"; }
 log "docker-compose build: ${SECONDS}s; image $(docker image inspect scoe:latest --format '{{.Size}}') bytes"
 timeout 300 docker-compose up -d --scale evaluator=2 server learner evaluator </dev/null
+[ "$exec_works" = 1 ] || wait_for 120 "the server's health" server_healthy
 [ "$(docker-compose ps -q evaluator | wc -l)" -eq 2 ] || fail "expected 2 evaluator containers"
 # The reference, the same spec in-process in the same image, runs beside
 # the job (the job leaves a core idle while it trains).
@@ -133,12 +186,16 @@ wait "$ref_pid" || { tail -n 5 "$root/ref.log" >&2; fail "the in-process referen
 same_results out/ref out/j1
 
 # What the deployment promises beyond the commands.
-uid=$(docker-compose exec -T server id -u | tr -d '\r')
+uid=$(inside server id -u | tr -d '\r')
 [ "$uid" = 10001 ] || fail "the server runs as uid $uid, not the image's user 10001"
 ports=$(docker-compose port server 50051; docker-compose port server 9100)
 if printf '%s\n' "$ports" | grep -v '^127\.0\.0\.1:' >/dev/null; then fail "a port is published beyond loopback: $ports"; fi
-health=$(docker inspect --format '{{.State.Health.Status}}' "$(docker-compose ps -q server)")
-[ "$health" = healthy ] || fail "server container health is '$health'"
+if [ "$exec_works" = 1 ]; then
+  health=$(docker inspect --format '{{.State.Health.Status}}' "$(docker-compose ps -q server)")
+  [ "$health" = healthy ] || fail "server container health is '$health'"
+else
+  server_healthy >/dev/null || fail "the server's health service does not answer"
+fi
 /usr/bin/python3 - "$SCOE_METRICS_PORT" <<'PY' || fail "no Prometheus metrics on 127.0.0.1:$SCOE_METRICS_PORT"
 import sys, urllib.request
 body = urllib.request.urlopen(f"http://127.0.0.1:{sys.argv[1]}/metrics", timeout=10).read().decode()
@@ -151,15 +208,15 @@ fi
 grep -q UNAUTHENTICATED "$root/notoken.err" || fail "no UNAUTHENTICATED without the token: $(cat "$root/notoken.err")"
 # Roles: the workers' token may not read jobs; the token files in the
 # containers are the containers' user's own, mode 0400.
-if docker-compose exec -T learner scoe list --server server:50051 --token-file /run/scoe/token \
-  </dev/null >/dev/null 2>"$root/worker-list.err"; then
+if inside learner scoe list --server server:50051 --token-file /run/scoe/token \
+  >/dev/null 2>"$root/worker-list.err"; then
   fail "scoe list with the worker token was accepted"
 fi
 grep -q PERMISSION_DENIED "$root/worker-list.err" ||
   fail "no PERMISSION_DENIED for the worker token: $(cat "$root/worker-list.err")"
-modes=$(docker-compose exec -T server stat -c '%a %u' /run/scoe/tokens /run/scoe/admin-token | tr -d '\r' | sort -u)
+modes=$(inside server stat -c '%a %u' /run/scoe/tokens /run/scoe/admin-token | tr -d '\r' | sort -u)
 [ "$modes" = "400 10001" ] || fail "the server's token files have mode/owner '$modes', not '400 10001'"
-modes=$(docker-compose exec -T learner stat -c '%a %u' /run/scoe/token | tr -d '\r')
+modes=$(inside learner stat -c '%a %u' /run/scoe/token | tr -d '\r')
 [ "$modes" = "400 10001" ] || fail "the worker token has mode/owner '$modes', not '400 10001'"
 
 
@@ -168,7 +225,9 @@ modes=$(docker-compose exec -T learner stat -c '%a %u' /run/scoe/token | tr -d '
 # expires).
 job=$(docker-compose run --rm cli scoe submit --preset quick --seed 1 </dev/null | tail -n 1 | tr -d '\r')
 [ "$job" = j2 ] || fail "second submit printed '$job', expected j2"
-status() { docker-compose exec -T server scoe status "$job" --server 127.0.0.1:50051 --token-file /run/scoe/admin-token; }
+# (In a new container 127.0.0.1 is not the server: there it is server:50051.)
+if [ "$exec_works" = 1 ]; then at=127.0.0.1:50051; else at=server:50051; fi
+status() { inside server scoe status "$job" --server "$at" --token-file /run/scoe/admin-token; }
 quarter_done() {
   status | awk '/: running/ { run = 1 }
     match($0, /episodes [0-9]+\/[0-9]+/) { split(substr($0, RSTART + 9, RLENGTH - 9), e, "/") }
