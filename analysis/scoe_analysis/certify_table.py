@@ -9,7 +9,7 @@ JOB/model.pb [--hardest JOB/hardest.csv] --json` writes) and prints:
      (scoe_analysis.stats) and a bootstrap 95% interval (10,000 resamples, seed 0).
 
 Usage: python3 -m scoe_analysis.certify_table DIR
-       python3 -m scoe_analysis.certify_table NAME=DIR[:FILTER] NAME=DIR[:FILTER] ...
+       python3 -m scoe_analysis.certify_table NAME=DIR[:FILTER] [NAME=DIR[:FILTER] ...]
 The second form reads arms as scoe_analysis.arms_table does (FILTER a
 comma-separated list of axis=value pairs the name must contain, the seed
 from `seed=N`), one certify.json per job, and compares every arm with the
@@ -78,7 +78,7 @@ def compare(reports, first, second, rng, label):
 
 
 def main(argv):
-    arms = len(argv) >= 3 and all("=" in a for a in argv[1:])
+    arms = len(argv) >= 2 and all("=" in a for a in argv[1:])
     if len(argv) != 2 and not arms:
         print(__doc__, file=sys.stderr)
         return 2

@@ -7,9 +7,9 @@ certified after the job, at its model_episodes). One colour per arm: the
 mean over seeds at each episode every seed of the arm has, with one sd band,
 each seed faint; an arm certified only at its end is one point with an sd
 error bar. Prints the points it draws as a table (mean ± sd, seeds) so that
-a README can quote them.
+a README can quote them; OUT `-` prints the table only.
 
-Usage: python3 -m scoe_analysis.whole_space_figure OUT.png NAME=DIR[:FILTER] [NAME=DIR[:FILTER] ...]
+Usage: python3 -m scoe_analysis.whole_space_figure OUT.png|- NAME=DIR[:FILTER] [NAME=DIR[:FILTER] ...]
 """
 import json
 import math
@@ -112,7 +112,8 @@ def main(argv):
         arms, order = load(argv[2:])
     except (ArmError, ValueError, KeyError, FileNotFoundError) as e:
         sys.exit(str(e))
-    draw(arms, order, argv[1])
+    if argv[1] != "-":
+        draw(arms, order, argv[1])
     print_table(arms, order)
     return 0
 

@@ -46,6 +46,12 @@ def test_points_mean_over_seeds(results, tmp_path, capsys):
     assert len(lines) == 5
 
 
+def test_dash_prints_the_table_only(results, tmp_path, capsys):
+    assert whole_space_figure.main(["whole_space_figure", "-", f"random={results}/random"]) == 0
+    assert capsys.readouterr().out.splitlines()[2] == "| random | 300 | 2 | 94.00 ± 1.41 |"
+    assert not os.path.exists("-")
+
+
 def test_an_arm_without_whole_space_points_is_an_error(tmp_path):
     job(tmp_path, "plain", 1, ["300,3,0.7,0\n"])
     with pytest.raises(SystemExit, match="no job has a whole-space success"):
