@@ -116,8 +116,10 @@ export SCOE_GRPC_PORT SCOE_METRICS_PORT
 # server's health (asked from a cli container), and what it checks inside a
 # container it checks in a new container of the same service
 # (docker-compose run) instead of an exec.
-probe=$(docker run -d --rm --entrypoint /bin/sleep debian:bookworm-slim 120)
-if docker exec "$probe" true 2>"$root/exec.err"; then
+# The probe's working directory exists only in its container: an exec that
+# lands outside it cannot chdir there.
+probe=$(docker run -d --rm -w /scoe-exec-probe --entrypoint /bin/sleep debian:bookworm-slim 120)
+if docker exec "$probe" /bin/true 2>"$root/exec.err"; then
   exec_works=1
 else
   exec_works=0
