@@ -67,6 +67,10 @@ def mean_points(seeds):
 
 
 def draw(arms, order, out):
+    """The figure, without the untrained agents of episode 0 (0%, which
+    would squash every curve against the top)."""
+    arms = {a: {s: {e: v for e, v in p.items() if e > 0} for s, p in seeds.items()}
+            for a, seeds in arms.items()}
     fig, ax = plt.subplots(figsize=(8, 5))
     colors = plt.get_cmap("tab10")
     for i, arm in enumerate(order):
