@@ -119,7 +119,7 @@ export SCOE_GRPC_PORT SCOE_METRICS_PORT
 # The probe's working directory exists only in its container: an exec that
 # lands outside it cannot chdir there.
 probe=$(docker run -d --rm -w /scoe-exec-probe --entrypoint /bin/sleep debian:bookworm-slim 120)
-if docker exec "$probe" /bin/true 2>"$root/exec.err"; then
+if docker exec "$probe" /bin/true >"$root/exec.err" 2>&1; then
   exec_works=1
 else
   exec_works=0
