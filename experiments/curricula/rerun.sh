@@ -23,14 +23,21 @@ for seed in 1 2; do
     [ -s "$res/check.txt" ] && continue
     dir="out/reruns/$arm/seed=$seed"
     mkdir -p "out/reruns/$arm"
-    "$scoe" run --config "out/specs/moonshot/$job.textproto" --threads 1 \
-      --audit-every 2500 --certify-every 2500 --out "$dir" >"$dir.log" 2>&1
+    # A finished rerun (summary.txt) is checked again, not run again.
+    [ -s "$dir/summary.txt" ] ||
+      "$scoe" run --config "out/specs/moonshot/$job.textproto" --threads 1 \
+        --audit-every 2500 --certify-every 2500 --out "$dir" >"$dir.log" 2>&1
     check="compared with $ref/$job:"
-    for f in train.csv hardest.csv rounds.csv; do
+    for f in train.csv rounds.csv; do
       [ -f "$ref/$job/$f" ] || continue
       cmp -s "$ref/$job/$f" "$dir/$f" || { echo "$arm seed $seed: $f differs" >&2; exit 1; }
       check="$check $f"
     done
+    # hardest.csv: the moonshot's build wrote it before the scenario ids
+    # (a last column, id) existed; compared without that column.
+    cmp -s "$ref/$job/hardest.csv" <(sed -e '1s/,id$//' -e '2,$s/,[0-9]*$//' "$dir/hardest.csv") ||
+      { echo "$arm seed $seed: hardest.csv differs (its id column aside)" >&2; exit 1; }
+    check="$check hardest.csv (without its new id column)"
     n=$(head -n 1 "$ref/$job/curve.csv" | tr , '\n' | wc -l)
     cmp -s <(cut -d, -f1,3-"$n" "$ref/$job/curve.csv") <(cut -d, -f1,3-"$n" "$dir/curve.csv") ||
       { echo "$arm seed $seed: curve.csv differs" >&2; exit 1; }
