@@ -236,6 +236,10 @@ void JobStore::QueueWrite(std::string key, std::string path, std::string data,
   w.keep_previous = std::move(keep_previous);
   w.after = std::move(after);
   absl::MutexLock lock(&mu_);
+  Enqueue(std::move(w));
+}
+
+void JobStore::Enqueue(Write w) {
   w.seq = ++writes_queued_;
   writes_.push_back(std::move(w));
   write_cv_.SignalAll();
@@ -264,9 +268,7 @@ void JobStore::QueueSealed(
   w.coalescable = true;
   w.keep_previous = std::move(keep_previous);
   w.after = std::move(after);
-  w.seq = ++writes_queued_;
-  writes_.push_back(std::move(w));
-  write_cv_.SignalAll();
+  Enqueue(std::move(w));
 }
 
 int64_t JobStore::Coalesced() {

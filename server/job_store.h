@@ -173,6 +173,8 @@ class JobStore final {
                    std::shared_ptr<const google::protobuf::Message> message,
                    std::string keep_previous = "",
                    std::function<void()> after = nullptr);
+  // Gives `w` the next ticket and queues it.
+  void Enqueue(Write w) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // The first write whose key has no earlier pending write and is not
   // waiting for its retry time; null if none (`*wake`: the earliest retry).
   Write* NextWrite(absl::Time now, absl::Time* wake)

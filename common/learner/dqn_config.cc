@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "absl/algorithm/container.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
@@ -127,12 +128,11 @@ absl::StatusOr<DqnConfig> ResolveDqnConfig(const DqnConfig& in) {
   // byte to a resolved config (job ids, learner states, golden hashes).
   if (c.has_loop_rule() && c.loop_rule() == "off") c.clear_loop_rule();
   if (c.has_loop_rule()) {
-    if (c.loop_rule() != "mark" && c.loop_rule() != "cut" &&
-        c.loop_rule() != "explore") {
+    if (!absl::c_linear_search(LoopRuleNames(), c.loop_rule())) {
       check.Add(absl::InvalidArgumentError(absl::StrCat(
           "dqn.loop_rule: '", c.loop_rule(),
           "' (allowed: ", absl::StrJoin(LoopRuleNames(), ", "), ")")));
-    } else if (c.loop_rule() != "explore" && c.n_step() != 1) {
+    } else if (GetLoopRule(c) != LoopRule::kExplore && c.n_step() != 1) {
       check.Add(absl::InvalidArgumentError(
           absl::StrCat("dqn.loop_rule: '", c.loop_rule(),
                        "' needs n_step 1 (n_step is ", c.n_step(), ")")));
