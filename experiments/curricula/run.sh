@@ -8,7 +8,8 @@
 # goes on with the other lane's remaining seeds.
 # accel-regret and sfl also audit and certify during training every 2,500
 # episodes (observation only: the same training bytes; audit.csv, worst1.csv
-# and the curve's whole-space column come from it).
+# and the curve's whole-space column come from it), and so does the best
+# curriculum on the standard learner (sfl-standard), run after the others.
 #   usage (from the repository root): experiments/curricula/run.sh [BUILD_DIR]
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -16,7 +17,7 @@ build=$(cd "${1:-../../build}" && pwd)
 scoe="$build/client/scoe"
 observe() {
   case "$1" in
-    accel-regret | sfl) echo --audit-every 2500 --certify-every 2500 ;;
+    accel-regret | sfl | *-standard) echo --audit-every 2500 --certify-every 2500 ;;
   esac
 }
 rm -rf out/*/*.claim
@@ -41,8 +42,8 @@ lane() {
     done
   done
 }
-lane plr-regret accel-regret sfl &
+lane plr-regret accel-regret sfl sfl-standard &
 a=$!
-lane plr-pvl sfl accel-regret &
+lane plr-pvl sfl accel-regret sfl-standard &
 b=$!
 wait "$a" "$b"
