@@ -16,19 +16,14 @@ files every table line is inside a marked block.
 import functools
 import glob
 import os
-import re
-import shlex
-import subprocess
-import sys
 
 import pytest
 
-from conftest import ANALYSIS, SOURCE
+from conftest import SOURCE
+from scoe_analysis.regen_tables import BLOCK, BY_HAND, main, run_command, table_of
 
 CHECKED = sorted(glob.glob(os.path.join(SOURCE, "experiments", "*", "README.md"))) + [
     os.path.join(SOURCE, "experiments", "README.md"), os.path.join(SOURCE, "docs", "RESULTS.md")]
-BLOCK = re.compile(r"^<!-- table(?: (\d+) of)?: (.*?) -->\n(.*?)\n<!-- /table -->$", re.S | re.M)
-BY_HAND = re.compile(r"^<!-- table by hand: (.*?) -->\n(.*?)\n<!-- /table -->$", re.S | re.M)
 
 
 def blocks(path):
@@ -43,21 +38,13 @@ TABLES = [(path, n, cmd, block) for path in CHECKED for n, cmd, block in blocks(
 
 @functools.lru_cache(maxsize=None)
 def run(directory, cmd):
-    module, *args = shlex.split(cmd)
-    env = dict(os.environ, PYTHONPATH=ANALYSIS)
-    r = subprocess.run([sys.executable, "-m", f"scoe_analysis.{module}", *args],
-                       cwd=directory, env=env, capture_output=True, text=True)
-    assert r.returncode == 0, f"{cmd}: {r.stderr}"
-    return r.stdout.strip("\n")
+    return run_command(directory, cmd)
 
 
 @pytest.mark.parametrize("path, n, cmd, block", TABLES,
                          ids=[f"{os.path.relpath(t[0], SOURCE)}: {t[2][:60]}" for t in TABLES])
 def test_table_is_its_commands_output(path, n, cmd, block):
-    out = run(os.path.dirname(path), cmd)
-    if n:
-        out = out.split("\n\n")[n - 1]
-    assert block == out
+    assert block == table_of(run(os.path.dirname(path), cmd), n)
 
 
 def test_there_are_tables_to_check():
@@ -73,3 +60,30 @@ def test_every_table_is_marked(path):
         text = pattern.sub("", text)
     loose = [line for line in text.splitlines() if line.startswith("|")]
     assert not loose, f"{path}: tables outside a <!-- table: ... --> block: {loose[:2]}"
+
+
+SFL = os.path.join(SOURCE, "experiments", "curricula", "results", "sfl")
+
+
+def test_regen_tables_rewrites_a_block_with_its_commands_output(tmp_path):
+    md = tmp_path / "README.md"
+    md.write_text(f"Before.\n\n<!-- table 1 of: certify_table sfl={SFL} -->\nx\n"
+                  "<!-- /table -->\n\nAfter.\n")
+    assert main([str(md)]) == 0
+    text = md.read_text()
+    (n, cmd, block), = [(int(m.group(1)), m.group(2), m.group(3)) for m in BLOCK.finditer(text)]
+    assert block == table_of(run_command(str(tmp_path), cmd), n)
+    assert block.startswith("| agent |") and "sfl, seed 1" in block
+    assert text.startswith("Before.\n\n<!-- table 1 of:") and text.endswith("\n\nAfter.\n")
+    assert main([str(md)]) == 0 and md.read_text() == text  # a second run: unchanged
+
+
+def test_regen_tables_leaves_the_file_as_it_was_when_a_command_fails(tmp_path, capsys):
+    md = tmp_path / "README.md"
+    good = f"<!-- table 1 of: certify_table sfl={SFL} -->\nx\n<!-- /table -->\n"
+    bad = "<!-- table: certify_table sfl=no-such-folder -->\nx\n<!-- /table -->\n"
+    md.write_text(good + "\n" + bad)
+    assert main([str(md)]) == 1
+    assert md.read_text() == good + "\n" + bad
+    assert "no-such-folder" in capsys.readouterr().err
+    assert not (tmp_path / "README.md.part").exists()
