@@ -11,8 +11,13 @@ top-k overlap against exact regret) and prints two markdown tables:
   2. per arm, the share of the final agent's true worst 1% its buffer held:
      from certify.json's "members" (`scoe certify --members`), else the last
      row of worst1.csv (eval.certify_every with the audit).
+With --pooled, a third table answers the question across all the arms
+given: per set and score, every audit after training began (episodes > 0)
+of every seed of every arm pooled: how many there were, the mean Spearman's
+rho, how many had rho > 0, how many of the arms had a mean rho > 0, the mean
+top-k overlap and the overlap random ranking gives (k/n on average).
 
-Usage: python3 -m scoe_analysis.audit_table NAME=DIR[:FILTER] [NAME=DIR[:FILTER] ...]
+Usage: python3 -m scoe_analysis.audit_table [--pooled] NAME=DIR[:FILTER] [NAME=DIR[:FILTER] ...]
 The arms are read as scoe_analysis.arms_table does (DIR holds one folder per
 job, FILTER a comma-separated list of axis=value pairs the name must contain,
 the seed from `seed=N`).
@@ -144,7 +149,37 @@ def print_tables(audits, order, job_dirs_of):
         print(f"| {arm} | {len(per)} | {np.mean(values):.2f}%{spread} | {seeds} |")
 
 
+def print_pooled(audits, order):
+    """The third table (--pooled): every audit with episodes > 0 pooled."""
+    print("| set | score | audits (arms) | mean Spearman ρ | audits with ρ > 0 |"
+          " arms with mean ρ > 0 | mean top-k overlap | by chance (k/n) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for set_name in SETS:
+        for score in SCORES:
+            rows, arm_means = [], []
+            for arm in order:
+                mine = [r for seed_rows in audits[arm].values() for r in seed_rows
+                        if r["set"] == set_name and r["score"] == score and r["episodes"] > 0]
+                rows += mine
+                rhos = [r["spearman"] for r in mine if r["spearman"] is not None]
+                if rhos:
+                    arm_means.append(float(np.mean(rhos)))
+            if not rows:
+                continue
+            rhos = [r["spearman"] for r in rows if r["spearman"] is not None]
+            mean_rho = f"{np.mean(rhos):+.3f}" if rhos else "–"
+            positive = sum(1 for x in rhos if x > 0)
+            arms_positive = sum(1 for x in arm_means if x > 0)
+            overlap = np.mean([r["top_overlap"] for r in rows])
+            chance = np.mean([r["k"] / r["scenarios"] for r in rows if r["scenarios"]])
+            print(f"| {set_name} | {score} | {len(rows)} ({len(arm_means)}) | {mean_rho} |"
+                  f" {positive} of {len(rhos)} | {arms_positive} of {len(arm_means)} |"
+                  f" {overlap:.3f} | {chance:.3f} |")
+
+
 def main(argv):
+    pooled = "--pooled" in argv[1:]
+    argv = [a for a in argv if a != "--pooled"]
     if len(argv) < 2 or not all("=" in a for a in argv[1:]):
         print(__doc__, file=sys.stderr)
         return 2
@@ -157,6 +192,9 @@ def main(argv):
         name, files = arm_files(spec, "audit.csv")
         dirs[name] = {seed: os.path.dirname(p) for seed, p in files.items()}
     print_tables(audits, order, lambda arm: dirs[arm])
+    if pooled:
+        print()
+        print_pooled(audits, order)
     return 0
 
 

@@ -94,3 +94,28 @@ def test_mean_curve_leaves_undefined_values_out(results):
     xs, ys = audit_figure.mean_curve(audits["plr"], "buffer", "pvl", "spearman")
     assert list(xs) == [0, 100, 200, 300]
     assert list(ys) == pytest.approx([0.0, 0.3, 0.3, 0.7])
+
+
+def test_pooled_table_pools_every_audit_after_training_began(results, capsys):
+    assert audit_table.main(["audit_table", "--pooled", f"plr={results}/plr",
+                             f"random={results}/random"]) == 0
+    tables = capsys.readouterr().out.strip("\n").split("\n\n")
+    assert len(tables) == 3
+    lines = tables[2].splitlines()
+    assert lines[0].startswith("| set | score | audits (arms) | mean Spearman ρ |")
+    # buffer pvl: plr's seeds only, episodes 100-300: rho 0.2 0.4 0.6 and
+    # 0.4 0.2 0.8 (mean 0.433), every one > 0; overlaps 0.5 0.5 1.0 0.5 0.5
+    # 0.5 (mean 0.583); k/n = 4/40.
+    assert lines[2] == ("| buffer | pvl | 6 (1) | +0.433 | 6 of 6 | 1 of 1 |"
+                        " 0.583 | 0.100 |")
+    # sample pvl: plr seed 1 (0.1 0.3 0.5) and random (0.5 three times).
+    row = next(l for l in lines if l.startswith("| sample | pvl |"))
+    assert row == "| sample | pvl | 6 (2) | +0.400 | 6 of 6 | 2 of 2 | 0.333 | 0.100 |"
+    # No fixture has learnability or maxmc rows: no row for them.
+    assert not any("learnability" in l or "maxmc" in l for l in lines)
+
+
+def test_without_pooled_there_are_two_tables(results, capsys):
+    assert audit_table.main(["audit_table", f"plr={results}/plr",
+                             f"random={results}/random"]) == 0
+    assert len(capsys.readouterr().out.strip("\n").split("\n\n")) == 2
