@@ -9,8 +9,9 @@ top-k overlap against exact regret) and prints two markdown tables:
      half of the seed's last audited episode; late: the rest; an undefined
      rho, an empty cell, is left out of the seed's mean);
   2. per arm, the share of the final agent's true worst 1% its buffer held:
-     from certify.json's "members" (`scoe certify --members`), else the last
-     row of worst1.csv (eval.certify_every with the audit).
+     from certify.json's "members" (`scoe certify --members`), else from
+     members.json's (the same report, saved beside certify.json), else the
+     last row of worst1.csv (eval.certify_every with the audit).
 With --pooled, a third table answers the question across all the arms
 given: per set and score, every audit after training began (episodes > 0)
 of every seed of every arm pooled: how many there were, the mean Spearman's
@@ -101,12 +102,13 @@ def cell(values):
 
 def worst1_share(job_dir):
     """(held, |W|) of the final agent's worst 1%, or None."""
-    cert = os.path.join(job_dir, "certify.json")
-    if os.path.isfile(cert):
-        with open(cert) as f:
-            members = json.load(f).get("members")
-        if members:
-            return int(members["held"]), int(members["worst1_scenarios"])
+    for name in ("certify.json", "members.json"):
+        cert = os.path.join(job_dir, name)
+        if os.path.isfile(cert):
+            with open(cert) as f:
+                members = json.load(f).get("members")
+            if members:
+                return int(members["held"]), int(members["worst1_scenarios"])
     worst = os.path.join(job_dir, "worst1.csv")
     if os.path.isfile(worst):
         rows = read_rows(worst)

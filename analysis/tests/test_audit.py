@@ -9,7 +9,7 @@ from scoe_analysis import audit_figure, audit_table
 HEADER = "episodes,model_version,set,score,scenarios,k,spearman,top_overlap\n"
 
 
-def job(root, arm, seed, rows, worst1=None, members=None):
+def job(root, arm, seed, rows, worst1=None, members=None, members_file=None):
     path = os.path.join(root, arm, f"seed={seed}")
     os.makedirs(path)
     with open(os.path.join(path, "curve.csv"), "w") as f:
@@ -23,6 +23,9 @@ def job(root, arm, seed, rows, worst1=None, members=None):
     if members:
         with open(os.path.join(path, "certify.json"), "w") as f:
             json.dump({"members": members}, f)
+    if members_file:
+        with open(os.path.join(path, "members.json"), "w") as f:
+            json.dump({"members": members_file}, f)
     return path
 
 
@@ -119,3 +122,13 @@ def test_without_pooled_there_are_two_tables(results, capsys):
     assert audit_table.main(["audit_table", f"plr={results}/plr",
                              f"random={results}/random"]) == 0
     assert len(capsys.readouterr().out.strip("\n").split("\n\n")) == 2
+
+
+def test_worst1_share_reads_members_json_beside_certify_json(tmp_path, capsys):
+    path = job(tmp_path, "plr", 1, rows("buffer", "pvl", [("0.5", 0.5)] * 4),
+               members_file={"held": 2, "worst1_scenarios": 8})
+    with open(os.path.join(path, "certify.json"), "w") as f:
+        json.dump({"failed": 3}, f)  # a report made without --members
+    assert audit_table.main(["audit_table", f"plr={tmp_path}/plr"]) == 0
+    row = next(l for l in capsys.readouterr().out.splitlines() if l.startswith("| plr | 1 |"))
+    assert row == "| plr | 1 | 25.00% | 2 of 8 |"
