@@ -11,7 +11,10 @@ top-k overlap against exact regret) and prints two markdown tables:
   2. per arm, the share of the final agent's true worst 1% its buffer held:
      from certify.json's "members" (`scoe certify --members`), else from
      members.json's (the same report, saved beside certify.json), else the
-     last row of worst1.csv (eval.certify_every with the audit).
+     last row of worst1.csv (eval.certify_every with the audit); beside it
+     what a uniformly random set of as many scenarios holds on average,
+     members / N of it (N: the report's scenarios, else the default
+     layout's 229,765 valid scenarios, docs/domain.md).
 With --pooled, a third table answers the question across all the arms
 given: per set and score, every audit after training began (episodes > 0)
 of every seed of every arm pooled: how many there were, the mean Spearman's
@@ -36,6 +39,11 @@ SETS = ("buffer", "sample")
 SCORES = ("learnability", "pvl", "maxmc")
 COLUMNS = ("episodes", "model_version", "set", "score", "scenarios", "k",
            "spearman", "top_overlap")
+
+
+# The valid scenarios of the default layout (docs/domain.md): the N of a
+# job whose whole-space certify left no report in its folder (worst1.csv only).
+DEFAULT_SCENARIOS = 229765
 
 
 class AuditError(ValueError):
@@ -101,19 +109,24 @@ def cell(values):
 
 
 def worst1_share(job_dir):
-    """(held, |W|) of the final agent's worst 1%, or None."""
+    """(held, |W|, members, N) of the final agent's worst 1%, or None."""
+    scenarios = None
     for name in ("certify.json", "members.json"):
         cert = os.path.join(job_dir, name)
         if os.path.isfile(cert):
             with open(cert) as f:
-                members = json.load(f).get("members")
+                report = json.load(f)
+            scenarios = scenarios or report.get("scenarios")
+            members = report.get("members")
             if members:
-                return int(members["held"]), int(members["worst1_scenarios"])
+                return (int(members["held"]), int(members["worst1_scenarios"]),
+                        int(members["distinct"]), int(report.get("scenarios", DEFAULT_SCENARIOS)))
     worst = os.path.join(job_dir, "worst1.csv")
     if os.path.isfile(worst):
         rows = read_rows(worst)
         if rows:
-            return int(rows[-1]["held"]), int(rows[-1]["worst1_scenarios"])
+            return (int(rows[-1]["held"]), int(rows[-1]["worst1_scenarios"]),
+                    int(rows[-1]["members"]), int(scenarios or DEFAULT_SCENARIOS))
     return None
 
 
@@ -139,16 +152,19 @@ def print_tables(audits, order, job_dirs_of):
     if not shares:
         return
     print()
-    print("| arm | seeds | share of the final agent's worst 1% its buffer held | per seed (held of W) |")
-    print("|---|---|---|---|")
+    print("| arm | seeds | share of the final agent's worst 1% its buffer held |"
+          " a random set of as many | per seed (held of W) |")
+    print("|---|---|---|---|---|")
     for arm in order:
         if arm not in shares:
             continue
         per = shares[arm]
-        values = [100 * h / w if w else 0.0 for _, (h, w) in per]
+        values = [100 * h / w if w else 0.0 for _, (h, w, _m, _n) in per]
+        chance = [100 * m / n for _, (_h, _w, m, n) in per]
         spread = f" ± {sd(values):.2f}" if len(values) > 1 else ""
-        seeds = ", ".join(f"{h} of {w}" for _, (h, w) in per)
-        print(f"| {arm} | {len(per)} | {np.mean(values):.2f}%{spread} | {seeds} |")
+        seeds = ", ".join(f"{h} of {w}" for _, (h, w, _m, _n) in per)
+        print(f"| {arm} | {len(per)} | {np.mean(values):.2f}%{spread} |"
+              f" {np.mean(chance):.3f}% | {seeds} |")
 
 
 def print_pooled(audits, order):

@@ -41,7 +41,7 @@ def results(tmp_path):
     plr1 += rows("sample", "pvl", [("0.1", 0.0), ("0.1", 0.0), ("0.3", 0.25), ("0.5", 0.25)])
     plr2 = rows("buffer", "pvl", [("0.0", 0.25), ("0.4", 0.5), ("0.2", 0.5), ("0.8", 0.5)])
     job(tmp_path, "plr", 1, plr1,
-        members={"held": 3, "worst1_scenarios": 10, "count": 500})
+        members={"held": 3, "worst1_scenarios": 10, "distinct": 500})
     job(tmp_path, "plr", 2, plr2,
         worst1=["0,0,10,8,1,0.1\n", "300,30,20,250,5,0.25\n"])
     job(tmp_path, "random", 1, rows("sample", "pvl", [("0.5", 0.5)] * 4))
@@ -69,9 +69,10 @@ def test_table_means_over_seeds_early_and_late(results, capsys):
     # Random has no buffer.
     assert not any(l.startswith("| random | buffer") for l in lines)
     # The worst 1%: seed 1 from certify.json (3 of 10), seed 2 the last row of
-    # worst1.csv (5 of 20): mean of 30% and 25%.
+    # worst1.csv (5 of 20): mean of 30% and 25%. By chance: 500 and 250
+    # members of N = 229,765 (neither report names its N): 0.218% and 0.109%.
     row = next(l for l in lines if l.startswith("| plr | 2 |"))
-    assert row == "| plr | 2 | 27.50% ± 3.54 | 3 of 10, 5 of 20 |"
+    assert row == "| plr | 2 | 27.50% ± 3.54 | 0.163% | 3 of 10, 5 of 20 |"
 
 
 def test_a_file_that_is_not_an_audit_is_an_error_naming_it(tmp_path):
@@ -126,9 +127,19 @@ def test_without_pooled_there_are_two_tables(results, capsys):
 
 def test_worst1_share_reads_members_json_beside_certify_json(tmp_path, capsys):
     path = job(tmp_path, "plr", 1, rows("buffer", "pvl", [("0.5", 0.5)] * 4),
-               members_file={"held": 2, "worst1_scenarios": 8})
+               members_file={"held": 2, "worst1_scenarios": 8, "distinct": 40})
     with open(os.path.join(path, "certify.json"), "w") as f:
         json.dump({"failed": 3}, f)  # a report made without --members
     assert audit_table.main(["audit_table", f"plr={tmp_path}/plr"]) == 0
     row = next(l for l in capsys.readouterr().out.splitlines() if l.startswith("| plr | 1 |"))
-    assert row == "| plr | 1 | 25.00% | 2 of 8 |"
+    assert row == "| plr | 1 | 25.00% | 0.017% | 2 of 8 |"  # 40 of 229,765
+
+
+def test_chance_share_uses_the_reports_scenario_count(tmp_path, capsys):
+    path = job(tmp_path, "ga", 1, rows("buffer", "pvl", [("0.5", 0.5)] * 4),
+               worst1=["300,30,20,50,1,0.05\n"])
+    with open(os.path.join(path, "certify.json"), "w") as f:
+        json.dump({"scenarios": 1000}, f)
+    assert audit_table.main(["audit_table", f"ga={tmp_path}/ga"]) == 0
+    row = next(l for l in capsys.readouterr().out.splitlines() if l.startswith("| ga | 1 |"))
+    assert row == "| ga | 1 | 5.00% | 5.000% | 1 of 20 |"  # 50 members of 1,000
