@@ -336,12 +336,12 @@ int RunRun(const RunArgs& a) {
 
 // ---- remote ----
 
-struct SubmitArgs {
+struct SweepSubmitArgs {
   Remote remote;
   std::string file;
 };
 
-int RunSubmit(const SubmitArgs& a) {
+int RunSweepSubmit(const SweepSubmitArgs& a) {
   // Validated here first: the same errors without a round trip.
   SweepSpec spec;
   auto sweep = LoadSweep(a.file, &spec);
@@ -539,7 +539,7 @@ void AddSweepCommands(CLI::App& app) {
     SetRunner(cmd, [a]() { return RunRun(*a); });
   }
   {
-    auto a = std::make_shared<SubmitArgs>();
+    auto a = std::make_shared<SweepSubmitArgs>();
     auto* cmd = sweep->add_subcommand(
         "submit",
         "Submit a sweep to scoe-server (prints its id); jobs already there "
@@ -547,7 +547,7 @@ void AddSweepCommands(CLI::App& app) {
     a->remote.Add(cmd);
     cmd->add_option("file", a->file, "Sweep file (SweepSpec textproto)")
         ->required();
-    SetRunner(cmd, [a]() { return RunSubmit(*a); });
+    SetRunner(cmd, [a]() { return RunSweepSubmit(*a); });
   }
   {
     auto a = std::make_shared<SweepArgs>();

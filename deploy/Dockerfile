@@ -6,7 +6,10 @@
 
 # ---- build stage: Debian's build dependencies, a portable Release build of
 # the three binaries (x86-64-v3: AVX2 + FMA, so the image runs on machines
-# other than the one that built it), no tests or benchmarks.
+# other than the one that built it), no tests or benchmarks. A unity build
+# (CMake joins each library's sources into one; protoc's files stay apart):
+# about a quarter of the compile time of one file at a time (115 against 438
+# CPU seconds here), the same program (docs/distributed.md, "Containers").
 FROM debian:bookworm-slim AS build
 RUN apt-get update -q \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
@@ -29,7 +32,7 @@ COPY worker worker
 COPY layouts layouts
 RUN cmake -S . -B /build -DCMAKE_BUILD_TYPE=Release -DSCOE_ARCH=portable \
       -DSCOE_BUILD_TESTS=OFF -DSCOE_BUILD_BENCHMARKS=OFF \
-      -DSCOE_BUILD_PYTHON_CLIENT=OFF >/dev/null \
+      -DSCOE_BUILD_PYTHON_CLIENT=OFF -DCMAKE_UNITY_BUILD=ON >/dev/null \
  && cmake --build /build -j"$(nproc)" --target scoe scoe-server scoe-worker \
  && strip /build/server/scoe-server /build/worker/scoe-worker /build/client/scoe
 

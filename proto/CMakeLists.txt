@@ -19,6 +19,9 @@ foreach(proto ${SCOE_PROTOS})
 endforeach()
 add_library(scoe_proto ${SCOE_PROTO_SRCS} ${SCOE_PROTO_HDRS})
 target_link_libraries(scoe_proto PUBLIC protobuf::libprotobuf)
+# protoc's files each define the same file-local names (schemas, ...), so
+# they never share a unity source (the image builds the rest as one).
+set_target_properties(scoe_proto PROPERTIES UNITY_BUILD OFF)
 
 # The wire protocol (scoe.v1) and the standard health protocol
 # (grpc.health.v1): messages and gRPC stubs. The transport code around them
@@ -41,3 +44,4 @@ foreach(name scoe_service health lab)
 endforeach()
 add_library(scoe_grpc ${SCOE_SVC_OUT})
 target_link_libraries(scoe_grpc PUBLIC scoe_proto gRPC::grpc++)
+set_target_properties(scoe_grpc PROPERTIES UNITY_BUILD OFF)

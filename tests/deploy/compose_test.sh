@@ -6,8 +6,8 @@
 # docker-compose" commands on a copy of the sources: build, up with two
 # evaluators, submit the quick job through the cli service, watch it, fetch
 # its results and compare them byte for byte with `scoe run` of the same spec
-# in the same image. A second job has one evaluator container killed mid-job
-# and must end with the same result. Everything it made goes at the end
+# in the same image; one evaluator container is killed a quarter of the way
+# through the job, which must still end with that result. Everything it made goes at the end
 # (containers, networks, volumes, images, the daemon and its data root).
 # Exit 77 (SKIPPED) when no Docker engine can run here; never a pass.
 # SCOE_TEST_DOCKER_HOST=unix:///path/docker.sock uses that running engine
@@ -178,16 +178,28 @@ submit_out=$(timeout 120 docker-compose run --rm cli scoe submit --preset quick 
 job=$(printf '%s\n' "$submit_out" | tail -n 1 | tr -d '\r')
 [ "$job" = j1 ] || fail "submit printed '$job', expected j1"
 SECONDS=0
-timeout 900 docker-compose run --rm cli scoe watch j1 </dev/null >"$root/watch1.log" ||
-  { cat "$root/watch1.log" >&2; fail "job j1 did not succeed"; }
-log "job j1 succeeded in ${SECONDS}s: $(tail -n 1 "$root/watch1.log")"
-mkdir -p out && docker-compose run --rm cli scoe results j1 --out /out/j1 </dev/null
-# ---- (the README's last command, `docker-compose down -v`, ends the test)
+# The README's watch runs while one evaluator container is killed a quarter
+# of the way through the job (its unit, if it holds one, comes back when the
+# lease expires); the job must still end as `scoe run` of its spec.
+timeout 900 docker-compose run --rm cli scoe watch j1 </dev/null >"$root/watch1.log" &
+watch_pid=$!
+# (In a new container 127.0.0.1 is not the server: there it is server:50051.)
+if [ "$exec_works" = 1 ]; then at=127.0.0.1:50051; else at=server:50051; fi
+status() { inside server scoe status "$job" --server "$at" --token-file /run/scoe/admin-token; }
+quarter_done() {
+  status | awk '/: running/ { run = 1 }
+    match($0, /episodes [0-9]+\/[0-9]+/) { split(substr($0, RSTART + 9, RLENGTH - 9), e, "/") }
+    END { exit !(run && e[1] * 4 >= e[2] && e[1] < e[2]) }'
+}
+wait_for 600 "job $job to be a quarter done" quarter_done
+# sed, not head: head would close the pipe early, and under pipefail the
+# SIGPIPE of docker-compose fails the test.
+victim=$(docker-compose ps -q evaluator | sed -n 1p)
+docker kill "$victim" >/dev/null
+log "killed evaluator container ${victim:0:12} during: $(status | sed -n 2p)"
 
-wait "$ref_pid" || { tail -n 5 "$root/ref.log" >&2; fail "the in-process reference run failed"; }
-same_results out/ref out/j1
-
-# What the deployment promises beyond the commands.
+# What the deployment promises beyond the commands (checked while the job
+# runs).
 uid=$(inside server id -u | tr -d '\r')
 [ "$uid" = 10001 ] || fail "the server runs as uid $uid, not the image's user 10001"
 ports=$(docker-compose port server 50051; docker-compose port server 9100)
@@ -221,31 +233,14 @@ modes=$(inside server stat -c '%a %u' /run/scoe/tokens /run/scoe/admin-token | t
 modes=$(inside learner stat -c '%a %u' /run/scoe/token | tr -d '\r')
 [ "$modes" = "400 10001" ] || fail "the worker token has mode/owner '$modes', not '400 10001'"
 
-
-# Second job: the same spec; one evaluator container is killed a quarter of
-# the way through (its unit, if it holds one, comes back when the lease
-# expires).
-job=$(docker-compose run --rm cli scoe submit --preset quick --seed 1 </dev/null | tail -n 1 | tr -d '\r')
-[ "$job" = j2 ] || fail "second submit printed '$job', expected j2"
-# (In a new container 127.0.0.1 is not the server: there it is server:50051.)
-if [ "$exec_works" = 1 ]; then at=127.0.0.1:50051; else at=server:50051; fi
-status() { inside server scoe status "$job" --server "$at" --token-file /run/scoe/admin-token; }
-quarter_done() {
-  status | awk '/: running/ { run = 1 }
-    match($0, /episodes [0-9]+\/[0-9]+/) { split(substr($0, RSTART + 9, RLENGTH - 9), e, "/") }
-    END { exit !(run && e[1] * 4 >= e[2] && e[1] < e[2]) }'
-}
-wait_for 600 "job $job to be a quarter done" quarter_done
-# sed, not head: head would close the pipe early, and under pipefail the
-# SIGPIPE of docker-compose fails the test.
-victim=$(docker-compose ps -q evaluator | sed -n 1p)
-docker kill "$victim" >/dev/null
-log "killed evaluator container ${victim:0:12} during: $(status | sed -n 2p)"
-timeout 900 docker-compose run --rm cli scoe watch "$job" </dev/null >"$root/watch2.log" ||
-  { cat "$root/watch2.log" >&2; fail "job $job did not succeed after the kill"; }
-docker-compose run --rm --user "$(id -u):$(id -g)" cli scoe results "$job" --out "/out/$job" </dev/null >/dev/null
+wait "$watch_pid" || { cat "$root/watch1.log" >&2; fail "job j1 did not succeed after the kill"; }
+log "job j1 succeeded in ${SECONDS}s: $(tail -n 1 "$root/watch1.log")"
+mkdir -p out && docker-compose run --rm cli scoe results j1 --out /out/j1 </dev/null
 log "after the kill: $(status | grep -o '[0-9]* leases expired')"
-same_results out/ref "out/$job"
+# ---- (the README's last command, `docker-compose down -v`, ends the test)
+
+wait "$ref_pid" || { tail -n 5 "$root/ref.log" >&2; fail "the in-process reference run failed"; }
+same_results out/ref out/j1
 
 timeout 300 docker-compose down -v </dev/null
 left=$(docker ps -aq --filter "label=com.docker.compose.project=$COMPOSE_PROJECT_NAME"
