@@ -7,7 +7,8 @@ foreach(name adam_test kernels_test layers_test loss_test network_test)
 endforeach()
 
 # Native and portable builds give byte-identical `scoe run --preset quick`
-# results (builds the portable `scoe` under portable/ on first run: minutes).
+# results (builds the portable `scoe` under portable/ on first run, as the
+# image builds it: a unity build; about 2 minutes).
 add_test(NAME nn_native_vs_portable
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/native_vs_portable_test.sh
           ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR} ${CMAKE_BINARY_DIR}/portable)

@@ -3,8 +3,10 @@
 # portable (x86-64-v3, AVX2) `scoe` beside this native build, runs
 # `scoe run --preset quick` with both, and compares model.pb, learner.pb,
 # train.csv, hardest.csv and curve.csv (without its wall-clock column) byte
-# for byte. The portable build is incremental after the first run and builds
-# only the `scoe` target.
+# for byte. The portable build is configured as deploy/Dockerfile builds the
+# image (portable and a unity build), so the native one-file-at-a-time build
+# that the tests run on and the image's program are checked against each
+# other; it is incremental after the first run and builds only `scoe`.
 #
 # Usage: native_vs_portable_test.sh SOURCE_DIR NATIVE_BUILD_DIR PORTABLE_BUILD_DIR
 set -euo pipefail
@@ -15,6 +17,7 @@ jobs=${SCOE_PORTABLE_JOBS:-2}
 
 cmake -S "$src" -B "$portable_dir" -DCMAKE_BUILD_TYPE=Release \
   -DSCOE_ARCH=portable -DSCOE_BUILD_TESTS=OFF -DSCOE_BUILD_BENCHMARKS=OFF \
+  -DSCOE_BUILD_PYTHON_CLIENT=OFF -DCMAKE_UNITY_BUILD=ON \
   >"$portable_dir.configure.log" 2>&1 || { cat "$portable_dir.configure.log"; exit 1; }
 cmake --build "$portable_dir" --target scoe -j"$jobs" >"$portable_dir.build.log" 2>&1 ||
   { tail -50 "$portable_dir.build.log"; exit 1; }
