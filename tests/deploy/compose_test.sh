@@ -7,8 +7,11 @@
 # evaluators, submit the quick job through the cli service, watch it, fetch
 # its results and compare them byte for byte with `scoe run` of the same spec
 # in the same image; one evaluator container is killed a quarter of the way
-# through the job, which must still end with that result. Everything it made goes at the end
-# (containers, networks, volumes, images, the daemon and its data root).
+# through the job, which must still end with that result (the kill seldom
+# lands while the evaluator holds a unit: the quick job's GA phases are
+# short; deploy.multihost waits until a lease has expired).
+# Everything it made goes at the end (containers, networks, volumes, images,
+# the daemon and its data root).
 # Exit 77 (SKIPPED) when no Docker engine can run here; never a pass.
 # SCOE_TEST_DOCKER_HOST=unix:///path/docker.sock uses that running engine
 # instead of a private one and keeps its images (faster reruns while
