@@ -7,7 +7,7 @@
 # ---- build stage: Debian's build dependencies, a portable Release build of
 # the three binaries (x86-64-v3: AVX2 + FMA, so the image runs on machines
 # other than the one that built it), no tests or benchmarks. A unity build
-# (CMake joins each library's sources into one; protoc's files stay apart):
+# (CMake joins a target's sources, 8 at a time; protoc's files stay apart):
 # about a quarter of the compile time of one file at a time (115 against 438
 # CPU seconds here), the same program (docs/distributed.md, "Containers").
 FROM debian:bookworm-slim AS build
