@@ -22,7 +22,7 @@ scoe_test(eval_test SOURCES eval/evaluator_test.cc eval/certify_test.cc
   eval/score_terms_test.cc eval/episode_trace_test.cc LIBS scoe_runner)
 scoe_test(evolution_test SOURCES
   evolution/ga_test.cc evolution/coordinator_test.cc evolution/fitness_test.cc
-  evolution/job_spec_test.cc evolution/scores_test.cc evolution/curriculum_test.cc
+  evolution/job_spec_test.cc evolution/scores_test.cc evolution/level_buffer_test.cc
   evolution/certify_phase_test.cc evolution/audit_test.cc
   LIBS scoe_runner)
 scoe_test(experiment_test SOURCES experiment/sweep_test.cc LIBS scoe_experiment)

@@ -3,6 +3,7 @@
 add_library(scoe_eval
   certify.cc
   certify_units.cc
+  shared_space.cc
   episode_trace.cc
   evaluation.cc
   evaluator.cc

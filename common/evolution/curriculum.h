@@ -1,58 +1,79 @@
-// The level buffers of the curricula beside the GA (`curriculum.kind` plr,
-// accel, sfl; docs/coevolution.md, "Curricula"): Robust PLR's replay
-// distribution (rank prioritisation with temperature mixed with staleness),
-// its insertion rule, and SFL's top-T selection. Plain functions on a
-// CurriculumState message (what a checkpoint holds), so the coordinator
-// decides when they run and every draw comes from the caller's Rng.
+// What a curriculum decides, behind one interface: which levels the job
+// trains on next, which levels it scores and keeps between training chunks
+// (in phases of its own), and what of that a checkpoint holds. The GA
+// (SPEC section 5), uniform random levels (mode random), Robust PLR, ACCEL
+// and SFL are the implementations, one file each; curriculum_registry.cc
+// names them. The Coordinator drives whichever the spec selects through
+// this interface and names none of them.
+//
+// Every method runs on the Coordinator's caller's thread, serialised by it.
+// A curriculum draws only from the job's streams (JobState's) and its own
+// saved ones, when a phase starts (Enter, FillTraining), so a restored job
+// makes the same choices.
 #ifndef SCOE_COMMON_EVOLUTION_CURRICULUM_H_
 #define SCOE_COMMON_EVOLUTION_CURRICULUM_H_
 
-#include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "absl/status/statusor.h"
-#include "absl/strings/string_view.h"
-#include "absl/types/span.h"
-#include "common/base/rng.h"
+#include "common/evolution/job_state.h"
+#include "common/evolution/phase.h"
 #include "proto/job.pb.h"
 
 namespace scoe {
 
-enum class CurriculumKind { kGa, kPlr, kAccel, kSfl };
-// "ga" (also an unset kind), "plr", "accel", "sfl".
-std::vector<std::string> CurriculumKindNames();
-absl::StatusOr<CurriculumKind> ParseCurriculumKind(absl::string_view name);
+class LevelCurriculum {
+ public:
+  virtual ~LevelCurriculum() = default;
 
-// P(level i) = (1 - rho) P_S(i) + rho P_C(i) over `state.buffer` (Jiang et
-// al. 2021, eq. 1-2): P_S(i) = h_i^(1/beta) / sum_j h_j^(1/beta) with
-// h_i = 1 / rank(i), rank 1 the highest score (ties: lower index first);
-// P_C(i) = (c - C_i) / sum_j (c - C_j), c = state.decisions, C_i =
-// last_sampled (uniform when every level is fresh). Empty for an empty
-// buffer.
-std::vector<double> ReplayDistribution(const CurriculumState& state,
-                                       double temperature, double staleness);
-// The index whose cumulative probability first exceeds u * total, u one
-// UniformDouble draw.
-int SampleIndex(absl::Span<const double> p, Rng& rng);
+  // Its own phases; GetPhase(p) is the phase object of each, After(p) where the
+  // job goes once it is finished.
+  virtual std::vector<Phase> phases() const = 0;
+  virtual JobPhase* GetPhase(Phase p) = 0;
+  virtual Phase After(Phase p, JobState& job) = 0;
+  // Where the job goes after a training chunk and what follows it (snapshot,
+  // certification, audit): kTrain, kFinal or one of its own phases.
+  virtual Phase AfterTraining(JobState& job) = 0;
 
-// Index of `scenario` in the buffer, -1 if absent.
-int FindLevel(const CurriculumState& state, uint64_t scenario);
+  // Whether it keeps levels (job.members) the job reports: the final
+  // evaluation's hardest, the curve's diversity, the audit's buffer.
+  virtual bool has_members() const { return true; }
+  // Whether it needs the exact optima of single levels (job.optima).
+  virtual bool needs_optima() const { return false; }
 
-// PLR's insertion with a duplicate check: a scenario already in the buffer
-// gets the new score (and max_return = max(old, `ret`)); otherwise it is
-// appended while the buffer holds fewer than `capacity`, or replaces the
-// lowest-scoring level (the first of equals) if its score is strictly
-// higher. A new level is stamped last_sampled = `stamp`. Returns whether the
-// buffer holds it afterwards.
-bool InsertLevel(CurriculumState* state, int capacity, uint64_t scenario,
-                 double score, double ret, int64_t stamp);
+  // A new job: its initial state, from the job's seed.
+  virtual void Start(JobState& job) = 0;
+  // A restored job: its part of the checkpoint, checked against the spec.
+  virtual absl::Status Restore(const JobCheckpoint& cp, JobState& job) = 0;
+  // A phase starts: what Save writes is the state as of now.
+  virtual void MarkEntry() {}
+  virtual void Save(JobCheckpoint* out) const = 0;
 
-// SFL: the `keep` highest-scoring distinct scenarios (ties: first sampled
-// first), in that order.
-std::vector<CurriculumLevel> TopLevels(absl::Span<const uint64_t> scenarios,
-                                       absl::Span<const double> scores,
-                                       int keep);
+  // The next training unit's levels.
+  virtual void FillTraining(JobState& job, TrainUnit* unit) = 0;
+  // The training unit's result was taken (job.episodes counts it).
+  virtual void Trained(JobState& job, const TrainUnit& unit) {}
+  // The training phase is over (before any snapshot).
+  virtual void ChunkDone(JobState& job) {}
+
+  // For the views: the GA's generation in the round; the level buffer of
+  // plr, accel and sfl (null for the others); training episodes per round.
+  virtual int generation() const { return 0; }
+  virtual const CurriculumState* buffer() const { return nullptr; }
+  virtual int round_episodes() const = 0;
+};
+
+// The registered name the spec selects: "random" for mode random, else
+// curriculum.kind ("ga" when unset).
+std::string CurriculumNameOf(const JobSpec& spec);
+// Every registered name.
+std::vector<std::string> CurriculumNames();
+// The curriculum of a resolved spec; an unregistered name is an error
+// listing the registered ones.
+absl::StatusOr<std::unique_ptr<LevelCurriculum>> MakeCurriculum(
+    const JobSpec& spec);
 
 }  // namespace scoe
 

@@ -8,8 +8,8 @@
 #include "common/base/field_checker.h"
 #include "common/base/text_proto.h"
 #include "common/domain/layout.h"
-#include "common/evolution/curriculum.h"
 #include "common/evolution/fitness.h"
+#include "common/evolution/level_buffer.h"
 #include "common/evolution/scores.h"
 #include "common/learner/dqn_config.h"
 

@@ -45,8 +45,7 @@ absl::Status WriteAudit(const Coordinator& job, const std::string& dir) {
     absl::StrAppendFormat(&audit, ",%.6f\n", r.top_overlap());
   }
   if (auto s = WriteFileAtomic(dir + "/audit.csv", audit); !s.ok()) return s;
-  if (job.spec().mode() == "scoe" &&
-      job.curriculum_kind() == CurriculumKind::kGa) {
+  if (job.spec().mode() == "scoe" && job.curriculum_name() == "ga") {
     // The GA's final population: what `scoe certify --members` reads, as
     // it reads a curriculum's buffer.csv.
     std::string population = "slot,scenario\n";
@@ -174,7 +173,7 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
       last.success_rate(), last.mean_gap(), t.train_seconds(),
       t.reevaluate_seconds(), t.generation_seconds(), t.snapshot_seconds(),
       t.evaluations(), t.cache_hits(), t.loop_cuts(), t.generations());
-  if (job.curriculum_kind() != CurriculumKind::kGa) {
+  if (job.has_buffer()) {
     // plr, accel, sfl: the curriculum and its final buffer (GA jobs keep
     // the summary they had).
     absl::StrAppendFormat(&summary, "curriculum %s\nscore %s\n",

@@ -1,4 +1,4 @@
-#include "common/evolution/curriculum.h"
+#include "common/evolution/level_buffer.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,7 +1,7 @@
-// The curricula's buffer rules (common/evolution/curriculum.h): Robust PLR's
+// The curricula's buffer rules (common/evolution/level_buffer.h): Robust PLR's
 // replay distribution on hand-computed cases, sampling, insertion with the
 // duplicate check, and SFL's top-T.
-#include "common/evolution/curriculum.h"
+#include "common/evolution/level_buffer.h"
 
 #include <vector>
 

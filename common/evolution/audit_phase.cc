@@ -1,17 +1,10 @@
-// The coordinator's audit (eval.audit_every; docs/coevolution.md, "The
-// audit"): at a due snapshot, the buffer (GA: population) and the fixed
-// sample are scored with every term in evaluation units, and learnability,
-// pvl and maxmc are each compared with exact regret. Observation only: its
-// units draw their rollouts from the stream "audit-rollouts", its terms and
-// optima live in their own maps, and its counters in TimeBreakdown's audit
-// fields, so nothing the job trains on or reports elsewhere moves.
+#include "common/evolution/audit_phase.h"
+
 #include <cmath>
 #include <utility>
 
 #include "absl/container/flat_hash_set.h"
-#include "common/eval/certify.h"
 #include "common/evolution/audit.h"
-#include "common/evolution/coordinator.h"
 
 namespace scoe {
 namespace {
@@ -32,55 +25,52 @@ std::vector<uint64_t> Distinct(const std::vector<uint64_t>& masks) {
 
 }  // namespace
 
-bool Coordinator::AuditDue() const {
-  const int64_t every = spec_.eval().audit_every();
-  return every > 0 && (episodes_ % every == 0 || episodes_ >= spec_.episodes());
+bool AuditPhase::Due(const JobState& job) {
+  const int64_t every = job.spec.eval().audit_every();
+  return every > 0 &&
+         (job.episodes % every == 0 || job.episodes >= job.spec.episodes());
 }
 
-void Coordinator::AfterSnapshot() {
-  if (AuditDue()) {
-    Enter(Phase::kAudit);
-  } else {
-    NextAfterTraining();
-  }
-}
-
-void Coordinator::DrawAuditSample() {
-  Rng rng = Rng::Derive(spec_.seed(), "audit");
+void AuditPhase::Init(const JobState& job) {
+  if (job.spec.eval().audit_every() <= 0) return;
+  enabled_ = true;
+  Rng rng = Rng::Derive(job.spec.seed(), "audit");
   std::vector<uint64_t> draws;
-  draws.reserve(spec_.eval().audit_sample());
-  for (int i = 0; i < spec_.eval().audit_sample(); ++i) {
-    draws.push_back(space_->Sample(rng).Mask());
+  draws.reserve(job.spec.eval().audit_sample());
+  for (int i = 0; i < job.spec.eval().audit_sample(); ++i) {
+    draws.push_back(job.levels.Sample(rng));
   }
-  audit_sample_ = Distinct(draws);
+  sample_ = Distinct(draws);
 }
 
-void Coordinator::QueueAudit() {
-  audit_terms_.clear();
-  audit_buffer_.clear();
-  if (scoe_mode_) audit_buffer_ = Distinct(population_);
-  std::vector<uint64_t> all = audit_buffer_;
-  all.insert(all.end(), audit_sample_.begin(), audit_sample_.end());
+void AuditPhase::Enter(JobState& job) {
+  terms_.clear();
+  buffer_.clear();
+  if (members_) buffer_ = Distinct(job.members);
+  std::vector<uint64_t> all = buffer_;
+  all.insert(all.end(), sample_.begin(), sample_.end());
   const std::vector<uint64_t> todo = Distinct(all);
-  Curriculum terms = spec_.curriculum();
+  Curriculum terms = job.spec.curriculum();
   if (!terms.has_rollouts()) terms.set_rollouts(kAuditRollouts);
   if (!terms.has_rollout_epsilon())
     terms.set_rollout_epsilon(kAuditRolloutEpsilon);
   const uint64_t rollout_seed =
-      Rng::Derive(spec_.seed(), "audit-rollouts",
-                  static_cast<uint64_t>(model_version_))
+      Rng::Derive(job.spec.seed(), "audit-rollouts",
+                  static_cast<uint64_t>(job.model_version))
           .Next();
-  EmitEvalUnits(todo, [&](EvalUnit* e) {
-    RequestScoreTerms(ScoreKind::kLearnability, terms, spec_.dqn(),
+  job.EmitEvalUnits(todo, [&](EvalUnit* e) {
+    RequestScoreTerms(ScoreKind::kLearnability, terms, job.spec.dqn(),
                       rollout_seed, e);
-    RequestScoreTerms(ScoreKind::kPvl, terms, spec_.dqn(), rollout_seed, e);
+    RequestScoreTerms(ScoreKind::kPvl, terms, job.spec.dqn(), rollout_seed, e);
   });
 }
 
-void Coordinator::CompleteAudit(const EvalUnit& unit,
-                                const EvalResult& result) {
+absl::Status AuditPhase::Accept(const WorkUnit& u, const UnitResult& r,
+                                JobState& job) {
+  const EvalUnit& unit = u.eval();
+  const EvalResult& result = r.eval();
   for (int i = 0; i < unit.scenarios_size(); ++i) {
-    ScoreInputs& in = audit_terms_[unit.scenarios(i)];
+    ScoreInputs& in = terms_[unit.scenarios(i)];
     in.outcome = result.outcomes(i);
     in.rollouts = unit.rollouts();
     in.rollout_successes = result.rollout_successes(i);
@@ -88,25 +78,24 @@ void Coordinator::CompleteAudit(const EvalUnit& unit,
     in.mean_value = result.mean_value(i);
     in.greedy_return = result.greedy_return(i);
   }
-  time_.set_audit_evaluations(time_.audit_evaluations() +
-                              unit.scenarios_size());
+  job.time.set_audit_evaluations(job.time.audit_evaluations() +
+                                 unit.scenarios_size());
+  return absl::OkStatus();
 }
 
-void Coordinator::FinishAudit(double seconds) {
-  time_.set_audit_seconds(time_.audit_seconds() + seconds);
-  if (audit_optima_ == nullptr) {
-    audit_optima_ = std::make_unique<SolvedOptima>(layout_);
-  }
-  const double share = spec_.eval().audit_top_share();
+void AuditPhase::Finish(JobState& job, double seconds) {
+  job.time.set_audit_seconds(job.time.audit_seconds() + seconds);
+  if (optima_ == nullptr) optima_ = std::make_unique<SolvedOptima>(job.layout);
+  const double share = job.spec.eval().audit_top_share();
   auto compare = [&](const char* set, const std::vector<uint64_t>& masks) {
     std::vector<double> regret, learnability, pvl, maxmc;
     for (uint64_t m : masks) {
       // A scenario without a plan within max_steps has no exact regret to
       // compare with: it is left out (the row's count says how many were
       // compared).
-      auto optimum = audit_optima_->Get(m);
+      auto optimum = optima_->Get(m);
       if (!optimum.ok()) continue;
-      const ScoreInputs& in = audit_terms_.at(m);
+      const ScoreInputs& in = terms_.at(m);
       regret.push_back(Regret(in.outcome, *optimum));
       learnability.push_back(Learnability(in.rollout_successes, in.rollouts));
       pvl.push_back(in.pvl);
@@ -120,8 +109,8 @@ void Coordinator::FinishAudit(double seconds) {
         {"learnability", &learnability}, {"pvl", &pvl}, {"maxmc", &maxmc}};
     for (const auto& [name, values] : scores) {
       AuditRow row;
-      row.set_episodes(episodes_);
-      row.set_model_version(model_version_);
+      row.set_episodes(job.episodes);
+      row.set_model_version(job.model_version);
       row.set_set(set);
       row.set_score(name);
       row.set_scenarios(n);
@@ -129,19 +118,22 @@ void Coordinator::FinishAudit(double seconds) {
       const double rho = Spearman(*values, regret);
       if (!std::isnan(rho)) row.set_spearman(rho);
       row.set_top_overlap(TopOverlap(*values, regret, k));
-      audit_.push_back(std::move(row));
+      rows_.push_back(std::move(row));
     }
   };
-  compare("buffer", audit_buffer_);
-  compare("sample", audit_sample_);
-  audit_terms_.clear();
-  audit_buffer_.clear();
+  compare("buffer", buffer_);
+  compare("sample", sample_);
+  terms_.clear();
+  buffer_.clear();
 }
 
-void Coordinator::RecordWorst1(const std::vector<EpisodeOutcome>& outcomes) {
-  const std::vector<uint64_t> members = Distinct(population_);
-  auto check = CheckHardest(layout_, whole_space_->masks, whole_space_->optima,
-                            outcomes, members);
+void AuditPhase::RecordWorst1(
+    JobState& job, const WholeSpace& space,
+    const std::vector<EpisodeOutcome>& outcomes) const {
+  if (!enabled_ || !members_) return;
+  const std::vector<uint64_t> members = Distinct(job.members);
+  auto check =
+      CheckHardest(job.layout, space.masks, space.optima, outcomes, members);
   // Every member is a valid scenario, so of the space; a failure here would
   // be a bug, and the audit must not stop the job over it.
   if (!check.ok()) return;
@@ -149,10 +141,18 @@ void Coordinator::RecordWorst1(const std::vector<EpisodeOutcome>& outcomes) {
   for (const EpisodeOutcome& o : outcomes) {
     in_worst += o.score <= check->worst1_threshold();
   }
-  CurvePoint& p = curve_.back();
+  CurvePoint& p = job.curve.back();
   p.set_worst1_scenarios(in_worst);
   p.set_worst1_held(check->in_worst1());
   p.set_worst1_members(static_cast<int>(members.size()));
+}
+
+void AuditPhase::Save(JobCheckpoint* out) const {
+  for (const auto& a : rows_) *out->add_audit() = a;
+}
+
+void AuditPhase::Restore(const JobCheckpoint& cp) {
+  rows_.assign(cp.audit().begin(), cp.audit().end());
 }
 
 }  // namespace scoe

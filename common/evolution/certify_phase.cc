@@ -1,0 +1,92 @@
+#include "common/evolution/certify_phase.h"
+
+#include "absl/strings/str_cat.h"
+#include "common/eval/failure_atlas.h"
+#include "common/eval/optima_cache.h"
+#include "common/eval/shared_space.h"
+#include "common/learner/dqn.h"
+
+namespace scoe {
+
+WholeSpaceProvider DefaultWholeSpace() {
+  return [](const FactoryLayout& layout) {
+    return SharedWholeSpace(layout, DefaultCacheDir());
+  };
+}
+
+absl::Status CertifyPhase::Init(const JobState& job,
+                                const WholeSpaceProvider& provider) {
+  if (job.spec.eval().certify_every() <= 0) return absl::OkStatus();
+  auto whole = provider(job.layout);
+  if (!whole.ok()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("eval.certify_every: ", whole.status().message()));
+  }
+  space_ = *std::move(whole);
+  return absl::OkStatus();
+}
+
+bool CertifyPhase::Due(const JobState& job) {
+  const int64_t every = job.spec.eval().certify_every();
+  return every > 0 &&
+         (job.episodes % every == 0 || job.episodes >= job.spec.episodes());
+}
+
+void CertifyPhase::Enter(JobState& job) {
+  const EvalProtocol& ev = job.spec.eval();
+  std::vector<CertifyRange> plan = PlanCertifyUnits(
+      space_->masks.size(),
+      ev.has_certify_unit_size() ? ev.certify_unit_size() : kCertifyUnitSize);
+  unit_of_.clear();
+  for (size_t k = 0; k < plan.size(); ++k) {
+    WorkUnit u;
+    u.set_unit_id(job.next_unit_id++);
+    *u.mutable_eval() =
+        MakeCertifyUnit(space_->masks, plan[k], job.model_version);
+    unit_of_[u.unit_id()] = static_cast<int>(k);
+    job.ready.push_back(std::move(u));
+  }
+  reducer_ =
+      std::make_unique<CertifyReducer>(space_->masks.size(), std::move(plan));
+}
+
+absl::Status CertifyPhase::Accept(const WorkUnit& unit,
+                                  const UnitResult& result, JobState& job) {
+  auto it = unit_of_.find(unit.unit_id());
+  if (it == unit_of_.end()) {
+    return absl::InternalError(
+        absl::StrCat("unit ", unit.unit_id(), " is not a certify unit"));
+  }
+  return reducer_->Add(it->second, result.eval());
+}
+
+void CertifyPhase::Finish(JobState& job, double seconds) {
+  const CertifyReport r =
+      reducer_->Report(job.layout, space_->masks, space_->optima, /*worst=*/0);
+  last_ = r;
+  last_.set_model_version(job.model_version);
+  last_.set_model_episodes(job.episodes);
+  // The atlas plays the worst failures again with the certified model: a
+  // bounded cost (kAtlasWorst short episodes) beside the space's reduction.
+  if (auto net = NetworkFromModel(job.model, job.layout); net.ok()) {
+    *last_.mutable_atlas() =
+        BuildFailureAtlas(job.layout, *net, space_->masks, space_->optima,
+                          reducer_->outcomes(), kAtlasWorst);
+  }
+  CurvePoint& p = job.curve.back();
+  p.set_whole_space_success_rate(r.success_rate());
+  p.set_whole_space_failed(r.failed());
+  p.set_whole_space_mean_score(r.score().mean());
+  p.set_whole_space_mean_gap(r.gap().mean());
+  p.set_whole_space_loop_cuts(r.loop_cuts());
+  p.set_whole_space_seconds(seconds);
+  if (listener_) listener_(job, *space_, reducer_->outcomes());
+  reducer_.reset();
+  unit_of_.clear();
+}
+
+void CertifyPhase::Save(JobCheckpoint* out) const {
+  if (last_.scenarios() > 0) *out->mutable_last_certify() = last_;
+}
+
+}  // namespace scoe

@@ -1,0 +1,69 @@
+#include "common/evolution/factory_levels.h"
+
+#include "absl/status/status.h"
+
+namespace scoe {
+
+FactoryLevels::FactoryLevels(const FactoryLayout& layout, const GaConfig& ga)
+    : layout_(layout),
+      space_(layout_),
+      ops_(space_, ga),
+      index_(absl::UnknownError("not built")) {}
+
+uint64_t FactoryLevels::Sample(Rng& rng) const {
+  return space_.Sample(rng).Mask();
+}
+
+uint64_t FactoryLevels::Mutate(uint64_t level, int edits, Rng& rng) const {
+  // GeneticOps::Mutate keeps the scenario canonical, so the edits chain on
+  // the same genome order a mask round trip would give.
+  Scenario s = ScenarioFromMask(level);
+  for (int k = 0; k < edits; ++k) ops_.Mutate(s, rng);
+  return s.Mask();
+}
+
+std::optional<uint64_t> FactoryLevels::Crossover(uint64_t a, uint64_t b,
+                                                 Rng& rng) const {
+  const Scenario child =
+      ops_.Crossover(ScenarioFromMask(a), ScenarioFromMask(b), rng);
+  if (!space_.IsValid(child)) return std::nullopt;
+  return child.Canonical().Mask();
+}
+
+int FactoryLevels::Distance(uint64_t a, uint64_t b) const {
+  return ScenarioDistance(a, b);
+}
+
+bool FactoryLevels::IsValid(uint64_t level) const {
+  return (level & ~layout_.AllCells()) == 0 &&
+         space_.IsValid(ScenarioFromMask(level));
+}
+
+std::string FactoryLevels::Format(uint64_t level) const {
+  return FormatScenario(layout_, ScenarioFromMask(level));
+}
+
+bool FactoryLevels::enumerable() const {
+  return ObstacleSetCount(space_.candidates().size(), layout_.num_obstacles) <=
+         kMaxEnumeratedObstacleSets;
+}
+
+absl::StatusOr<int64_t> FactoryLevels::Count() const {
+  auto masks = Enumerate();
+  if (!masks.ok()) return masks.status();
+  return static_cast<int64_t>(masks->size());
+}
+
+absl::StatusOr<std::vector<uint64_t>> FactoryLevels::Enumerate() const {
+  std::call_once(index_once_, [&] { index_ = ScenarioIndex::Build(layout_); });
+  if (!index_.ok()) return index_.status();
+  return index_->masks();
+}
+
+absl::StatusOr<int64_t> FactoryLevels::Id(uint64_t level) const {
+  std::call_once(index_once_, [&] { index_ = ScenarioIndex::Build(layout_); });
+  if (!index_.ok()) return index_.status();
+  return index_->IdOf(level);
+}
+
+}  // namespace scoe

@@ -1,0 +1,57 @@
+// The smart factory's levels (common/evolution/levels.h): obstacle masks of
+// a layout's valid scenarios, drawn by ScenarioSpace's rejection sampling,
+// edited and crossed by GeneticOps' operators (SPEC section 4), apart by the
+// Hamming distance of their masks, numbered by ScenarioIndex.
+//
+// Thread contract: immutable after construction (the index is built once,
+// on the first Id call, under std::call_once); const methods may be called
+// from any number of threads. Keeps a copy of the layout.
+#ifndef SCOE_COMMON_EVOLUTION_FACTORY_LEVELS_H_
+#define SCOE_COMMON_EVOLUTION_FACTORY_LEVELS_H_
+
+#include <memory>
+#include <mutex>
+
+#include "common/domain/layout.h"
+#include "common/domain/scenario.h"
+#include "common/domain/scenario_index.h"
+#include "common/evolution/ga.h"
+#include "common/evolution/levels.h"
+
+namespace scoe {
+
+class FactoryLevels final : public Levels {
+ public:
+  // `ga` must be resolved; only its operators' settings matter here.
+  FactoryLevels(const FactoryLayout& layout, const GaConfig& ga);
+  FactoryLevels(const FactoryLevels&) = delete;
+  FactoryLevels& operator=(const FactoryLevels&) = delete;
+
+  uint64_t Sample(Rng& rng) const override;
+  uint64_t Mutate(uint64_t level, int edits, Rng& rng) const override;
+  std::optional<uint64_t> Crossover(uint64_t a, uint64_t b,
+                                    Rng& rng) const override;
+  int Distance(uint64_t a, uint64_t b) const override;
+  bool IsValid(uint64_t level) const override;
+  std::string Format(uint64_t level) const override;
+  bool enumerable() const override;
+  absl::StatusOr<int64_t> Count() const override;
+  absl::StatusOr<std::vector<uint64_t>> Enumerate() const override;
+  absl::StatusOr<int64_t> Id(uint64_t level) const override;
+
+  const FactoryLayout& layout() const { return layout_; }
+  const ScenarioSpace& space() const { return space_; }
+  // The GA's operators on this space (the selection rules beside them).
+  const GeneticOps& ops() const { return ops_; }
+
+ private:
+  FactoryLayout layout_;
+  ScenarioSpace space_;
+  GeneticOps ops_;
+  mutable std::once_flag index_once_;
+  mutable absl::StatusOr<ScenarioIndex> index_;
+};
+
+}  // namespace scoe
+
+#endif  // SCOE_COMMON_EVOLUTION_FACTORY_LEVELS_H_
