@@ -20,12 +20,16 @@ scoe_test(learner_test SOURCES
   LIBS scoe_runner)
 scoe_test(eval_test SOURCES eval/evaluator_test.cc eval/certify_test.cc
   eval/score_terms_test.cc eval/episode_trace_test.cc LIBS scoe_runner)
+scoe_test(runner_test SOURCES runner/local_runner_test.cc
+  runner/unit_runner_test.cc LIBS scoe_runner)
 scoe_test(evolution_test SOURCES
   evolution/ga_test.cc evolution/coordinator_test.cc evolution/fitness_test.cc
   evolution/job_spec_test.cc evolution/scores_test.cc evolution/curriculum_test.cc
   evolution/certify_phase_test.cc evolution/audit_test.cc
   LIBS scoe_runner)
 scoe_test(experiment_test SOURCES experiment/sweep_test.cc LIBS scoe_experiment)
+# rpc/ (scoe_rpc): the tokens file's and the secret files' rules.
+scoe_test(rpc_test SOURCES rpc/tokens_test.cc LIBS scoe_rpc)
 # The two tests that read the shipped files (layouts/, sweeps/) from the
 # source tree; only they see its path, so no other object depends on where
 # the tree is checked out.
@@ -63,6 +67,12 @@ if(TARGET scoe_server_lib)
   # messages, unknown ids, mismatched results) leaving every job unchanged.
   scoe_test(rpc_server_test SOURCES server/rpc_roles_test.cc
     server/rpc_input_test.cc LIBS scoe_server_lib)
+endif()
+# The worker library (worker/) in process: a learner and an evaluator Worker
+# against a real Hub and gRPC server on loopback.
+if(TARGET scoe_server_lib AND TARGET scoe_worker_lib)
+  scoe_test(worker_test SOURCES worker/worker_test.cc
+    LIBS scoe_worker_lib scoe_server_lib)
 endif()
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt)

@@ -1,0 +1,92 @@
+#include "worker/server_link.h"
+
+#include <utility>
+
+#include "rpc/transport.h"
+
+namespace scoe::worker {
+
+bool Retryable(const absl::Status& s) {
+  return absl::IsUnavailable(s) || absl::IsDeadlineExceeded(s) ||
+         absl::IsResourceExhausted(s) || absl::IsAborted(s) ||
+         absl::IsInternal(s) || absl::IsUnknown(s);
+}
+
+std::vector<LeasedUnit> TakeUnits(v1::LeaseUnitResponse& resp) {
+  std::vector<LeasedUnit> got;
+  if (!resp.has_unit()) return got;
+  got.push_back(LeasedUnit{std::move(*resp.mutable_unit()), resp.lease_id()});
+  for (v1::LeasedUnit& m : *resp.mutable_more()) {
+    got.push_back(LeasedUnit{std::move(*m.mutable_unit()), m.lease_id()});
+  }
+  return got;
+}
+
+v1::CompleteUnitRequest Completion(const WorkUnit& unit, int64_t lease_id,
+                                   UnitResult result) {
+  v1::CompleteUnitRequest req;
+  req.set_lease_id(lease_id);
+  result.set_job_id(unit.job_id());
+  result.set_unit_id(unit.unit_id());
+  *req.mutable_result() = std::move(result);
+  return req;
+}
+
+ServerLink::ServerLink(std::shared_ptr<grpc::Channel> channel,
+                       std::string token)
+    : stub_(v1::WorkerService::NewStub(channel)), token_(std::move(token)) {}
+
+absl::StatusOr<v1::RegisterResponse> ServerLink::Register(
+    v1::Role role, const std::string& name, const std::string& numerics) {
+  v1::RegisterRequest req;
+  req.set_role(role);
+  req.set_name(name);
+  req.set_numerics_fingerprint(numerics);
+  v1::RegisterResponse resp;
+  auto ctx = rpc::MakeContext(token_, absl::Seconds(10));
+  absl::Status s = rpc::FromGrpc(stub_->Register(ctx.get(), req, &resp));
+  if (!s.ok()) return s;
+  return resp;
+}
+
+absl::StatusOr<v1::LeaseUnitResponse> ServerLink::Lease(
+    const v1::LeaseUnitRequest& req) {
+  v1::LeaseUnitResponse resp;
+  auto ctx = rpc::MakeContext(token_, absl::Seconds(15));
+  absl::Status s = rpc::FromGrpc(stub_->LeaseUnit(ctx.get(), req, &resp));
+  if (!s.ok()) return s;
+  return resp;
+}
+
+absl::Status ServerLink::Extend(const std::string& worker_id,
+                                int64_t lease_id) {
+  v1::ExtendLeaseRequest req;
+  req.set_worker_id(worker_id);
+  req.set_lease_id(lease_id);
+  v1::ExtendLeaseResponse resp;
+  auto ctx = rpc::MakeContext(token_, absl::Seconds(5));
+  return rpc::FromGrpc(stub_->ExtendLease(ctx.get(), req, &resp));
+}
+
+absl::StatusOr<Model> ServerLink::GetModel(const std::string& job,
+                                           int64_t version) {
+  v1::GetModelRequest req;
+  req.set_job_id(job);
+  req.set_version(version);
+  v1::GetModelResponse resp;
+  auto ctx = rpc::MakeContext(token_, absl::Seconds(30));
+  absl::Status s = rpc::FromGrpc(stub_->GetModel(ctx.get(), req, &resp));
+  if (!s.ok()) return s;
+  return std::move(*resp.mutable_model());
+}
+
+absl::StatusOr<bool> ServerLink::Complete(const v1::CompleteUnitRequest& req,
+                                          absl::Duration deadline) {
+  v1::CompleteUnitResponse resp;
+  auto ctx = rpc::MakeContext(token_, deadline);
+  absl::Status s = rpc::FromGrpc(stub_->CompleteUnit(ctx.get(), req, &resp));
+  if (!s.ok()) return s;
+  return resp.accepted();
+}
+
+}  // namespace scoe::worker
