@@ -39,6 +39,7 @@ namespace {
 
 using ::scoe::testing::MustCreateCoordinator;
 using ::scoe::testing::MustRun;
+using ::scoe::testing::Outcome;
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 
@@ -58,23 +59,6 @@ class CertifyPhaseTest : public ::testing::Test {
   }
   TempDir cache_{"scoe-certify-phase-"};
 };
-
-// The job's outcome apart from wall-clock time: every curve figure, the
-// hardest scenarios, the training returns, model and learner.
-std::string Outcome(const Coordinator& c) {
-  std::string out;
-  for (CurvePoint p : c.curve()) {
-    p.clear_train_seconds();
-    p.clear_whole_space_seconds();
-    absl::StrAppend(&out, p.SerializeAsString(), "|");
-  }
-  for (const ScoredScenario& h : c.hardest())
-    absl::StrAppend(&out, h.SerializeAsString(), "|");
-  for (const EpisodeSummary& e : c.train_episodes())
-    absl::StrAppend(&out, e.SerializeAsString(), "|");
-  return absl::StrCat(out, c.model().SerializeAsString(),
-                      c.learner().SerializeAsString());
-}
 
 // The latest certification is kept whole (its figures and the failure atlas
 // of common/eval/failure_atlas.h), agrees with its curve point, and survives
