@@ -71,6 +71,10 @@ if(EXISTS ${CMAKE_SOURCE_DIR}/worker/CMakeLists.txt)
   add_subdirectory(worker)
 endif()
 
+# The simulated evaluators the load test and the capacity bench share.
+if(SCOE_BUILD_TESTS OR SCOE_BUILD_BENCHMARKS)
+  add_subdirectory(tests/testing)
+endif()
 if(SCOE_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()

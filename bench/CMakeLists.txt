@@ -31,7 +31,7 @@ endif()
 # ends byte-identical to `scoe run` keep working.
 if(TARGET scoe-server)
   add_executable(capacity_bench capacity_bench.cc)
-  target_link_libraries(capacity_bench PRIVATE scoe_runner scoe_rpc)
+  target_link_libraries(capacity_bench PRIVATE scoe_sim_fleet)
   target_compile_definitions(capacity_bench PRIVATE SCOE_BENCH_BIN_DIR="${CMAKE_BINARY_DIR}")
   add_dependencies(capacity_bench scoe scoe-server scoe-worker)
   if(SCOE_BUILD_TESTS)

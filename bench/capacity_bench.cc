@@ -1,6 +1,7 @@
 // Capacity of scoe-server against a simulated fleet: a real scoe-server, a
 // real scoe-worker learner, and N simulated evaluators (threads of this
-// process, each with its own channel and TCP connection) that answer every
+// process, each with its own channel and TCP connection:
+// tests/testing/sim_fleet.h) that answer every
 // evaluation unit at once from a recording of the same job, so the server is
 // the only thing that does evaluation work at its own speed. Every job must
 // still end byte-identical to `scoe run` (curve scores, hardest.csv,
@@ -48,7 +49,6 @@
 #include <fstream>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -64,11 +64,11 @@
 #include "common/base/text_proto.h"
 #include "common/evolution/coordinator.h"
 #include "common/evolution/job_spec.h"
-#include "common/nn/numerics.h"
 #include "common/runner/unit_runner.h"
 #include "proto/scoe_service.grpc.pb.h"
 #include "rpc/transport.h"
 #include "tests/testing/process_cpu.h"
+#include "tests/testing/sim_fleet.h"
 #include "tests/testing/temp_dir.h"
 
 namespace scoe {
@@ -144,114 +144,25 @@ Recording Record(const JobSpec& spec) {
   return rec;
 }
 
-// What the evaluator threads saw, merged.
-struct Tally {
-  std::atomic<int64_t> units{0}, episodes{0};
-  std::atomic<bool> stop{false};
-  std::mutex mu;
-  std::vector<double> lease_ms, complete_ms;
-  std::vector<std::string> errors;
-};
+// A simulated evaluator's answers: each unit's result from the recording
+// (its models are fetched, as a real evaluator's, and dropped).
+class FromRecording final : public testing::Answerer {
+ public:
+  explicit FromRecording(const Recording& rec) : rec_(rec) {}
+  void AddModel(const std::string&, int64_t, Model) override {}
+  absl::StatusOr<EvalResult> Answer(const WorkUnit& unit) override {
+    auto it = rec_.results.find(unit.eval().SerializeAsString());
+    if (it == rec_.results.end()) {
+      return absl::NotFoundError(absl::StrCat("job ", unit.job_id(), " unit ",
+                                              unit.unit_id(),
+                                              " is not in the recording"));
+    }
+    return it->second;
+  }
 
-// One simulated evaluator: registers with this binary's numerics, leases as
-// scoe-worker does (up to 16 units, about 1,000 scenarios per response),
-// fetches each (job, model version) once as a real evaluator would, and
-// answers each unit from the recording.
-void Evaluator(const std::string& addr, int index, const Recording& rec,
-               Tally* tally) {
-  grpc::ChannelArguments args;
-  args.SetMaxReceiveMessageSize(rpc::kMaxMessageBytes);
-  args.SetMaxSendMessageSize(rpc::kMaxMessageBytes);
-  args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);  // its own connection
-  auto stub = v1::WorkerService::NewStub(grpc::CreateCustomChannel(
-      addr, grpc::InsecureChannelCredentials(), args));
-  auto fail = [&](const std::string& what) {
-    std::lock_guard<std::mutex> lock(tally->mu);
-    tally->errors.push_back(absl::StrCat("evaluator ", index, ": ", what));
-    tally->stop = true;
-  };
-  v1::RegisterRequest reg;
-  reg.set_role(v1::ROLE_EVALUATOR);
-  reg.set_name(absl::StrCat("sim-", index));
-  reg.set_numerics_fingerprint(nn::NumericsFingerprint());
-  v1::RegisterResponse me;
-  {
-    auto ctx = rpc::MakeContext("", absl::Seconds(10));
-    ctx->set_wait_for_ready(true);
-    if (grpc::Status s = stub->Register(ctx.get(), reg, &me); !s.ok())
-      return fail(absl::StrCat("register: ", s.error_message()));
-  }
-  std::vector<double> lease_ms, complete_ms;
-  std::map<std::pair<std::string, int64_t>, bool> models;
-  while (!tally->stop.load()) {
-    v1::LeaseUnitRequest lreq;
-    lreq.set_worker_id(me.worker_id());
-    lreq.set_max_units(16);
-    lreq.set_max_scenarios(1000);
-    lreq.set_wait_ms(0);
-    v1::LeaseUnitResponse lease;
-    const auto t0 = Clock::now();
-    auto ctx = rpc::MakeContext("", absl::Seconds(15));
-    grpc::Status s = stub->LeaseUnit(ctx.get(), lreq, &lease);
-    if (s.ok() && lease.has_unit()) {
-      lease_ms.push_back(1000 * Since(t0));
-    } else if (s.ok()) {
-      lreq.set_wait_ms(1000);
-      auto wait_ctx = rpc::MakeContext("", absl::Seconds(15));
-      s = stub->LeaseUnit(wait_ctx.get(), lreq, &lease);
-    }
-    if (!s.ok()) {
-      if (tally->stop.load()) break;
-      return fail(absl::StrCat("lease: ", s.error_message()));
-    }
-    if (!lease.has_unit()) continue;
-    std::vector<std::pair<const WorkUnit*, int64_t>> units;
-    units.emplace_back(&lease.unit(), lease.lease_id());
-    for (const v1::LeasedUnit& m : lease.more())
-      units.emplace_back(&m.unit(), m.lease_id());
-    for (const auto& [unit, lease_id] : units) {
-      if (!unit->has_eval()) return fail("an evaluator got a training unit");
-      const auto key =
-          std::make_pair(unit->job_id(), unit->eval().model_version());
-      if (!models[key]) {
-        v1::GetModelRequest greq;
-        greq.set_job_id(key.first);
-        greq.set_version(key.second);
-        v1::GetModelResponse model;
-        auto mctx = rpc::MakeContext("", absl::Seconds(30));
-        if (!stub->GetModel(mctx.get(), greq, &model).ok()) continue;
-        models[key] = true;
-      }
-      auto it = rec.results.find(unit->eval().SerializeAsString());
-      if (it == rec.results.end()) {
-        return fail(absl::StrCat("job ", unit->job_id(), " unit ",
-                                 unit->unit_id(), " is not in the recording"));
-      }
-      v1::CompleteUnitRequest creq;
-      creq.set_worker_id(me.worker_id());
-      creq.set_lease_id(lease_id);
-      creq.set_run_seconds(0);
-      creq.mutable_result()->set_job_id(unit->job_id());
-      creq.mutable_result()->set_unit_id(unit->unit_id());
-      *creq.mutable_result()->mutable_eval() = it->second;
-      v1::CompleteUnitResponse cresp;
-      const auto c0 = Clock::now();
-      auto cctx = rpc::MakeContext("", absl::Seconds(60));
-      grpc::Status c = stub->CompleteUnit(cctx.get(), creq, &cresp);
-      complete_ms.push_back(1000 * Since(c0));
-      if (!c.ok()) return fail(absl::StrCat("complete: ", c.error_message()));
-      if (cresp.accepted()) {
-        tally->units.fetch_add(1);
-        tally->episodes.fetch_add(it->second.outcomes_size());
-      }
-    }
-  }
-  std::lock_guard<std::mutex> lock(tally->mu);
-  tally->lease_ms.insert(tally->lease_ms.end(), lease_ms.begin(),
-                         lease_ms.end());
-  tally->complete_ms.insert(tally->complete_ms.end(), complete_ms.begin(),
-                            complete_ms.end());
-}
+ private:
+  const Recording& rec_;
+};
 
 // VmHWM of the process, in MiB (0 if unreadable).
 double PeakRssMiB(pid_t pid) {
@@ -357,7 +268,6 @@ Measured RunCell(const JobSpec& spec, const Recording& rec,
 
   // The sampler: the server's CPU and the accepted evaluation units, every
   // 20 ms, from just before the workers start to the last job's end.
-  Tally tally;
   struct Sample {
     double t, cpu;
     int64_t units;
@@ -366,23 +276,33 @@ Measured RunCell(const JobSpec& spec, const Recording& rec,
   std::atomic<bool> sampling{true};
   const auto t0 = Clock::now();
   samples.push_back({0, ProcessCpuSeconds(server.pid), 0});
+  // The evaluators lease as scoe-worker does (up to 16 units, about 1,000
+  // scenarios per response) and answer from the recording.
+  testing::SimFleetOptions fleet_options;
+  fleet_options.address = server.addr;
+  fleet_options.evaluators = evaluators;
+  fleet_options.max_scenarios = 1000;
+  fleet_options.answerer = [&rec](int) {
+    return std::make_unique<FromRecording>(rec);
+  };
+  std::atomic<const testing::SimFleet*> started{nullptr};
   std::thread sampler([&]() {
     while (sampling.load()) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      const testing::SimFleet* f = started.load();
       samples.push_back(
-          {Since(t0), ProcessCpuSeconds(server.pid), tally.units.load()});
+          {Since(t0), ProcessCpuSeconds(server.pid), f ? f->units() : 0});
     }
   });
   const pid_t learner =
       bench::StartWorker(server.addr, "learner", dir + "/learner.log");
-  std::vector<std::thread> threads;
-  for (int i = 0; i < evaluators; ++i)
-    threads.emplace_back(Evaluator, server.addr, i, std::cref(rec), &tally);
+  testing::SimFleet fleet(fleet_options);
+  started = &fleet;
   std::string failure;
   for (const std::string& id : ids) {
     const auto deadline = Clock::now() + std::chrono::seconds(900);
     v1::JobStatus st;
-    while (Clock::now() < deadline && !tally.stop.load()) {
+    while (Clock::now() < deadline && !fleet.failed()) {
       v1::GetJobRequest g;
       g.set_job_id(id);
       auto ctx = rpc::MakeContext("", absl::Seconds(5));
@@ -411,10 +331,9 @@ Measured RunCell(const JobSpec& spec, const Recording& rec,
     cell.busy_cpu += samples[i].cpu - samples[i - 1].cpu;
   }
   cell.rss_mib = PeakRssMiB(server.pid);
-  tally.stop = true;
-  for (std::thread& t : threads) t.join();
-  cell.units = tally.units.load();
-  cell.episodes = tally.episodes.load();
+  const testing::SimTally tally = fleet.Finish();
+  cell.units = fleet.units();
+  cell.episodes = fleet.episodes();
   cell.lease_p50 = Percentile(tally.lease_ms, 0.5);
   cell.lease_p99 = Percentile(tally.lease_ms, 0.99);
   cell.complete_p50 = Percentile(tally.complete_ms, 0.5);

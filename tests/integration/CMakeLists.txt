@@ -19,7 +19,7 @@ gtest_discover_tests(sweep_integration_test TEST_PREFIX "integration." DISCOVERY
 # The load test (label `load`): 64 evaluator connections in this process
 # against a real server and learner, about 1,700 small units.
 add_executable(load_test load_test.cc)
-target_link_libraries(load_test PRIVATE scoe_runner scoe_rpc GTest::gtest GTest::gtest_main)
+target_link_libraries(load_test PRIVATE scoe_sim_fleet GTest::gtest GTest::gtest_main)
 add_dependencies(load_test scoe scoe-server scoe-worker)
 gtest_discover_tests(load_test TEST_PREFIX "load." DISCOVERY_TIMEOUT 60
   PROPERTIES ENVIRONMENT "SCOE_BIN_DIR=${CMAKE_BINARY_DIR}" TIMEOUT 300 LABELS load)

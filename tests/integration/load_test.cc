@@ -1,6 +1,7 @@
 // Load test of scoe-server (ctest label `load`): one real server and one real
 // learner process on loopback, and 64 evaluator connections (threads of this
-// test, each with its own channel, TCP connection and UnitRunner) running two
+// test, each with its own channel, TCP connection and UnitRunner: the
+// simulated evaluators of tests/testing/sim_fleet.h) running two
 // jobs at once with evaluation units of 1 and 10 scenarios — about 1,700
 // units. Checks that every unit is completed exactly once (no unit accepted
 // twice, every deliberate re-send and abandoned lease accounted for, the
@@ -14,14 +15,12 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <set>
 #include <sstream>
 #include <string>
@@ -33,13 +32,12 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "common/base/text_proto.h"
-#include "common/nn/numerics.h"
-#include "common/runner/unit_runner.h"
 #include "gtest/gtest.h"
 #include "proto/scoe_service.grpc.pb.h"
 #include "rpc/transport.h"
 #include "tests/integration/harness.h"
 #include "tests/testing/process_cpu.h"
+#include "tests/testing/sim_fleet.h"
 
 namespace scoe {
 namespace {
@@ -77,156 +75,6 @@ double Percentile(std::vector<double> v, double p) {
   return v[i];
 }
 
-// What all evaluator threads saw, merged.
-struct Tally {
-  std::mutex mu;
-  std::map<std::pair<std::string, int64_t>, int> accepted;  // per unit
-  int64_t resent = 0;          // deliberate second completions
-  int64_t resent_refused = 0;  // ... answered accepted = false
-  int64_t first_refused = 0;   // first completions answered accepted = false
-  int64_t abandoned = 0;
-  std::vector<double> lease_ms, complete_ms;
-  std::vector<std::string> errors;
-};
-
-// One evaluator connection: registers, leases (first without waiting, which
-// is the latency sample, then with a long poll), runs, completes.
-void Evaluator(const std::string& addr, int index, std::atomic<bool>* stop,
-               std::atomic<int>* to_abandon, Tally* tally) {
-  grpc::ChannelArguments args;
-  args.SetMaxReceiveMessageSize(rpc::kMaxMessageBytes);
-  args.SetMaxSendMessageSize(rpc::kMaxMessageBytes);
-  // A channel of its own: one TCP connection per evaluator.
-  args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
-  auto stub = v1::WorkerService::NewStub(grpc::CreateCustomChannel(
-      addr, grpc::InsecureChannelCredentials(), args));
-  auto fail = [&](const std::string& what, const grpc::Status& s) {
-    std::lock_guard<std::mutex> lock(tally->mu);
-    tally->errors.push_back(
-        absl::StrCat("evaluator ", index, ": ", what, ": ", s.error_message()));
-  };
-  v1::RegisterRequest reg;
-  reg.set_role(v1::ROLE_EVALUATOR);
-  reg.set_name(absl::StrCat("load-", index));
-  // The same arithmetic as the learner (UnitRunner runs in this process): a
-  // worker without a fingerprint gets no units of a pinned job.
-  reg.set_numerics_fingerprint(nn::NumericsFingerprint());
-  v1::RegisterResponse me;
-  {
-    auto ctx = rpc::MakeContext("", absl::Seconds(10));
-    if (grpc::Status s = stub->Register(ctx.get(), reg, &me); !s.ok()) {
-      return fail("register", s);
-    }
-  }
-  UnitRunner runner;  // units of both jobs: it checks the weights themselves
-  std::map<std::pair<std::string, int64_t>, std::unique_ptr<Model>> models;
-  std::vector<double> lease_ms, complete_ms;
-  int64_t ran = 0, resent = 0, resent_refused = 0, first_refused = 0,
-          abandoned = 0;
-  std::vector<std::pair<std::string, int64_t>> accepted;
-  while (!stop->load()) {
-    v1::LeaseUnitRequest lreq;
-    lreq.set_worker_id(me.worker_id());
-    // Units per response: 1..4, varying across threads.
-    lreq.set_max_units(1 + index % 4);
-    lreq.set_wait_ms(0);
-    v1::LeaseUnitResponse lease;
-    const auto t0 = steady_clock::now();
-    auto ctx = rpc::MakeContext("", absl::Seconds(15));
-    grpc::Status s = stub->LeaseUnit(ctx.get(), lreq, &lease);
-    lease_ms.push_back(
-        std::chrono::duration<double, std::milli>(steady_clock::now() - t0)
-            .count());
-    if (s.ok() && !lease.has_unit()) {
-      lreq.set_wait_ms(300);
-      auto wait_ctx = rpc::MakeContext("", absl::Seconds(15));
-      s = stub->LeaseUnit(wait_ctx.get(), lreq, &lease);
-    }
-    if (!s.ok()) {
-      fail("lease", s);
-      break;
-    }
-    if (!lease.has_unit()) continue;
-    std::vector<std::pair<WorkUnit, int64_t>> units;
-    units.emplace_back(lease.unit(), lease.lease_id());
-    for (const v1::LeasedUnit& m : lease.more())
-      units.emplace_back(m.unit(), m.lease_id());
-    for (const auto& [unit, lease_id] : units) {
-      if (!unit.has_eval()) {
-        fail("lease", grpc::Status(grpc::StatusCode::INTERNAL,
-                                   "an evaluator got a training unit"));
-        continue;
-      }
-      if (to_abandon->fetch_sub(1) > 0) {
-        ++abandoned;
-        continue;
-      }
-      const auto key =
-          std::make_pair(unit.job_id(), unit.eval().model_version());
-      if (models.find(key) == models.end()) {
-        v1::GetModelRequest greq;
-        greq.set_job_id(key.first);
-        greq.set_version(key.second);
-        v1::GetModelResponse model;
-        auto mctx = rpc::MakeContext("", absl::Seconds(30));
-        if (grpc::Status g = stub->GetModel(mctx.get(), greq, &model);
-            !g.ok()) {
-          // The job moved on (a re-issued stale unit): let the lease lapse.
-          continue;
-        }
-        models[key] =
-            std::make_unique<Model>(std::move(*model.mutable_model()));
-      }
-      auto result = runner.RunEval(unit.eval(), *models[key]);
-      if (!result.ok()) {
-        fail("run", grpc::Status(grpc::StatusCode::INTERNAL,
-                                 result.status().ToString()));
-        continue;
-      }
-      v1::CompleteUnitRequest creq;
-      creq.set_worker_id(me.worker_id());
-      creq.set_lease_id(lease_id);
-      creq.mutable_result()->set_job_id(unit.job_id());
-      creq.mutable_result()->set_unit_id(unit.unit_id());
-      *creq.mutable_result()->mutable_eval() = std::move(*result);
-      const int sends = ++ran % kResendEvery == 0 ? 2 : 1;
-      for (int k = 0; k < sends; ++k) {
-        v1::CompleteUnitResponse cresp;
-        const auto c0 = steady_clock::now();
-        auto cctx = rpc::MakeContext("", absl::Seconds(60));
-        grpc::Status c = stub->CompleteUnit(cctx.get(), creq, &cresp);
-        complete_ms.push_back(
-            std::chrono::duration<double, std::milli>(steady_clock::now() - c0)
-                .count());
-        if (!c.ok()) {
-          fail("complete", c);
-          break;
-        }
-        if (k == 0) {
-          if (cresp.accepted())
-            accepted.emplace_back(unit.job_id(), unit.unit_id());
-          else
-            ++first_refused;
-        } else {
-          ++resent;
-          if (!cresp.accepted()) ++resent_refused;
-        }
-      }
-    }
-    // Pick up the next units at once if there are any.
-  }
-  std::lock_guard<std::mutex> lock(tally->mu);
-  for (const auto& k : accepted) ++tally->accepted[k];
-  tally->resent += resent;
-  tally->resent_refused += resent_refused;
-  tally->first_refused += first_refused;
-  tally->abandoned += abandoned;
-  tally->lease_ms.insert(tally->lease_ms.end(), lease_ms.begin(),
-                         lease_ms.end());
-  tally->complete_ms.insert(tally->complete_ms.end(), complete_ms.begin(),
-                            complete_ms.end());
-}
-
 class Load : public it::ProcessTest {
  protected:
   int Run(const std::vector<std::string>& args, const std::string& log,
@@ -260,22 +108,23 @@ TEST_F(Load, SixtyFourEvaluatorsSmallUnitsExactlyOnce) {
   Spawn({Bin("worker/scoe-worker"), "--server", addr, "--role", "learner"},
         "learner.log");
 
-  Tally tally;
-  std::atomic<bool> stop{false};
-  std::atomic<int> to_abandon{kAbandoned};
-  std::vector<std::thread> evaluators;
-  // Stops and joins the evaluators however the test leaves this scope.
-  struct Joiner {
-    std::atomic<bool>* stop;
-    std::vector<std::thread>* threads;
-    ~Joiner() {
-      *stop = true;
-      for (std::thread& t : *threads)
-        if (t.joinable()) t.join();
-    }
-  } joiner{&stop, &evaluators};
-  for (int i = 0; i < kEvaluators; ++i)
-    evaluators.emplace_back(Evaluator, addr, i, &stop, &to_abandon, &tally);
+  // Each evaluator leases (first without waiting, which is the latency
+  // sample, then with a long poll), runs with a UnitRunner of its own and
+  // completes; the fleet stops and joins them however the test leaves this
+  // scope.
+  testing::SimFleetOptions fleet_options;
+  fleet_options.address = addr;
+  fleet_options.evaluators = kEvaluators;
+  fleet_options.name_prefix = "load-";
+  // Units per response: 1..4, varying across threads.
+  fleet_options.max_units = [](int i) { return 1 + i % 4; };
+  fleet_options.long_poll_ms = 300;
+  fleet_options.resend_every = kResendEvery;
+  fleet_options.abandon = kAbandoned;
+  fleet_options.answerer = [](int) {
+    return std::make_unique<testing::RunningAnswerer>();
+  };
+  testing::SimFleet fleet(fleet_options);
   const double cpu0 = ProcessCpuSeconds(server);
 
   rpc::ClientOptions o;
@@ -305,13 +154,16 @@ TEST_F(Load, SixtyFourEvaluatorsSmallUnitsExactlyOnce) {
       if (jobs->Get(ctx.get(), g, &final[j]).ok() &&
           final[j].state() != v1::JOB_STATE_RUNNING)
         break;
+      if (fleet.failed()) break;
       std::this_thread::sleep_for(milliseconds(50));
     }
   }
   const double cpu = ProcessCpuSeconds(server) - cpu0;
-  stop = true;
-  for (std::thread& t : evaluators) t.join();
+  testing::SimTally tally = fleet.Finish();
   for (const std::string& e : tally.errors) ADD_FAILURE() << e;
+  // Every LeaseUnit call without wait is a latency sample, empty or not.
+  tally.lease_ms.insert(tally.lease_ms.end(), tally.empty_lease_ms.begin(),
+                        tally.empty_lease_ms.end());
 
   // The counters once every evaluator has stopped: a re-send can reach the
   // server after the job has ended.

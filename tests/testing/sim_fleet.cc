@@ -1,0 +1,170 @@
+#include "tests/testing/sim_fleet.h"
+
+#include <chrono>
+#include <set>
+
+#include "absl/strings/str_cat.h"
+#include "common/nn/numerics.h"
+#include "grpcpp/grpcpp.h"
+#include "rpc/transport.h"
+#include "worker/server_link.h"
+
+namespace scoe::testing {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double MsSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+}  // namespace
+
+void RunningAnswerer::AddModel(const std::string& job, int64_t version,
+                               Model model) {
+  models_[{job, version}] = std::move(model);
+}
+
+absl::StatusOr<EvalResult> RunningAnswerer::Answer(const WorkUnit& unit) {
+  auto it = models_.find({unit.job_id(), unit.eval().model_version()});
+  if (it == models_.end()) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("job ", unit.job_id(), " unit ", unit.unit_id(),
+                     ": its model was not fetched"));
+  }
+  return runner_.RunEval(unit.eval(), it->second);
+}
+
+SimFleet::SimFleet(SimFleetOptions options)
+    : o_(std::move(options)), to_abandon_(o_.abandon) {
+  for (int i = 0; i < o_.evaluators; ++i)
+    threads_.emplace_back([this, i]() { Evaluate(i); });
+}
+
+SimFleet::~SimFleet() {
+  if (!threads_.empty()) Finish();
+}
+
+SimTally SimFleet::Finish() {
+  stop_ = true;
+  for (std::thread& t : threads_) t.join();
+  threads_.clear();
+  std::lock_guard<std::mutex> lock(mu_);
+  return std::move(tally_);
+}
+
+void SimFleet::Fail(int index, const std::string& what) {
+  std::lock_guard<std::mutex> lock(mu_);
+  tally_.errors.push_back(absl::StrCat("evaluator ", index, ": ", what));
+  failed_ = true;
+  stop_ = true;
+}
+
+// Registers, then: leases without waiting (the timed call; an empty answer
+// is followed by a long poll, not timed), fetches each (job, model version)
+// once, answers each unit and hands it in (twice every resend_every-th).
+void SimFleet::Evaluate(int index) {
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(rpc::kMaxMessageBytes);
+  args.SetMaxSendMessageSize(rpc::kMaxMessageBytes);
+  args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);  // its own connection
+  worker::ServerLink server(
+      grpc::CreateCustomChannel(o_.address, grpc::InsecureChannelCredentials(),
+                                args),
+      "");
+  // The same arithmetic as the learner (UnitRunner runs in this process): a
+  // worker without a fingerprint gets no units of a pinned job.
+  auto me =
+      server.Register(v1::ROLE_EVALUATOR, absl::StrCat(o_.name_prefix, index),
+                      nn::NumericsFingerprint());
+  if (!me.ok())
+    return Fail(index, absl::StrCat("register: ", me.status().message()));
+  std::unique_ptr<Answerer> answerer = o_.answerer(index);
+  SimTally mine;
+  std::set<std::pair<std::string, int64_t>> models;
+  int64_t ran = 0;
+  while (!stop_.load()) {
+    v1::LeaseUnitRequest lreq;
+    lreq.set_worker_id(me->worker_id());
+    lreq.set_max_units(o_.max_units(index));
+    if (o_.max_scenarios > 0) lreq.set_max_scenarios(o_.max_scenarios);
+    lreq.set_wait_ms(0);
+    const auto t0 = Clock::now();
+    auto lease = server.Lease(lreq);
+    if (lease.ok()) {
+      (lease->has_unit() ? mine.lease_ms : mine.empty_lease_ms)
+          .push_back(MsSince(t0));
+    }
+    if (lease.ok() && !lease->has_unit()) {
+      lreq.set_wait_ms(o_.long_poll_ms);
+      lease = server.Lease(lreq);
+    }
+    if (!lease.ok()) {
+      if (stop_.load()) break;
+      return Fail(index, absl::StrCat("lease: ", lease.status().message()));
+    }
+    for (const worker::LeasedUnit& l : worker::TakeUnits(*lease)) {
+      const WorkUnit& unit = l.unit;
+      if (!unit.has_eval())
+        return Fail(index, "an evaluator got a training unit");
+      if (to_abandon_.fetch_sub(1) > 0) {
+        ++mine.abandoned;
+        continue;
+      }
+      const auto key =
+          std::make_pair(unit.job_id(), unit.eval().model_version());
+      if (models.count(key) == 0) {
+        auto model = server.GetModel(key.first, key.second);
+        // The job moved on (a re-issued stale unit): let the lease lapse.
+        if (!model.ok()) continue;
+        answerer->AddModel(key.first, key.second, *std::move(model));
+        models.insert(key);
+      }
+      auto result = answerer->Answer(unit);
+      if (!result.ok()) {
+        return Fail(index, absl::StrCat("run: ", result.status().message()));
+      }
+      const int64_t episodes = result->outcomes_size();
+      UnitResult r;
+      *r.mutable_eval() = *std::move(result);
+      v1::CompleteUnitRequest creq = worker::Completion(unit, l.lease_id, r);
+      creq.set_worker_id(me->worker_id());
+      creq.set_run_seconds(0);
+      const int sends =
+          o_.resend_every > 0 && ++ran % o_.resend_every == 0 ? 2 : 1;
+      for (int k = 0; k < sends; ++k) {
+        const auto c0 = Clock::now();
+        auto accepted = server.Complete(creq);
+        mine.complete_ms.push_back(MsSince(c0));
+        if (!accepted.ok()) {
+          return Fail(index,
+                      absl::StrCat("complete: ", accepted.status().message()));
+        }
+        if (k == 0 && *accepted) {
+          ++mine.accepted[{unit.job_id(), unit.unit_id()}];
+          units_.fetch_add(1);
+          episodes_.fetch_add(episodes);
+        } else if (k == 0) {
+          ++mine.first_refused;
+        } else {
+          ++mine.resent;
+          if (!*accepted) ++mine.resent_refused;
+        }
+      }
+    }
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  for (const auto& [unit, n] : mine.accepted) tally_.accepted[unit] += n;
+  tally_.resent += mine.resent;
+  tally_.resent_refused += mine.resent_refused;
+  tally_.first_refused += mine.first_refused;
+  tally_.abandoned += mine.abandoned;
+  for (auto [to, from] :
+       {std::make_pair(&tally_.lease_ms, &mine.lease_ms),
+        std::make_pair(&tally_.empty_lease_ms, &mine.empty_lease_ms),
+        std::make_pair(&tally_.complete_ms, &mine.complete_ms)}) {
+    to->insert(to->end(), from->begin(), from->end());
+  }
+}
+
+}  // namespace scoe::testing
