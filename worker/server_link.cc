@@ -36,26 +36,30 @@ ServerLink::ServerLink(std::shared_ptr<grpc::Channel> channel,
                        std::string token)
     : stub_(v1::WorkerService::NewStub(channel)), token_(std::move(token)) {}
 
+template <typename Resp, typename Req, typename Rpc>
+absl::StatusOr<Resp> ServerLink::Call(Rpc rpc, const Req& req,
+                                      absl::Duration deadline) {
+  Resp resp;
+  auto ctx = rpc::MakeContext(token_, deadline);
+  absl::Status s = rpc::FromGrpc((stub_.get()->*rpc)(ctx.get(), req, &resp));
+  if (!s.ok()) return s;
+  return resp;
+}
+
 absl::StatusOr<v1::RegisterResponse> ServerLink::Register(
     v1::Role role, const std::string& name, const std::string& numerics) {
   v1::RegisterRequest req;
   req.set_role(role);
   req.set_name(name);
   req.set_numerics_fingerprint(numerics);
-  v1::RegisterResponse resp;
-  auto ctx = rpc::MakeContext(token_, absl::Seconds(10));
-  absl::Status s = rpc::FromGrpc(stub_->Register(ctx.get(), req, &resp));
-  if (!s.ok()) return s;
-  return resp;
+  return Call<v1::RegisterResponse>(&v1::WorkerService::Stub::Register, req,
+                                    absl::Seconds(10));
 }
 
 absl::StatusOr<v1::LeaseUnitResponse> ServerLink::Lease(
     const v1::LeaseUnitRequest& req) {
-  v1::LeaseUnitResponse resp;
-  auto ctx = rpc::MakeContext(token_, absl::Seconds(15));
-  absl::Status s = rpc::FromGrpc(stub_->LeaseUnit(ctx.get(), req, &resp));
-  if (!s.ok()) return s;
-  return resp;
+  return Call<v1::LeaseUnitResponse>(&v1::WorkerService::Stub::LeaseUnit, req,
+                                     absl::Seconds(15));
 }
 
 absl::Status ServerLink::Extend(const std::string& worker_id,
@@ -63,9 +67,9 @@ absl::Status ServerLink::Extend(const std::string& worker_id,
   v1::ExtendLeaseRequest req;
   req.set_worker_id(worker_id);
   req.set_lease_id(lease_id);
-  v1::ExtendLeaseResponse resp;
-  auto ctx = rpc::MakeContext(token_, absl::Seconds(5));
-  return rpc::FromGrpc(stub_->ExtendLease(ctx.get(), req, &resp));
+  return Call<v1::ExtendLeaseResponse>(&v1::WorkerService::Stub::ExtendLease,
+                                       req, absl::Seconds(5))
+      .status();
 }
 
 absl::StatusOr<Model> ServerLink::GetModel(const std::string& job,
@@ -73,20 +77,18 @@ absl::StatusOr<Model> ServerLink::GetModel(const std::string& job,
   v1::GetModelRequest req;
   req.set_job_id(job);
   req.set_version(version);
-  v1::GetModelResponse resp;
-  auto ctx = rpc::MakeContext(token_, absl::Seconds(30));
-  absl::Status s = rpc::FromGrpc(stub_->GetModel(ctx.get(), req, &resp));
-  if (!s.ok()) return s;
-  return std::move(*resp.mutable_model());
+  auto resp = Call<v1::GetModelResponse>(&v1::WorkerService::Stub::GetModel,
+                                         req, absl::Seconds(30));
+  if (!resp.ok()) return resp.status();
+  return std::move(*resp->mutable_model());
 }
 
 absl::StatusOr<bool> ServerLink::Complete(const v1::CompleteUnitRequest& req,
                                           absl::Duration deadline) {
-  v1::CompleteUnitResponse resp;
-  auto ctx = rpc::MakeContext(token_, deadline);
-  absl::Status s = rpc::FromGrpc(stub_->CompleteUnit(ctx.get(), req, &resp));
-  if (!s.ok()) return s;
-  return resp.accepted();
+  auto resp = Call<v1::CompleteUnitResponse>(
+      &v1::WorkerService::Stub::CompleteUnit, req, deadline);
+  if (!resp.ok()) return resp.status();
+  return resp->accepted();
 }
 
 }  // namespace scoe::worker

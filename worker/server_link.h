@@ -57,6 +57,11 @@ class ServerLink {
                                 absl::Duration deadline = absl::Seconds(60));
 
  private:
+  // One unary rpc of the stub (a member function pointer) with a fresh
+  // context.
+  template <typename Resp, typename Req, typename Rpc>
+  absl::StatusOr<Resp> Call(Rpc rpc, const Req& req, absl::Duration deadline);
+
   const std::unique_ptr<v1::WorkerService::Stub> stub_;
   const std::string token_;
 };

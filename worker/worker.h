@@ -116,6 +116,9 @@ class Worker {
   void ExtendLoop();
   void CompleteLoop();
   void ResendLoop();
+  // Waits up to `d` for the extender and resender to be told to stop; true
+  // if they were.
+  bool StopsWithin(absl::Duration d) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // The request that hands the unit's result in, or why it was not run.
   absl::StatusOr<v1::CompleteUnitRequest> RunUnit(const LeasedUnit& h);
   // True if the server accepted the result (false: ignored or dropped).

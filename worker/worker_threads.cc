@@ -23,16 +23,19 @@ bool TakeOne(std::atomic<int>& pending) {
 
 }  // namespace
 
-// Extends each held lease a third of the lease duration after it was
-// leased or last extended (checked every 50 ms).
-void Worker::ExtendLoop() {
-  absl::MutexLock lock(&mu_);
+bool Worker::StopsWithin(absl::Duration d) {
   auto stop = [this]() {
     mu_.AssertHeld();
     return extender_stop_;
   };
-  while (
-      !mu_.AwaitWithTimeout(absl::Condition(&stop), absl::Milliseconds(50))) {
+  return mu_.AwaitWithTimeout(absl::Condition(&stop), d);
+}
+
+// Extends each held lease a third of the lease duration after it was
+// leased or last extended (checked every 50 ms).
+void Worker::ExtendLoop() {
+  absl::MutexLock lock(&mu_);
+  while (!StopsWithin(absl::Milliseconds(50))) {
     const absl::Time now = absl::Now();
     const absl::Duration every = absl::Milliseconds(lease_ms_) / 3;
     std::vector<int64_t> ids;
@@ -97,12 +100,7 @@ void Worker::MaybeQueueResend(const v1::CompleteUnitRequest& req) {
 // answered. Resends not yet due when the worker stops are dropped.
 void Worker::ResendLoop() {
   absl::MutexLock lock(&mu_);
-  auto stop = [this]() {
-    mu_.AssertHeld();
-    return extender_stop_;
-  };
-  while (
-      !mu_.AwaitWithTimeout(absl::Condition(&stop), absl::Milliseconds(50))) {
+  while (!StopsWithin(absl::Milliseconds(50))) {
     if (resends_.empty() || resends_.front().due > absl::Now()) continue;
     Resend r = std::move(resends_.front());
     resends_.pop_front();
