@@ -66,11 +66,13 @@ class WorkerTest : public testing::RpcFixture {
  protected:
   void SetUp() override { ASSERT_NO_FATAL_FAILURE(StartServer({})); }
 
-  std::unique_ptr<RunningWorker> Start(v1::Role role, const std::string& name) {
+  std::unique_ptr<RunningWorker> Start(v1::Role role, const std::string& name,
+                                       bool test_resend = false) {
     WorkerOptions o;
     o.client.server = address_;
     o.role = role;
     o.name = name;
+    o.test_resend = test_resend;
     auto w = Worker::Create(std::move(o));
     EXPECT_TRUE(w.ok()) << w.status();
     if (!w.ok()) return nullptr;
@@ -138,6 +140,34 @@ TEST_F(WorkerTest, ALearnerAndAnEvaluatorFinishAJobAsScoeRunDoes) {
   EXPECT_TRUE(evaluator->status().ok()) << evaluator->status();
 }
 
+// The test hook of tests/deploy/chaos_test.py (SIGUSR1 in scoe-worker): the
+// first accepted completion is sent again, and the server counts it as a
+// duplicate without changing the job's result.
+TEST_F(WorkerTest, TheResendHookSendsADuplicateThatTheServerIgnores) {
+  const JobSpec spec = testing::TinyJobSpec();
+  const std::string job = Submit(spec);
+  auto learner = Start(v1::ROLE_LEARNER, "learner-1");
+  auto evaluator = Start(v1::ROLE_EVALUATOR, "evaluator-1", true);
+  ASSERT_TRUE(learner && evaluator);
+  evaluator->worker().ResendNow();
+  const v1::JobStatus st = WaitUntil(
+      job,
+      [](const v1::JobStatus& s) {
+        return s.state() != v1::JOB_STATE_RUNNING &&
+               s.state() != v1::JOB_STATE_QUEUED;
+      },
+      absl::Seconds(120));
+  ASSERT_EQ(st.state(), v1::JOB_STATE_SUCCEEDED) << st.error();
+  // Run returns once the resender has sent what was due.
+  learner->worker().Stop();
+  evaluator->worker().Stop();
+  ASSERT_TRUE(evaluator->WaitForExit(absl::Seconds(10)));
+  auto after = hub_->Get(job);
+  ASSERT_TRUE(after.ok()) << after.status();
+  EXPECT_EQ(after->duplicate_completions(), 1);
+  EXPECT_EQ(after->units_completed(), st.units_completed());
+}
+
 TEST_F(WorkerTest, StopReturnsPromptlyWhenIdle) {
   auto evaluator = Start(v1::ROLE_EVALUATOR, "idle");
   ASSERT_TRUE(evaluator);
@@ -162,8 +192,10 @@ TEST_F(WorkerTest, StopInTheMiddleOfAJobReturnsPromptly) {
   ASSERT_GE(st.units_completed(), 2);
   learner->worker().Stop();
   evaluator->worker().Stop();
-  EXPECT_TRUE(learner->WaitForExit(absl::Seconds(10)));
-  EXPECT_TRUE(evaluator->WaitForExit(absl::Seconds(10)));
+  ASSERT_TRUE(learner->WaitForExit(absl::Seconds(10)));
+  ASSERT_TRUE(evaluator->WaitForExit(absl::Seconds(10)));
+  EXPECT_TRUE(learner->status().ok()) << learner->status();
+  EXPECT_TRUE(evaluator->status().ok()) << evaluator->status();
 }
 
 TEST_F(WorkerTest, ARefusedRegistrationEndsRunWithTheRefusal) {
