@@ -103,6 +103,22 @@ class WorkerTest : public testing::RpcFixture {
     }
     return st;
   }
+  // The job's status once it has ended (or after 2 minutes).
+  v1::JobStatus WaitForEnd(const std::string& job) {
+    return WaitUntil(
+        job,
+        [](const v1::JobStatus& s) {
+          return s.state() != v1::JOB_STATE_RUNNING &&
+                 s.state() != v1::JOB_STATE_QUEUED;
+        },
+        absl::Seconds(120));
+  }
+  // Stops `w` gracefully: Run must return OK within 10 s.
+  static void StopAndExpectOk(RunningWorker& w) {
+    w.worker().Stop();
+    ASSERT_TRUE(w.WaitForExit(absl::Seconds(10)));
+    EXPECT_TRUE(w.status().ok()) << w.status();
+  }
 };
 
 TEST_F(WorkerTest, ALearnerAndAnEvaluatorFinishAJobAsScoeRunDoes) {
@@ -111,13 +127,7 @@ TEST_F(WorkerTest, ALearnerAndAnEvaluatorFinishAJobAsScoeRunDoes) {
   auto learner = Start(v1::ROLE_LEARNER, "learner-1");
   auto evaluator = Start(v1::ROLE_EVALUATOR, "evaluator-1");
   ASSERT_TRUE(learner && evaluator);
-  const v1::JobStatus st = WaitUntil(
-      job,
-      [](const v1::JobStatus& s) {
-        return s.state() != v1::JOB_STATE_RUNNING &&
-               s.state() != v1::JOB_STATE_QUEUED;
-      },
-      absl::Seconds(120));
+  const v1::JobStatus st = WaitForEnd(job);
   ASSERT_EQ(st.state(), v1::JOB_STATE_SUCCEEDED) << st.error();
 
   auto results = hub_->FetchResults(job);
@@ -132,12 +142,8 @@ TEST_F(WorkerTest, ALearnerAndAnEvaluatorFinishAJobAsScoeRunDoes) {
   it::ExpectSameResults(got, tmp_.path() + "/ref");
 
   // Both hand in what they hold and return OK.
-  learner->worker().Stop();
-  evaluator->worker().Stop();
-  ASSERT_TRUE(learner->WaitForExit(absl::Seconds(10)));
-  ASSERT_TRUE(evaluator->WaitForExit(absl::Seconds(10)));
-  EXPECT_TRUE(learner->status().ok()) << learner->status();
-  EXPECT_TRUE(evaluator->status().ok()) << evaluator->status();
+  StopAndExpectOk(*learner);
+  StopAndExpectOk(*evaluator);
 }
 
 // The test hook of tests/deploy/chaos_test.py (SIGUSR1 in scoe-worker): the
@@ -150,18 +156,10 @@ TEST_F(WorkerTest, TheResendHookSendsADuplicateThatTheServerIgnores) {
   auto evaluator = Start(v1::ROLE_EVALUATOR, "evaluator-1", true);
   ASSERT_TRUE(learner && evaluator);
   evaluator->worker().ResendNow();
-  const v1::JobStatus st = WaitUntil(
-      job,
-      [](const v1::JobStatus& s) {
-        return s.state() != v1::JOB_STATE_RUNNING &&
-               s.state() != v1::JOB_STATE_QUEUED;
-      },
-      absl::Seconds(120));
+  const v1::JobStatus st = WaitForEnd(job);
   ASSERT_EQ(st.state(), v1::JOB_STATE_SUCCEEDED) << st.error();
   // Run returns once the resender has sent what was due.
-  learner->worker().Stop();
-  evaluator->worker().Stop();
-  ASSERT_TRUE(evaluator->WaitForExit(absl::Seconds(10)));
+  StopAndExpectOk(*evaluator);
   auto after = hub_->Get(job);
   ASSERT_TRUE(after.ok()) << after.status();
   EXPECT_EQ(after->duplicate_completions(), 1);
@@ -190,12 +188,8 @@ TEST_F(WorkerTest, StopInTheMiddleOfAJobReturnsPromptly) {
       job, [](const v1::JobStatus& s) { return s.units_completed() >= 2; },
       absl::Seconds(60));
   ASSERT_GE(st.units_completed(), 2);
-  learner->worker().Stop();
-  evaluator->worker().Stop();
-  ASSERT_TRUE(learner->WaitForExit(absl::Seconds(10)));
-  ASSERT_TRUE(evaluator->WaitForExit(absl::Seconds(10)));
-  EXPECT_TRUE(learner->status().ok()) << learner->status();
-  EXPECT_TRUE(evaluator->status().ok()) << evaluator->status();
+  StopAndExpectOk(*learner);
+  StopAndExpectOk(*evaluator);
 }
 
 TEST_F(WorkerTest, ARefusedRegistrationEndsRunWithTheRefusal) {
