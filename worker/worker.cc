@@ -18,6 +18,9 @@
 namespace scoe::worker {
 namespace {
 
+// Stop and the resend hooks are called from signal handlers.
+static_assert(std::atomic<int>::is_always_lock_free);
+
 // The range check of one optional field.
 absl::Status CheckRange(const char* field, const std::optional<int64_t>& v,
                         int64_t lo, int64_t hi) {
