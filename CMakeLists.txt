@@ -72,7 +72,8 @@ if(EXISTS ${CMAKE_SOURCE_DIR}/worker/CMakeLists.txt)
 endif()
 
 # The simulated evaluators the load test and the capacity bench share.
-if(SCOE_BUILD_TESTS OR SCOE_BUILD_BENCHMARKS)
+if((SCOE_BUILD_TESTS OR SCOE_BUILD_BENCHMARKS) AND
+   EXISTS ${CMAKE_SOURCE_DIR}/tests/testing/CMakeLists.txt)
   add_subdirectory(tests/testing)
 endif()
 if(SCOE_FUZZ)
