@@ -26,6 +26,9 @@ scoe_test(evolution_test SOURCES
   evolution/ga_test.cc evolution/coordinator_test.cc evolution/fitness_test.cc
   evolution/job_spec_test.cc evolution/scores_test.cc evolution/level_buffer_test.cc
   evolution/certify_phase_test.cc evolution/audit_test.cc
+  evolution/unit_check_test.cc evolution/levels_test.cc
+  evolution/ga_curriculum_test.cc evolution/random_curriculum_test.cc
+  evolution/plr_curriculum_test.cc evolution/sfl_curriculum_test.cc
   LIBS scoe_runner)
 scoe_test(experiment_test SOURCES experiment/sweep_test.cc LIBS scoe_experiment)
 # rpc/ (scoe_rpc): the tokens file's and the secret files' rules.
@@ -87,7 +90,7 @@ endif()
 # corpus for SCOE_FUZZ_SECONDS.
 set(SCOE_FUZZ_SECONDS 25 CACHE STRING "Seconds each fuzz target runs in ctest")
 set(SCOE_FUZZ_TARGETS scenario actions layout job_spec suite model learner_state hub
-  sweep hardest optima_cache)
+  sweep hardest optima_cache unit_check)
 set(fuzz_driver ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh)
 add_test(NAME fuzz_build
   COMMAND ${fuzz_driver} build ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/fuzz)

@@ -3,7 +3,7 @@
 # CMakeLists.txt). tests/fuzz/run_fuzz.sh builds and runs them for the `fuzz`
 # ctest label of the normal build.
 set(SCOE_FUZZ_TARGETS scenario actions layout job_spec suite model learner_state hub
-  sweep hardest optima_cache)
+  sweep hardest optima_cache unit_check)
 set(fuzz_scenario_src scenario_fuzz.cc)
 set(fuzz_actions_src plan_fuzz.cc)
 set(fuzz_layout_src layout_fuzz.cc)
@@ -15,6 +15,7 @@ set(fuzz_hub_src hub_fuzz.cc)
 set(fuzz_sweep_src sweep_fuzz.cc)
 set(fuzz_hardest_src hardest_fuzz.cc)
 set(fuzz_optima_cache_src optima_cache_fuzz.cc)
+set(fuzz_unit_check_src unit_check_fuzz.cc)
 add_custom_target(scoe_fuzz_all)
 foreach(t ${SCOE_FUZZ_TARGETS})
   add_executable(fuzz_${t} ${fuzz_${t}_src})
