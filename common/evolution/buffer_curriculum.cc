@@ -4,9 +4,102 @@
 
 #include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "common/base/field_checker.h"
 #include "common/evolution/ga.h"
 
 namespace scoe {
+
+// plr, accel and sfl: their defaults and ranges (one function: the three
+// share most fields, and each refuses the others' by name).
+absl::Status ResolveBufferCurriculum(const std::string& mode, Curriculum* cur) {
+  if (mode != "scoe") {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "curriculum.kind: '", cur->kind(), "' needs mode scoe (mode ", mode,
+        " trains on fresh random scenarios only)"));
+  }
+  const bool plr = cur->kind() != "sfl";
+  const bool sfl = cur->kind() == "sfl";
+  const bool accel = cur->kind() == "accel";
+  FieldChecker check;
+  auto only = [&](bool allowed, bool set, const char* field, const char* who) {
+    if (!allowed && set) {
+      check.Add(absl::InvalidArgumentError(
+          absl::StrCat("curriculum.", field, ": only for curriculum.kind ", who,
+                       " (this job's kind is ", cur->kind(), ")")));
+    }
+  };
+  only(plr, cur->has_buffer_size(), "buffer_size", "plr or accel");
+  only(plr, cur->has_temperature(), "temperature", "plr or accel");
+  only(plr, cur->has_staleness(), "staleness", "plr or accel");
+  only(plr, cur->has_replay_prob(), "replay_prob", "plr or accel");
+  only(plr, cur->has_min_fill(), "min_fill", "plr or accel");
+  only(accel, cur->has_edits(), "edits", "accel");
+  only(sfl, cur->has_sfl_refresh_every(), "sfl_refresh_every", "sfl");
+  only(sfl, cur->has_sfl_samples(), "sfl_samples", "sfl");
+  only(sfl, cur->has_sfl_keep(), "sfl_keep", "sfl");
+  only(sfl, cur->has_sfl_buffer_fraction(), "sfl_buffer_fraction", "sfl");
+  if (!check.status().ok()) return check.status();
+  // replay_fraction and population_share are the GA's (a preset may set
+  // them); plr, accel and sfl ignore them.
+  if (!cur->has_score()) cur->set_score(sfl ? "learnability" : "pvl");
+  if (auto k = ParseScore(cur->score(), "curriculum.score"); !k.ok())
+    return k.status();
+  if (!cur->has_chunk_episodes()) cur->set_chunk_episodes(50);
+  if (!cur->has_rollouts()) cur->set_rollouts(8);
+  if (!cur->has_rollout_epsilon()) cur->set_rollout_epsilon(0.1);
+  if (plr) {
+    if (!cur->has_buffer_size()) cur->set_buffer_size(500);
+    if (!cur->has_temperature()) cur->set_temperature(0.3);
+    if (!cur->has_staleness()) cur->set_staleness(0.3);
+    if (!cur->has_replay_prob()) cur->set_replay_prob(0.8);
+    if (!cur->has_min_fill()) cur->set_min_fill(0.5);
+  }
+  if (accel && !cur->has_edits()) cur->set_edits(1);
+  if (sfl) {
+    if (!cur->has_sfl_refresh_every()) cur->set_sfl_refresh_every(250);
+    if (!cur->has_sfl_samples()) cur->set_sfl_samples(2000);
+    if (!cur->has_sfl_keep())
+      cur->set_sfl_keep(std::min(200, cur->sfl_samples()));
+    if (!cur->has_sfl_buffer_fraction()) cur->set_sfl_buffer_fraction(0.5);
+  }
+  check.Range("curriculum.chunk_episodes", cur->chunk_episodes(), 1, 100000);
+  check.Range("curriculum.rollouts", cur->rollouts(), 1, 1000);
+  check.Range("curriculum.rollout_epsilon", cur->rollout_epsilon(), 0, 1);
+  if (plr) {
+    check.Range("curriculum.buffer_size", cur->buffer_size(), 1, 100000);
+    if (!(cur->temperature() > 0 && cur->temperature() <= 100)) {
+      check.Add(absl::InvalidArgumentError(absl::StrFormat(
+          "curriculum.temperature: %g is out of range (allowed more than 0, "
+          "up to 100)",
+          cur->temperature())));
+    }
+    check.Range("curriculum.staleness", cur->staleness(), 0, 1);
+    if (!(cur->replay_prob() > 0 && cur->replay_prob() <= 1)) {
+      check.Add(absl::InvalidArgumentError(absl::StrFormat(
+          "curriculum.replay_prob: %g is out of range (allowed more than 0, "
+          "up to 1)",
+          cur->replay_prob())));
+    }
+    if (!(cur->min_fill() > 0 && cur->min_fill() <= 1)) {
+      check.Add(absl::InvalidArgumentError(absl::StrFormat(
+          "curriculum.min_fill: %g is out of range (allowed more than 0, up "
+          "to 1)",
+          cur->min_fill())));
+    }
+  }
+  if (accel) check.Range("curriculum.edits", cur->edits(), 1, 100);
+  if (sfl) {
+    check.Range("curriculum.sfl_refresh_every", cur->sfl_refresh_every(), 1,
+                1e7);
+    check.Range("curriculum.sfl_samples", cur->sfl_samples(), 1, 1000000);
+    check.Range("curriculum.sfl_keep", cur->sfl_keep(), 1,
+                std::max(1, cur->sfl_samples()));
+    check.Range("curriculum.sfl_buffer_fraction", cur->sfl_buffer_fraction(), 0,
+                1);
+  }
+  return check.status();
+}
 
 BufferCurriculum::BufferCurriculum(const JobSpec& spec, const char* rng_stream)
     : config_(spec.curriculum()),

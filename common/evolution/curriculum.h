@@ -68,6 +68,10 @@ class LevelCurriculum {
 // The registered name the spec selects: "random" for mode random, else
 // curriculum.kind ("ga" when unset).
 std::string CurriculumNameOf(const JobSpec& spec);
+// Fills the defaults of `cur` (a job's curriculum fields) for the curriculum
+// its kind selects ("ga" when unset) and checks them; an unknown kind is an
+// error listing the allowed ones. Part of ResolveJobSpec.
+absl::Status ResolveCurriculumSpec(const std::string& mode, Curriculum* cur);
 // Every registered name.
 std::vector<std::string> CurriculumNames();
 // The curriculum of a resolved spec; an unregistered name is an error

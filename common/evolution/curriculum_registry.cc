@@ -10,30 +10,59 @@
 
 namespace scoe {
 
+// Each defined in its curriculum's file.
 std::unique_ptr<LevelCurriculum> MakeGaCurriculum(const JobSpec& spec);
 std::unique_ptr<LevelCurriculum> MakeRandomCurriculum(const JobSpec& spec);
 std::unique_ptr<LevelCurriculum> MakePlrCurriculum(const JobSpec& spec);
 std::unique_ptr<LevelCurriculum> MakeAccelCurriculum(const JobSpec& spec);
 std::unique_ptr<LevelCurriculum> MakeSflCurriculum(const JobSpec& spec);
+absl::Status ResolveGaCurriculum(const std::string& mode, Curriculum* cur);
+absl::Status ResolveBufferCurriculum(const std::string& mode, Curriculum* cur);
 
 namespace {
 
 struct Registration {
   const char* name;
   std::unique_ptr<LevelCurriculum> (*make)(const JobSpec& spec);
+  // Fills the defaults of the job's `curriculum` fields and checks them, for
+  // a curriculum that curriculum.kind selects; null for one that a mode
+  // selects (random).
+  absl::Status (*resolve)(const std::string& mode, Curriculum* cur);
 };
 
+// clang-format off
 constexpr Registration kCurricula[] = {
-    {"ga", MakeGaCurriculum},   {"random", MakeRandomCurriculum},
-    {"plr", MakePlrCurriculum}, {"accel", MakeAccelCurriculum},
-    {"sfl", MakeSflCurriculum},
+    {"ga", MakeGaCurriculum, ResolveGaCurriculum},
+    {"random", MakeRandomCurriculum, nullptr},
+    {"plr", MakePlrCurriculum, ResolveBufferCurriculum},
+    {"accel", MakeAccelCurriculum, ResolveBufferCurriculum},
+    {"sfl", MakeSflCurriculum, ResolveBufferCurriculum},
 };
+// clang-format on
+
+std::vector<std::string> KindNames() {
+  std::vector<std::string> out;
+  for (const Registration& r : kCurricula) {
+    if (r.resolve != nullptr) out.push_back(r.name);
+  }
+  return out;
+}
 
 }  // namespace
 
 std::string CurriculumNameOf(const JobSpec& spec) {
   if (spec.mode() == "random") return "random";
   return spec.curriculum().kind().empty() ? "ga" : spec.curriculum().kind();
+}
+
+absl::Status ResolveCurriculumSpec(const std::string& mode, Curriculum* cur) {
+  const std::string kind = cur->kind().empty() ? "ga" : cur->kind();
+  for (const Registration& r : kCurricula) {
+    if (r.resolve != nullptr && kind == r.name) return r.resolve(mode, cur);
+  }
+  return absl::InvalidArgumentError(
+      absl::StrCat("curriculum.kind: '", cur->kind(),
+                   "' (allowed: ", absl::StrJoin(KindNames(), ", "), ")"));
 }
 
 std::vector<std::string> CurriculumNames() {

@@ -185,6 +185,25 @@ class GaCurriculum final : public LevelCurriculum {
 
 }  // namespace
 
+// The GA's curriculum fields are replay_fraction and population_share; the
+// buffers' fields are refused, and nothing is added, so a GA spec resolves
+// to what it was.
+absl::Status ResolveGaCurriculum(const std::string& mode, Curriculum* cur) {
+  if (cur->has_score() || cur->has_buffer_size() || cur->has_temperature() ||
+      cur->has_staleness() || cur->has_replay_prob() || cur->has_min_fill() ||
+      cur->has_chunk_episodes() || cur->has_rollouts() ||
+      cur->has_rollout_epsilon() || cur->has_edits() ||
+      cur->has_sfl_refresh_every() || cur->has_sfl_samples() ||
+      cur->has_sfl_keep() || cur->has_sfl_buffer_fraction()) {
+    return absl::InvalidArgumentError(
+        "curriculum: score, buffer_size, temperature, staleness, "
+        "replay_prob, min_fill, chunk_episodes, rollouts, rollout_epsilon, "
+        "edits and sfl_* belong to curriculum.kind plr, accel or sfl (the "
+        "GA uses ga.fitness, replay_fraction and population_share)");
+  }
+  return absl::OkStatus();
+}
+
 std::unique_ptr<LevelCurriculum> MakeGaCurriculum(const JobSpec& spec) {
   return std::make_unique<GaCurriculum>(spec);
 }

@@ -8,8 +8,8 @@
 #include "common/base/field_checker.h"
 #include "common/base/text_proto.h"
 #include "common/domain/layout.h"
+#include "common/evolution/curriculum.h"
 #include "common/evolution/fitness.h"
-#include "common/evolution/level_buffer.h"
 #include "common/evolution/scores.h"
 #include "common/learner/dqn_config.h"
 
@@ -72,117 +72,7 @@ absl::StatusOr<JobSpec> JobPreset(absl::string_view name) {
   return s;
 }
 
-namespace {
-
-// plr, accel and sfl: their defaults and ranges. A GA curriculum (kind unset
-// or "ga") is left as it is, so its resolved spec stays what it was.
-absl::Status ResolveCurriculum(const std::string& mode, Curriculum* cur) {
-  auto kind = ParseCurriculumKind(cur->kind());
-  if (!kind.ok()) return kind.status();
-  if (*kind == CurriculumKind::kGa) {
-    if (cur->has_score() || cur->has_buffer_size() || cur->has_temperature() ||
-        cur->has_staleness() || cur->has_replay_prob() || cur->has_min_fill() ||
-        cur->has_chunk_episodes() || cur->has_rollouts() ||
-        cur->has_rollout_epsilon() || cur->has_edits() ||
-        cur->has_sfl_refresh_every() || cur->has_sfl_samples() ||
-        cur->has_sfl_keep() || cur->has_sfl_buffer_fraction()) {
-      return absl::InvalidArgumentError(
-          "curriculum: score, buffer_size, temperature, staleness, "
-          "replay_prob, min_fill, chunk_episodes, rollouts, rollout_epsilon, "
-          "edits and sfl_* belong to curriculum.kind plr, accel or sfl (the "
-          "GA uses ga.fitness, replay_fraction and population_share)");
-    }
-    return absl::OkStatus();
-  }
-  if (mode != "scoe") {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "curriculum.kind: '", cur->kind(), "' needs mode scoe (mode ", mode,
-        " trains on fresh random scenarios only)"));
-  }
-  const bool plr = *kind != CurriculumKind::kSfl;
-  const bool sfl = *kind == CurriculumKind::kSfl;
-  const bool accel = *kind == CurriculumKind::kAccel;
-  FieldChecker check;
-  auto only = [&](bool allowed, bool set, const char* field, const char* who) {
-    if (!allowed && set) {
-      check.Add(absl::InvalidArgumentError(
-          absl::StrCat("curriculum.", field, ": only for curriculum.kind ", who,
-                       " (this job's kind is ", cur->kind(), ")")));
-    }
-  };
-  only(plr, cur->has_buffer_size(), "buffer_size", "plr or accel");
-  only(plr, cur->has_temperature(), "temperature", "plr or accel");
-  only(plr, cur->has_staleness(), "staleness", "plr or accel");
-  only(plr, cur->has_replay_prob(), "replay_prob", "plr or accel");
-  only(plr, cur->has_min_fill(), "min_fill", "plr or accel");
-  only(accel, cur->has_edits(), "edits", "accel");
-  only(sfl, cur->has_sfl_refresh_every(), "sfl_refresh_every", "sfl");
-  only(sfl, cur->has_sfl_samples(), "sfl_samples", "sfl");
-  only(sfl, cur->has_sfl_keep(), "sfl_keep", "sfl");
-  only(sfl, cur->has_sfl_buffer_fraction(), "sfl_buffer_fraction", "sfl");
-  if (!check.status().ok()) return check.status();
-  // replay_fraction and population_share are the GA's (a preset may set
-  // them); plr, accel and sfl ignore them.
-  if (!cur->has_score()) cur->set_score(sfl ? "learnability" : "pvl");
-  if (auto k = ParseScore(cur->score(), "curriculum.score"); !k.ok())
-    return k.status();
-  if (!cur->has_chunk_episodes()) cur->set_chunk_episodes(50);
-  if (!cur->has_rollouts()) cur->set_rollouts(8);
-  if (!cur->has_rollout_epsilon()) cur->set_rollout_epsilon(0.1);
-  if (plr) {
-    if (!cur->has_buffer_size()) cur->set_buffer_size(500);
-    if (!cur->has_temperature()) cur->set_temperature(0.3);
-    if (!cur->has_staleness()) cur->set_staleness(0.3);
-    if (!cur->has_replay_prob()) cur->set_replay_prob(0.8);
-    if (!cur->has_min_fill()) cur->set_min_fill(0.5);
-  }
-  if (accel && !cur->has_edits()) cur->set_edits(1);
-  if (sfl) {
-    if (!cur->has_sfl_refresh_every()) cur->set_sfl_refresh_every(250);
-    if (!cur->has_sfl_samples()) cur->set_sfl_samples(2000);
-    if (!cur->has_sfl_keep())
-      cur->set_sfl_keep(std::min(200, cur->sfl_samples()));
-    if (!cur->has_sfl_buffer_fraction()) cur->set_sfl_buffer_fraction(0.5);
-  }
-  check.Range("curriculum.chunk_episodes", cur->chunk_episodes(), 1, 100000);
-  check.Range("curriculum.rollouts", cur->rollouts(), 1, 1000);
-  check.Range("curriculum.rollout_epsilon", cur->rollout_epsilon(), 0, 1);
-  if (plr) {
-    check.Range("curriculum.buffer_size", cur->buffer_size(), 1, 100000);
-    if (!(cur->temperature() > 0 && cur->temperature() <= 100)) {
-      check.Add(absl::InvalidArgumentError(absl::StrFormat(
-          "curriculum.temperature: %g is out of range (allowed more than 0, "
-          "up to 100)",
-          cur->temperature())));
-    }
-    check.Range("curriculum.staleness", cur->staleness(), 0, 1);
-    if (!(cur->replay_prob() > 0 && cur->replay_prob() <= 1)) {
-      check.Add(absl::InvalidArgumentError(absl::StrFormat(
-          "curriculum.replay_prob: %g is out of range (allowed more than 0, "
-          "up to 1)",
-          cur->replay_prob())));
-    }
-    if (!(cur->min_fill() > 0 && cur->min_fill() <= 1)) {
-      check.Add(absl::InvalidArgumentError(absl::StrFormat(
-          "curriculum.min_fill: %g is out of range (allowed more than 0, up "
-          "to 1)",
-          cur->min_fill())));
-    }
-  }
-  if (accel) check.Range("curriculum.edits", cur->edits(), 1, 100);
-  if (sfl) {
-    check.Range("curriculum.sfl_refresh_every", cur->sfl_refresh_every(), 1,
-                1e7);
-    check.Range("curriculum.sfl_samples", cur->sfl_samples(), 1, 1000000);
-    check.Range("curriculum.sfl_keep", cur->sfl_keep(), 1,
-                std::max(1, cur->sfl_samples()));
-    check.Range("curriculum.sfl_buffer_fraction", cur->sfl_buffer_fraction(), 0,
-                1);
-  }
-  return check.status();
-}
-
-}  // namespace
+namespace {}  // namespace
 
 absl::StatusOr<JobSpec> ResolveJobSpec(const JobSpec& overrides) {
   auto base =
@@ -306,7 +196,7 @@ absl::StatusOr<JobSpec> ResolveJobSpec(const JobSpec& overrides) {
         ga->min_distance()));
   }
 
-  if (auto st = ResolveCurriculum(s.mode(), cur); !st.ok()) return st;
+  if (auto st = ResolveCurriculumSpec(s.mode(), cur); !st.ok()) return st;
 
   auto dqn = ResolveDqnConfig(s.dqn());
   if (!dqn.ok()) return dqn.status();

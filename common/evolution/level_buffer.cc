@@ -10,20 +10,6 @@
 
 namespace scoe {
 
-std::vector<std::string> CurriculumKindNames() {
-  return {"ga", "plr", "accel", "sfl"};
-}
-
-absl::StatusOr<CurriculumKind> ParseCurriculumKind(absl::string_view name) {
-  if (name.empty() || name == "ga") return CurriculumKind::kGa;
-  if (name == "plr") return CurriculumKind::kPlr;
-  if (name == "accel") return CurriculumKind::kAccel;
-  if (name == "sfl") return CurriculumKind::kSfl;
-  return absl::InvalidArgumentError(absl::StrCat(
-      "curriculum.kind: '", name,
-      "' (allowed: ", absl::StrJoin(CurriculumKindNames(), ", "), ")"));
-}
-
 std::vector<double> ReplayDistribution(const CurriculumState& state,
                                        double temperature, double staleness) {
   const int n = state.buffer_size();

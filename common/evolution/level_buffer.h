@@ -2,8 +2,8 @@
 // accel, sfl; docs/coevolution.md, "Curricula"): Robust PLR's replay
 // distribution (rank prioritisation with temperature mixed with staleness),
 // its insertion rule, and SFL's top-T selection. Plain functions on a
-// CurriculumState message (what a checkpoint holds), so the coordinator
-// decides when they run and every draw comes from the caller's Rng.
+// CurriculumState message (what a checkpoint holds), so the curricula
+// decide when they run and every draw comes from the caller's Rng.
 #ifndef SCOE_COMMON_EVOLUTION_LEVEL_BUFFER_H_
 #define SCOE_COMMON_EVOLUTION_LEVEL_BUFFER_H_
 
@@ -18,11 +18,6 @@
 #include "proto/job.pb.h"
 
 namespace scoe {
-
-enum class CurriculumKind { kGa, kPlr, kAccel, kSfl };
-// "ga" (also an unset kind), "plr", "accel", "sfl".
-std::vector<std::string> CurriculumKindNames();
-absl::StatusOr<CurriculumKind> ParseCurriculumKind(absl::string_view name);
 
 // P(level i) = (1 - rho) P_S(i) + rho P_C(i) over `state.buffer` (Jiang et
 // al. 2021, eq. 1-2): P_S(i) = h_i^(1/beta) / sum_j h_j^(1/beta) with

@@ -94,17 +94,5 @@ TEST(LevelBufferTest, TopLevelsKeepsTheBestDistinct) {
   EXPECT_THAT(got, ElementsAre(6, 7, 5));
 }
 
-TEST(LevelBufferTest, KindNames) {
-  EXPECT_EQ(*ParseCurriculumKind(""), CurriculumKind::kGa);
-  EXPECT_EQ(*ParseCurriculumKind("ga"), CurriculumKind::kGa);
-  EXPECT_EQ(*ParseCurriculumKind("plr"), CurriculumKind::kPlr);
-  EXPECT_EQ(*ParseCurriculumKind("accel"), CurriculumKind::kAccel);
-  EXPECT_EQ(*ParseCurriculumKind("sfl"), CurriculumKind::kSfl);
-  auto bad = ParseCurriculumKind("paired");
-  ASSERT_FALSE(bad.ok());
-  EXPECT_THAT(std::string(bad.status().message()),
-              ::testing::HasSubstr("curriculum.kind: 'paired'"));
-}
-
 }  // namespace
 }  // namespace scoe

@@ -100,3 +100,38 @@ TEST(CurriculumRegistryTest, EverySpecNamesARegisteredCurriculum) {
 
 }  // namespace
 }  // namespace scoe
+
+namespace scoe {
+namespace {
+
+TEST(CurriculumRegistryTest, KindsResolveThroughTheirCurriculum) {
+  for (const char* kind : {"", "ga", "plr", "accel", "sfl"}) {
+    Curriculum c;
+    c.set_kind(kind);
+    EXPECT_TRUE(ResolveCurriculumSpec("scoe", &c).ok()) << kind;
+  }
+  Curriculum plr;
+  plr.set_kind("plr");
+  ASSERT_TRUE(ResolveCurriculumSpec("scoe", &plr).ok());
+  EXPECT_EQ(plr.buffer_size(), 500);
+  EXPECT_EQ(plr.score(), "pvl");
+  // "random" is a mode, not a kind.
+  for (const char* bad : {"random", "paired"}) {
+    Curriculum c;
+    c.set_kind(bad);
+    const absl::Status s = ResolveCurriculumSpec("scoe", &c);
+    EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_THAT(
+        std::string(s.message()),
+        ::testing::HasSubstr(absl::StrCat("curriculum.kind: '", bad,
+                                          "' (allowed: ga, plr, accel, sfl)")));
+  }
+  Curriculum in_random;
+  in_random.set_kind("sfl");
+  EXPECT_THAT(
+      std::string(ResolveCurriculumSpec("random", &in_random).message()),
+      ::testing::HasSubstr("needs mode scoe"));
+}
+
+}  // namespace
+}  // namespace scoe
