@@ -56,6 +56,8 @@ find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(CLI11 CONFIG REQUIRED)
+# Debian's libonnx (1.12): the ONNX protobuf, checker and shape inference.
+find_package(ONNX CONFIG REQUIRED)
 
 include_directories(${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 

@@ -35,7 +35,7 @@ namespace scoe::cli {
 namespace {
 
 struct CertifyArgs {
-  std::string model;
+  ModelOptions agent;
   LayoutOptions layout;
   bool json = false;
   std::optional<int> worst;    // default 10
@@ -58,7 +58,7 @@ absl::StatusOr<FactoryLayout> ModelLayout(const CertifyArgs& a,
   auto own = LayoutFromProto(model.layout());
   if (!own.ok()) {
     return absl::InvalidArgumentError(absl::StrCat(
-        "model '", a.model, "': its layout: ", own.status().message()));
+        "model '", a.agent.path(), "': its layout: ", own.status().message()));
   }
   if (a.layout.layout_path.empty()) return own;
   auto given = a.layout.Load();
@@ -79,7 +79,7 @@ absl::StatusOr<FactoryLayout> ModelLayout(const CertifyArgs& a,
     report = absl::StrJoin(lines, "\n");
     return absl::InvalidArgumentError(absl::StrCat(
         "--layout ", a.layout.layout_path, " is not the layout model '",
-        a.model,
+        a.agent.path(),
         "' was trained on (certify plays the agent on its own domain; leave "
         "out --layout to use the model's); model -> file:\n",
         report));
@@ -144,14 +144,23 @@ absl::StatusOr<std::vector<int>> Optima(const CertifyArgs& a,
 
 int RunCertify(const CertifyArgs& a) {
   const auto start = std::chrono::steady_clock::now();
-  Model model;
-  if (auto s = ReadBinaryProto(a.model, &model); !s.ok()) return Fail(s);
+  // An ONNX file carries no layout of its own unless `scoe export` wrote
+  // it: --layout names the domain it plays on.
+  std::optional<FactoryLayout> onnx_layout;
+  if (!a.agent.onnx_path.empty() && !a.layout.layout_path.empty()) {
+    auto given = a.layout.Load();
+    if (!given.ok()) return Fail(given.status());
+    onnx_layout = std::move(*given);
+  }
+  auto loaded = a.agent.Load(onnx_layout ? &*onnx_layout : nullptr);
+  if (!loaded.ok()) return Fail(loaded.status());
+  const Model& model = *loaded;
   auto layout = ModelLayout(a, model);
   if (!layout.ok()) return Fail(layout.status());
   auto net = NetworkFromModel(model, *layout);
   if (!net.ok()) {
-    return Fail(absl::InvalidArgumentError(
-        absl::StrCat("model '", a.model, "': ", net.status().message())));
+    return Fail(absl::InvalidArgumentError(absl::StrCat(
+        "model '", a.agent.path(), "': ", net.status().message())));
   }
   const int threads = a.threads.value_or(
       std::max(1, static_cast<int>(std::thread::hardware_concurrency())));
@@ -213,7 +222,7 @@ int RunCertify(const CertifyArgs& a) {
 
   CertifyReport report = BuildReport(*layout, masks, *optima, outcomes,
                                      a.worst.value_or(10), &index);
-  report.set_model(a.model);
+  report.set_model(a.agent.path());
   report.set_model_version(model.version());
   report.set_model_episodes(model.episodes());
   if (!hardest.empty()) {
@@ -264,10 +273,11 @@ void AddCertifyCommands(CLI::App& app) {
       "Play a model's greedy agent on every valid scenario of its layout "
       "against the exact optimum: success rate, score and optimality-gap "
       "distributions, the worst scenarios");
-  cmd->add_option("--model", a->model, "Model file (scoe.Model)")->required();
+  a->agent.Add(cmd);
   cmd->add_option("--layout", a->layout.layout_path,
                   "Layout textproto; must be the model's own (default: the "
-                  "model's)");
+                  "model's; for an ONNX file without a stored layout, the "
+                  "domain it plays on, default the shipped layout)");
   cmd->add_flag("--json", a->json,
                 "Print the report as JSON (a scoe.CertifyReport) instead of a "
                 "table");

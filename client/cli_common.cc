@@ -3,6 +3,8 @@
 #include <cstdio>
 
 #include "absl/strings/str_cat.h"
+#include "common/base/text_proto.h"
+#include "common/interop/onnx_import.h"
 #include "flags/cli_flags.h"
 
 namespace scoe::cli {
@@ -25,6 +27,29 @@ absl::StatusOr<FactoryLayout> LayoutOptions::Load() const {
     if (auto s = SetMaxSteps(*max_steps, &*layout); !s.ok()) return s;
   }
   return layout;
+}
+
+void ModelOptions::Add(CLI::App* cmd, bool required) {
+  CLI::Option_group* agent =
+      cmd->add_option_group("agent", required ? "The agent (exactly one)"
+                                              : "The agent (at most one)");
+  agent->add_option("--model", model_path, "Model file (scoe.Model)");
+  agent->add_option(
+      "--onnx", onnx_path,
+      "ONNX model file instead (from `scoe export` or e.g. torch.onnx.export; "
+      "mapped onto the project's network, see docs/onnx.md)");
+  if (required) {
+    agent->require_option(1);
+  } else {
+    agent->require_option(0, 1);
+  }
+}
+
+absl::StatusOr<Model> ModelOptions::Load(const FactoryLayout* layout) const {
+  if (!onnx_path.empty()) return ReadOnnxModel(onnx_path, layout);
+  Model model;
+  if (auto s = ReadBinaryProto(model_path, &model); !s.ok()) return s;
+  return model;
 }
 
 int Fail(const absl::Status& status) {

@@ -1,5 +1,5 @@
-// Local domain commands: scenario sample/check/count/id/get, solve, replay,
-// render.
+// Local domain commands: scenario sample/check/count/id/get, solve, replay
+// (of actions or of a model's greedy episode), render.
 #include <cstdint>
 #include <cstdio>
 #include <functional>
@@ -17,6 +17,8 @@
 #include "common/domain/scenario_index.h"
 #include "common/domain/smart_factory.h"
 #include "common/domain/solver.h"
+#include "common/eval/episode_trace.h"
+#include "common/learner/dqn.h"
 #include "flags/cli_flags.h"
 
 namespace scoe::cli {
@@ -206,39 +208,96 @@ void AddDomainCommands(CLI::App& app) {
   {
     auto* cmd = app.add_subcommand(
         "replay",
-        "Step a scenario through a list of actions, one JSON object per step");
+        "Step a scenario through a list of actions, or through a model's "
+        "greedy episode, one JSON object per step");
     auto a = std::make_shared<ScenarioArgs>();
     auto actions_text = std::make_shared<std::string>();
+    auto agent = std::make_shared<ModelOptions>();
     a->layout.Add(cmd);
     cmd->add_option("--scenario", a->scenario, "\"x,y;x,y;x,y;x,y\"")
         ->required();
-    cmd->add_option("--actions", *actions_text, "Comma-separated N,E,S,W,P,D")
-        ->required();
-    SetRunner(cmd, [a, actions_text]() {
+    auto* actions_opt = cmd->add_option("--actions", *actions_text,
+                                        "Comma-separated N,E,S,W,P,D");
+    agent->Add(cmd, /*required=*/false);
+    SetRunner(cmd, [a, actions_text, agent, actions_opt]() {
+      if (actions_opt->count() == 0 && !agent->given()) {
+        return Fail(absl::InvalidArgumentError(
+            "replay needs --actions, --model or --onnx"));
+      }
+      if (actions_opt->count() > 0 && agent->given()) {
+        return Fail(absl::InvalidArgumentError(
+            "replay takes --actions or a model (--model, --onnx), not both"));
+      }
+      // A model plays on its own layout unless --layout names one (an ONNX
+      // file without a stored layout: the shipped one).
+      std::optional<Model> model;
+      ScenarioArgs args = *a;
+      if (agent->given() && args.layout.layout_path.empty()) {
+        auto loaded = agent->Load();
+        if (!loaded.ok()) return Fail(loaded.status());
+        model = std::move(*loaded);
+      }
       FactoryLayout layout;
       Scenario s;
       int code;
-      if (!Prepare(*a, &layout, &s, &code)) return code;
-      auto actions = ParsePlan(*actions_text);
-      if (!actions.ok()) return Fail(actions.status());
+      if (model.has_value()) {
+        auto own = LayoutFromProto(model->layout());
+        if (!own.ok()) {
+          return Fail(absl::InvalidArgumentError(
+              absl::StrCat("model '", agent->path(),
+                           "': its layout: ", own.status().message())));
+        }
+        layout = std::move(*own);
+        if (args.layout.max_steps.has_value()) {
+          if (auto st = SetMaxSteps(*args.layout.max_steps, &layout); !st.ok())
+            return Fail(st);
+        }
+        auto parsed = ParseScenario(layout, args.scenario);
+        if (!parsed.ok()) return Fail(parsed.status());
+        s = *parsed;
+      } else if (!Prepare(args, &layout, &s, &code)) {
+        return code;
+      }
       if (auto st = ScenarioSpace(layout).Check(s); !st.ok()) {
         std::fprintf(stderr, "scoe: invalid scenario: %s\n",
                      std::string(st.message()).c_str());
         return kExitNo;
       }
+      std::vector<int> actions;
+      std::optional<EpisodeTrace> greedy;
+      if (agent->given()) {
+        // The model's greedy episode as the evaluator plays it (loop cut
+        // included); its actions are then stepped and printed as a list.
+        if (!model.has_value()) {
+          auto loaded = agent->Load(&layout);
+          if (!loaded.ok()) return Fail(loaded.status());
+          model = std::move(*loaded);
+        }
+        auto net = NetworkFromModel(*model, layout);
+        if (!net.ok()) {
+          return Fail(absl::InvalidArgumentError(absl::StrCat(
+              "model '", agent->path(), "': ", net.status().message())));
+        }
+        greedy = TraceGreedy(*net, layout, s.Mask());
+        actions = greedy->actions;
+      } else {
+        auto parsed = ParsePlan(*actions_text);
+        if (!parsed.ok()) return Fail(parsed.status());
+        actions = std::move(*parsed);
+      }
       const Factory factory(layout, s);
       FactoryState state = factory.Initial();
       int score = 0;
       bool done = false, success = false;
-      for (size_t i = 0; i < actions->size(); ++i) {
+      for (size_t i = 0; i < actions.size(); ++i) {
         if (done) {
           std::fflush(stdout);
           return Fail(absl::InvalidArgumentError(absl::StrCat(
               "action ", i + 1, " (",
-              std::string(1, kActionLetters[(*actions)[i]]),
+              std::string(1, kActionLetters[actions[i]]),
               ") comes after the episode ended at step ", state.t)));
         }
-        const StepResult r = factory.Step(state, (*actions)[i]);
+        const StepResult r = factory.Step(state, actions[i]);
         score += static_cast<int>(r.reward);
         done = r.done;
         success = r.success;
@@ -246,9 +305,19 @@ void AddDomainCommands(CLI::App& app) {
             "{\"t\": %d, \"action\": \"%c\", \"reward\": %d, \"agent\": [%d, "
             "%d], "
             "\"carrying\": %d, \"done\": %s}\n",
-            state.t, kActionLetters[(*actions)[i]], static_cast<int>(r.reward),
+            state.t, kActionLetters[actions[i]], static_cast<int>(r.reward),
             layout.CellX(state.agent), layout.CellY(state.agent), state.carried,
             done ? "true" : "false");
+      }
+      if (greedy.has_value() && greedy->looped) {
+        // The evaluator finishes a loop in closed form: the score of
+        // repeating it up to max_steps.
+        std::printf(
+            "{\"score\": %d, \"success\": %s, \"steps\": %d, \"looped\": "
+            "true, \"loop_start\": %d}\n",
+            greedy->score, greedy->success ? "true" : "false", greedy->steps,
+            greedy->loop_start);
+        return 0;
       }
       std::printf("{\"score\": %d, \"success\": %s, \"steps\": %d}\n", score,
                   success ? "true" : "false", state.t);

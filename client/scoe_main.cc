@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   scoe::cli::AddDomainCommands(app);
   scoe::cli::AddLearnCommands(app);
   scoe::cli::AddCertifyCommands(app);
+  scoe::cli::AddExportCommands(app);
   scoe::cli::AddRunCommands(app);
   scoe::cli::AddRemoteCommands(app);
   scoe::cli::AddSweepCommands(app);

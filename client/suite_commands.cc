@@ -1,5 +1,6 @@
-// `scoe suite run`: any model against a scenario suite (a job's
-// suite.textproto), with a pass/fail verdict per scenario and a JUnit report.
+// `scoe suite run`: any model (a scoe.Model or an ONNX file) against a scenario
+// suite (a job's suite.textproto), with a pass/fail verdict per scenario and a
+// JUnit report.
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -14,16 +15,23 @@ namespace {
 
 struct SuiteArgs {
   std::string suite;
-  std::string model;
+  ModelOptions agent;
   std::string junit;
 };
 
 int RunSuiteCommand(const SuiteArgs& a) {
   TestSuite suite;
   if (auto s = ReadTextProto(a.suite, &suite); !s.ok()) return Fail(s);
-  Model model;
-  if (auto s = ReadBinaryProto(a.model, &model); !s.ok()) return Fail(s);
-  auto results = RunSuite(suite, model);
+  // An ONNX agent plays on the suite's layout.
+  auto layout = LayoutFromProto(suite.layout());
+  if (!layout.ok()) {
+    return Fail(absl::InvalidArgumentError(absl::StrCat(
+        "suite '", a.suite, "': its layout: ", layout.status().message())));
+  }
+  auto model = a.agent.Load(&*layout);
+  if (!model.ok()) return Fail(model.status());
+  if (!a.agent.onnx_path.empty()) *model->mutable_layout() = suite.layout();
+  auto results = RunSuite(suite, *model);
   if (!results.ok()) return Fail(results.status());
   int passed = 0;
   for (const SuiteCaseResult& r : *results) {
@@ -55,7 +63,7 @@ void AddSuiteCommands(CLI::App& app) {
   cmd->add_option("--suite", a->suite,
                   "suite.textproto (from scoe run/results)")
       ->required();
-  cmd->add_option("--model", a->model, "Model file (scoe.Model)")->required();
+  a->agent.Add(cmd);
   cmd->add_option("--junit", a->junit, "Also write a JUnit XML report here");
   SetRunner(cmd, [a]() { return RunSuiteCommand(*a); });
 }

@@ -5,6 +5,7 @@
 #   scoe_nn         nn/          the network, its kernels, Adam, losses
 #   scoe_learner    learner/     the DQN learner (on scoe_domain + scoe_nn)
 #   scoe_eval       eval/        greedy evaluation, certify, the optima cache
+#   scoe_interop    interop/     ONNX import and export (on scoe_learner)
 #   scoe_evolution  evolution/   GA, fitness, job spec, coordinator, suites
 #   scoe_runner     runner/      unit runner, a whole job in one process,
 #                                the results directory
@@ -16,6 +17,7 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt)
 endif()
 add_subdirectory(learner)
 add_subdirectory(eval)
+add_subdirectory(interop)
 add_subdirectory(evolution)
 add_subdirectory(runner)
 add_subdirectory(experiment)

@@ -15,7 +15,7 @@ RUN apt-get update -q \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
       cmake make g++ pkg-config ca-certificates \
       libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler \
-      libabsl-dev libeigen3-dev libcli11-dev prometheus-cpp-dev libssl-dev \
+      libabsl-dev libeigen3-dev libcli11-dev libonnx-dev prometheus-cpp-dev libssl-dev \
       libcivetweb-dev libjs-chart.js \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
@@ -41,7 +41,7 @@ RUN cmake -S . -B /build -DCMAKE_BUILD_TYPE=Release -DSCOE_ARCH=portable \
 FROM debian:bookworm-slim
 RUN apt-get update -q \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
-      libgrpc++1.51 libprotobuf32 libabsl20220623 libssl3 \
+      libgrpc++1.51 libprotobuf32 libabsl20220623 libssl3 libonnx1 \
       libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 libcivetweb1 ca-certificates \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --uid 10001 --user-group --home-dir /data --no-create-home scoe \

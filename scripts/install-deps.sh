@@ -7,7 +7,7 @@ set -euo pipefail
 packages=(cmake make g++ pkg-config git ca-certificates
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libabsl-dev libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev
-  libcli11-dev openssl libssl-dev prometheus-cpp-dev python3 python3-grpcio python3-protobuf
+  libcli11-dev libonnx-dev openssl libssl-dev prometheus-cpp-dev python3 python3-grpcio python3-protobuf
   clang libfuzzer-14-dev libclang-rt-14-dev
   python3-yaml iproute2
   python3-numpy python3-scipy python3-matplotlib python3-pytest

@@ -92,3 +92,6 @@ foreach(t ${SCOE_FUZZ_TARGETS})
 endforeach()
 add_subdirectory(deploy)
 add_subdirectory(browser)
+
+# ONNX import and export (common/interop/).
+scoe_test(interop_test SOURCES interop/onnx_test.cc LIBS scoe_interop scoe_eval)
