@@ -40,3 +40,6 @@ if(TARGET scoe-server)
       ENVIRONMENT "SCOE_BIN_DIR=${CMAKE_BINARY_DIR}")
   endif()
 endif()
+# `scoe certify --onnx` against `--model` on the same model (docs/onnx.md).
+add_executable(onnx_certify_bench onnx_certify_bench.cc)
+target_link_libraries(onnx_certify_bench PRIVATE scoe_interop scoe_eval)
