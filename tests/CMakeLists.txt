@@ -77,7 +77,7 @@ endif()
 # corpus for SCOE_FUZZ_SECONDS.
 set(SCOE_FUZZ_SECONDS 25 CACHE STRING "Seconds each fuzz target runs in ctest")
 set(SCOE_FUZZ_TARGETS scenario actions layout job_spec suite model learner_state hub
-  sweep hardest optima_cache)
+  sweep hardest optima_cache onnx)
 set(fuzz_driver ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh)
 add_test(NAME fuzz_build
   COMMAND ${fuzz_driver} build ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/fuzz)
@@ -95,3 +95,6 @@ add_subdirectory(browser)
 
 # ONNX import and export (common/interop/).
 scoe_test(interop_test SOURCES interop/onnx_test.cc LIBS scoe_interop scoe_eval)
+# `scoe export` and the --onnx agents end to end.
+scoe_test(cli_onnx_test SOURCES client/cli_onnx_test.cc LIBS scoe_base scoe_proto)
+add_dependencies(cli_onnx_test scoe)
