@@ -1,8 +1,9 @@
-// See onnx_import.h. Three passes: every node's op is one the mapping knows
-// (so an unknown op is named before libonnx says anything), libonnx's
-// checker and strict shape inference (a malformed or inconsistent graph),
-// then a walk down the chain that fills a scoe.Model, converting weights
-// from ONNX's layouts to the network's (nn/network.h).
+// See onnx_import.h. Four passes: every node's op is one the mapping knows
+// (so an unknown op is named before libonnx says anything); libonnx's
+// checker (a malformed graph); a walk down the chain that checks every node
+// against the project's network; libonnx's strict shape inference (a graph
+// whose declared shapes disagree). Then the weights are converted from
+// ONNX's layouts to the network's (nn/network.h) into a scoe.Model.
 #include "common/interop/onnx_import.h"
 
 #include <algorithm>
@@ -799,12 +800,6 @@ absl::StatusOr<Model> ModelFromOnnx(absl::string_view bytes,
   }
   try {
     onnx::checker::check_model(*to_check);
-    onnx::ModelProto inferred = *to_check;
-    onnx::shape_inference::InferShapes(
-        inferred, onnx::OpSchemaRegistry::Instance(),
-        onnx::ShapeInferenceOptions(/*check_type_val=*/true,
-                                    /*strict_mode_val=*/1,
-                                    /*data_prop_val=*/false));
   } catch (const std::exception& e) {
     return Refuse(absl::StrCat("ONNX's checker refuses the model: ", e.what()));
   }
@@ -845,6 +840,21 @@ absl::StatusOr<Model> ModelFromOnnx(absl::string_view bytes,
         "or MatMul + Add) ending in the graph output (",
         c.dense.size(), " dense layers found",
         c.needs_relu ? ", the last without its Relu" : "", ")"));
+  }
+
+  // Shape inference only now: libonnx 1.12's divides by a Conv's strides
+  // unchecked (fuzz_onnx found it), and the mapping has by now refused
+  // every attribute but the project's own.
+  try {
+    onnx::ModelProto inferred = *to_check;
+    onnx::shape_inference::InferShapes(
+        inferred, onnx::OpSchemaRegistry::Instance(),
+        onnx::ShapeInferenceOptions(/*check_type_val=*/true,
+                                    /*strict_mode_val=*/1,
+                                    /*data_prop_val=*/false));
+  } catch (const std::exception& e) {
+    return Refuse(
+        absl::StrCat("ONNX's shape inference refuses the model: ", e.what()));
   }
 
   // The project's network: conv layers first ((kh, kw, in, out) kernels),

@@ -36,7 +36,7 @@ case "$mode" in
     # Per-target limits: readers of binary files must not allocate without
     # bound (a small corrupt file asking for a huge network or buffer).
     malloc_limit=2048
-    case "$target" in model|learner_state) malloc_limit=512 ;; esac
+    case "$target" in model|learner_state|onnx) malloc_limit=512 ;; esac
     export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1:allocator_may_return_null=0}
     export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
     log="$build/fuzz_$target.log"
