@@ -128,7 +128,7 @@ int RunTrain(const TrainArgs& a) {
 }
 
 struct EvalArgs {
-  std::string model;
+  ModelOptions agent;
   std::optional<int> count;      // default 1000
   std::optional<uint64_t> seed;  // default 1
   bool json = false;
@@ -136,8 +136,9 @@ struct EvalArgs {
 };
 
 int RunEval(const EvalArgs& a) {
-  Model model;
-  if (auto s = ReadBinaryProto(a.model, &model); !s.ok()) return Fail(s);
+  auto loaded = a.agent.Load();
+  if (!loaded.ok()) return Fail(loaded.status());
+  const Model& model = *loaded;
   auto layout = LayoutFromProto(model.layout());
   if (!layout.ok()) return Fail(layout.status());
   const int count = a.count.value_or(1000);
@@ -161,7 +162,7 @@ int RunEval(const EvalArgs& a) {
         count, r.mean_score, r.success_rate, r.mean_gap, r.mean_optimum, secs);
   } else {
     std::printf("model           %s (version %lld, %lld training episodes)\n",
-                a.model.c_str(), static_cast<long long>(model.version()),
+                a.agent.path().c_str(), static_cast<long long>(model.version()),
                 static_cast<long long>(model.episodes()));
     std::printf("scenarios       %d (seed %llu)\n", count,
                 static_cast<unsigned long long>(seed));
@@ -216,8 +217,7 @@ void AddLearnCommands(CLI::App& app) {
     auto a = std::make_shared<EvalArgs>();
     auto* cmd = app.add_subcommand(
         "eval", "Evaluate a model's greedy agent on random valid scenarios");
-    cmd->add_option("--model", a->model, "Model file written by train or run")
-        ->required();
+    a->agent.Add(cmd);
     flags::AddNumber(cmd, "--count", &a->count, 1, 1000000,
                      "Scenarios, 1..1000000 (default 1000)");
     flags::AddNumber<uint64_t>(

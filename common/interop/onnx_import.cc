@@ -65,6 +65,30 @@ std::string Dims(const std::vector<int64_t>& dims) {
   return absl::StrCat("[", absl::StrJoin(dims, ", "), "]");
 }
 
+// The `count` values of `t`, from raw_data (little-endian, as this
+// machine) or from its typed field `typed`.
+template <typename T, typename Repeated>
+absl::Status CopyValues(const onnx::TensorProto& t, const Repeated& typed,
+                        absl::string_view what,
+                        const std::vector<int64_t>& dims, int64_t count,
+                        std::vector<T>* out) {
+  const bool raw = t.has_raw_data();
+  const int64_t given =
+      raw ? static_cast<int64_t>(t.raw_data().size() / sizeof(T))
+          : typed.size();
+  if (given != count || (raw && t.raw_data().size() % sizeof(T) != 0)) {
+    return Refuse(absl::StrCat(what, ": ", given, " values, its dims ",
+                               Dims(dims), " need ", count));
+  }
+  out->resize(count);
+  if (raw) {
+    std::memcpy(out->data(), t.raw_data().data(), count * sizeof(T));
+  } else {
+    std::copy(typed.begin(), typed.end(), out->begin());
+  }
+  return absl::OkStatus();
+}
+
 absl::StatusOr<Tensor> ReadTensor(const onnx::TensorProto& t,
                                   absl::string_view what) {
   if (t.data_location() == onnx::TensorProto::EXTERNAL ||
@@ -92,38 +116,18 @@ absl::StatusOr<Tensor> ReadTensor(const onnx::TensorProto& t,
   for (int64_t d : out.dims) {
     if (d == 0) count = 0;
   }
-  const bool raw = t.has_raw_data();
   if (t.data_type() == onnx::TensorProto::FLOAT) {
     out.is_float = true;
-    const int64_t given =
-        raw ? static_cast<int64_t>(t.raw_data().size() / sizeof(float))
-            : t.float_data_size();
-    if (given != count || (raw && t.raw_data().size() % sizeof(float) != 0)) {
-      return Refuse(absl::StrCat(what, ": ", given, " values, its dims ",
-                                 Dims(out.dims), " need ", count));
-    }
-    out.floats.resize(count);
-    if (raw) {
-      std::memcpy(out.floats.data(), t.raw_data().data(),
-                  count * sizeof(float));
-    } else {
-      std::copy(t.float_data().begin(), t.float_data().end(),
-                out.floats.begin());
+    if (auto s =
+            CopyValues(t, t.float_data(), what, out.dims, count, &out.floats);
+        !s.ok()) {
+      return s;
     }
   } else if (t.data_type() == onnx::TensorProto::INT64) {
-    const int64_t given =
-        raw ? static_cast<int64_t>(t.raw_data().size() / sizeof(int64_t))
-            : t.int64_data_size();
-    if (given != count || (raw && t.raw_data().size() % sizeof(int64_t) != 0)) {
-      return Refuse(absl::StrCat(what, ": ", given, " values, its dims ",
-                                 Dims(out.dims), " need ", count));
-    }
-    out.ints.resize(count);
-    if (raw) {
-      std::memcpy(out.ints.data(), t.raw_data().data(),
-                  count * sizeof(int64_t));
-    } else {
-      std::copy(t.int64_data().begin(), t.int64_data().end(), out.ints.begin());
+    if (auto s =
+            CopyValues(t, t.int64_data(), what, out.dims, count, &out.ints);
+        !s.ok()) {
+      return s;
     }
   } else {
     return Refuse(
