@@ -158,6 +158,19 @@ std::optional<std::vector<int64_t>> IntsAttr(const onnx::NodeProto& n,
   return std::vector<int64_t>(a->ints().begin(), a->ints().end());
 }
 
+// The ops torch writes for a shape computed from the input (x.view(
+// x.size(0), -1) with a dynamic batch) get a hint.
+std::string ShapeHint(const std::string& op) {
+  static const char* const kShapeOps[] = {"Shape",  "Gather",  "Unsqueeze",
+                                          "Concat", "Squeeze", "Slice"};
+  if (std::find(std::begin(kShapeOps), std::end(kShapeOps), op) ==
+      std::end(kShapeOps)) {
+    return "";
+  }
+  return "; a shape computed in the graph? flatten with a constant shape: "
+         "torch.flatten(x, 1) or nn.Flatten()";
+}
+
 // Pass 1: only ops the mapping knows, in the default domain.
 absl::Status CheckOps(const onnx::GraphProto& g) {
   static const char* const kOps[] = {
@@ -173,7 +186,7 @@ absl::Status CheckOps(const onnx::GraphProto& g) {
           n.domain().empty() ? ""
                              : absl::StrCat(" of domain '", n.domain(), "'"),
           ": op not allowed; allowed (default domain): ", kOnnxAllowedOps,
-          " (docs/onnx.md)"));
+          " (docs/onnx.md)", ShapeHint(n.op_type())));
     }
   }
   return absl::OkStatus();

@@ -465,6 +465,7 @@ TEST(OnnxTest, AShapeComputedInTheGraphIsRefusedWithAHint) {
   shape->add_input("net.0.relu");
   const std::string e = Refusal(g.Bytes(), l);
   EXPECT_THAT(e, HasSubstr("(Shape): op not allowed"));
+  EXPECT_THAT(e, HasSubstr("torch.flatten(x, 1) or nn.Flatten()"));
 }
 
 TEST(OnnxTest, WrongShapesAndSizesAreRefusedBeforeAnyModelExists) {
