@@ -20,16 +20,20 @@
 #include "absl/strings/str_split.h"
 #include "absl/strings/strip.h"
 #include "client/cli_common.h"
+#include "client/remote.h"
+#include "client/remote_commands.h"
 #include "common/base/text_proto.h"
 #include "common/domain/scenario.h"
 #include "common/domain/scenario_index.h"
 #include "common/eval/certify.h"
 #include "common/eval/certify_units.h"
 #include "common/eval/optima_cache.h"
+#include "common/evolution/job_spec.h"
 #include "common/learner/dqn.h"
 #include "flags/cli_flags.h"
 #include "google/protobuf/util/json_util.h"
 #include "google/protobuf/util/message_differencer.h"
+#include "proto/scoe_service.grpc.pb.h"
 
 namespace scoe::cli {
 namespace {
@@ -45,6 +49,10 @@ struct CertifyArgs {
   std::string members;
   std::optional<std::string> cache_dir;  // default DefaultCacheDir()
   bool no_cache = false;
+  // --server: certify as a job of the service (RunRemoteCertify).
+  Remote remote;
+  bool detach = false;
+  std::optional<double> reconnect_seconds;
 };
 
 double Since(std::chrono::steady_clock::time_point t) {
@@ -142,7 +150,28 @@ absl::StatusOr<std::vector<int>> Optima(const CertifyArgs& a,
   return optima;
 }
 
-int RunCertify(const CertifyArgs& a) {
+// The report as local certify prints it: a table, or JSON.
+int PrintReport(const CertifyReport& report, bool json) {
+  if (json) {
+    google::protobuf::util::JsonPrintOptions options;
+    options.add_whitespace = true;
+    options.always_print_primitive_fields = true;
+    options.preserve_proto_field_names = true;
+    std::string json;
+    if (auto s =
+            google::protobuf::util::MessageToJsonString(report, &json, options);
+        !s.ok()) {
+      return Fail(absl::InternalError(
+          absl::StrCat("cannot print the report as JSON: ", s.ToString())));
+    }
+    std::fputs(json.c_str(), stdout);
+  } else {
+    std::fputs(FormatReport(report).c_str(), stdout);
+  }
+  return 0;
+}
+
+int RunLocalCertify(const CertifyArgs& a) {
   const auto start = std::chrono::steady_clock::now();
   // An ONNX file carries no layout of its own unless `scoe export` wrote
   // it: --layout names the domain it plays on.
@@ -245,23 +274,125 @@ int RunCertify(const CertifyArgs& a) {
   timing->set_optima_source(optima_source);
   timing->set_threads(threads);
   timing->set_total_seconds(Since(start));
-  if (a.json) {
-    google::protobuf::util::JsonPrintOptions options;
-    options.add_whitespace = true;
-    options.always_print_primitive_fields = true;
-    options.preserve_proto_field_names = true;
-    std::string json;
-    if (auto s =
-            google::protobuf::util::MessageToJsonString(report, &json, options);
-        !s.ok()) {
-      return Fail(absl::InternalError(
-          absl::StrCat("cannot print the report as JSON: ", s.ToString())));
-    }
-    std::fputs(json.c_str(), stdout);
-  } else {
-    std::fputs(FormatReport(report).c_str(), stdout);
+  return PrintReport(report, a.json);
+}
+
+// `scoe certify --server`: the file uploaded as a certify job (mode
+// "certify"), which the server validates and the fleet's evaluators run;
+// waits for it like `scoe watch` and prints the report local certify would
+// (its figures are the same; the timing is the job's), or with --detach
+// prints the job id.
+int RunRemoteCertify(const CertifyArgs& a) {
+  if (!a.hardest.empty() || !a.members.empty() || a.worst || a.threads ||
+      a.batch || a.cache_dir || a.no_cache) {
+    return Fail(absl::InvalidArgumentError(
+        "--hardest, --members, --worst, --threads, --batch, --cache-dir and "
+        "--no-cache are for a local certify (leave out --server); a certify "
+        "job lists the 10 worst scenarios"));
   }
-  return 0;
+  JobSpec spec;
+  spec.set_mode("certify");
+  spec.set_name(absl::StrCat("certify ", a.agent.path()));
+  const std::string& path = a.agent.path();
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec) {
+    return Fail(absl::NotFoundError(
+        absl::StrCat("cannot read '", path, "': ", ec.message())));
+  }
+  if (size > kMaxCertifyUploadBytes) {
+    return Fail(absl::InvalidArgumentError(absl::StrFormat(
+        "'%s': %d bytes, over the limit of a certify upload (%d bytes)", path,
+        size, kMaxCertifyUploadBytes)));
+  }
+  if (!a.agent.onnx_path.empty()) {
+    // The bytes as they are: the server imports and checks them.
+    auto bytes = ReadFile(path);
+    if (!bytes.ok()) return Fail(bytes.status());
+    spec.set_certify_onnx(*std::move(bytes));
+    if (!a.layout.layout_path.empty()) {
+      auto given = a.layout.Load();
+      if (!given.ok()) return Fail(given.status());
+      *spec.mutable_layout() = given->source;
+    }
+  } else {
+    auto model = a.agent.Load();
+    if (!model.ok()) return Fail(model.status());
+    auto layout = ModelLayout(a, *model);
+    if (!layout.ok()) return Fail(layout.status());
+    *spec.mutable_certify_model() = *std::move(model);
+  }
+  auto conn = Connection::Open(a.remote);
+  if (!conn.ok()) return Fail(conn.status());
+  v1::SubmitRequest req;
+  *req.mutable_spec() = std::move(spec);
+  v1::SubmitResponse resp;
+  // The server solves (or loads) the optima of the layout once per process.
+  if (auto s = conn->Call(&v1::JobService::Stub::Submit, req, &resp,
+                          absl::Minutes(10));
+      !s.ok()) {
+    return Fail(s);
+  }
+  if (a.detach) {
+    std::fprintf(stderr,
+                 "submitted certify job (follow it with `scoe watch %s`)\n",
+                 resp.job_id().c_str());
+    std::printf("%s\n", resp.job_id().c_str());
+    return 0;
+  }
+  std::fprintf(stderr, "submitted certify job %s\n", resp.job_id().c_str());
+  // WatchJob prints the job's end on stdout: kept off it, so that stdout is
+  // the report alone (as local certify's is).
+  std::fflush(stdout);
+  const int watched = [&] {
+    const int saved = dup(fileno(stdout));
+    std::fflush(stdout);
+    dup2(fileno(stderr), fileno(stdout));
+    const int rc = WatchJob(a.remote, resp.job_id(), a.reconnect_seconds);
+    std::fflush(stdout);
+    dup2(saved, fileno(stdout));
+    close(saved);
+    return rc;
+  }();
+  if (watched != 0) return watched;
+  v1::FetchResultsRequest fetch;
+  fetch.set_job_id(resp.job_id());
+  v1::FetchResultsResponse files;
+  if (auto s = conn->Call(&v1::JobService::Stub::FetchResults, fetch, &files,
+                          absl::Seconds(60));
+      !s.ok()) {
+    return Fail(s);
+  }
+  for (const v1::ResultFile& f : files.files()) {
+    if (f.name() != "certify.pb") continue;
+    CertifyReport report;
+    if (!report.ParseFromString(f.content())) {
+      return Fail(absl::DataLossError(absl::StrCat(
+          "job ", resp.job_id(), ": certify.pb is not a CertifyReport")));
+    }
+    report.set_model(path);
+    v1::GetJobRequest get;
+    get.set_job_id(resp.job_id());
+    v1::JobStatus st;
+    if (conn->Call(&v1::JobService::Stub::Get, get, &st, absl::Seconds(10))
+            .ok()) {
+      std::fprintf(stderr,
+                   "job %s: %lld certify units on the service's evaluators, "
+                   "wall %.1fs\n",
+                   st.job_id().c_str(),
+                   static_cast<long long>(st.units_completed()),
+                   st.wall_seconds());
+    }
+    return PrintReport(report, a.json);
+  }
+  return Fail(absl::NotFoundError(absl::StrCat(
+      "job ", resp.job_id(), " succeeded without a certify.pb result")));
+}
+
+int RunCertify(const CertifyArgs& a) {
+  return a.detach ? Fail(absl::InvalidArgumentError(
+                        "--detach submits a certify job: it needs --server"))
+                  : RunLocalCertify(a);
 }
 
 }  // namespace
@@ -303,7 +434,18 @@ void AddCertifyCommands(CLI::App& app) {
       "$XDG_CACHE_HOME/scoe, else ~/.cache/scoe)");
   cmd->add_flag("--no-cache", a->no_cache,
                 "Neither read nor write the optima cache");
-  SetRunner(cmd, [a]() { return RunCertify(*a); });
+  a->remote.Add(cmd, /*server_env=*/false);
+  cmd->add_flag("--detach", a->detach,
+                "With --server: print the job's id and return instead of "
+                "waiting for its report");
+  flags::AddNumber(cmd, "--reconnect-seconds", &a->reconnect_seconds, 0.0,
+                   86400.0,
+                   "With --server: how long to keep reconnecting to a lost "
+                   "server while waiting (default 120)");
+  CLI::Option* server = cmd->get_option("--server");
+  SetRunner(cmd, [a, server]() {
+    return server->count() > 0 ? RunRemoteCertify(*a) : RunCertify(*a);
+  });
 }
 
 }  // namespace scoe::cli

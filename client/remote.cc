@@ -8,12 +8,13 @@
 
 namespace scoe::cli {
 
-void Remote::Add(CLI::App* cmd) {
+void Remote::Add(CLI::App* cmd, bool server_env) {
   // The environment variables let a container or a shell session set the
   // server once (docker-compose's cli service does).
-  cmd->add_option("--server", client.server,
-                  "scoe-server address (default 127.0.0.1:50051)")
-      ->envname("SCOE_SERVER");
+  CLI::Option* server =
+      cmd->add_option("--server", client.server,
+                      "scoe-server address (default 127.0.0.1:50051)");
+  if (server_env) server->envname("SCOE_SERVER");
   cmd->add_option("--tls-ca", client.tls_ca,
                   "PEM CA of the server's certificate (enables TLS)")
       ->envname("SCOE_TLS_CA");

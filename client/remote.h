@@ -18,7 +18,9 @@ namespace scoe::cli {
 
 struct Remote {
   rpc::ClientOptions client;
-  void Add(CLI::App* cmd);
+  // `server_env`: --server defaults to $SCOE_SERVER (false for a command
+  // that --server switches to its remote form, `scoe certify`).
+  void Add(CLI::App* cmd, bool server_env = true);
 };
 
 // "<server>: <CODE>: <message>" of a failed call, with the call's code.

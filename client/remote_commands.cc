@@ -179,75 +179,8 @@ int RunCancel(const JobArgs& a) {
   return 0;
 }
 
-// Exit 0 when the job succeeds, kExitNo when it fails or is cancelled.
 int RunWatch(const JobArgs& a) {
-  auto conn = Connection::Open(a.remote);
-  if (!conn.ok()) return Fail(conn.status());
-  const bool tty = isatty(fileno(stderr));
-  absl::Time last_print = absl::InfinitePast();
-  absl::Time lost_since = absl::InfinitePast();
-  absl::Duration backoff = absl::Milliseconds(200);
-  while (true) {
-    v1::WatchRequest req;
-    req.set_job_id(a.job_id);
-    // A stream lives as long as the job; the deadline only bounds a silent
-    // server (events come at least every 2 s), and the loop reconnects.
-    auto ctx = conn->Context(absl::Hours(24 * 7));
-    auto reader = conn->stub().Watch(ctx.get(), req);
-    v1::JobStatus st;
-    while (reader->Read(&st)) {
-      lost_since = absl::InfinitePast();
-      backoff = absl::Milliseconds(200);
-      const absl::Time now = absl::Now();
-      const bool end = rpc::JobEnded(st.state());
-      if (end || now - last_print >=
-                     (tty ? absl::Milliseconds(200) : absl::Seconds(5))) {
-        last_print = now;
-        const double frac = st.total_episodes() > 0
-                                ? 1.0 * st.episodes() / st.total_episodes()
-                                : 0;
-        std::string eta = "?";
-        if (frac > 0.02 && !end) {
-          eta = absl::StrFormat("%.0fs", st.wall_seconds() * (1 - frac) / frac);
-        }
-        std::fprintf(stderr,
-                     "%s%s %s episodes %lld/%lld  phase %s  generation %d  "
-                     "last test: %s  "
-                     "units q%d/l%d  elapsed %.0fs  eta %s%s",
-                     tty ? "\r\033[K" : "", st.job_id().c_str(),
-                     st.mode().c_str(), static_cast<long long>(st.episodes()),
-                     static_cast<long long>(st.total_episodes()),
-                     st.phase().c_str(), st.generation(), LastTest(st).c_str(),
-                     st.units_queued(), st.units_leased(), st.wall_seconds(),
-                     eta.c_str(), tty && !end ? "" : "\n");
-      }
-      if (end) {
-        reader->Finish().IgnoreError();
-        std::printf("job %s %s%s%s (wall %.1fs)\n", st.job_id().c_str(),
-                    rpc::JobStateName(st.state()),
-                    st.error().empty() ? "" : ": ", st.error().c_str(),
-                    st.wall_seconds());
-        return st.state() == v1::JOB_STATE_SUCCEEDED ? 0 : kExitNo;
-      }
-    }
-    grpc::Status s = reader->Finish();
-    if (s.error_code() != grpc::StatusCode::UNAVAILABLE &&
-        s.error_code() != grpc::StatusCode::DEADLINE_EXCEEDED && !s.ok()) {
-      return RpcFail(a.remote, s);
-    }
-    const absl::Time now = absl::Now();
-    if (lost_since == absl::InfinitePast()) {
-      lost_since = now;
-      std::fprintf(stderr, "%sscoe: lost %s (%s); reconnecting\n",
-                   tty ? "\n" : "", a.remote.client.server.c_str(),
-                   s.error_message().c_str());
-    } else if (now - lost_since >
-               absl::Seconds(a.reconnect_seconds.value_or(120))) {
-      return RpcFail(a.remote, s);
-    }
-    absl::SleepFor(backoff);
-    backoff = std::min(backoff * 2, absl::Seconds(5));
-  }
+  return WatchJob(a.remote, a.job_id, a.reconnect_seconds);
 }
 
 int RunResults(const JobArgs& a) {
@@ -297,6 +230,77 @@ int RunHealth(const HealthArgs& a) {
 }
 
 }  // namespace
+
+int WatchJob(const Remote& remote, const std::string& job_id,
+             std::optional<double> reconnect_seconds) {
+  auto conn = Connection::Open(remote);
+  if (!conn.ok()) return Fail(conn.status());
+  const bool tty = isatty(fileno(stderr));
+  absl::Time last_print = absl::InfinitePast();
+  absl::Time lost_since = absl::InfinitePast();
+  absl::Duration backoff = absl::Milliseconds(200);
+  while (true) {
+    v1::WatchRequest req;
+    req.set_job_id(job_id);
+    // A stream lives as long as the job; the deadline only bounds a silent
+    // server (events come at least every 2 s), and the loop reconnects.
+    auto ctx = conn->Context(absl::Hours(24 * 7));
+    auto reader = conn->stub().Watch(ctx.get(), req);
+    v1::JobStatus st;
+    while (reader->Read(&st)) {
+      lost_since = absl::InfinitePast();
+      backoff = absl::Milliseconds(200);
+      const absl::Time now = absl::Now();
+      const bool end = rpc::JobEnded(st.state());
+      if (end || now - last_print >=
+                     (tty ? absl::Milliseconds(200) : absl::Seconds(5))) {
+        last_print = now;
+        const double frac = st.total_episodes() > 0
+                                ? 1.0 * st.episodes() / st.total_episodes()
+                                : 0;
+        std::string eta = "?";
+        if (frac > 0.02 && !end) {
+          eta = absl::StrFormat("%.0fs", st.wall_seconds() * (1 - frac) / frac);
+        }
+        std::fprintf(stderr,
+                     "%s%s %s episodes %lld/%lld  phase %s  generation %d  "
+                     "last test: %s  "
+                     "units q%d/l%d  elapsed %.0fs  eta %s%s",
+                     tty ? "\r\033[K" : "", st.job_id().c_str(),
+                     st.mode().c_str(), static_cast<long long>(st.episodes()),
+                     static_cast<long long>(st.total_episodes()),
+                     st.phase().c_str(), st.generation(), LastTest(st).c_str(),
+                     st.units_queued(), st.units_leased(), st.wall_seconds(),
+                     eta.c_str(), tty && !end ? "" : "\n");
+      }
+      if (end) {
+        reader->Finish().IgnoreError();
+        std::printf("job %s %s%s%s (wall %.1fs)\n", st.job_id().c_str(),
+                    rpc::JobStateName(st.state()),
+                    st.error().empty() ? "" : ": ", st.error().c_str(),
+                    st.wall_seconds());
+        return st.state() == v1::JOB_STATE_SUCCEEDED ? 0 : kExitNo;
+      }
+    }
+    grpc::Status s = reader->Finish();
+    if (s.error_code() != grpc::StatusCode::UNAVAILABLE &&
+        s.error_code() != grpc::StatusCode::DEADLINE_EXCEEDED && !s.ok()) {
+      return RpcFail(remote, s);
+    }
+    const absl::Time now = absl::Now();
+    if (lost_since == absl::InfinitePast()) {
+      lost_since = now;
+      std::fprintf(stderr, "%sscoe: lost %s (%s); reconnecting\n",
+                   tty ? "\n" : "", remote.client.server.c_str(),
+                   s.error_message().c_str());
+    } else if (now - lost_since >
+               absl::Seconds(reconnect_seconds.value_or(120))) {
+      return RpcFail(remote, s);
+    }
+    absl::SleepFor(backoff);
+    backoff = std::min(backoff * 2, absl::Seconds(5));
+  }
+}
 
 void AddRemoteCommands(CLI::App& app) {
   {

@@ -4,7 +4,7 @@ find_package(prometheus-cpp CONFIG REQUIRED)
 find_package(civetweb CONFIG REQUIRED)
 include(${CMAKE_CURRENT_SOURCE_DIR}/hub_sources.cmake)
 add_library(scoe_server_lib ${SCOE_HUB_SOURCES} rpc_server.cc services.cc)
-target_link_libraries(scoe_server_lib PUBLIC scoe_experiment scoe_rpc absl::synchronization
+target_link_libraries(scoe_server_lib PUBLIC scoe_experiment scoe_interop scoe_rpc absl::synchronization
   prometheus-cpp::core gRPC::grpc++_reflection)
 
 # The Lab's assets, built into the binary (lab/embed.cmake): its own files and

@@ -17,6 +17,17 @@
 
 namespace scoe {
 
+namespace {
+
+// spec.textproto is for people: a certify job's weights stay in its
+// checkpoint (as its spec's certify_model).
+JobSpec SpecForPeople(JobSpec spec) {
+  if (spec.has_certify_model()) spec.mutable_certify_model()->clear_params();
+  return spec;
+}
+
+}  // namespace
+
 absl::StatusOr<v1::SubmitResponse> Hub::Submit(const v1::SubmitRequest& req) {
   // Creating a coordinator solves the test set: outside the lock.
   auto c = Coordinator::Create(req.spec());
@@ -46,7 +57,7 @@ absl::StatusOr<v1::SubmitResponse> Hub::Submit(const v1::SubmitRequest& req) {
     ref.meta.set_submitted_unix(absl::ToUnixSeconds(absl::Now()));
     ref.meta.set_order(order);
     ref.run_start = absl::Now();
-    store_.SaveSpec(ref.id, ref.coord->spec());
+    store_.SaveSpec(ref.id, SpecForPeople(ref.coord->spec()));
     SaveCheckpoint(ref);
     resp.set_job_id(ref.id);
     *resp.mutable_spec() = ref.coord->spec();

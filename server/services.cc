@@ -1,15 +1,59 @@
 // WorkerService and JobService over Hub; see services.h.
 #include "server/services.h"
 
+#include <optional>
+#include <string>
+
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "absl/time/clock.h"
+#include "common/domain/layout.h"
+#include "common/evolution/job_spec.h"
+#include "common/interop/onnx_import.h"
 #include "rpc/job_state.h"
 #include "rpc/transport.h"
 
 namespace scoe {
 namespace {
+
+// A certify job's ONNX upload imported into its certify_model (on the
+// spec's layout when it names one, else the file's or the default), before
+// the Hub sees the job: a refused upload creates nothing.
+absl::StatusOr<v1::SubmitRequest> ImportCertifyUpload(
+    const v1::SubmitRequest& req) {
+  const std::string& bytes = req.spec().certify_onnx();
+  if (bytes.size() > kMaxCertifyUploadBytes) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("invalid job spec: certify_onnx: %d bytes (at most %d, "
+                        "kMaxCertifyUploadBytes)",
+                        bytes.size(), kMaxCertifyUploadBytes));
+  }
+  if (req.spec().has_certify_model()) {
+    return absl::InvalidArgumentError(
+        "invalid job spec: certify_onnx and certify_model both set (upload "
+        "one model)");
+  }
+  std::optional<FactoryLayout> layout;
+  if (req.spec().has_layout()) {
+    auto l = LayoutFromProto(req.spec().layout());
+    if (!l.ok()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("invalid job spec: layout: ", l.status().message()));
+    }
+    layout = *std::move(l);
+  }
+  auto model = ModelFromOnnx(bytes, layout ? &*layout : nullptr);
+  if (!model.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "invalid job spec: certify_onnx: ", model.status().message()));
+  }
+  v1::SubmitRequest out = req;
+  out.mutable_spec()->clear_certify_onnx();
+  *out.mutable_spec()->mutable_certify_model() = *std::move(model);
+  return out;
+}
 
 template <typename T>
 grpc::Status Reply(absl::StatusOr<T> result, T* out) {
@@ -131,7 +175,12 @@ grpc::Status JobServiceImpl::Submit(grpc::ServerContext* ctx,
                                     const v1::SubmitRequest* req,
                                     v1::SubmitResponse* resp) {
   SCOE_AUTHORIZE(ctx, JobService, "Submit");
-  return Reply(hub_->Submit(*req), resp);
+  if (req->spec().certify_onnx().empty()) {
+    return Reply(hub_->Submit(*req), resp);
+  }
+  auto imported = ImportCertifyUpload(*req);
+  if (!imported.ok()) return rpc::ToGrpc(imported.status());
+  return Reply(hub_->Submit(*imported), resp);
 }
 
 grpc::Status JobServiceImpl::Get(grpc::ServerContext* ctx,

@@ -76,6 +76,10 @@ endif()
 if(TARGET scoe_server_lib AND TARGET scoe_worker_lib)
   scoe_test(worker_test SOURCES worker/worker_test.cc
     LIBS scoe_worker_lib scoe_server_lib)
+  # Certify as a job of the service: uploads, an evaluator Worker, refusals
+  # and a restart against a real Hub, compared with local certify.
+  scoe_test(certify_job_test SOURCES server/certify_job_test.cc
+    LIBS scoe_worker_lib scoe_server_lib scoe_interop)
 endif()
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt)

@@ -565,6 +565,9 @@ std::string FormatReport(const CertifyReport& r) {
         m.source(), m.held(), m.worst1_scenarios(), m.worst1_threshold(),
         m.distinct(), m.rows(), 100 * m.share());
   }
+  // A report without timing (a certify job's: its time is the job's) has
+  // no time line.
+  if (!r.has_timing()) return out;
   const CertifyTiming& t = r.timing();
   absl::StrAppendFormat(&out,
                         "\ntime             %.1fs on %d threads (enumeration "

@@ -125,9 +125,9 @@ absl::Status CertifyReducer::Add(int unit, const EvalResult& result) {
 
 CertifyReport CertifyReducer::Report(const FactoryLayout& layout,
                                      absl::Span<const uint64_t> masks,
-                                     absl::Span<const int> optima,
-                                     int worst) const {
-  CertifyReport r = BuildReport(layout, masks, optima, outcomes_, worst);
+                                     absl::Span<const int> optima, int worst,
+                                     const ScenarioIndex* index) const {
+  CertifyReport r = BuildReport(layout, masks, optima, outcomes_, worst, index);
   r.set_loop_cuts(static_cast<int32_t>(loop_cuts_));
   return r;
 }

@@ -89,10 +89,12 @@ class CertifyReducer {
   // The report BuildReport makes of these outcomes (`worst` scenarios
   // listed), with loop_cuts the sum of the units' loop cuts (a unit reports
   // its count, not which episodes were cut). `masks` and `optima` are the
-  // space the plan was made for. Only when complete().
+  // space the plan was made for; `index` (the layout's), when given, numbers
+  // the listed scenarios. Only when complete().
   CertifyReport Report(const FactoryLayout& layout,
                        absl::Span<const uint64_t> masks,
-                       absl::Span<const int> optima, int worst) const;
+                       absl::Span<const int> optima, int worst,
+                       const ScenarioIndex* index = nullptr) const;
 
  private:
   std::vector<CertifyRange> ranges_;

@@ -1,6 +1,9 @@
 #include "common/evolution/certify_phase.h"
 
+#include <optional>
+
 #include "absl/strings/str_cat.h"
+#include "common/domain/scenario_index.h"
 #include "common/eval/failure_atlas.h"
 #include "common/eval/optima_cache.h"
 #include "common/eval/shared_space.h"
@@ -61,8 +64,14 @@ absl::Status CertifyPhase::Accept(const WorkUnit& unit,
 }
 
 void CertifyPhase::Finish(JobState& job, double seconds) {
+  // The listed scenarios carry their ids, as `scoe certify` prints them.
+  std::optional<ScenarioIndex> index;
+  if (worst_ > 0) {
+    index.emplace(ScenarioIndex::FromEnumeration(job.layout, space_->masks));
+  }
   const CertifyReport r =
-      reducer_->Report(job.layout, space_->masks, space_->optima, /*worst=*/0);
+      reducer_->Report(job.layout, space_->masks, space_->optima, worst_,
+                       index ? &*index : nullptr);
   last_ = r;
   last_.set_model_version(job.model_version);
   last_.set_model_episodes(job.episodes);

@@ -38,6 +38,8 @@ class CertifyPhase final : public JobPhase {
   // With eval.certify_every > 0, takes the whole space from `provider`.
   absl::Status Init(const JobState& job, const WholeSpaceProvider& provider);
   bool enabled() const { return space_ != nullptr; }
+  // Scenarios the report lists (default 0: figures and atlas only).
+  void set_worst(int worst) { worst_ = worst; }
   // Whether a certification follows the snapshot just taken.
   static bool Due(const JobState& job);
 
@@ -60,6 +62,7 @@ class CertifyPhase final : public JobPhase {
   std::unique_ptr<CertifyReducer> reducer_;
   absl::flat_hash_map<int64_t, int> unit_of_;
   CertifyReport last_;
+  int worst_ = 0;
 };
 
 }  // namespace scoe

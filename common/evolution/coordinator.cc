@@ -56,8 +56,12 @@ absl::Status Coordinator::Init(const CoordinatorOptions& options) {
   if (job.fitness_fn->needs_optimum() || curriculum_->needs_optima()) {
     job.optima = std::make_unique<SolvedOptima>(job.layout);
   }
-  if (auto s = snapshot_.Init(job); !s.ok()) return s;
+  // A certify job takes no snapshot: its test set is not drawn.
+  if (!certify_only()) {
+    if (auto s = snapshot_.Init(job); !s.ok()) return s;
+  }
   if (auto s = certify_.Init(job, options.whole_space); !s.ok()) return s;
+  if (certify_only()) certify_.set_worst(kCertifyJobWorst);
   audit_.Init(job);
   return absl::OkStatus();
 }
@@ -74,6 +78,17 @@ absl::StatusOr<std::unique_ptr<Coordinator>> Coordinator::Create(
       new Coordinator(*spec, *layout, *std::move(curriculum)));
   if (auto s = c->Init(options); !s.ok()) return s;
   JobState& job = *c->job_;
+  if (c->certify_only()) {
+    // The uploaded model at its own version, certified once: kCertify ->
+    // kDone. The curve point is what the certification completes.
+    job.SetModel(spec->certify_model());
+    CurvePoint& p = job.curve.emplace_back();
+    p.set_episodes(job.episodes);
+    p.set_model_version(job.model_version);
+    c->Enter(Phase::kCertify);
+    c->Advance();
+    return c;
+  }
   auto learner = DqnLearner::Create(
       spec->dqn(), job.layout, Rng::Derive(spec->seed(), "learner").Next());
   if (!learner.ok()) return learner.status();
@@ -120,10 +135,19 @@ absl::StatusOr<std::unique_ptr<Coordinator>> Coordinator::Restore(
   if (auto s = c->curriculum_->Restore(cp, job); !s.ok()) return s;
   c->certify_.Restore(cp);
   c->audit_.Restore(cp);
-  if (job.learner.online_size() == 0) {
-    return absl::InvalidArgumentError("checkpoint.learner: missing");
+  if (c->certify_only()) {
+    if (phase != Phase::kCertify || job.curve.empty()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "checkpoint.phase: ", cp.phase(), " with ", job.curve.size(),
+          " curve points (a certify job is restored in phase certify)"));
+    }
+    job.SetModel(spec->certify_model());
+  } else {
+    if (job.learner.online_size() == 0) {
+      return absl::InvalidArgumentError("checkpoint.learner: missing");
+    }
+    job.SetModelFromLearner();
   }
-  job.SetModelFromLearner();
   c->Enter(phase);
   c->Advance();
   return c;
@@ -175,6 +199,7 @@ void Coordinator::Enter(Phase p) {
 
 Phase Coordinator::Next(Phase p) {
   JobState& job = *job_;
+  if (certify_only()) return Phase::kDone;
   switch (p) {
     case Phase::kSnapshot:
       if (CertifyPhase::Due(job)) return Phase::kCertify;

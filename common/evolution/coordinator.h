@@ -14,7 +14,8 @@
 // its own phases (the GA's kReevaluate and kGeneration, the buffers' kScore)
 // or kFinal. kTrain -> kSnapshot when due, else the curriculum's choice.
 // kFinal (the curriculum's levels against the final model: the hardest
-// scenarios) -> kDone.
+// scenarios) -> kDone. A job of mode "certify" (JobSpec.certify_model) has
+// no learner and trains nothing: kCertify of the uploaded model -> kDone.
 //
 // Every phase draws its randomness when it starts, so Save() at any moment
 // records the state as of the start of the current phase; a restored
@@ -47,6 +48,10 @@
 
 namespace scoe {
 
+// Scenarios the report of a certify job lists (what `scoe certify` lists by
+// default).
+inline constexpr int kCertifyJobWorst = 10;
+
 struct CoordinatorOptions {
   // Where a job that certifies during training gets the whole space of its
   // layout. Default: SharedWholeSpace with the default optima cache.
@@ -75,6 +80,9 @@ class Coordinator {
   absl::Status Complete(const UnitResult& result);
 
   bool done() const { return phase_ == Phase::kDone; }
+  // Mode "certify": the job certifies spec().certify_model() and nothing
+  // else; last_certify() is its result.
+  bool certify_only() const { return job_->spec.mode() == "certify"; }
   // Not OK once the job cannot go on (the fitness function met a scenario
   // without an exact optimum): no further units, never done.
   const absl::Status& status() const { return job_->status; }

@@ -51,7 +51,9 @@ std::vector<std::string> KindNames() {
 }  // namespace
 
 std::string CurriculumNameOf(const JobSpec& spec) {
-  if (spec.mode() == "random") return "random";
+  // A certify job trains nothing: the random curriculum stands in, and none
+  // of its phases runs (Coordinator::Next).
+  if (spec.mode() == "random" || spec.mode() == "certify") return "random";
   return spec.curriculum().kind().empty() ? "ga" : spec.curriculum().kind();
 }
 

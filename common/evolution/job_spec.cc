@@ -11,7 +11,9 @@
 #include "common/evolution/curriculum.h"
 #include "common/evolution/fitness.h"
 #include "common/evolution/scores.h"
+#include "common/learner/dqn.h"
 #include "common/learner/dqn_config.h"
+#include "google/protobuf/util/message_differencer.h"
 
 namespace scoe {
 std::vector<std::string> JobPresetNames() {
@@ -72,7 +74,49 @@ absl::StatusOr<JobSpec> JobPreset(absl::string_view name) {
   return s;
 }
 
-namespace {}  // namespace
+namespace {
+
+// Mode certify: the fields the model decides, and the ones it cannot have.
+// The model itself is checked once the layout is resolved.
+absl::Status ResolveCertifyJob(const JobSpec& overrides, JobSpec* s) {
+  if (!s->certify_onnx().empty()) {
+    return absl::InvalidArgumentError(
+        "certify_onnx: not imported (the server's JobService imports an ONNX "
+        "upload into certify_model)");
+  }
+  if (!s->has_certify_model()) {
+    return absl::InvalidArgumentError(
+        "certify_model: missing (mode certify certifies an uploaded model)");
+  }
+  const Model& m = s->certify_model();
+  if (m.ByteSizeLong() > kMaxCertifyUploadBytes) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "certify_model: %d bytes (at most %d, kMaxCertifyUploadBytes)",
+        m.ByteSizeLong(), kMaxCertifyUploadBytes));
+  }
+  if (m.version() < 0 || m.episodes() < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("certify_model: version %d, episodes %d (allowed 0 "
+                        "or more)",
+                        m.version(), m.episodes()));
+  }
+  if (overrides.has_episodes() && overrides.episodes() != m.episodes()) {
+    return absl::InvalidArgumentError(
+        "episodes: set in a certify job (it trains nothing; the model's "
+        "episodes are reported)");
+  }
+  EvalProtocol* ev = s->mutable_eval();
+  if (ev->audit_every() > 0) {
+    return absl::InvalidArgumentError(
+        "eval.audit_every: set in a certify job (it has no buffer to audit)");
+  }
+  s->set_episodes(m.episodes());
+  ev->set_certify_every(ev->snapshot_every());
+  if (!s->has_layout()) *s->mutable_layout() = m.layout();
+  return absl::OkStatus();
+}
+
+}  // namespace
 
 absl::StatusOr<JobSpec> ResolveJobSpec(const JobSpec& overrides) {
   auto base =
@@ -108,9 +152,18 @@ absl::StatusOr<JobSpec> ResolveJobSpec(const JobSpec& overrides) {
   if (!ev->has_snapshot_every()) ev->set_snapshot_every(250);
   if (!ev->has_hardest_count()) ev->set_hardest_count(100);
 
-  if (s.mode() != "scoe" && s.mode() != "random") {
+  if (s.mode() != "scoe" && s.mode() != "random" && s.mode() != "certify") {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "mode: '", s.mode(), "' (allowed: scoe, random, certify)"));
+  }
+  const bool certify_job = s.mode() == "certify";
+  if (!certify_job && (s.has_certify_model() || !s.certify_onnx().empty())) {
     return absl::InvalidArgumentError(
-        absl::StrCat("mode: '", s.mode(), "' (allowed: scoe, random)"));
+        absl::StrCat("certify_model: set in a job of mode '", s.mode(),
+                     "' (only mode certify takes a model)"));
+  }
+  if (certify_job) {
+    if (auto st = ResolveCertifyJob(overrides, &s); !st.ok()) return st;
   }
   FieldChecker check;
   // A name is shown in lists and pages; a big one only costs memory and disk
@@ -119,7 +172,7 @@ absl::StatusOr<JobSpec> ResolveJobSpec(const JobSpec& overrides) {
     check.Add(absl::InvalidArgumentError(absl::StrFormat(
         "name: %d bytes (at most %d)", s.name().size(), kMaxJobNameBytes)));
   }
-  check.Range("episodes", s.episodes(), 1, 1e7);
+  if (!certify_job) check.Range("episodes", s.episodes(), 1, 1e7);
   check.Range("eval_unit_size", s.eval_unit_size(), 1, 10000);
   check.Range("ga.mu", ga->mu(), 2, 100000);
   check.Range("ga.lambda", ga->lambda(), 1, 100000);
@@ -176,6 +229,27 @@ absl::StatusOr<JobSpec> ResolveJobSpec(const JobSpec& overrides) {
   }
   if (!check.status().ok()) return check.status();
 
+  if (certify_job) {
+    // The model's own layout: a given one must be the same (it was set from
+    // the model by ResolveCertifyJob when absent).
+    auto own = LayoutFromProto(s.certify_model().layout());
+    if (!own.ok()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("certify_model.layout: ", own.status().message()));
+    }
+    auto given = LayoutFromProto(s.layout());
+    if (!given.ok()) return given.status();
+    if (!google::protobuf::util::MessageDifferencer::Equals(own->source,
+                                                            given->source)) {
+      return absl::InvalidArgumentError(
+          "layout: not the layout of certify_model (a model is certified on "
+          "its own layout; leave out layout)");
+    }
+    if (auto net = NetworkFromModel(s.certify_model(), *own); !net.ok()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("certify_model: ", net.status().message()));
+    }
+  }
   if (!s.has_layout()) *s.mutable_layout() = DefaultLayout().source;
   auto layout = LayoutFromProto(s.layout());
   if (!layout.ok()) return layout.status();
@@ -196,7 +270,12 @@ absl::StatusOr<JobSpec> ResolveJobSpec(const JobSpec& overrides) {
         ga->min_distance()));
   }
 
-  if (auto st = ResolveCurriculumSpec(s.mode(), cur); !st.ok()) return st;
+  // A certify job runs no curriculum: resolved as mode random's (which
+  // takes none).
+  if (auto st = ResolveCurriculumSpec(certify_job ? "random" : s.mode(), cur);
+      !st.ok()) {
+    return st;
+  }
 
   auto dqn = ResolveDqnConfig(s.dqn());
   if (!dqn.ok()) return dqn.status();

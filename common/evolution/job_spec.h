@@ -20,6 +20,13 @@ absl::StatusOr<JobSpec> JobPreset(absl::string_view name);
 // The longest JobSpec.name ResolveJobSpec accepts, in bytes.
 inline constexpr size_t kMaxJobNameBytes = 1024;
 
+// The largest upload of a certify job (mode "certify"), in bytes: the ONNX
+// file (JobSpec.certify_onnx) and the serialized model (certify_model) each.
+// Half the wire's 64 MiB (rpc::kMaxMessageBytes), so that a Submit, its
+// response (which repeats the resolved spec) and GetModel stay under it;
+// the project's standard network is about 0.5 MB.
+inline constexpr size_t kMaxCertifyUploadBytes = size_t{32} << 20;
+
 // preset(overrides.preset or "standard") <- overrides, then every remaining
 // default, then validation. The result has every field set, the layout too.
 absl::StatusOr<JobSpec> ResolveJobSpec(const JobSpec& overrides);

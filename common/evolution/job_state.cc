@@ -107,6 +107,12 @@ void JobState::SetModelFromLearner() {
   model.set_episodes(learner.episodes());
 }
 
+void JobState::SetModel(const Model& m) {
+  model = m;
+  model_version = m.version();
+  episodes = m.episodes();
+}
+
 int64_t JobState::EpisodesToSnapshot() const {
   const int64_t every = spec.eval().snapshot_every();
   return std::min(every - episodes % every, spec.episodes() - episodes);

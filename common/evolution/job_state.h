@@ -50,6 +50,9 @@ struct JobState {
   bool FitnessOf(const std::vector<uint64_t>& levels, std::vector<int>* out);
   // The model of the learner's online network, at model_version.
   void SetModelFromLearner();
+  // A model from elsewhere (a certify job's upload): its version and
+  // episodes become the job's.
+  void SetModel(const Model& m);
   // Training episodes up to the next snapshot or the end of the job.
   int64_t EpisodesToSnapshot() const;
   // Records what a checkpoint taken during the phase that starts now holds.

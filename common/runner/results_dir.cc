@@ -79,8 +79,10 @@ absl::Status WriteAudit(const Coordinator& job, const std::string& dir) {
 absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
   if (auto s = MakeDirs(dir); !s.ok()) return s;
   const FactoryLayout& l = job.layout();
-  if (auto s =
-          WriteFileAtomic(dir + "/spec.textproto", ToTextProto(job.spec()));
+  // A certify job's weights are model.pb's, not the text's.
+  JobSpec spec = job.spec();
+  if (spec.has_certify_model()) spec.mutable_certify_model()->clear_params();
+  if (auto s = WriteFileAtomic(dir + "/spec.textproto", ToTextProto(spec));
       !s.ok()) {
     return s;
   }
@@ -157,6 +159,13 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
   }
   if (auto s = WriteBinaryProto(dir + "/model.pb", job.model()); !s.ok())
     return s;
+  // A certify job's result: the report `scoe certify --server` prints.
+  if (job.certify_only()) {
+    if (auto s = WriteBinaryProto(dir + "/certify.pb", job.last_certify());
+        !s.ok()) {
+      return s;
+    }
+  }
   if (auto s = WriteBinaryProto(dir + "/learner.pb", job.learner()); !s.ok())
     return s;
   const TimeBreakdown& t = job.time();

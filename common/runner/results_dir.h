@@ -3,7 +3,8 @@
 // curve.csv, train.csv, hardest.csv and hardest.txt, rounds.csv and
 // suite.textproto (SCoE mode), model.pb, learner.pb, summary.txt; with
 // eval.audit_every, audit.csv, population.csv (GA jobs) and worst1.csv (SCoE
-// jobs that certify).
+// jobs that certify); for a job of mode certify, certify.pb (its
+// CertifyReport with the failure atlas).
 #ifndef SCOE_COMMON_RUNNER_RESULTS_DIR_H_
 #define SCOE_COMMON_RUNNER_RESULTS_DIR_H_
 

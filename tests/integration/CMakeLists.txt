@@ -32,3 +32,12 @@ target_link_libraries(durability_test PRIVATE scoe_rpc GTest::gtest GTest::gtest
 add_dependencies(durability_test scoe scoe-server scoe-worker)
 gtest_discover_tests(durability_test TEST_PREFIX "integration." DISCOVERY_TIMEOUT 60
   PROPERTIES ENVIRONMENT "SCOE_BIN_DIR=${CMAKE_BINARY_DIR}" TIMEOUT 400 LABELS disk)
+
+# `scoe certify --server` (docs/distributed.md, "Certify as a job") against
+# local `scoe certify` of the same file, with a server and one evaluator.
+add_executable(certify_integration_test certify_cli_test.cc)
+target_link_libraries(certify_integration_test PRIVATE scoe_rpc scoe_interop scoe_evolution
+  GTest::gtest GTest::gtest_main)
+add_dependencies(certify_integration_test scoe scoe-server scoe-worker)
+gtest_discover_tests(certify_integration_test TEST_PREFIX "integration.certify." DISCOVERY_TIMEOUT 60
+  PROPERTIES ENVIRONMENT "SCOE_BIN_DIR=${CMAKE_BINARY_DIR}" TIMEOUT 300)
