@@ -157,14 +157,14 @@ int PrintReport(const CertifyReport& report, bool json) {
     options.add_whitespace = true;
     options.always_print_primitive_fields = true;
     options.preserve_proto_field_names = true;
-    std::string json;
+    std::string text;
     if (auto s =
-            google::protobuf::util::MessageToJsonString(report, &json, options);
+            google::protobuf::util::MessageToJsonString(report, &text, options);
         !s.ok()) {
       return Fail(absl::InternalError(
           absl::StrCat("cannot print the report as JSON: ", s.ToString())));
     }
-    std::fputs(json.c_str(), stdout);
+    std::fputs(text.c_str(), stdout);
   } else {
     std::fputs(FormatReport(report).c_str(), stdout);
   }
@@ -341,19 +341,10 @@ int RunRemoteCertify(const CertifyArgs& a) {
     return 0;
   }
   std::fprintf(stderr, "submitted certify job %s\n", resp.job_id().c_str());
-  // WatchJob prints the job's end on stdout: kept off it, so that stdout is
-  // the report alone (as local certify's is).
-  std::fflush(stdout);
-  const int watched = [&] {
-    const int saved = dup(fileno(stdout));
-    std::fflush(stdout);
-    dup2(fileno(stderr), fileno(stdout));
-    const int rc = WatchJob(a.remote, resp.job_id(), a.reconnect_seconds);
-    std::fflush(stdout);
-    dup2(saved, fileno(stdout));
-    close(saved);
-    return rc;
-  }();
+  // The job's end goes to stderr: stdout is the report alone, as local
+  // certify's is.
+  const int watched =
+      WatchJob(a.remote, resp.job_id(), a.reconnect_seconds, stderr);
   if (watched != 0) return watched;
   v1::FetchResultsRequest fetch;
   fetch.set_job_id(resp.job_id());

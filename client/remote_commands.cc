@@ -29,6 +29,15 @@ namespace scoe::cli {
 namespace {
 
 std::string LastTest(const v1::JobStatus& st) {
+  // A certify job has no test set: its one curve point holds the whole
+  // space's figures once the certification is done.
+  if (st.mode() == "certify") {
+    if (!st.last_test().has_whole_space_success_rate()) return "-";
+    return absl::StrFormat("whole space: success %.2f%% failed %d gap %.1f",
+                           100 * st.last_test().whole_space_success_rate(),
+                           st.last_test().whole_space_failed(),
+                           st.last_test().whole_space_mean_gap());
+  }
   if (!st.has_last_test()) return "-";
   return absl::StrFormat(
       "score %.1f success %.1f%% gap %.1f", st.last_test().mean_score(),
@@ -180,7 +189,7 @@ int RunCancel(const JobArgs& a) {
 }
 
 int RunWatch(const JobArgs& a) {
-  return WatchJob(a.remote, a.job_id, a.reconnect_seconds);
+  return WatchJob(a.remote, a.job_id, a.reconnect_seconds, stdout);
 }
 
 int RunResults(const JobArgs& a) {
@@ -232,7 +241,7 @@ int RunHealth(const HealthArgs& a) {
 }  // namespace
 
 int WatchJob(const Remote& remote, const std::string& job_id,
-             std::optional<double> reconnect_seconds) {
+             std::optional<double> reconnect_seconds, std::FILE* end_out) {
   auto conn = Connection::Open(remote);
   if (!conn.ok()) return Fail(conn.status());
   const bool tty = isatty(fileno(stderr));
@@ -275,10 +284,10 @@ int WatchJob(const Remote& remote, const std::string& job_id,
       }
       if (end) {
         reader->Finish().IgnoreError();
-        std::printf("job %s %s%s%s (wall %.1fs)\n", st.job_id().c_str(),
-                    rpc::JobStateName(st.state()),
-                    st.error().empty() ? "" : ": ", st.error().c_str(),
-                    st.wall_seconds());
+        std::fprintf(end_out, "job %s %s%s%s (wall %.1fs)\n",
+                     st.job_id().c_str(), rpc::JobStateName(st.state()),
+                     st.error().empty() ? "" : ": ", st.error().c_str(),
+                     st.wall_seconds());
         return st.state() == v1::JOB_STATE_SUCCEEDED ? 0 : kExitNo;
       }
     }

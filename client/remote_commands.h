@@ -3,6 +3,7 @@
 #ifndef SCOE_CLIENT_REMOTE_COMMANDS_H_
 #define SCOE_CLIENT_REMOTE_COMMANDS_H_
 
+#include <cstdio>
 #include <optional>
 #include <string>
 
@@ -15,11 +16,11 @@ void AddRemoteCommands(CLI::App& app);
 
 // `scoe watch`: follows job `job_id`'s progress on stderr until it ends,
 // reconnecting for up to `reconnect_seconds` (default 120) when the server
-// is lost; prints its end on stdout. Exit 0 when the job succeeds, kExitNo
-// when it fails or is cancelled, kExitUsage when the server cannot be
-// reached.
+// is lost; prints its end on `end_out`. Exit 0 when the job succeeds,
+// kExitNo when it fails or is cancelled, kExitUsage when the server cannot
+// be reached.
 int WatchJob(const Remote& remote, const std::string& job_id,
-             std::optional<double> reconnect_seconds);
+             std::optional<double> reconnect_seconds, std::FILE* end_out);
 
 }  // namespace scoe::cli
 

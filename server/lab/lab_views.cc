@@ -92,7 +92,8 @@ absl::StatusOr<v1::LabPopulation> LabViews::Population(
   out.set_episodes(p->episodes());
   std::vector<uint64_t> masks;
   std::vector<double> fitness;
-  if (spec.mode() != "random") {
+  // Jobs with a curriculum (not random, not certify).
+  if (spec.mode() == "scoe") {
     const std::string kind =
         spec.curriculum().has_kind() ? spec.curriculum().kind() : "ga";
     out.set_kind(kind == "" ? "ga" : kind);

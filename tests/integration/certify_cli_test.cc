@@ -59,7 +59,7 @@ class CertifyCli : public ProcessTest {
         SecretFile("tokens",
                    "admin admin-secret-1\nviewer viewer-secret-1\n"
                    "worker worker-secret-1\n");
-    StartServer(0, {"--token-file", tokens});
+    StartServer(0, {"--tokens-file", tokens});
     setenv("SCOE_TOKEN", "worker-secret-1", 1);
     StartWorker("evaluator");
     unsetenv("SCOE_TOKEN");
