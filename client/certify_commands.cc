@@ -27,6 +27,7 @@
 #include "common/eval/certify_units.h"
 #include "common/eval/optima_cache.h"
 #include "common/learner/dqn.h"
+#include "common/results/results_files.h"
 #include "flags/cli_flags.h"
 #include "google/protobuf/util/json_util.h"
 #include "google/protobuf/util/message_differencer.h"

@@ -27,6 +27,7 @@
 #include "common/experiment/sweep.h"
 #include "common/experiment/sweep_results.h"
 #include "common/runner/local_runner.h"
+#include "common/results/results_files.h"
 #include "common/runner/results_dir.h"
 #include "flags/cli_flags.h"
 #include "rpc/job_state.h"

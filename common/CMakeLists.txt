@@ -2,6 +2,7 @@
 # on the ones before it (arrows only point down):
 #   scoe_base       base/        rng, hashes, file IO, textproto, log, numbers
 #   scoe_domain     domain/      the factory, scenarios, solver, rendering
+#   scoe_results    results/     a results directory's file formats
 #   scoe_nn         nn/          the network, its kernels, Adam, losses
 #   scoe_learner    learner/     the DQN learner (on scoe_domain + scoe_nn)
 #   scoe_eval       eval/        greedy evaluation, certify, the optima cache
@@ -11,6 +12,7 @@
 #   scoe_experiment experiment/  sweeps and their results
 add_subdirectory(base)
 add_subdirectory(domain)
+add_subdirectory(results)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt)
   add_subdirectory(nn)
 endif()

@@ -9,7 +9,6 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
-#include "absl/time/clock.h"
 #include "common/base/log.h"
 #include "common/runner/results_dir.h"
 #include "rpc/job_state.h"
@@ -17,8 +16,10 @@
 namespace scoe {
 Hub::Hub(HubOptions options)
     : options_(std::move(options)),
-      store_(options_.data_dir, options_.write_retry),
-      leases_(options_.lease) {}
+      clock_(options_.clock != nullptr ? options_.clock : Clock::Real()),
+      store_(options_.data_dir, options_.write_retry, clock_),
+      leases_(options_.lease, clock_),
+      scheduler_(clock_) {}
 
 Hub::~Hub() {
   Shutdown();
@@ -78,7 +79,7 @@ absl::Status Hub::LoadJob(const std::string& id) {
   job->id = id;
   // Not published yet; locked for the functions that require it.
   absl::MutexLock job_lock(&job->mu);
-  job->run_start = absl::Now();
+  job->run_start = clock_->Now();
   if (auto s = store_.ReadMeta(id, &job->meta); !s.ok()) {
     // Listed as failed, naming the file, rather than missing; the damaged
     // file is left as it is for a person to look at.
@@ -192,7 +193,7 @@ void Hub::NotifyWork() {
 }
 
 void Hub::UpdateServerMetrics() {
-  const absl::Time now = absl::Now();
+  const absl::Time now = clock_->Now();
   const int64_t coalesced = store_.Coalesced();
   metrics_.writes_coalesced().Increment(static_cast<double>(coalesced) -
                                         metrics_.writes_coalesced().Value());
@@ -215,11 +216,15 @@ void Hub::UpdateServerMetrics() {
   }
 }
 
+absl::Status Hub::WaitForWrites() {
+  return store_.WaitForWrites(store_.WriteTicket());
+}
+
 void Hub::SaveMeta(Job& job) {
   v1::JobMeta m = job.meta;
   if (m.state() == v1::JOB_STATE_RUNNING) {
     m.set_wall_seconds(m.wall_seconds() +
-                       absl::ToDoubleSeconds(absl::Now() - job.run_start));
+                       absl::ToDoubleSeconds(clock_->Now() - job.run_start));
   }
   store_.SaveMeta(job.id, m);
 }
@@ -245,7 +250,7 @@ void Hub::Pump(Job& job) {
   if (c.done()) {
     const std::string dir = store_.ResultsDir(job.id);
     const absl::Status s = WriteResults(c, dir);
-    const absl::Time now = absl::Now();
+    const absl::Time now = clock_->Now();
     if (!s.ok()) {
       // Disk full or an I/O error: the job waits, done, and the reaper tries
       // again (the same bytes: the coordinator no longer changes).
@@ -253,14 +258,15 @@ void Hub::Pump(Job& job) {
         job.stall.set_file(dir);
         job.stall.set_since_unix(absl::ToUnixSeconds(now));
         Log("scoe-server",
-            "job %s: write failed: %s: results not written, retrying every "
-            "%.1f s",
-            job.id, s.ToString(), absl::ToDoubleSeconds(options_.write_retry));
+            "job %s: write failed: %s: results not written, retrying in %s",
+            job.id, s.ToString(),
+            absl::FormatDuration(options_.write_retry.DelayAfter(1)));
       }
       job.results_pending = true;
       job.stall.set_error(std::string(s.message()));
       job.stall.set_attempts(job.stall.attempts() + 1);
-      job.results_retry = now + options_.write_retry;
+      job.results_retry =
+          now + options_.write_retry.DelayAfter(job.stall.attempts());
       return;
     }
     if (job.results_pending) {
@@ -302,9 +308,9 @@ void Hub::Finish(Job& job, v1::JobState state, const std::string& error) {
   if (was_running) {
     job.meta.set_wall_seconds(
         job.meta.wall_seconds() +
-        absl::ToDoubleSeconds(absl::Now() - job.run_start));
+        absl::ToDoubleSeconds(clock_->Now() - job.run_start));
   }
-  *job.meta.mutable_final_status() = StatusOf(job);
+  *job.meta.mutable_final_status() = StatusOf(job, clock_->Now());
   SaveMeta(job);
   Log("scoe-server", "job %s: %s%s%s (%.1f s wall)", job.id,
       rpc::JobStateName(state), error.empty() ? "" : ": ", error,
@@ -361,11 +367,13 @@ void Hub::ReapLoop() {
   while (true) {
     {
       absl::MutexLock lock(&work_mu_);
-      if (!shutdown_)
-        reap_cv_.WaitWithTimeout(&work_mu_, absl::Milliseconds(100));
+      if (!shutdown_) {
+        clock_->WaitWithDeadline(&work_mu_, &reap_cv_,
+                                 clock_->Now() + absl::Milliseconds(100));
+      }
       if (shutdown_) return;
     }
-    const absl::Time now = absl::Now();
+    const absl::Time now = clock_->Now();
     ExpireLeases(now);
     if (now - last_server_metrics >= absl::Milliseconds(100)) {
       SyncStalls(now);  // O(jobs): at most every 100 ms too

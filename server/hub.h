@@ -47,6 +47,8 @@
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
 #include "absl/time/time.h"
+#include "common/base/clock.h"
+#include "common/base/retry_policy.h"
 #include "proto/scoe_service.pb.h"
 #include "proto/sweep.pb.h"
 #include "server/job.h"
@@ -62,9 +64,13 @@ struct HubOptions {
   std::string data_dir;
   // How long a lease lasts without ExtendLease. Default 30 s.
   absl::Duration lease = absl::Seconds(30);
-  // How often a failed write of the data directory (disk full, I/O error)
-  // is tried again. Default 1 s.
-  absl::Duration write_retry = absl::Seconds(1);
+  // When a failed write of the data directory (disk full, I/O error) is
+  // tried again. Default every 1 s.
+  RetryPolicy write_retry;
+  // What every part measures time on (leases, retries, the reaper's and the
+  // starter's periods, waits); not owned, outlives the Hub. Null: the system
+  // clock (Clock::Real()). Tests pass a FakeClock.
+  Clock* clock = nullptr;
 };
 
 class Hub final {
@@ -130,6 +136,12 @@ class Hub final {
   // Every registered worker; takes only the lease table's lock.
   std::vector<LeaseTable::WorkerView> Workers();
 
+  // Waits until every write queued so far is on disk (OK) or one of them
+  // has failed and is stalled (DataLoss naming the file; it is still
+  // retried). What a test waits for before it lets the reaper copy the
+  // store's stalls into the jobs.
+  absl::Status WaitForWrites();
+
   // The Prometheus metrics (metrics.h), for an exposer to serve.
   std::shared_ptr<prometheus::Registry> metrics_registry() const {
     return metrics_.registry();
@@ -188,6 +200,7 @@ class Hub final {
   void UpdateServerMetrics() ABSL_LOCKS_EXCLUDED(mu_);
 
   const HubOptions options_;
+  Clock* const clock_;
   // The parts, each behind its own mutex (taken after mu_ and Job::mu,
   // never before).
   JobStore store_;

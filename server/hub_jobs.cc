@@ -8,7 +8,6 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
-#include "absl/time/clock.h"
 #include "common/base/file_io.h"
 #include "common/base/log.h"
 #include "common/experiment/sweep.h"
@@ -43,9 +42,9 @@ absl::StatusOr<v1::SubmitResponse> Hub::Submit(const v1::SubmitRequest& req) {
     ref.ran_here = true;
     ref.meta.set_job_id(ref.id);
     ref.meta.set_state(v1::JOB_STATE_RUNNING);
-    ref.meta.set_submitted_unix(absl::ToUnixSeconds(absl::Now()));
+    ref.meta.set_submitted_unix(absl::ToUnixSeconds(clock_->Now()));
     ref.meta.set_order(order);
-    ref.run_start = absl::Now();
+    ref.run_start = clock_->Now();
     store_.SaveSpec(ref.id, ref.coord->spec());
     SaveCheckpoint(ref);
     resp.set_job_id(ref.id);
@@ -81,29 +80,29 @@ absl::StatusOr<v1::JobStatus> Hub::Get(const std::string& job_id) {
   if (!found.ok()) return found.status();
   Job& job = **found;
   absl::MutexLock job_lock(&job.mu);
-  return StatusOf(job);
+  return StatusOf(job, clock_->Now());
 }
 
 absl::StatusOr<v1::JobStatus> Hub::WaitForChange(const std::string& job_id,
                                                  int64_t* seq,
                                                  absl::Duration timeout) {
-  const absl::Time deadline = absl::Now() + timeout;
+  const absl::Time deadline = clock_->Now() + timeout;
   auto found = LookUp(job_id);
   if (!found.ok()) return found.status();
   Job& job = **found;
   absl::MutexLock job_lock(&job.mu);
-  while (job.seq <= *seq && !shutdown_ && absl::Now() < deadline) {
-    job.changed.WaitWithDeadline(&job.mu, deadline);
+  while (job.seq <= *seq && !shutdown_ && clock_->Now() < deadline) {
+    clock_->WaitWithDeadline(&job.mu, &job.changed, deadline);
   }
   *seq = job.seq;
-  return StatusOf(job);
+  return StatusOf(job, clock_->Now());
 }
 
 v1::ListResponse Hub::List() {
   v1::ListResponse resp;
   for (Job* job : JobsInOrder()) {
     absl::MutexLock job_lock(&job->mu);
-    *resp.add_jobs() = StatusOf(*job);
+    *resp.add_jobs() = StatusOf(*job, clock_->Now());
   }
   return resp;
 }
@@ -117,7 +116,7 @@ absl::StatusOr<v1::JobStatus> Hub::Cancel(const std::string& job_id) {
       job.meta.state() == v1::JOB_STATE_QUEUED) {
     Finish(job, v1::JOB_STATE_CANCELLED, "cancelled by request");
   }
-  return StatusOf(job);
+  return StatusOf(job, clock_->Now());
 }
 
 absl::StatusOr<v1::FetchResultsResponse> Hub::FetchResults(
@@ -232,7 +231,7 @@ absl::StatusOr<std::shared_ptr<const Model>> Hub::CurrentModel(
 }
 
 std::vector<LeaseTable::WorkerView> Hub::Workers() {
-  return leases_.Workers(absl::Now());
+  return leases_.Workers(clock_->Now());
 }
 
 // ---- sweeps ----
@@ -250,7 +249,7 @@ bool Hub::StartNext() {
       slots.push_back({j->meta.state(), j->starting});
     }
     const std::optional<size_t> next = SweepScheduler::NextToStart(
-        slots, leases_.Connected(v1::ROLE_LEARNER, absl::Now()));
+        slots, leases_.Connected(v1::ROLE_LEARNER, clock_->Now()));
     if (!next) return false;
     // Jobs are never removed: the pointer stays valid.
     next_job = jobs_in_order_[*next];
@@ -276,7 +275,7 @@ bool Hub::StartNext() {
     job.episodes_counted = 0;
     job.evals_counted = 0;
     job.meta.set_state(v1::JOB_STATE_RUNNING);
-    job.run_start = absl::Now();
+    job.run_start = clock_->Now();
     store_.SaveSpec(job.id, job.coord->spec());
     SaveCheckpoint(job);
   }
@@ -289,7 +288,7 @@ bool Hub::StartNext() {
       "job %s: started from the queue (%s, seed %d, %d episodes, name "
       "'%s'); %d running, %d learners connected",
       job.id, spec.mode(), spec.seed(), spec.episodes(), spec.name(), running,
-      leases_.Connected(v1::ROLE_LEARNER, absl::Now()));
+      leases_.Connected(v1::ROLE_LEARNER, clock_->Now()));
   absl::MutexLock job_lock(&job.mu);
   Pump(job);
   Touch(job);
@@ -361,7 +360,7 @@ absl::StatusOr<v1::SubmitSweepResponse> Hub::SubmitSweep(
         absl::MutexLock job_lock(&ref.mu);
         ref.meta.set_job_id(ref.id);
         ref.meta.set_state(v1::JOB_STATE_QUEUED);
-        ref.meta.set_submitted_unix(absl::ToUnixSeconds(absl::Now()));
+        ref.meta.set_submitted_unix(absl::ToUnixSeconds(clock_->Now()));
         ref.meta.set_order(next_order_++);
         *ref.meta.mutable_spec() = sj.spec;
         SaveMeta(ref);
@@ -374,7 +373,7 @@ absl::StatusOr<v1::SubmitSweepResponse> Hub::SubmitSweep(
     }
     bool known = false;
     const SweepRecord rec = scheduler_.Record(
-        *sweep, req.sweep(), absl::ToUnixSeconds(absl::Now()), &known);
+        *sweep, req.sweep(), absl::ToUnixSeconds(clock_->Now()), &known);
     resp.set_known(known);
     // After the jobs' metas: a sweep record never names a job not on disk.
     store_.SaveSweep(rec);
@@ -403,7 +402,7 @@ v1::SweepStatus Hub::SweepStatusOf(const SweepRecord& rec) const {
     auto it = jobs_.find(r.job_id());
     if (it != jobs_.end()) {
       absl::MutexLock job_lock(&it->second->mu);
-      *j = StatusOf(*it->second);
+      *j = StatusOf(*it->second, clock_->Now());
     } else {
       j->set_job_id(r.job_id());
       j->set_error("not in the data directory");

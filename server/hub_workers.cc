@@ -9,7 +9,6 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
-#include "absl/time/clock.h"
 #include "common/base/log.h"
 #include "server/hub.h"
 #include "server/numerics_admission.h"
@@ -90,7 +89,7 @@ absl::StatusOr<v1::LeaseUnitResponse> Hub::LeaseUnit(
         absl::StrCat("max_units is ", req.max_units(), " and max_scenarios is ",
                      req.max_scenarios(), " (both must be >= 0)"));
   }
-  const absl::Time arrived = absl::Now();
+  const absl::Time arrived = clock_->Now();
   const absl::Time give_up =
       arrived + absl::Milliseconds(std::min(req.wait_ms(), kMaxWaitMs));
   const std::optional<LeaseTable::WorkerInfo> me =
@@ -118,7 +117,7 @@ absl::StatusOr<v1::LeaseUnitResponse> Hub::LeaseUnit(
       absl::MutexLock lock(&work_mu_);
       epoch = work_epoch_;
     }
-    const absl::Time now = absl::Now();
+    const absl::Time now = clock_->Now();
     leases_.Seen(req.worker_id(), now);
     refused.clear();
     std::vector<std::string> learners;
@@ -162,14 +161,14 @@ absl::StatusOr<v1::LeaseUnitResponse> Hub::LeaseUnit(
         resp.set_lease_ms(absl::ToInt64Milliseconds(leases_.lease()));
         Touch(job);
         metrics_.lease_latency_seconds(role).Observe(
-            absl::ToDoubleSeconds(absl::Now() - arrived));
+            absl::ToDoubleSeconds(clock_->Now() - arrived));
         return resp;
       }
     }
-    if (shutdown_ || absl::Now() >= give_up) break;
+    if (shutdown_ || clock_->Now() >= give_up) break;
     absl::MutexLock lock(&work_mu_);
-    while (work_epoch_ == epoch && !shutdown_ && absl::Now() < give_up) {
-      work_cv_.WaitWithDeadline(&work_mu_, give_up);
+    while (work_epoch_ == epoch && !shutdown_ && clock_->Now() < give_up) {
+      clock_->WaitWithDeadline(&work_mu_, &work_cv_, give_up);
     }
   }
   for (Job* job : jobs) {
@@ -197,9 +196,9 @@ absl::StatusOr<v1::CompleteUnitResponse> Hub::CompleteUnit(
     return absl::InvalidArgumentError(absl::StrCat(
         "unit ", r.unit_id(), ": the result has neither train nor eval"));
   }
-  const absl::Time arrived = absl::Now();
+  const absl::Time arrived = clock_->Now();
   const v1::Role role = r.has_train() ? v1::ROLE_LEARNER : v1::ROLE_EVALUATOR;
-  leases_.Seen(req.worker_id(), absl::Now());
+  leases_.Seen(req.worker_id(), clock_->Now());
   auto found = LookUp(r.job_id());
   if (!found.ok()) return found.status();
   Job& job = **found;
@@ -241,7 +240,7 @@ absl::StatusOr<v1::CompleteUnitResponse> Hub::CompleteUnit(
   Pump(job);
   Touch(job);
   metrics_.complete_latency_seconds(role).Observe(
-      absl::ToDoubleSeconds(absl::Now() - arrived));
+      absl::ToDoubleSeconds(clock_->Now() - arrived));
   return resp;
 }
 

@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <array>
 
-#include "absl/time/clock.h"
 
 namespace scoe {
 namespace {
@@ -39,7 +38,7 @@ v1::JobStatus StatusFromMeta(const Job& job) {
 
 }  // namespace
 
-v1::JobStatus StatusOf(const Job& job) {
+v1::JobStatus StatusOf(const Job& job, absl::Time now) {
   if (!job.coord) {
     v1::JobStatus st = StatusFromMeta(job);
     if (Stalled(job)) *st.mutable_persist_stall() = job.stall;
@@ -68,7 +67,7 @@ v1::JobStatus StatusOf(const Job& job) {
   st.set_leases_expired(job.expired);
   double wall = job.meta.wall_seconds();
   if (job.meta.state() == v1::JOB_STATE_RUNNING) {
-    wall += absl::ToDoubleSeconds(absl::Now() - job.run_start);
+    wall += absl::ToDoubleSeconds(now - job.run_start);
   }
   st.set_wall_seconds(wall);
   st.set_submitted_unix(job.meta.submitted_unix());

@@ -84,7 +84,9 @@ inline bool Stalled(const Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu) {
 }
 
 // The job's status: live from its coordinator, else from its meta.
-v1::JobStatus StatusOf(const Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
+// `now`: the Hub's clock's time, for a running job's wall seconds.
+v1::JobStatus StatusOf(const Job& job, absl::Time now)
+    ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
 // Brings the job's episode, evaluation and cache-hit series up to date.
 void UpdateJobMetrics(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
 // The job's queue_depth and units_leased gauges, counted over its

@@ -9,7 +9,6 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
-#include "absl/time/clock.h"
 #include "common/base/file_io.h"
 #include "common/base/log.h"
 #include "common/base/text_proto.h"
@@ -46,8 +45,8 @@ absl::Status ReadOneCheckpoint(const std::string& dir, const std::string& path,
 
 }  // namespace
 
-JobStore::JobStore(std::string data_dir, absl::Duration retry)
-    : data_dir_(std::move(data_dir)), retry_(retry) {}
+JobStore::JobStore(std::string data_dir, RetryPolicy retry, Clock* clock)
+    : data_dir_(std::move(data_dir)), retry_(retry), clock_(clock) {}
 
 JobStore::~JobStore() {
   Shutdown();
@@ -313,13 +312,9 @@ void JobStore::WriteLoop() {
   while (true) {
     if (writes_.empty() && shutdown_) break;  // shut down and drained
     absl::Time wake = absl::InfiniteFuture();
-    Write* w = NextWrite(absl::Now(), &wake);
+    Write* w = NextWrite(clock_->Now(), &wake);
     if (w == nullptr) {
-      if (wake == absl::InfiniteFuture()) {
-        write_cv_.Wait(&mu_);
-      } else {
-        write_cv_.WaitWithDeadline(&mu_, wake);
-      }
+      clock_->WaitWithDeadline(&mu_, &write_cv_, wake);
       continue;
     }
     // Elements of a deque stay where they are while others are pushed at
@@ -332,7 +327,7 @@ void JobStore::WriteLoop() {
     w->in_progress = false;
     const int64_t seq = w->seq;
     const std::string key = w->key;
-    const absl::Time now = absl::Now();
+    const absl::Time now = clock_->Now();
     if (s.ok()) {
       if (auto it = stalls_.find(key); it != stalls_.end()) {
         Log("scoe-server", "%s: '%s' written after %d failed attempts (%.1f s)",
@@ -349,13 +344,13 @@ void JobStore::WriteLoop() {
         ks.stall.file = w->path;
         ks.stall.since = now;
         Log("scoe-server",
-            "write failed: %s: %s: stalled, retrying every %.1f s (no units "
-            "of it are leased meanwhile)",
-            key, s.ToString(), absl::ToDoubleSeconds(retry_));
+            "write failed: %s: %s: stalled, retrying in %s (no units of it "
+            "are leased meanwhile)",
+            key, s.ToString(), absl::FormatDuration(retry_.DelayAfter(1)));
       }
       ++ks.stall.attempts;
       ks.stall.error = std::string(s.message());
-      ks.next_try = now + retry_;
+      ks.next_try = now + retry_.DelayAfter(ks.stall.attempts);
       if (shutdown_) {
         // The last try failed: this key's pending writes are lost, in order
         // (none of them may land without the ones before it).

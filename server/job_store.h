@@ -14,9 +14,9 @@
 // Failed writes: the writes of one job (or one sweep) land in the order they
 // were queued. When one fails (disk full, I/O error) it stays at the head of
 // its job's writes, the job is stalled (Stalls(): which file, the error,
-// since when) and the writer tries it again every `retry` (default 1 s)
-// while it goes on with other jobs' writes; the first success clears the
-// stall. Nothing already on disk is damaged: WriteFileAtomic leaves the old
+// since when) and the writer tries it again after the delays of its
+// RetryPolicy (default every 1 s), measured on its Clock, while it goes on
+// with other jobs' writes; the first success clears the stall. Nothing already on disk is damaged: WriteFileAtomic leaves the old
 // file in place, and a later write of the job (a checkpoint naming a learner
 // file that is not down) never overtakes the failed one.
 //
@@ -61,6 +61,8 @@
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
 #include "absl/time/time.h"
+#include "common/base/clock.h"
+#include "common/base/retry_policy.h"
 #include "proto/scoe_service.pb.h"
 #include "proto/sweep.pb.h"
 
@@ -68,9 +70,10 @@ namespace scoe {
 
 class JobStore final {
  public:
-  // `retry`: how long the writer waits before trying a failed write again.
-  explicit JobStore(std::string data_dir,
-                    absl::Duration retry = absl::Seconds(1));
+  // `retry`: how long the writer waits before trying a failed write again;
+  // `clock` (not owned, outlives the store): what it measures that on.
+  explicit JobStore(std::string data_dir, RetryPolicy retry = RetryPolicy(),
+                    Clock* clock = Clock::Real());
   // Shuts the writer down and joins it (after draining).
   ~JobStore();
   JobStore(const JobStore&) = delete;
@@ -183,7 +186,8 @@ class JobStore final {
   void WriteLoop();
 
   const std::string data_dir_;
-  const absl::Duration retry_;
+  const RetryPolicy retry_;
+  Clock* const clock_;
   absl::Mutex mu_;
   absl::CondVar write_cv_;  // a write was queued, done, failed, or shutdown
   bool shutdown_ ABSL_GUARDED_BY(mu_) = false;

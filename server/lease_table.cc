@@ -11,8 +11,11 @@
 
 namespace scoe {
 
-LeaseTable::LeaseTable(absl::Duration lease)
+LeaseTable::LeaseTable(absl::Duration lease, Clock* clock)
     : lease_(lease),
+      clock_(clock),
+      // The system time, not the clock's: an id that differs between server
+      // processes, even two in one test on one fake clock.
       incarnation_(absl::StrCat(absl::Hex(
           static_cast<uint32_t>(absl::ToUnixNanos(absl::Now()) ^
                                 (static_cast<int64_t>(getpid()) << 20))))) {}
@@ -38,7 +41,7 @@ absl::StatusOr<std::string> LeaseTable::Register(const v1::RegisterRequest& req,
   w.info.role = req.role();
   w.info.name = req.name();
   w.info.numerics = req.numerics_fingerprint();
-  w.last_seen = absl::Now();
+  w.last_seen = clock_->Now();
   Log("scoe-server", "worker %s registered: %s %s from %s, %s", id,
       req.role() == v1::ROLE_LEARNER ? "learner" : "evaluator", req.name(),
       peer,
@@ -106,7 +109,7 @@ int64_t LeaseTable::Issue(const std::string& job_id, int64_t unit_id,
                           const std::string& worker_id) {
   absl::MutexLock lock(&mu_);
   const int64_t lease_id = next_lease_++;
-  leases_[lease_id] = Lease{job_id, unit_id, worker_id, absl::Now() + lease_};
+  leases_[lease_id] = Lease{job_id, unit_id, worker_id, clock_->Now() + lease_};
   return lease_id;
 }
 
@@ -114,7 +117,7 @@ absl::Status LeaseTable::Extend(const std::string& worker_id,
                                 int64_t lease_id) {
   absl::MutexLock lock(&mu_);
   if (auto w = workers_.find(worker_id); w != workers_.end()) {
-    w->second.last_seen = absl::Now();
+    w->second.last_seen = clock_->Now();
   }
   auto it = leases_.find(lease_id);
   if (it == leases_.end()) {
@@ -125,7 +128,7 @@ absl::Status LeaseTable::Extend(const std::string& worker_id,
     return absl::NotFoundError(
         absl::StrCat("lease ", lease_id, " was never issued"));
   }
-  it->second.deadline = absl::Now() + lease_;
+  it->second.deadline = clock_->Now() + lease_;
   return absl::OkStatus();
 }
 

@@ -23,14 +23,16 @@
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
 #include "absl/time/time.h"
+#include "common/base/clock.h"
 #include "proto/scoe_service.pb.h"
 
 namespace scoe {
 
 class LeaseTable final {
  public:
-  // `lease`: how long a lease lasts without Extend.
-  explicit LeaseTable(absl::Duration lease);
+  // `lease`: how long a lease lasts without Extend, measured on `clock`
+  // (not owned; it must outlive the table).
+  explicit LeaseTable(absl::Duration lease, Clock* clock = Clock::Real());
   LeaseTable(const LeaseTable&) = delete;
   LeaseTable& operator=(const LeaseTable&) = delete;
 
@@ -98,6 +100,7 @@ class LeaseTable final {
   bool IsConnected(const Worker& w, absl::Time now) const;
 
   const absl::Duration lease_;
+  Clock* const clock_;
   // Distinguishes this server process from earlier ones on the same data
   // directory, so a worker id handed out before a restart never names a
   // worker registered after it.

@@ -124,8 +124,11 @@ void SweepScheduler::StartLoop(const std::function<bool()>& start_next) {
     mu_.Unlock();
     const bool started = start_next();
     mu_.Lock();
-    if (started || woken_ || shutdown_) continue;
-    start_cv_.WaitWithTimeout(&mu_, absl::Milliseconds(200));
+    if (started) continue;
+    const absl::Time poll = clock_->Now() + absl::Milliseconds(200);
+    while (!woken_ && !shutdown_ &&
+           !clock_->WaitWithDeadline(&mu_, &start_cv_, poll)) {
+    }
   }
 }
 

@@ -25,6 +25,7 @@
 #include "absl/base/thread_annotations.h"
 #include "absl/status/status.h"
 #include "absl/synchronization/mutex.h"
+#include "common/base/clock.h"
 #include "common/experiment/sweep.h"
 #include "proto/scoe_service.pb.h"
 #include "proto/sweep.pb.h"
@@ -33,7 +34,9 @@ namespace scoe {
 
 class SweepScheduler final {
  public:
-  SweepScheduler() = default;
+  // The starter's 200 ms are measured on `clock` (not owned; it outlives
+  // the scheduler).
+  explicit SweepScheduler(Clock* clock = Clock::Real()) : clock_(clock) {}
   // Shuts the starter down and joins it.
   ~SweepScheduler();
   SweepScheduler(const SweepScheduler&) = delete;
@@ -73,6 +76,7 @@ class SweepScheduler final {
  private:
   void StartLoop(const std::function<bool()>& start_next);
 
+  Clock* const clock_;
   absl::Mutex mu_;
   std::map<std::string, SweepRecord> sweeps_ ABSL_GUARDED_BY(mu_);
   std::vector<std::string> order_ ABSL_GUARDED_BY(mu_);

@@ -19,6 +19,9 @@ absl::Status ParseTextProto(absl::string_view text,
                             absl::string_view source_name,
                             google::protobuf::Message* message);
 std::string ToTextProto(const google::protobuf::Message& message);
+// The binary encoding with map entries in key order: the same bytes for equal
+// messages in every run (for names and cache keys made from a message).
+std::string DeterministicBytes(const google::protobuf::Message& message);
 // ReadFile + ParseTextProto, errors naming the file.
 absl::Status ReadTextProto(const std::string& path,
                            google::protobuf::Message* message);

@@ -9,9 +9,11 @@ add_library(scoe_domain
   layout.cc
   scenario.cc
   scenario_index.cc
+  scenario_index_cache.cc
   smart_factory.cc
   render.cc
   solver.cc
   ${CMAKE_BINARY_DIR}/common/domain/default_layout.cc)
 target_link_libraries(scoe_domain PUBLIC scoe_proto absl::status absl::statusor
-  absl::strings absl::str_format absl::span absl::flat_hash_map absl::raw_logging_internal scoe_base)
+  absl::strings absl::str_format absl::span absl::flat_hash_map absl::raw_logging_internal absl::synchronization
+  scoe_base)

@@ -20,25 +20,6 @@
 namespace scoe {
 namespace {
 
-// A scenario cell of a results CSV: parsed and valid for `layout`, or an
-// error starting with `where` (file and line).
-absl::StatusOr<Scenario> ParseValidScenario(const FactoryLayout& layout,
-                                            const ScenarioSpace& space,
-                                            absl::string_view text,
-                                            absl::string_view where) {
-  auto s = ParseScenario(layout, text);
-  if (!s.ok()) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(where, s.status().message()));
-  }
-  if (auto st = space.Check(*s); !st.ok()) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        where, "scenario \"", FormatScenario(layout, *s),
-        "\" is not a valid scenario of the model's layout: ", st.message()));
-  }
-  return s;
-}
-
 // Runs body(t) for t in [0, threads) on that many threads; meanwhile the
 // calling thread reports `done` of `total` every quarter second.
 void RunWithProgress(int threads, int64_t total,
@@ -291,85 +272,6 @@ CertifyReport BuildReport(const FactoryLayout& layout,
   return r;
 }
 
-absl::StatusOr<std::vector<uint64_t>> ParseHardestCsv(
-    const FactoryLayout& layout, absl::string_view text,
-    absl::string_view source_name, const ScenarioIndex* index) {
-  // The header since scenario ids; files written before have no id column.
-  constexpr absl::string_view kHeader = "rank,scenario,fitness,success,id";
-  constexpr absl::string_view kHeaderWithoutIds =
-      "rank,scenario,fitness,success";
-  const std::string expected = absl::StrCat(
-      "expected the hardest.csv of a results directory: the header \"", kHeader,
-      "\" (or \"", kHeaderWithoutIds,
-      "\"), then rows such as 1,\"0,3;2,5;4,1;6,6\",-1210,0,1234");
-  std::vector<absl::string_view> lines = absl::StrSplit(text, '\n');
-  auto strip = [](absl::string_view line) {
-    return absl::StripTrailingAsciiWhitespace(line);
-  };
-  if (lines.empty() ||
-      (strip(lines[0]) != kHeader && strip(lines[0]) != kHeaderWithoutIds)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(source_name, " line 1: \"", strip(lines[0]),
-                     "\" is not the header; ", expected));
-  }
-  const bool with_ids = strip(lines[0]) == kHeader;
-  ScenarioSpace space(layout);
-  std::vector<uint64_t> out;
-  for (size_t i = 1; i < lines.size(); ++i) {
-    const absl::string_view line = strip(lines[i]);
-    if (line.empty()) continue;
-    const std::string where = absl::StrCat(source_name, " line ", i + 1, ": ");
-    // rank,"scenario",fitness,success[,id]: the scenario holds commas; the id
-    // may be empty (a space too large to number).
-    const size_t open = line.find(",\"");
-    const size_t close = open == absl::string_view::npos
-                             ? absl::string_view::npos
-                             : line.find("\",", open + 2);
-    int64_t rank = 0, fitness = 0, id = -1;
-    int success = -1;
-    std::vector<absl::string_view> tail;
-    if (close != absl::string_view::npos) {
-      tail = absl::StrSplit(line.substr(close + 2), ',');
-    }
-    if (close == absl::string_view::npos ||
-        !absl::SimpleAtoi(line.substr(0, open), &rank) ||
-        tail.size() != (with_ids ? 3u : 2u) ||
-        !absl::SimpleAtoi(tail[0], &fitness) ||
-        !absl::SimpleAtoi(tail[1], &success) ||
-        (success != 0 && success != 1) ||
-        (with_ids && !tail[2].empty() &&
-         (!absl::SimpleAtoi(tail[2], &id) || id < 0))) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(where, "\"", line, "\" is not a row; ", expected));
-    }
-    auto s = ParseValidScenario(layout, space,
-                                line.substr(open + 2, close - open - 2), where);
-    if (!s.ok()) return s.status();
-    if (index != nullptr && id >= 0) {
-      auto actual = index->IdOf(*s);
-      if (!actual.ok()) {
-        return absl::InvalidArgumentError(
-            absl::StrCat(where, actual.status().message()));
-      }
-      if (*actual != id) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            where, "id ", id, " is not the id of scenario \"",
-            FormatScenario(layout, s->Canonical()), "\" (", *actual,
-            " in the model's layout): the file was written for another "
-            "layout or edited"));
-      }
-    }
-    out.push_back(s->Mask());
-  }
-  if (out.empty()) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        source_name,
-        " has no scenarios (random-mode jobs export none; use the results of "
-        "a SCoE job)"));
-  }
-  return out;
-}
-
 absl::StatusOr<HardestCheck> CheckHardest(
     const FactoryLayout& layout, absl::Span<const uint64_t> masks,
     absl::Span<const int> optima, absl::Span<const EpisodeOutcome> outcomes,
@@ -406,50 +308,6 @@ absl::StatusOr<HardestCheck> CheckHardest(
   }
   h.set_in_worst1(in);
   return h;
-}
-
-absl::StatusOr<std::vector<uint64_t>> ParseMembersCsv(
-    const FactoryLayout& layout, absl::string_view text,
-    absl::string_view source_name) {
-  const std::string expected =
-      "expected a results directory's buffer.csv, population.csv or "
-      "hardest.csv: a header with a \"scenario\" column, then rows with the "
-      "scenario quoted, such as 1,\"0,3;2,5;4,1;6,6\",0.5,12";
-  std::vector<absl::string_view> lines = absl::StrSplit(text, '\n');
-  const absl::string_view header =
-      lines.empty() ? "" : absl::StripTrailingAsciiWhitespace(lines[0]);
-  const std::vector<absl::string_view> columns = absl::StrSplit(header, ',');
-  if (std::find(columns.begin(), columns.end(), "scenario") == columns.end()) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(source_name, " line 1: \"", header,
-                     "\" has no scenario column; ", expected));
-  }
-  ScenarioSpace space(layout);
-  std::vector<uint64_t> out;
-  for (size_t i = 1; i < lines.size(); ++i) {
-    const absl::string_view line = absl::StripTrailingAsciiWhitespace(lines[i]);
-    if (line.empty()) continue;
-    const std::string where = absl::StrCat(source_name, " line ", i + 1, ": ");
-    const size_t open = line.find('"');
-    const size_t close = open == absl::string_view::npos
-                             ? absl::string_view::npos
-                             : line.find('"', open + 1);
-    if (close == absl::string_view::npos) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          where, "\"", line, "\" has no quoted scenario; ", expected));
-    }
-    auto s = ParseValidScenario(layout, space,
-                                line.substr(open + 1, close - open - 1), where);
-    if (!s.ok()) return s.status();
-    out.push_back(s->Mask());
-  }
-  if (out.empty()) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(source_name,
-                     " has no scenarios (a job's buffer is empty before its "
-                     "first scoring phase; random-mode jobs have none)"));
-  }
-  return out;
 }
 
 absl::StatusOr<MembersCheck> CheckMembers(

@@ -3,7 +3,8 @@
 // valid scenario of a layout, on several threads, summarised as a
 // `CertifyReport` (proto/certify.proto): success rate, score and
 // optimality-gap distributions with quantiles and CVaR, the truly worst
-// scenarios, and where a job's hardest scenarios rank in the whole space.
+// scenarios, and where a job's hardest scenarios rank in the whole space
+// (read from its results directory by common/results/results_files.h).
 // Every figure is a function of the model and the layout alone: the per
 // scenario results do not depend on the thread count or batch size.
 #ifndef SCOE_COMMON_EVAL_CERTIFY_H_
@@ -78,32 +79,12 @@ CertifyReport BuildReport(const FactoryLayout& layout,
                           absl::Span<const EpisodeOutcome> outcomes, int worst,
                           const ScenarioIndex* index = nullptr);
 
-// Parses a results directory's hardest.csv (header
-// "rank,scenario,fitness,success,id", the scenario quoted; files written
-// before ids have no id column, and an id may be empty when the writer could
-// not number the space), returning the scenarios in file order as masks.
-// Given `index` (the layout's), a row's id must be its scenario's id. Errors
-// name the file, the line and what is wrong (a scenario invalid for `layout`
-// included).
-absl::StatusOr<std::vector<uint64_t>> ParseHardestCsv(
-    const FactoryLayout& layout, absl::string_view text,
-    absl::string_view source_name, const ScenarioIndex* index = nullptr);
-
 // Where each of `hardest` falls in the certified space (the same arguments as
 // BuildReport). InvalidArgument for a scenario that is not among `masks`.
 absl::StatusOr<HardestCheck> CheckHardest(
     const FactoryLayout& layout, absl::Span<const uint64_t> masks,
     absl::Span<const int> optima, absl::Span<const EpisodeOutcome> outcomes,
     absl::Span<const uint64_t> hardest, const ScenarioIndex* index = nullptr);
-
-// Parses a CSV of scenarios from a results directory (buffer.csv,
-// population.csv, hardest.csv): a header with a "scenario" column, then one
-// row per scenario with the scenario quoted ("x,y;x,y;..."); the other
-// columns are ignored. Returns the masks in file order. Errors name the file,
-// the line and what is wrong (a scenario invalid for `layout` included).
-absl::StatusOr<std::vector<uint64_t>> ParseMembersCsv(
-    const FactoryLayout& layout, absl::string_view text,
-    absl::string_view source_name);
 
 // How many distinct `members` are in the agent's true worst 1% W (the same
 // arguments as BuildReport). InvalidArgument for a member not among `masks`.

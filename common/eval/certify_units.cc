@@ -7,6 +7,7 @@
 #include "absl/strings/str_cat.h"
 #include "common/domain/scenario.h"
 #include "common/domain/scenario_index.h"
+#include "common/domain/scenario_index_cache.h"
 #include "common/eval/certify.h"
 #include "common/eval/optima_cache.h"
 
@@ -29,7 +30,9 @@ absl::StatusOr<std::vector<uint64_t>> EnumerateWholeSpace(
         " candidate cells choose ", layout.num_obstacles,
         "); certify enumerates at most ", kMaxObstacleSets));
   }
-  std::vector<uint64_t> masks = space.EnumerateMasks();
+  auto index = SharedScenarioIndex(layout);
+  if (!index.ok()) return index.status();
+  std::vector<uint64_t> masks = (*index)->masks();
   if (masks.empty()) {
     return absl::InvalidArgumentError(
         "the layout has no valid scenario to certify on");

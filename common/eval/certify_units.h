@@ -32,7 +32,8 @@ inline constexpr int kCertifyUnitSize = 2048;
 // bounded: 20 million obstacle sets (the default layout has 249,900).
 inline constexpr uint64_t kMaxObstacleSets = kMaxEnumeratedObstacleSets;
 
-// Every valid scenario of `layout` in canonical order. InvalidArgument when
+// Every valid scenario of `layout` in canonical order (copied from the
+// process's shared index, scenario_index_cache.h). InvalidArgument when
 // the layout has more than kMaxObstacleSets obstacle sets to check (the
 // message says how many) or no valid scenario at all.
 absl::StatusOr<std::vector<uint64_t>> EnumerateWholeSpace(

@@ -17,8 +17,6 @@
 #include "common/domain/layout.h"
 #include "common/evolution/job_spec.h"
 #include "google/protobuf/descriptor.h"
-#include "google/protobuf/io/coded_stream.h"
-#include "google/protobuf/io/zero_copy_stream_impl_lite.h"
 
 namespace scoe {
 namespace {
@@ -275,14 +273,7 @@ std::string SweepLabel(const std::vector<std::string>& fields,
 std::string JobIdentityBytes(const JobSpec& spec) {
   JobSpec s = spec;
   s.clear_name();
-  std::string bytes;
-  {
-    google::protobuf::io::StringOutputStream raw(&bytes);
-    google::protobuf::io::CodedOutputStream out(&raw);
-    out.SetSerializationDeterministic(true);
-    s.SerializeToCodedStream(&out);
-  }
-  return bytes;
+  return DeterministicBytes(s);
 }
 
 std::string JobIdOf(const JobSpec& spec) {

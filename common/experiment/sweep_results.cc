@@ -6,10 +6,9 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
-#include "absl/strings/str_split.h"
-#include "absl/strings/strip.h"
 #include "common/base/text_proto.h"
 #include "common/experiment/sweep.h"
+#include "common/results/results_files.h"
 #include "proto/job.pb.h"
 
 namespace scoe {
@@ -17,10 +16,12 @@ namespace {
 
 // The summary.txt keys copied into sweep.csv, in column order.
 constexpr const char* kFigures[] = {
-    "episodes",           "final_mean_score", "final_success_rate",
-    "final_mean_gap",     "train_seconds",    "reevaluate_seconds",
-    "generation_seconds", "snapshot_seconds", "evaluations",
-    "cache_hits",         "generations"};
+    kSummaryEpisodes,          kSummaryFinalMeanScore,
+    kSummaryFinalSuccessRate,  kSummaryFinalMeanGap,
+    kSummaryTrainSeconds,      kSummaryReevaluateSeconds,
+    kSummaryGenerationSeconds, kSummarySnapshotSeconds,
+    kSummaryEvaluations,       kSummaryCacheHits,
+    kSummaryGenerations};
 
 bool Exists(const std::string& path) {
   struct stat st;
@@ -41,7 +42,7 @@ std::string CsvField(const std::string& s) {
 
 absl::StatusOr<bool> HasCompleteResults(const std::string& dir,
                                         const std::string& job_id) {
-  const std::string spec_path = dir + "/spec.textproto";
+  const std::string spec_path = absl::StrCat(dir, "/", kSpecFile);
   if (!Exists(spec_path)) return false;
   JobSpec spec;
   const absl::Status parsed = ReadTextProto(spec_path, &spec);
@@ -52,28 +53,10 @@ absl::StatusOr<bool> HasCompleteResults(const std::string& dir,
                     : std::string("does not parse"),
         ", not ", job_id, "); move it away or choose another --out"));
   }
-  std::vector<std::string> files = {"curve.csv",   "train.csv", "hardest.csv",
-                                    "hardest.txt", "model.pb",  "learner.pb",
-                                    "summary.txt"};
-  if (spec.mode() == "scoe") files.push_back("suite.textproto");
-  for (const std::string& f : files) {
+  for (const std::string& f : CompleteResultsFiles(spec.mode())) {
     if (!Exists(absl::StrCat(dir, "/", f))) return false;
   }
   return true;
-}
-
-absl::StatusOr<std::map<std::string, std::string>> ReadSummary(
-    const std::string& dir) {
-  auto text = ReadFile(dir + "/summary.txt");
-  if (!text.ok()) return text.status();
-  std::map<std::string, std::string> summary;
-  for (absl::string_view line :
-       absl::StrSplit(*text, '\n', absl::SkipEmpty())) {
-    std::pair<std::string, std::string> kv =
-        absl::StrSplit(line, absl::MaxSplits(' ', 1));
-    summary[kv.first] = kv.second;
-  }
-  return summary;
 }
 
 absl::StatusOr<std::string> SweepCsv(const std::vector<std::string>& fields,

@@ -5,7 +5,6 @@
 #ifndef SCOE_COMMON_EXPERIMENT_SWEEP_RESULTS_H_
 #define SCOE_COMMON_EXPERIMENT_SWEEP_RESULTS_H_
 
-#include <map>
 #include <string>
 #include <vector>
 
@@ -20,10 +19,6 @@ namespace scoe {
 absl::StatusOr<bool> HasCompleteResults(const std::string& dir,
                                         const std::string& job_id);
 
-// The "key value" lines of a results directory's summary.txt.
-absl::StatusOr<std::map<std::string, std::string>> ReadSummary(
-    const std::string& dir);
-
 struct SweepCsvRow {
   // The job's axis values (canonical text), in axis order.
   std::vector<std::string> values;
@@ -36,7 +31,7 @@ struct SweepCsvRow {
 };
 
 // sweep.csv: a header of the axis fields, then job_id, state and the figures
-// of summary.txt (episodes, final_mean_score, final_success_rate,
+// of summary.txt (ReadSummary, common/results/results_files.h: episodes, final_mean_score, final_success_rate,
 // final_mean_gap, train_seconds, reevaluate_seconds, generation_seconds,
 // snapshot_seconds, evaluations, cache_hits, generations); one row per job,
 // figures empty for a job that has not succeeded.

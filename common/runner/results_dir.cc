@@ -1,14 +1,16 @@
 #include "common/runner/results_dir.h"
 
-#include <optional>
+#include <memory>
 #include <utility>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "common/base/text_proto.h"
-#include "common/domain/scenario_index.h"
+#include "common/domain/scenario_index_cache.h"
 #include "common/evolution/suite.h"
 #include "common/learner/dqn.h"
+#include "common/results/results_files.h"
 
 namespace scoe {
 namespace {
@@ -123,33 +125,40 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
                           e.success() ? 1 : 0, e.steps());
   }
   if (auto s = WriteFileAtomic(dir + "/train.csv", train); !s.ok()) return s;
-  // Scenario ids cost an enumeration of the space: built once, only when
-  // there are scenarios to number, and left out (an empty id) for a space
-  // too large to number.
-  std::optional<ScenarioIndex> index;
+  // Scenario ids cost an enumeration of the space: the process's shared
+  // index, only when there are scenarios to number, and left out (an empty
+  // id) for a space too large to number.
+  std::shared_ptr<const ScenarioIndex> index;
   if (!job.hardest().empty()) {
-    if (auto i = ScenarioIndex::Build(l); i.ok()) index.emplace(std::move(*i));
+    if (auto i = SharedScenarioIndex(l); i.ok()) index = *std::move(i);
   }
-  std::string hardest_csv = "rank,scenario,fitness,success,id\n", hardest_txt;
-  int rank = 0;
+  std::vector<HardestRow> hardest;
+  std::string hardest_txt;
   for (const ScoredScenario& h : job.hardest()) {
-    const std::string sc = FormatScenario(l, ScenarioFromMask(h.scenario()));
-    std::string id;
-    if (index.has_value()) {
+    HardestRow& row = hardest.emplace_back();
+    row.scenario = h.scenario();
+    row.fitness = h.fitness();
+    row.success = h.success();
+    if (index != nullptr) {
       auto i = index->IdOf(h.scenario());
       if (!i.ok()) return i.status();
-      id = absl::StrCat(*i);
+      row.id = *i;
     }
-    absl::StrAppendFormat(&hardest_csv, "%d,\"%s\",%d,%d,%s\n", ++rank, sc,
-                          h.fitness(), h.success() ? 1 : 0, id);
-    absl::StrAppend(&hardest_txt, sc, "\n");
+    absl::StrAppend(&hardest_txt,
+                    FormatScenario(l, ScenarioFromMask(h.scenario())), "\n");
   }
-  if (auto s = WriteFileAtomic(dir + "/hardest.csv", hardest_csv); !s.ok())
+  if (auto s = WriteFileAtomic(absl::StrCat(dir, "/", kHardestCsv),
+                               FormatHardestCsv(l, hardest));
+      !s.ok()) {
     return s;
-  if (auto s = WriteFileAtomic(dir + "/hardest.txt", hardest_txt); !s.ok())
+  }
+  if (auto s = WriteFileAtomic(absl::StrCat(dir, "/", kHardestTxt),
+                               hardest_txt);
+      !s.ok()) {
     return s;
+  }
   if (job.spec().mode() == "scoe") {
-    auto suite = SuiteFromJob(job, index.has_value() ? &*index : nullptr);
+    auto suite = SuiteFromJob(job, index.get());
     if (!suite.ok()) return suite.status();
     if (auto s = WriteFileAtomic(dir + "/suite.textproto", ToTextProto(*suite));
         !s.ok()) {
@@ -163,23 +172,28 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
   const TimeBreakdown& t = job.time();
   const CurvePoint last =
       job.curve().empty() ? CurvePoint() : job.curve().back();
-  std::string summary = absl::StrFormat(
-      "mode %s\nseed %d\nepisodes %d\nfinal_mean_score "
-      "%.3f\nfinal_success_rate %.4f\n"
-      "final_mean_gap %.3f\ntrain_seconds %.3f\nreevaluate_seconds %.3f\n"
-      "generation_seconds %.3f\nsnapshot_seconds %.3f\nevaluations "
-      "%d\ncache_hits %d\n"
-      "loop_cuts %d\ngenerations %d\n",
-      job.spec().mode(), job.spec().seed(), job.episodes(), last.mean_score(),
-      last.success_rate(), last.mean_gap(), t.train_seconds(),
-      t.reevaluate_seconds(), t.generation_seconds(), t.snapshot_seconds(),
-      t.evaluations(), t.cache_hits(), t.loop_cuts(), t.generations());
+  std::vector<SummaryLine> summary = {
+      {kSummaryMode, job.spec().mode()},
+      {kSummarySeed, absl::StrCat(job.spec().seed())},
+      {kSummaryEpisodes, absl::StrCat(job.episodes())},
+      {kSummaryFinalMeanScore, absl::StrFormat("%.3f", last.mean_score())},
+      {kSummaryFinalSuccessRate, absl::StrFormat("%.4f", last.success_rate())},
+      {kSummaryFinalMeanGap, absl::StrFormat("%.3f", last.mean_gap())},
+      {kSummaryTrainSeconds, absl::StrFormat("%.3f", t.train_seconds())},
+      {kSummaryReevaluateSeconds,
+       absl::StrFormat("%.3f", t.reevaluate_seconds())},
+      {kSummaryGenerationSeconds,
+       absl::StrFormat("%.3f", t.generation_seconds())},
+      {kSummarySnapshotSeconds, absl::StrFormat("%.3f", t.snapshot_seconds())},
+      {kSummaryEvaluations, absl::StrCat(t.evaluations())},
+      {kSummaryCacheHits, absl::StrCat(t.cache_hits())},
+      {kSummaryLoopCuts, absl::StrCat(t.loop_cuts())},
+      {kSummaryGenerations, absl::StrCat(t.generations())}};
   if (job.curriculum_kind() != CurriculumKind::kGa) {
     // plr, accel, sfl: the curriculum and its final buffer (GA jobs keep
     // the summary they had).
-    absl::StrAppendFormat(&summary, "curriculum %s\nscore %s\n",
-                          job.spec().curriculum().kind(),
-                          job.spec().curriculum().score());
+    summary.push_back({kSummaryCurriculum, job.spec().curriculum().kind()});
+    summary.push_back({kSummaryScore, job.spec().curriculum().score()});
     std::string buffer = "slot,scenario,score,last_sampled\n";
     int r = 0;
     for (const CurriculumLevel& b : job.curriculum_state().buffer()) {
@@ -190,7 +204,8 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
     if (auto s = WriteFileAtomic(dir + "/buffer.csv", buffer); !s.ok())
       return s;
   }
-  return WriteFileAtomic(dir + "/summary.txt", summary);
+  return WriteFileAtomic(absl::StrCat(dir, "/", kSummaryFile),
+                         FormatSummary(summary));
 }
 
 }  // namespace scoe

@@ -10,6 +10,7 @@
 #include "common/base/fnv1a.h"
 #include "common/domain/render.h"
 #include "common/domain/scenario.h"
+#include "common/domain/scenario_index_cache.h"
 #include "common/domain/smart_factory.h"
 #include "common/domain/solver.h"
 #include "common/eval/episode_trace.h"
@@ -19,7 +20,7 @@
 namespace scoe::lab {
 namespace {
 
-// Layouts kept with their index (each a few MB for the default one).
+// Layouts kept, each with its (shared) index.
 constexpr size_t kMaxLayouts = 4;
 
 std::string Svg(const FactoryLayout& layout, uint64_t mask) {
@@ -67,8 +68,8 @@ absl::StatusOr<std::shared_ptr<const LabViews::LayoutEntry>> LabViews::LayoutOf(
   } else {
     entry->layout = DefaultLayout();
   }
-  if (auto index = ScenarioIndex::Build(entry->layout); index.ok()) {
-    entry->index = std::make_unique<ScenarioIndex>(std::move(*index));
+  if (auto index = SharedScenarioIndex(entry->layout); index.ok()) {
+    entry->index = *std::move(index);
   }
   absl::MutexLock lock(&mu_);
   if (layouts_.size() >= kMaxLayouts) layouts_.erase(layouts_.begin());

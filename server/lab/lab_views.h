@@ -45,12 +45,11 @@ class LabViews final {
   absl::StatusOr<v1::LabCertify> Certify(const std::string& job_id);
 
  private:
-  // A layout with its scenario index (which points into it, hence the
-  // shared, stable allocation). index is null for a layout too large to
-  // number.
+  // A layout with its scenario index (the process's shared one,
+  // SharedScenarioIndex). index is null for a layout too large to number.
   struct LayoutEntry {
     FactoryLayout layout;
-    std::unique_ptr<ScenarioIndex> index;
+    std::shared_ptr<const ScenarioIndex> index;
   };
   absl::StatusOr<std::shared_ptr<const LayoutEntry>> LayoutOf(
       const JobSpec& spec);

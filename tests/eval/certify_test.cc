@@ -24,6 +24,7 @@
 #include "common/eval/certify_units.h"
 #include "common/eval/optima_cache.h"
 #include "common/learner/dqn.h"
+#include "common/results/results_files.h"
 #include "common/runner/unit_runner.h"
 #include "gmock/gmock.h"
 #include "google/protobuf/util/message_differencer.h"

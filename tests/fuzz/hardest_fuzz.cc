@@ -14,7 +14,7 @@
 #include "common/domain/layout.h"
 #include "common/domain/scenario.h"
 #include "common/domain/scenario_index.h"
-#include "common/eval/certify.h"
+#include "common/results/results_files.h"
 #include "tests/fuzz/fuzz_check.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

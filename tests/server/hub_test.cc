@@ -25,6 +25,7 @@
 #include "common/runner/unit_runner.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/testing/fake_clock.h"
 #include "tests/testing/hub_worker.h"
 #include "tests/testing/temp_dir.h"
 
@@ -446,11 +447,13 @@ TEST_F(HubNumerics, JobsDrivenFromManyThreadsAtOnceEndAsInProcess) {
       for (const std::string& j : jobs) (void)hub_->Progress(j);
     }
   });
+  // Each job's changes, until it has ended (at most 120 s in all).
   const absl::Time deadline = absl::Now() + absl::Seconds(120);
   for (const std::string& j : jobs) {
-    while (Status(j).state() == v1::JOB_STATE_RUNNING &&
-           absl::Now() < deadline) {
-      absl::SleepFor(absl::Milliseconds(10));
+    int64_t seq = 0;
+    while (absl::Now() < deadline) {
+      auto st = hub_->WaitForChange(j, &seq, deadline - absl::Now());
+      if (!st.ok() || st->state() != v1::JOB_STATE_RUNNING) break;
     }
   }
   stop = true;
@@ -475,11 +478,17 @@ namespace {
 // file: every write fails with ENOTDIR, without root) stalls: no unit of it
 // is leased while the other job runs to its end, its status names the file
 // and the error; once its directory is back the retry goes through and it
-// ends with the bytes of the job run in-process.
-class HubDurability : public HubNumerics {};
+// ends with the bytes of the job run in-process. The Hub runs on a fake
+// clock that the test moves on 100 ms (one reaper period) at each step, so
+// the stall is seen, and retried, after the same units on any machine.
+class HubDurability : public HubNumerics {
+ protected:
+  FakeClock clock_;
+};
 
 TEST_F(HubDurability, AJobThatCannotPersistGetsNoUnitsUntilItCan) {
-  options_.write_retry = absl::Milliseconds(20);
+  options_.write_retry = RetryPolicy::Every(absl::Milliseconds(20));
+  options_.clock = &clock_;
   Restart();
   const std::string a = Submit(), b = Submit();
   const std::string jobs = dir_ + "/data/jobs/";
@@ -487,7 +496,8 @@ TEST_F(HubDurability, AJobThatCannotPersistGetsNoUnitsUntilItCan) {
   ASSERT_TRUE(WriteFileAtomic(jobs + a, "not a directory").ok());
   const std::string learner = Register(v1::ROLE_LEARNER, "fp");
   const std::string eval = Register(v1::ROLE_EVALUATOR, "fp");
-  // Runs every unit leased, until `done` holds.
+  // Runs every unit leased, then lets the writer try what they queued and
+  // the reaper copy its stalls (and the retries fall due), until `done`.
   auto drive = [&](const std::function<bool()>& done, int* of_a) {
     for (int i = 0; i < 10000 && !done(); ++i) {
       for (const std::string& w : {learner, eval}) {
@@ -496,7 +506,8 @@ TEST_F(HubDurability, AJobThatCannotPersistGetsNoUnitsUntilItCan) {
         if (lease.unit().job_id() == a) ++*of_a;
         RunAndComplete(w, lease);
       }
-      absl::SleepFor(absl::Milliseconds(1));  // lets the reaper run
+      (void)hub_->WaitForWrites();  // DataLoss while `a` is stalled
+      if (!clock_.Advance(absl::Milliseconds(100))) return false;
     }
     return done();
   };
@@ -506,7 +517,8 @@ TEST_F(HubDurability, AJobThatCannotPersistGetsNoUnitsUntilItCan) {
   EXPECT_EQ(st.state(), v1::JOB_STATE_RUNNING);
   EXPECT_THAT(st.persist_stall().file(), HasSubstr("/jobs/" + a + "/"));
   EXPECT_THAT(st.persist_stall().error(), HasSubstr("Not a directory"));
-  EXPECT_GT(st.persist_stall().since_unix(), 0);
+  EXPECT_EQ(st.persist_stall().since_unix(),
+            absl::ToUnixSeconds(clock_.Now() - absl::Milliseconds(100)));
   EXPECT_EQ(st.units_leased(), 0);
   of_a = 0;
   ASSERT_TRUE(

@@ -3,21 +3,19 @@
 // written only when its version changes and the old one removed after the
 // checkpoint naming the new one; sealed files checked on read, the fallback
 // to the previous checkpoint, and a full disk (a real small tmpfs): the
-// stall, the retry, other jobs going on.
+// stall, the retry on the store's clock, other jobs going on.
 #include "server/job_store.h"
 
 #include <unistd.h>
 
-#include <chrono>
 #include <string>
-#include <thread>
 
-#include "absl/time/clock.h"
 #include "common/base/file_io.h"
 #include "common/base/text_proto.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "server/sealed_file.h"
+#include "tests/testing/fake_clock.h"
 #include "tests/testing/small_fs.h"
 #include "tests/testing/temp_dir.h"
 
@@ -281,13 +279,15 @@ TEST_F(JobStoreTest, SealedFilesAreCheckedAndBareOnesStillRead) {
 
 // A 1 MiB tmpfs: a 1.5 MB learner file of j1 cannot be written. j1 stalls
 // (file and error named), its checkpoint does not overtake the learner file
-// it names, and what was down stays as it was; j2's small writes go on; once
-// the filesystem grows the retry goes through and the stall clears.
+// it names, and what was down stays as it was; j2's small writes go on; the
+// write is tried again exactly when the store's clock reaches its retry time,
+// and once the filesystem grows the retry goes through and the stall clears.
 TEST_F(JobStoreTest, AFullDiskStallsTheJobUntilThereIsRoom) {
   SmallFs fs(1 << 20);
   if (!fs.ok()) GTEST_SKIP() << fs.why();
   const std::string data = fs.path() + "/data";
-  JobStore store(data, absl::Milliseconds(50));
+  FakeClock clock;
+  JobStore store(data, RetryPolicy::Every(absl::Seconds(1)), &clock);
   ASSERT_TRUE(store.Open().ok());
   ASSERT_TRUE(store.MakeJobDir("j1").ok());
   ASSERT_TRUE(store.MakeJobDir("j2").ok());
@@ -312,25 +312,25 @@ TEST_F(JobStoreTest, AFullDiskStallsTheJobUntilThereIsRoom) {
   ASSERT_EQ(stalls.count("j1"), 1u);
   EXPECT_EQ(stalls["j1"].file, dir + "/learner-2.pb");
   EXPECT_THAT(stalls["j1"].error, HasSubstr("No space left on device"));
+  EXPECT_EQ(stalls["j1"].since, clock.Now());
+  EXPECT_EQ(stalls["j1"].attempts, 1);
   EXPECT_EQ(stalls.count("j2"), 0u);
-  // j2 is not held up by j1.
-  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  while (::access((data + "/jobs/j2/meta.pb").c_str(), F_OK) != 0 &&
-         std::chrono::steady_clock::now() < end) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
+  // j2 is not held up by j1: the writer waits on the clock (for j1's retry)
+  // only once it has nothing else to write.
+  ASSERT_TRUE(clock.AwaitWaiters(1));
   EXPECT_EQ(::access((data + "/jobs/j2/meta.pb").c_str(), F_OK), 0);
   // Nothing durable was touched, nothing partial left.
   EXPECT_EQ(*ReadFile(dir + "/checkpoint.pb"), cp1);
   EXPECT_THAT(ListDir(dir), ElementsAre("checkpoint.pb", "learner-1.pb"));
-  // Retried (every 50 ms here) until there is room.
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  EXPECT_GE(store.Stalls()["j1"].attempts, 2);
+  // Not tried again before its second, then once a second.
+  ASSERT_TRUE(clock.Advance(absl::Milliseconds(999)));
+  EXPECT_EQ(store.Stalls()["j1"].attempts, 1);
+  ASSERT_TRUE(clock.Advance(absl::Milliseconds(1)));
+  EXPECT_EQ(store.Stalls()["j1"].attempts, 2);
+  ASSERT_TRUE(clock.Advance(absl::Seconds(1)));
+  EXPECT_EQ(store.Stalls()["j1"].attempts, 3);
   ASSERT_TRUE(fs.Resize(8 << 20)) << fs.why();
-  const auto end2 = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  while (!store.Stalls().empty() && std::chrono::steady_clock::now() < end2) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
+  ASSERT_TRUE(clock.Advance(absl::Seconds(1)));
   EXPECT_THAT(store.Stalls(), IsEmpty());
   ASSERT_TRUE(store.WaitForWrites(store.WriteTicket()).ok());
   JobCheckpoint cp;
@@ -340,6 +340,21 @@ TEST_F(JobStoreTest, AFullDiskStallsTheJobUntilThereIsRoom) {
   EXPECT_EQ(cp.learner().online_size(), 400000);
   EXPECT_THAT(ListDir(dir), ElementsAre("checkpoint.pb", "checkpoint.prev.pb",
                                         "learner-1.pb", "learner-2.pb"));
+}
+
+// The retry policy's delays: constant, or growing by its multiplier up to
+// its maximum.
+TEST(RetryPolicy, DelaysGrowByTheMultiplierUpToTheMaximum) {
+  const RetryPolicy every = RetryPolicy::Every(absl::Milliseconds(20));
+  EXPECT_EQ(every.DelayAfter(1), absl::Milliseconds(20));
+  EXPECT_EQ(every.DelayAfter(1000), absl::Milliseconds(20));
+  const RetryPolicy backoff{absl::Seconds(1), 2.0, absl::Seconds(5)};
+  EXPECT_EQ(backoff.DelayAfter(1), absl::Seconds(1));
+  EXPECT_EQ(backoff.DelayAfter(2), absl::Seconds(2));
+  EXPECT_EQ(backoff.DelayAfter(3), absl::Seconds(4));
+  EXPECT_EQ(backoff.DelayAfter(4), absl::Seconds(5));
+  EXPECT_EQ(backoff.DelayAfter(100), absl::Seconds(5));
+  EXPECT_EQ(RetryPolicy().DelayAfter(1), absl::Seconds(1));
 }
 
 TEST_F(JobStoreTest, ForgetRunKeepsTheMetaAndResultsSkipTemporaryFiles) {

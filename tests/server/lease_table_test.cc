@@ -1,6 +1,6 @@
 // The lease table alone (server/lease_table.h): registration and its checks,
 // who counts as connected, issuing, extending, releasing and expiring
-// leases, and the workers as the Lab lists them.
+// leases (on the table's clock), and the workers as the Lab lists them.
 #include "server/lease_table.h"
 
 #include <string>
@@ -9,6 +9,7 @@
 #include "absl/time/clock.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/testing/fake_clock.h"
 
 namespace scoe {
 namespace {
@@ -123,14 +124,35 @@ TEST(LeaseTable, TakeExpiredRemovesOnlyLeasesPastTheirDeadlineInIdOrder) {
 }
 
 TEST(LeaseTable, AnExtendedLeaseOutlivesItsFirstDeadline) {
-  LeaseTable t(absl::Seconds(1));
+  FakeClock clock;
+  LeaseTable t(absl::Seconds(1), &clock);
   const std::string w = MustRegister(t, v1::ROLE_EVALUATOR, "");
   const int64_t id = t.Issue("j1", 10, w);
-  const absl::Time first_deadline = absl::Now() + absl::Seconds(1);
-  absl::SleepFor(absl::Milliseconds(20));
+  const absl::Time first_deadline = clock.Now() + absl::Seconds(1);
+  clock.Advance(absl::Milliseconds(20));
   ASSERT_TRUE(t.Extend(w, id).ok());
   EXPECT_THAT(t.TakeExpired(first_deadline), IsEmpty());
-  EXPECT_EQ(t.TakeExpired(first_deadline + absl::Seconds(1)).size(), 1u);
+  EXPECT_THAT(t.TakeExpired(first_deadline + absl::Milliseconds(19)),
+              IsEmpty());
+  EXPECT_EQ(t.TakeExpired(first_deadline + absl::Milliseconds(20)).size(), 1u);
+}
+
+// Issue, Extend and Register read the table's clock, not the system's.
+TEST(LeaseTable, DeadlinesAndLastCallsComeFromTheTablesClock) {
+  FakeClock clock;
+  LeaseTable t(absl::Seconds(30), &clock);
+  const std::string w = MustRegister(t, v1::ROLE_LEARNER, "");
+  t.Issue("j1", 10, w);
+  clock.Advance(absl::Seconds(29));
+  EXPECT_THAT(t.TakeExpired(clock.Now()), IsEmpty());
+  EXPECT_EQ(t.Connected(v1::ROLE_LEARNER, clock.Now()), 1);
+  EXPECT_EQ(t.Workers(clock.Now())[0].since_seen, absl::Seconds(29));
+  clock.Advance(absl::Seconds(1));
+  EXPECT_EQ(t.TakeExpired(clock.Now()).size(), 1u);
+  clock.Advance(absl::Seconds(10));
+  EXPECT_EQ(t.Connected(v1::ROLE_LEARNER, clock.Now()), 1);
+  clock.Advance(absl::Nanoseconds(1));
+  EXPECT_EQ(t.Connected(v1::ROLE_LEARNER, clock.Now()), 0);
 }
 
 TEST(LeaseTable, DropJobForgetsThatJobsLeasesOnly) {

@@ -10,6 +10,7 @@
 #include "absl/time/clock.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/testing/fake_clock.h"
 
 namespace scoe {
 namespace {
@@ -106,43 +107,57 @@ TEST(SweepSchedulerRecords, ASecondSubmissionCountsAsAResubmission) {
   EXPECT_THAT(Ids(s.All()), ElementsAre("s1"));
 }
 
-// The starter's timing (a wake or a started job runs the step again at once,
-// else after 200 ms) is not asserted: tests do not time. These check that
-// the step keeps being called and that Shutdown stops it for good.
-TEST(SweepSchedulerStarter, TheStepRunsAgainUntilShutdownAndNeverAfter) {
-  SweepScheduler s;
+// The starter on a fake clock: a started job (or a Wake) runs the step again
+// at once, else only once the clock has moved 200 ms; after Shutdown never.
+TEST(SweepSchedulerStarter, TheStepRunsAgainAfter200msOfTheClockUntilShutdown) {
+  FakeClock clock;
+  SweepScheduler s(&clock);
   std::atomic<int> calls{0};
-  absl::Notification third;
   // A job started twice, then none to start.
-  s.StartThread([&]() {
-    const int n = ++calls;
-    if (n == 3) third.Notify();
-    return n <= 2;
-  });
-  s.Wake();
-  ASSERT_TRUE(third.WaitForNotificationWithTimeout(absl::Seconds(30)));
+  s.StartThread([&]() { return ++calls <= 2; });
+  // The starter waits on the clock once the third step found nothing.
+  ASSERT_TRUE(clock.AwaitWaiters(1));
+  EXPECT_EQ(calls, 3);
+  ASSERT_TRUE(clock.Advance(absl::Milliseconds(199)));
+  EXPECT_EQ(calls, 3);
+  ASSERT_TRUE(clock.Advance(absl::Milliseconds(1)));
+  EXPECT_EQ(calls, 4);
+  ASSERT_TRUE(clock.Advance(absl::Milliseconds(200)));
+  EXPECT_EQ(calls, 5);
   s.Shutdown();
   s.Join();
-  const int after = calls;
-  EXPECT_GE(after, 3);
-  absl::SleepFor(absl::Milliseconds(300));
-  EXPECT_EQ(calls, after);
+  EXPECT_EQ(calls, 5);
+}
+
+TEST(SweepSchedulerStarter, AWakeRunsTheStepWithoutTheClockMoving) {
+  FakeClock clock;
+  SweepScheduler s(&clock);
+  std::atomic<int> calls{0};
+  absl::Notification second;
+  s.StartThread([&]() {
+    if (++calls == 2) second.Notify();
+    return false;
+  });
+  ASSERT_TRUE(clock.AwaitWaiters(1));
+  EXPECT_EQ(calls, 1);
+  s.Wake();
+  ASSERT_TRUE(second.WaitForNotificationWithTimeout(absl::Seconds(60)));
 }
 
 TEST(SweepSchedulerStarter, DestroyingTheSchedulerStopsTheStarter) {
+  FakeClock clock;
   std::atomic<int> calls{0};
-  absl::Notification first;
   {
-    SweepScheduler s;
+    SweepScheduler s(&clock);
     s.StartThread([&]() {
-      if (++calls == 1) first.Notify();
+      ++calls;
       return false;
     });
-    ASSERT_TRUE(first.WaitForNotificationWithTimeout(absl::Seconds(30)));
+    ASSERT_TRUE(clock.AwaitWaiters(1));
   }
-  const int after = calls;
-  absl::SleepFor(absl::Milliseconds(300));
-  EXPECT_EQ(calls, after);
+  // Joined: no thread waits on the clock any more.
+  EXPECT_FALSE(clock.AwaitWaiters(1, absl::ZeroDuration()));
+  EXPECT_EQ(calls, 1);
 }
 
 }  // namespace
