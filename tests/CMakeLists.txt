@@ -9,11 +9,12 @@ endfunction()
 
 # One binary per folder, mirroring common/ (and the binaries' command lines
 # in client/); shared gtest-free helpers are in testing/.
-scoe_test(base_test SOURCES base/fnv1a_test.cc base/file_io_test.cc LIBS scoe_base)
+scoe_test(base_test SOURCES base/fnv1a_test.cc base/file_io_test.cc
+  base/clock_test.cc LIBS scoe_base)
 scoe_test(domain_test SOURCES
   domain/smart_factory_test.cc domain/scenario_test.cc domain/solver_test.cc
   domain/layout_test.cc domain/scenario_index_test.cc domain/render_test.cc
-  LIBS scoe_domain)
+  domain/scenario_index_cache_test.cc LIBS scoe_domain)
 scoe_test(learner_test SOURCES
   learner/dqn_test.cc learner/dqn_golden_test.cc learner/dqn_options_test.cc
   learner/loop_rule_test.cc
@@ -26,6 +27,7 @@ scoe_test(evolution_test SOURCES
   evolution/certify_phase_test.cc evolution/audit_test.cc
   LIBS scoe_runner)
 scoe_test(experiment_test SOURCES experiment/sweep_test.cc LIBS scoe_experiment)
+scoe_test(results_test SOURCES results/results_files_test.cc LIBS scoe_results)
 # The two tests that read the shipped files (layouts/, sweeps/) from the
 # source tree; only they see its path, so no other object depends on where
 # the tree is checked out.

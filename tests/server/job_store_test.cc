@@ -342,21 +342,6 @@ TEST_F(JobStoreTest, AFullDiskStallsTheJobUntilThereIsRoom) {
                                         "learner-1.pb", "learner-2.pb"));
 }
 
-// The retry policy's delays: constant, or growing by its multiplier up to
-// its maximum.
-TEST(RetryPolicy, DelaysGrowByTheMultiplierUpToTheMaximum) {
-  const RetryPolicy every = RetryPolicy::Every(absl::Milliseconds(20));
-  EXPECT_EQ(every.DelayAfter(1), absl::Milliseconds(20));
-  EXPECT_EQ(every.DelayAfter(1000), absl::Milliseconds(20));
-  const RetryPolicy backoff{absl::Seconds(1), 2.0, absl::Seconds(5)};
-  EXPECT_EQ(backoff.DelayAfter(1), absl::Seconds(1));
-  EXPECT_EQ(backoff.DelayAfter(2), absl::Seconds(2));
-  EXPECT_EQ(backoff.DelayAfter(3), absl::Seconds(4));
-  EXPECT_EQ(backoff.DelayAfter(4), absl::Seconds(5));
-  EXPECT_EQ(backoff.DelayAfter(100), absl::Seconds(5));
-  EXPECT_EQ(RetryPolicy().DelayAfter(1), absl::Seconds(1));
-}
-
 TEST_F(JobStoreTest, ForgetRunKeepsTheMetaAndResultsSkipTemporaryFiles) {
   JobStore store(data_);
   ASSERT_TRUE(store.Open().ok());
