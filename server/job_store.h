@@ -16,9 +16,10 @@
 // its job's writes, the job is stalled (Stalls(): which file, the error,
 // since when) and the writer tries it again after the delays of its
 // RetryPolicy (default every 1 s), measured on its Clock, while it goes on
-// with other jobs' writes; the first success clears the stall. Nothing already on disk is damaged: WriteFileAtomic leaves the old
-// file in place, and a later write of the job (a checkpoint naming a learner
-// file that is not down) never overtakes the failed one.
+// with other jobs' writes; the first success clears the stall. Nothing already
+// on disk is damaged: WriteFileAtomic leaves the old file in place, and a later
+// write of the job (a checkpoint naming a learner file that is not down) never
+// overtakes the failed one.
 //
 // Every binary file is a v1::SealedFile (sealed_file.h), checked when read.
 // Data directory layout:

@@ -31,10 +31,11 @@ struct SweepCsvRow {
 };
 
 // sweep.csv: a header of the axis fields, then job_id, state and the figures
-// of summary.txt (ReadSummary, common/results/results_files.h: episodes, final_mean_score, final_success_rate,
-// final_mean_gap, train_seconds, reevaluate_seconds, generation_seconds,
-// snapshot_seconds, evaluations, cache_hits, generations); one row per job,
-// figures empty for a job that has not succeeded.
+// of summary.txt (ReadSummary, common/results/results_files.h: episodes,
+// final_mean_score, final_success_rate, final_mean_gap, train_seconds,
+// reevaluate_seconds, generation_seconds, snapshot_seconds, evaluations,
+// cache_hits, generations); one row per job, figures empty for a job that has
+// not succeeded.
 absl::StatusOr<std::string> SweepCsv(const std::vector<std::string>& fields,
                                      const std::vector<SweepCsvRow>& rows);
 

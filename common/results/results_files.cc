@@ -57,10 +57,10 @@ std::string FormatHardestCsv(const FactoryLayout& layout,
   std::string csv = absl::StrCat(HardestHeader(/*with_ids=*/true), "\n");
   int rank = 0;
   for (const HardestRow& r : rows) {
-    absl::StrAppendFormat(
-        &csv, "%d,\"%s\",%d,%d,%s\n", ++rank,
-        FormatScenario(layout, ScenarioFromMask(r.scenario)), r.fitness,
-        r.success ? 1 : 0, r.id >= 0 ? absl::StrCat(r.id) : std::string());
+    absl::StrAppendFormat(&csv, "%d,\"%s\",%d,%d,%s\n", ++rank,
+                          FormatScenario(layout, ScenarioFromMask(r.scenario)),
+                          r.fitness, r.success ? 1 : 0,
+                          r.id >= 0 ? absl::StrCat(r.id) : std::string());
   }
   return csv;
 }
@@ -189,7 +189,8 @@ absl::StatusOr<std::vector<uint64_t>> ParseMembersCsv(
 
 std::string FormatSummary(absl::Span<const SummaryLine> lines) {
   std::string text;
-  for (const SummaryLine& l : lines) absl::StrAppend(&text, l.key, " ", l.value, "\n");
+  for (const SummaryLine& l : lines)
+    absl::StrAppend(&text, l.key, " ", l.value, "\n");
   return text;
 }
 

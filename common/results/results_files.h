@@ -41,8 +41,8 @@ std::vector<std::string> CompleteResultsFiles(absl::string_view mode);
 
 // The columns, in file order. Files written before scenario ids lack the
 // last one.
-inline constexpr const char* kHardestColumns[] = {"rank", "scenario",
-                                                  "fitness", "success", "id"};
+inline constexpr const char* kHardestColumns[] = {"rank", "scenario", "fitness",
+                                                  "success", "id"};
 
 struct HardestRow {
   uint64_t scenario = 0;  // obstacle mask

@@ -152,8 +152,8 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
       !s.ok()) {
     return s;
   }
-  if (auto s = WriteFileAtomic(absl::StrCat(dir, "/", kHardestTxt),
-                               hardest_txt);
+  if (auto s =
+          WriteFileAtomic(absl::StrCat(dir, "/", kHardestTxt), hardest_txt);
       !s.ok()) {
     return s;
   }
