@@ -42,7 +42,7 @@ std::string CsvField(const std::string& s) {
 
 absl::StatusOr<bool> HasCompleteResults(const std::string& dir,
                                         const std::string& job_id) {
-  const std::string spec_path = absl::StrCat(dir, "/", kSpecFile);
+  const std::string spec_path = ResultsPath(dir, kSpecFile);
   if (!Exists(spec_path)) return false;
   JobSpec spec;
   const absl::Status parsed = ReadTextProto(spec_path, &spec);
@@ -54,7 +54,7 @@ absl::StatusOr<bool> HasCompleteResults(const std::string& dir,
         ", not ", job_id, "); move it away or choose another --out"));
   }
   for (const std::string& f : CompleteResultsFiles(spec.mode())) {
-    if (!Exists(absl::StrCat(dir, "/", f))) return false;
+    if (!Exists(ResultsPath(dir, f))) return false;
   }
   return true;
 }

@@ -44,6 +44,10 @@ std::string HardestHeader(bool with_ids) {
 
 }  // namespace
 
+std::string ResultsPath(absl::string_view dir, absl::string_view name) {
+  return absl::StrCat(dir, "/", name);
+}
+
 std::vector<std::string> CompleteResultsFiles(absl::string_view mode) {
   std::vector<std::string> files = {kCurveCsv,   kTrainCsv,  kHardestCsv,
                                     kHardestTxt, kModelFile, kLearnerFile,
@@ -206,7 +210,7 @@ std::map<std::string, std::string> ParseSummary(absl::string_view text) {
 
 absl::StatusOr<std::map<std::string, std::string>> ReadSummary(
     const std::string& dir) {
-  auto text = ReadFile(absl::StrCat(dir, "/", kSummaryFile));
+  auto text = ReadFile(ResultsPath(dir, kSummaryFile));
   if (!text.ok()) return text.status();
   return ParseSummary(*text);
 }

@@ -32,6 +32,14 @@ inline constexpr char kModelFile[] = "model.pb";
 inline constexpr char kLearnerFile[] = "learner.pb";
 inline constexpr char kSummaryFile[] = "summary.txt";
 inline constexpr char kSuiteFile[] = "suite.textproto";
+inline constexpr char kRoundsCsv[] = "rounds.csv";
+inline constexpr char kBufferCsv[] = "buffer.csv";
+inline constexpr char kAuditCsv[] = "audit.csv";
+inline constexpr char kPopulationCsv[] = "population.csv";
+inline constexpr char kWorst1Csv[] = "worst1.csv";
+
+// `dir`/`name`.
+std::string ResultsPath(absl::string_view dir, absl::string_view name);
 
 // The files every complete results directory of a job of `mode` holds (the
 // optional ones, audit.csv or buffer.csv, are not among them).

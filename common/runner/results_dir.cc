@@ -46,7 +46,8 @@ absl::Status WriteAudit(const Coordinator& job, const std::string& dir) {
     if (r.has_spearman()) absl::StrAppendFormat(&audit, "%.6f", r.spearman());
     absl::StrAppendFormat(&audit, ",%.6f\n", r.top_overlap());
   }
-  if (auto s = WriteFileAtomic(dir + "/audit.csv", audit); !s.ok()) return s;
+  if (auto s = WriteFileAtomic(ResultsPath(dir, kAuditCsv), audit); !s.ok())
+    return s;
   if (job.spec().mode() == "scoe" &&
       job.curriculum_kind() == CurriculumKind::kGa) {
     // The GA's final population: what `scoe certify --members` reads, as
@@ -57,7 +58,8 @@ absl::Status WriteAudit(const Coordinator& job, const std::string& dir) {
       absl::StrAppendFormat(&population, "%d,\"%s\"\n", ++slot,
                             FormatScenario(job.layout(), ScenarioFromMask(m)));
     }
-    if (auto s = WriteFileAtomic(dir + "/population.csv", population); !s.ok())
+    if (auto s = WriteFileAtomic(ResultsPath(dir, kPopulationCsv), population);
+        !s.ok())
       return s;
   }
   if (job.spec().mode() != "scoe" || job.spec().eval().certify_every() <= 0) {
@@ -74,7 +76,7 @@ absl::Status WriteAudit(const Coordinator& job, const std::string& dir) {
             ? static_cast<double>(p.worst1_held()) / p.worst1_scenarios()
             : 0.0);
   }
-  return WriteFileAtomic(dir + "/worst1.csv", worst);
+  return WriteFileAtomic(ResultsPath(dir, kWorst1Csv), worst);
 }
 
 }  // namespace
@@ -83,7 +85,7 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
   if (auto s = MakeDirs(dir); !s.ok()) return s;
   const FactoryLayout& l = job.layout();
   if (auto s =
-          WriteFileAtomic(dir + "/spec.textproto", ToTextProto(job.spec()));
+          WriteFileAtomic(ResultsPath(dir, kSpecFile), ToTextProto(job.spec()));
       !s.ok()) {
     return s;
   }
@@ -103,7 +105,8 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
     if (certify) AppendWholeSpace(p, &curve);
     absl::StrAppend(&curve, "\n");
   }
-  if (auto s = WriteFileAtomic(dir + "/curve.csv", curve); !s.ok()) return s;
+  if (auto s = WriteFileAtomic(ResultsPath(dir, kCurveCsv), curve); !s.ok())
+    return s;
   if (job.spec().eval().audit_every() > 0) {
     if (auto s = WriteAudit(job, dir); !s.ok()) return s;
   }
@@ -115,7 +118,7 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
                             r.first_episode(), r.episodes(), r.replayed(),
                             r.distinct(), r.mean_distance());
     }
-    if (auto s = WriteFileAtomic(dir + "/rounds.csv", rounds); !s.ok())
+    if (auto s = WriteFileAtomic(ResultsPath(dir, kRoundsCsv), rounds); !s.ok())
       return s;
   }
   std::string train = "episode,score,success,steps\n";
@@ -124,7 +127,8 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
     absl::StrAppendFormat(&train, "%d,%d,%d,%d\n", ++i, e.score(),
                           e.success() ? 1 : 0, e.steps());
   }
-  if (auto s = WriteFileAtomic(dir + "/train.csv", train); !s.ok()) return s;
+  if (auto s = WriteFileAtomic(ResultsPath(dir, kTrainCsv), train); !s.ok())
+    return s;
   // Scenario ids cost an enumeration of the space: the process's shared
   // index, only when there are scenarios to number, and left out (an empty
   // id) for a space too large to number.
@@ -147,27 +151,29 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
     absl::StrAppend(&hardest_txt,
                     FormatScenario(l, ScenarioFromMask(h.scenario())), "\n");
   }
-  if (auto s = WriteFileAtomic(absl::StrCat(dir, "/", kHardestCsv),
+  if (auto s = WriteFileAtomic(ResultsPath(dir, kHardestCsv),
                                FormatHardestCsv(l, hardest));
       !s.ok()) {
     return s;
   }
-  if (auto s =
-          WriteFileAtomic(absl::StrCat(dir, "/", kHardestTxt), hardest_txt);
+  if (auto s = WriteFileAtomic(ResultsPath(dir, kHardestTxt), hardest_txt);
       !s.ok()) {
     return s;
   }
   if (job.spec().mode() == "scoe") {
     auto suite = SuiteFromJob(job, index.get());
     if (!suite.ok()) return suite.status();
-    if (auto s = WriteFileAtomic(dir + "/suite.textproto", ToTextProto(*suite));
+    if (auto s =
+            WriteFileAtomic(ResultsPath(dir, kSuiteFile), ToTextProto(*suite));
         !s.ok()) {
       return s;
     }
   }
-  if (auto s = WriteBinaryProto(dir + "/model.pb", job.model()); !s.ok())
+  if (auto s = WriteBinaryProto(ResultsPath(dir, kModelFile), job.model());
+      !s.ok())
     return s;
-  if (auto s = WriteBinaryProto(dir + "/learner.pb", job.learner()); !s.ok())
+  if (auto s = WriteBinaryProto(ResultsPath(dir, kLearnerFile), job.learner());
+      !s.ok())
     return s;
   const TimeBreakdown& t = job.time();
   const CurvePoint last =
@@ -201,10 +207,10 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
                             FormatScenario(l, ScenarioFromMask(b.scenario())),
                             b.score(), b.last_sampled());
     }
-    if (auto s = WriteFileAtomic(dir + "/buffer.csv", buffer); !s.ok())
+    if (auto s = WriteFileAtomic(ResultsPath(dir, kBufferCsv), buffer); !s.ok())
       return s;
   }
-  return WriteFileAtomic(absl::StrCat(dir, "/", kSummaryFile),
+  return WriteFileAtomic(ResultsPath(dir, kSummaryFile),
                          FormatSummary(summary));
 }
 

@@ -2,14 +2,14 @@
 // hardest.csv) on the default layout. Invariants: a refusal is
 // InvalidArgument with a message naming the file; an accepted file has at
 // least one row, every row a valid scenario of the layout, and writing the
-// rows back in the format `scoe run` writes (ids included) parses to the same
-// scenarios, with and without the ids checked.
+// rows back with FormatHardestCsv (what `scoe run` writes, ids included)
+// parses to the same scenarios, with and without the ids checked.
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "absl/strings/match.h"
-#include "absl/strings/str_cat.h"
 #include "absl/strings/string_view.h"
 #include "common/domain/layout.h"
 #include "common/domain/scenario.h"
@@ -31,18 +31,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     return 0;
   }
   FUZZ_CHECK(!rows->empty());
-  std::string again = "rank,scenario,fitness,success,id\n";
-  int rank = 0;
+  std::vector<HardestRow> written;
   for (uint64_t m : *rows) {
     FUZZ_CHECK((m & ~layout.AllCells()) == 0);
     FUZZ_CHECK(__builtin_popcountll(m) == layout.num_obstacles);
     FUZZ_CHECK(space->IsValid(ScenarioFromMask(m)));
     auto id = index->IdOf(m);
     FUZZ_CHECK(id.ok());
-    absl::StrAppend(&again, ++rank, ",\"",
-                    FormatScenario(layout, ScenarioFromMask(m)), "\",-1,0,",
-                    *id, "\n");
+    written.push_back({m, -1, false, *id});
   }
+  const std::string again = FormatHardestCsv(layout, written);
   auto reparsed = ParseHardestCsv(layout, again, "again.csv");
   FUZZ_CHECK(reparsed.ok() && *reparsed == *rows);
   auto checked = ParseHardestCsv(layout, again, "again.csv", index);
