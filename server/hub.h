@@ -28,6 +28,11 @@
 // wakes them all; the destructor joins the threads (reaper, starter, then
 // writer, so that the writer drains the starter's last writes).
 //
+// Time: the Hub and its parts read the time and wait only on
+// HubOptions.clock (common/base/clock.h): the reaper's and the starter's
+// periods, lease deadlines, write retries, long polls and wall seconds.
+// Tests pass a FakeClock and move it on themselves.
+//
 // Sweep jobs are named by a hash of their resolved spec
 // (common/experiment/sweep.h), other jobs "j1", "j2", ...; a sweep job waits in
 // state QUEUED until fewer jobs run than learners are connected

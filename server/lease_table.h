@@ -8,6 +8,7 @@
 // the reverse), except for ExtendLease, which touches only the table. The
 // table has no thread: the Hub's reaper calls TakeExpired, because an
 // expired lease's unit goes back into its job's queue, which the Hub owns.
+// Deadlines and last calls are times of the table's clock.
 #ifndef SCOE_SERVER_LEASE_TABLE_H_
 #define SCOE_SERVER_LEASE_TABLE_H_
 

@@ -8,10 +8,10 @@
 // (Hub::mu_ before SweepScheduler::mu_, never the reverse). The starter
 // thread (StartThread until Shutdown; Join waits for it) calls `start_next`
 // with the scheduler's mutex released, as soon as it is woken (Wake) or
-// every 200 ms otherwise (to notice learners that went quiet), and again at
-// once whenever `start_next` started (or dropped) a job. The jobs themselves
-// belong to the Hub: `start_next` decides with NextToStart and starts the
-// job under the Hub's lock.
+// every 200 ms of its clock otherwise (to notice learners that went quiet),
+// and again at once whenever `start_next` started (or dropped) a job. The
+// jobs themselves belong to the Hub: `start_next` decides with NextToStart
+// and starts the job under the Hub's lock.
 #ifndef SCOE_SERVER_SWEEP_SCHEDULER_H_
 #define SCOE_SERVER_SWEEP_SCHEDULER_H_
 

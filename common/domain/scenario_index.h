@@ -10,6 +10,9 @@
 // lowest cells first, a mask's value the highest), so IdOf looks masks up in
 // a hash map; MaskOf is an array read.
 //
+// Building one enumerates the space: code that needs the index of a layout
+// more than once per process takes the shared one (scenario_index_cache.h).
+//
 // Thread contract: a ScenarioIndex is immutable after construction; its const
 // methods may be called from any number of threads at once. It keeps a
 // pointer to the layout it was built for, which must outlive it.
