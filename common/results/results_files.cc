@@ -42,6 +42,31 @@ std::string HardestHeader(bool with_ids) {
                        ",");
 }
 
+// A CSV file's header and its non-empty rows, trailing whitespace stripped,
+// each row with the start of its errors ("<source> line <n>: ").
+struct CsvLines {
+  absl::string_view header;
+  struct Row {
+    absl::string_view line;
+    std::string where;
+  };
+  std::vector<Row> rows;
+};
+
+CsvLines SplitCsv(absl::string_view text, absl::string_view source_name) {
+  // Never empty: splitting "" gives one empty line.
+  const std::vector<absl::string_view> lines = absl::StrSplit(text, '\n');
+  CsvLines csv;
+  csv.header = absl::StripTrailingAsciiWhitespace(lines[0]);
+  for (size_t i = 1; i < lines.size(); ++i) {
+    const absl::string_view line = absl::StripTrailingAsciiWhitespace(lines[i]);
+    if (line.empty()) continue;
+    csv.rows.push_back(
+        {line, absl::StrCat(source_name, " line ", i + 1, ": ")});
+  }
+  return csv;
+}
+
 }  // namespace
 
 std::string ResultsPath(absl::string_view dir, absl::string_view name) {
@@ -73,29 +98,22 @@ absl::StatusOr<std::vector<uint64_t>> ParseHardestCsv(
     const FactoryLayout& layout, absl::string_view text,
     absl::string_view source_name, const ScenarioIndex* index) {
   // The header since scenario ids; files written before have no id column.
-  const std::string kHeader = HardestHeader(/*with_ids=*/true);
-  const std::string kHeaderWithoutIds = HardestHeader(/*with_ids=*/false);
+  const std::string header = HardestHeader(/*with_ids=*/true);
+  const std::string header_without_ids = HardestHeader(/*with_ids=*/false);
   const std::string expected = absl::StrCat(
-      "expected the hardest.csv of a results directory: the header \"", kHeader,
-      "\" (or \"", kHeaderWithoutIds,
+      "expected the hardest.csv of a results directory: the header \"", header,
+      "\" (or \"", header_without_ids,
       "\"), then rows such as 1,\"0,3;2,5;4,1;6,6\",-1210,0,1234");
-  std::vector<absl::string_view> lines = absl::StrSplit(text, '\n');
-  auto strip = [](absl::string_view line) {
-    return absl::StripTrailingAsciiWhitespace(line);
-  };
-  if (lines.empty() ||
-      (strip(lines[0]) != kHeader && strip(lines[0]) != kHeaderWithoutIds)) {
+  const CsvLines csv = SplitCsv(text, source_name);
+  if (csv.header != header && csv.header != header_without_ids) {
     return absl::InvalidArgumentError(
-        absl::StrCat(source_name, " line 1: \"", strip(lines[0]),
+        absl::StrCat(source_name, " line 1: \"", csv.header,
                      "\" is not the header; ", expected));
   }
-  const bool with_ids = strip(lines[0]) == kHeader;
+  const bool with_ids = csv.header == header;
   ScenarioSpace space(layout);
   std::vector<uint64_t> out;
-  for (size_t i = 1; i < lines.size(); ++i) {
-    const absl::string_view line = strip(lines[i]);
-    if (line.empty()) continue;
-    const std::string where = absl::StrCat(source_name, " line ", i + 1, ": ");
+  for (const auto& [line, where] : csv.rows) {
     // rank,"scenario",fitness,success[,id]: the scenario holds commas; the id
     // may be empty (a space too large to number).
     const size_t open = line.find(",\"");
@@ -154,21 +172,17 @@ absl::StatusOr<std::vector<uint64_t>> ParseMembersCsv(
       "expected a results directory's buffer.csv, population.csv or "
       "hardest.csv: a header with a \"scenario\" column, then rows with the "
       "scenario quoted, such as 1,\"0,3;2,5;4,1;6,6\",0.5,12";
-  std::vector<absl::string_view> lines = absl::StrSplit(text, '\n');
-  const absl::string_view header =
-      lines.empty() ? "" : absl::StripTrailingAsciiWhitespace(lines[0]);
-  const std::vector<absl::string_view> columns = absl::StrSplit(header, ',');
+  const CsvLines csv = SplitCsv(text, source_name);
+  const std::vector<absl::string_view> columns =
+      absl::StrSplit(csv.header, ',');
   if (std::find(columns.begin(), columns.end(), "scenario") == columns.end()) {
     return absl::InvalidArgumentError(
-        absl::StrCat(source_name, " line 1: \"", header,
+        absl::StrCat(source_name, " line 1: \"", csv.header,
                      "\" has no scenario column; ", expected));
   }
   ScenarioSpace space(layout);
   std::vector<uint64_t> out;
-  for (size_t i = 1; i < lines.size(); ++i) {
-    const absl::string_view line = absl::StripTrailingAsciiWhitespace(lines[i]);
-    if (line.empty()) continue;
-    const std::string where = absl::StrCat(source_name, " line ", i + 1, ": ");
+  for (const auto& [line, where] : csv.rows) {
     const size_t open = line.find('"');
     const size_t close = open == absl::string_view::npos
                              ? absl::string_view::npos
