@@ -8,6 +8,7 @@
 // the reverse), except for ExtendLease, which touches only the table. The
 // table has no thread: the Hub's reaper calls TakeExpired, because an
 // expired lease's unit goes back into its job's queue, which the Hub owns.
+// Deadlines and last calls are times of the table's clock.
 #ifndef SCOE_SERVER_LEASE_TABLE_H_
 #define SCOE_SERVER_LEASE_TABLE_H_
 
@@ -23,14 +24,16 @@
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
 #include "absl/time/time.h"
+#include "common/base/clock.h"
 #include "proto/scoe_service.pb.h"
 
 namespace scoe {
 
 class LeaseTable final {
  public:
-  // `lease`: how long a lease lasts without Extend.
-  explicit LeaseTable(absl::Duration lease);
+  // `lease`: how long a lease lasts without Extend, measured on `clock`
+  // (not owned; it must outlive the table).
+  explicit LeaseTable(absl::Duration lease, Clock* clock = Clock::Real());
   LeaseTable(const LeaseTable&) = delete;
   LeaseTable& operator=(const LeaseTable&) = delete;
 
@@ -98,6 +101,7 @@ class LeaseTable final {
   bool IsConnected(const Worker& w, absl::Time now) const;
 
   const absl::Duration lease_;
+  Clock* const clock_;
   // Distinguishes this server process from earlier ones on the same data
   // directory, so a worker id handed out before a restart never names a
   // worker registered after it.
