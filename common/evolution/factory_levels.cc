@@ -1,14 +1,14 @@
 #include "common/evolution/factory_levels.h"
 
 #include "absl/status/status.h"
+#include "common/domain/scenario_index_cache.h"
 
 namespace scoe {
 
 FactoryLevels::FactoryLevels(const FactoryLayout& layout, const GaConfig& ga)
     : layout_(layout),
       space_(layout_),
-      ops_(space_, ga),
-      index_(absl::UnknownError("not built")) {}
+      ops_(space_, ga){}
 
 uint64_t FactoryLevels::Sample(Rng& rng) const {
   return space_.Sample(rng).Mask();
@@ -54,16 +54,21 @@ absl::StatusOr<int64_t> FactoryLevels::Count() const {
   return static_cast<int64_t>(masks->size());
 }
 
+absl::StatusOr<std::shared_ptr<const ScenarioIndex>> FactoryLevels::Index()
+    const {
+  return SharedScenarioIndex(layout_);
+}
+
 absl::StatusOr<std::vector<uint64_t>> FactoryLevels::Enumerate() const {
-  std::call_once(index_once_, [&] { index_ = ScenarioIndex::Build(layout_); });
-  if (!index_.ok()) return index_.status();
-  return index_->masks();
+  auto index = Index();
+  if (!index.ok()) return index.status();
+  return (*index)->masks();
 }
 
 absl::StatusOr<int64_t> FactoryLevels::Id(uint64_t level) const {
-  std::call_once(index_once_, [&] { index_ = ScenarioIndex::Build(layout_); });
-  if (!index_.ok()) return index_.status();
-  return index_->IdOf(level);
+  auto index = Index();
+  if (!index.ok()) return index.status();
+  return (*index)->IdOf(level);
 }
 
 }  // namespace scoe

@@ -3,14 +3,14 @@
 // edited and crossed by GeneticOps' operators (SPEC section 4), apart by the
 // Hamming distance of their masks, numbered by ScenarioIndex.
 //
-// Thread contract: immutable after construction (the index is built once,
-// on the first Id call, under std::call_once); const methods may be called
-// from any number of threads. Keeps a copy of the layout.
+// Thread contract: immutable after construction; const methods may be
+// called from any number of threads. Keeps a copy of the layout; the index
+// is the process's shared one (SharedScenarioIndex), asked for on the first
+// Enumerate or Id.
 #ifndef SCOE_COMMON_EVOLUTION_FACTORY_LEVELS_H_
 #define SCOE_COMMON_EVOLUTION_FACTORY_LEVELS_H_
 
 #include <memory>
-#include <mutex>
 
 #include "common/domain/layout.h"
 #include "common/domain/scenario.h"
@@ -48,8 +48,7 @@ class FactoryLevels final : public Levels {
   FactoryLayout layout_;
   ScenarioSpace space_;
   GeneticOps ops_;
-  mutable std::once_flag index_once_;
-  mutable absl::StatusOr<ScenarioIndex> index_;
+  absl::StatusOr<std::shared_ptr<const ScenarioIndex>> Index() const;
 };
 
 }  // namespace scoe

@@ -1,10 +1,12 @@
 #include "common/evolution/suite.h"
 
+#include <memory>
 #include <optional>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "common/domain/scenario_index_cache.h"
 #include "common/eval/evaluation.h"
 #include "common/learner/dqn.h"
 #include "google/protobuf/util/message_differencer.h"
@@ -49,11 +51,11 @@ absl::StatusOr<TestSuite> SuiteFromJob(const Coordinator& job,
   for (const ScoredScenario& h : job.hardest()) masks.push_back(h.scenario());
   auto optimum = OptimalScores(job.layout(), masks);
   if (!optimum.ok()) return optimum.status();
-  std::optional<ScenarioIndex> own;
+  std::shared_ptr<const ScenarioIndex> shared;
   if (index == nullptr && !masks.empty()) {
-    if (auto i = ScenarioIndex::Build(job.layout()); i.ok()) {
-      own.emplace(std::move(*i));
-      index = &*own;
+    if (auto i = SharedScenarioIndex(job.layout()); i.ok()) {
+      shared = *std::move(i);
+      index = shared.get();
     }
   }
   for (size_t i = 0; i < masks.size(); ++i) {
@@ -89,8 +91,8 @@ absl::StatusOr<std::vector<SuiteCaseResult>> RunSuite(const TestSuite& suite,
   if (!net.ok()) return net.status();
   ScenarioSpace space(*layout);
   // Ids, when a case gives one, are checked against the layout's numbering
-  // (an enumeration, built only then).
-  std::optional<ScenarioIndex> index;
+  // (the process's shared index, asked for only then).
+  std::shared_ptr<const ScenarioIndex> index;
   std::vector<uint64_t> masks;
   for (int i = 0; i < suite.cases_size(); ++i) {
     auto s = ParseScenario(*layout, suite.cases(i).scenario());
@@ -103,13 +105,13 @@ absl::StatusOr<std::vector<SuiteCaseResult>> RunSuite(const TestSuite& suite,
           absl::StrCat("cases[", i, "]: ", st.message()));
     }
     if (suite.cases(i).has_id()) {
-      if (!index.has_value()) {
-        auto built = ScenarioIndex::Build(*layout);
+      if (index == nullptr) {
+        auto built = SharedScenarioIndex(*layout);
         if (!built.ok()) {
           return absl::InvalidArgumentError(
               absl::StrCat("cases[", i, "].id: ", built.status().message()));
         }
-        index.emplace(std::move(*built));
+        index = *std::move(built);
       }
       auto id = index->IdOf(*s);
       if (!id.ok()) return id.status();
