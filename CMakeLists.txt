@@ -14,6 +14,9 @@ option(SCOE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SCOE_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 # The Python client's generated stubs (clients/python); off in the image.
 option(SCOE_BUILD_PYTHON_CLIENT "Generate the scoe_client Python stubs" ON)
+# The Python environment scoe_env (python/, docs/python.md) and the PyTorch
+# example (examples/pytorch/), built when Debian's pybind11-dev is found.
+option(SCOE_BUILD_PYTHON_ENV "Build the scoe_env Python module (pybind11)" ON)
 # The libFuzzer targets (tests/fuzz/), with everything built under
 # AddressSanitizer and UndefinedBehaviorSanitizer. Needs clang. The `fuzz`
 # ctest label of a normal build configures such a build in <build>/fuzz.
@@ -79,6 +82,22 @@ if(SCOE_BUILD_TESTS)
 endif()
 if(SCOE_BUILD_PYTHON_CLIENT)
   add_subdirectory(clients/python)
+endif()
+if(SCOE_BUILD_PYTHON_ENV AND NOT SCOE_FUZZ)
+  # Debian's interpreter, where python3-numpy and python3-torch install.
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 CONFIG)
+  if(pybind11_FOUND)
+    add_subdirectory(python)
+    if(SCOE_BUILD_TESTS)
+      add_subdirectory(examples/pytorch)
+    endif()
+  else()
+    message(STATUS "pybind11 not found (Debian's pybind11-dev): scoe_env not built")
+  endif()
 endif()
 if(SCOE_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The main job, distributed: installs what is missing, builds, starts a
+# The main job, distributed: installs what is missing (only what the three
+# binaries need), builds only them (into build/main), starts a
 # scoe-server (temporary data directory), one learner and two evaluators on
 # loopback, submits the `quick` SCoE job and its random baseline (same seed)
 # side by side, watches them, fetches their results and prints the comparison
@@ -9,8 +10,8 @@
 # logs) go to ${SCOE_OUT:-out/quick-distributed}; seed ${SCOE_SEED:-1}.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/build.sh
-build=${SCOE_BUILD_DIR:-build}
+scripts/build.sh --binaries
+build=${SCOE_BUILD_DIR:-build}/main
 out=${SCOE_OUT:-out/quick-distributed}
 seed=${SCOE_SEED:-1}
 scoe="$build/client/scoe"

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The test command: installs what is missing, builds, runs the whole suite.
+# The test command: installs what is missing (everything the suite needs,
+# `scripts/install-deps.sh --tests`), builds everything, runs the whole suite.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/build.sh
