@@ -2,7 +2,7 @@
 # Installs, with apt-get, the Debian packages that are missing:
 #   scripts/install-deps.sh --runtime  what the three binaries (scoe,
 #       scoe-server, scoe-worker) are built from: the compiler, CMake, gRPC,
-#       protobuf, Abseil, Eigen, CLI11, OpenSSL, prometheus-cpp and the Lab's
+#       protobuf, Abseil, Eigen, CLI11, ONNX, OpenSSL, prometheus-cpp and the Lab's
 #       civetweb and Chart.js (scripts/main.sh; the same list as
 #       deploy/Dockerfile's build stage);
 #   scripts/install-deps.sh [--tests]  those and everything the test suite
@@ -16,7 +16,7 @@ set -euo pipefail
 mode=${1:---tests}
 runtime=(cmake make g++ pkg-config ca-certificates
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
-  libabsl-dev libeigen3-dev libcli11-dev prometheus-cpp-dev libssl-dev
+  libabsl-dev libeigen3-dev libcli11-dev libonnx-dev prometheus-cpp-dev libssl-dev
   libcivetweb-dev libjs-chart.js)
 tests=(git openssl libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-grpcio python3-protobuf
