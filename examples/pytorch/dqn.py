@@ -111,7 +111,9 @@ def train(cfg: Config, log=print, log_every_s=10.0):
     target = QNetwork(shape, n, cfg)
     target.load_state_dict(online.state_dict())
     opt = torch.optim.Adam(online.parameters(), lr=cfg.learning_rate,
-                           eps=cfg.adam_epsilon)
+                           eps=cfg.adam_epsilon, foreach=True)
+    online_params = list(online.parameters())
+    target_params = list(target.parameters())
     replay = Replay(cfg.replay_capacity, shape)
     huber = nn.HuberLoss(delta=cfg.huber_delta)
     actions = grad_steps = 0
@@ -137,11 +139,12 @@ def train(cfg: Config, log=print, log_every_s=10.0):
                 loss = huber(q, y)
                 opt.zero_grad(set_to_none=True)
                 loss.backward()
-                nn.utils.clip_grad_norm_(online.parameters(), cfg.grad_clip_norm)
+                nn.utils.clip_grad_norm_(online_params, cfg.grad_clip_norm)
                 opt.step()
                 with torch.no_grad():
-                    for p, tp in zip(online.parameters(), target.parameters()):
-                        tp.mul_(1 - cfg.target_tau).add_(p, alpha=cfg.target_tau)
+                    torch._foreach_mul_(target_params, 1 - cfg.target_tau)
+                    torch._foreach_add_(target_params, online_params,
+                                        alpha=cfg.target_tau)
                 grad_steps += 1
             if terminated or truncated:
                 break

@@ -44,9 +44,9 @@ def parse_args(argv):
     return p.parse_args(argv)
 
 
-def run(cmd, out_file=None):
+def run(cmd, out_file=None, ok_codes=(0,)):
     r = subprocess.run(cmd, capture_output=True, text=True)
-    if r.returncode != 0:
+    if r.returncode not in ok_codes:
         sys.exit(f"{' '.join(cmd)} exited {r.returncode}:\n{r.stderr}")
     if out_file:
         with open(out_file, "w") as f:
@@ -130,7 +130,7 @@ def main(argv=None):
         slug = re.sub(r"[^a-z0-9]+", "-", name.lower()).strip("-")
         cpp = parse_suite_output(run(
             [scoe, "suite", "run", "--suite", path, "--onnx", onnx_path],
-            os.path.join(args.out, f"suite-{slug}.txt")))
+            os.path.join(args.out, f"suite-{slug}.txt"), ok_codes=(0, 1)))
         torch_results = dqn.play(net, scenarios)
         agree = sum(cpp[sc] == (ok, score)
                     for sc, (ok, score) in zip(scenarios, torch_results))
