@@ -2,8 +2,8 @@
 # Installs, with apt-get, the Debian packages that are missing:
 #   scripts/install-deps.sh --runtime  what the three binaries (scoe,
 #       scoe-server, scoe-worker) are built from: the compiler, CMake, gRPC,
-#       protobuf, Abseil, Eigen, CLI11, ONNX, OpenSSL, prometheus-cpp and the Lab's
-#       civetweb and Chart.js (scripts/main.sh; the same list as
+#       protobuf, Abseil, Eigen, CLI11, ONNX, OpenSSL, prometheus-cpp and the
+#       Lab's civetweb and Chart.js (scripts/main.sh; the same list as
 #       deploy/Dockerfile's build stage);
 #   scripts/install-deps.sh [--tests]  those and everything the test suite
 #       needs (scripts/test.sh, CI): GoogleTest, Google Benchmark, clang and
