@@ -1,8 +1,9 @@
-// See onnx_import.h. Three passes: every node's op is one the mapping knows
-// (so an unknown op is named before libonnx says anything), libonnx's
-// checker and strict shape inference (a malformed or inconsistent graph),
-// then a walk down the chain that fills a scoe.Model, converting weights
-// from ONNX's layouts to the network's (nn/network.h).
+// See onnx_import.h. Four passes: every node's op is one the mapping knows
+// (so an unknown op is named before libonnx says anything); libonnx's
+// checker (a malformed graph); a walk down the chain that checks every node
+// against the project's network; libonnx's strict shape inference (a graph
+// whose declared shapes disagree). Then the weights are converted from
+// ONNX's layouts to the network's (nn/network.h) into a scoe.Model.
 #include "common/interop/onnx_import.h"
 
 #include <algorithm>
@@ -64,6 +65,30 @@ std::string Dims(const std::vector<int64_t>& dims) {
   return absl::StrCat("[", absl::StrJoin(dims, ", "), "]");
 }
 
+// The `count` values of `t`, from raw_data (little-endian, as this
+// machine) or from its typed field `typed`.
+template <typename T, typename Repeated>
+absl::Status CopyValues(const onnx::TensorProto& t, const Repeated& typed,
+                        absl::string_view what,
+                        const std::vector<int64_t>& dims, int64_t count,
+                        std::vector<T>* out) {
+  const bool raw = t.has_raw_data();
+  const int64_t given =
+      raw ? static_cast<int64_t>(t.raw_data().size() / sizeof(T))
+          : typed.size();
+  if (given != count || (raw && t.raw_data().size() % sizeof(T) != 0)) {
+    return Refuse(absl::StrCat(what, ": ", given, " values, its dims ",
+                               Dims(dims), " need ", count));
+  }
+  out->resize(count);
+  if (raw) {
+    std::memcpy(out->data(), t.raw_data().data(), count * sizeof(T));
+  } else {
+    std::copy(typed.begin(), typed.end(), out->begin());
+  }
+  return absl::OkStatus();
+}
+
 absl::StatusOr<Tensor> ReadTensor(const onnx::TensorProto& t,
                                   absl::string_view what) {
   if (t.data_location() == onnx::TensorProto::EXTERNAL ||
@@ -91,38 +116,18 @@ absl::StatusOr<Tensor> ReadTensor(const onnx::TensorProto& t,
   for (int64_t d : out.dims) {
     if (d == 0) count = 0;
   }
-  const bool raw = t.has_raw_data();
   if (t.data_type() == onnx::TensorProto::FLOAT) {
     out.is_float = true;
-    const int64_t given =
-        raw ? static_cast<int64_t>(t.raw_data().size() / sizeof(float))
-            : t.float_data_size();
-    if (given != count || (raw && t.raw_data().size() % sizeof(float) != 0)) {
-      return Refuse(absl::StrCat(what, ": ", given, " values, its dims ",
-                                 Dims(out.dims), " need ", count));
-    }
-    out.floats.resize(count);
-    if (raw) {
-      std::memcpy(out.floats.data(), t.raw_data().data(),
-                  count * sizeof(float));
-    } else {
-      std::copy(t.float_data().begin(), t.float_data().end(),
-                out.floats.begin());
+    if (auto s =
+            CopyValues(t, t.float_data(), what, out.dims, count, &out.floats);
+        !s.ok()) {
+      return s;
     }
   } else if (t.data_type() == onnx::TensorProto::INT64) {
-    const int64_t given =
-        raw ? static_cast<int64_t>(t.raw_data().size() / sizeof(int64_t))
-            : t.int64_data_size();
-    if (given != count || (raw && t.raw_data().size() % sizeof(int64_t) != 0)) {
-      return Refuse(absl::StrCat(what, ": ", given, " values, its dims ",
-                                 Dims(out.dims), " need ", count));
-    }
-    out.ints.resize(count);
-    if (raw) {
-      std::memcpy(out.ints.data(), t.raw_data().data(),
-                  count * sizeof(int64_t));
-    } else {
-      std::copy(t.int64_data().begin(), t.int64_data().end(), out.ints.begin());
+    if (auto s =
+            CopyValues(t, t.int64_data(), what, out.dims, count, &out.ints);
+        !s.ok()) {
+      return s;
     }
   } else {
     return Refuse(
@@ -153,6 +158,19 @@ std::optional<std::vector<int64_t>> IntsAttr(const onnx::NodeProto& n,
   return std::vector<int64_t>(a->ints().begin(), a->ints().end());
 }
 
+// The ops torch writes for a shape computed from the input (x.view(
+// x.size(0), -1) with a dynamic batch) get a hint.
+std::string ShapeHint(const std::string& op) {
+  static const char* const kShapeOps[] = {"Shape",  "Gather",  "Unsqueeze",
+                                          "Concat", "Squeeze", "Slice"};
+  if (std::find(std::begin(kShapeOps), std::end(kShapeOps), op) ==
+      std::end(kShapeOps)) {
+    return "";
+  }
+  return "; a shape computed in the graph? flatten with a constant shape: "
+         "torch.flatten(x, 1) or nn.Flatten()";
+}
+
 // Pass 1: only ops the mapping knows, in the default domain.
 absl::Status CheckOps(const onnx::GraphProto& g) {
   static const char* const kOps[] = {
@@ -168,7 +186,7 @@ absl::Status CheckOps(const onnx::GraphProto& g) {
           n.domain().empty() ? ""
                              : absl::StrCat(" of domain '", n.domain(), "'"),
           ": op not allowed; allowed (default domain): ", kOnnxAllowedOps,
-          " (docs/onnx.md)"));
+          " (docs/onnx.md)", ShapeHint(n.op_type())));
     }
   }
   return absl::OkStatus();
@@ -799,12 +817,6 @@ absl::StatusOr<Model> ModelFromOnnx(absl::string_view bytes,
   }
   try {
     onnx::checker::check_model(*to_check);
-    onnx::ModelProto inferred = *to_check;
-    onnx::shape_inference::InferShapes(
-        inferred, onnx::OpSchemaRegistry::Instance(),
-        onnx::ShapeInferenceOptions(/*check_type_val=*/true,
-                                    /*strict_mode_val=*/1,
-                                    /*data_prop_val=*/false));
   } catch (const std::exception& e) {
     return Refuse(absl::StrCat("ONNX's checker refuses the model: ", e.what()));
   }
@@ -845,6 +857,21 @@ absl::StatusOr<Model> ModelFromOnnx(absl::string_view bytes,
         "or MatMul + Add) ending in the graph output (",
         c.dense.size(), " dense layers found",
         c.needs_relu ? ", the last without its Relu" : "", ")"));
+  }
+
+  // Shape inference only now: libonnx 1.12's divides by a Conv's strides
+  // unchecked (fuzz_onnx found it), and the mapping has by now refused
+  // every attribute but the project's own.
+  try {
+    onnx::ModelProto inferred = *to_check;
+    onnx::shape_inference::InferShapes(
+        inferred, onnx::OpSchemaRegistry::Instance(),
+        onnx::ShapeInferenceOptions(/*check_type_val=*/true,
+                                    /*strict_mode_val=*/1,
+                                    /*data_prop_val=*/false));
+  } catch (const std::exception& e) {
+    return Refuse(
+        absl::StrCat("ONNX's shape inference refuses the model: ", e.what()));
   }
 
   // The project's network: conv layers first ((kh, kw, in, out) kernels),
