@@ -86,12 +86,15 @@ def action_lists(space, scenario, seed):
 def test_rewards_and_ends_match_scoe_replay(space, scenario_id):
     env = scoe_env.FactoryEnv(space)
     text = space.scenario(scenario_id)
-    for actions in action_lists(space, scenario_id, scenario_id):
+    for kind, actions in zip(("optimal", "noisy", "random"),
+                             action_lists(space, scenario_id, scenario_id)):
         steps, final = replay(text, actions)
         _, info = env.reset(options={"scenario": scenario_id})
         assert info == {"scenario_id": scenario_id, "scenario": text}
+        total = 0
         for a, want in zip(actions, steps):
             obs, reward, terminated, truncated, info = env.step(a)
+            total += reward
             assert reward == want["reward"]
             assert list(env.agent) == want["agent"]
             assert env.carried == want["carrying"]
@@ -100,7 +103,11 @@ def test_rewards_and_ends_match_scoe_replay(space, scenario_id):
             if want["done"]:
                 break
             assert info == {}
-        assert len(steps) >= env.t  # replay stops only where the episode does
+        assert len(steps) == env.t and total == final["score"]
+        if kind == "optimal":
+            assert terminated and total == space.optimum(scenario_id).score
+        if kind == "random":
+            assert env.t == space.max_steps and truncated
         if final["success"] or final["steps"] == space.max_steps:
             assert info == {"success": final["success"], "score": final["score"],
                             "steps": final["steps"]}
