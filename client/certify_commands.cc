@@ -30,6 +30,7 @@
 #include "common/eval/optima_cache.h"
 #include "common/evolution/job_spec.h"
 #include "common/learner/dqn.h"
+#include "common/results/results_files.h"
 #include "flags/cli_flags.h"
 #include "google/protobuf/util/json_util.h"
 #include "google/protobuf/util/message_differencer.h"
@@ -355,7 +356,7 @@ int RunRemoteCertify(const CertifyArgs& a) {
     return Fail(s);
   }
   for (const v1::ResultFile& f : files.files()) {
-    if (f.name() != "certify.pb") continue;
+    if (f.name() != kCertifyFile) continue;
     CertifyReport report;
     if (!report.ParseFromString(f.content())) {
       return Fail(absl::DataLossError(absl::StrCat(

@@ -8,10 +8,10 @@
 // (Hub::mu_ before SweepScheduler::mu_, never the reverse). The starter
 // thread (StartThread until Shutdown; Join waits for it) calls `start_next`
 // with the scheduler's mutex released, as soon as it is woken (Wake) or
-// every 200 ms otherwise (to notice learners that went quiet), and again at
-// once whenever `start_next` started (or dropped) a job. The jobs themselves
-// belong to the Hub: `start_next` decides with NextToStart and starts the
-// job under the Hub's lock.
+// every 200 ms of its clock otherwise (to notice learners that went quiet),
+// and again at once whenever `start_next` started (or dropped) a job. The
+// jobs themselves belong to the Hub: `start_next` decides with NextToStart
+// and starts the job under the Hub's lock.
 #ifndef SCOE_SERVER_SWEEP_SCHEDULER_H_
 #define SCOE_SERVER_SWEEP_SCHEDULER_H_
 
@@ -25,6 +25,7 @@
 #include "absl/base/thread_annotations.h"
 #include "absl/status/status.h"
 #include "absl/synchronization/mutex.h"
+#include "common/base/clock.h"
 #include "common/experiment/sweep.h"
 #include "proto/scoe_service.pb.h"
 #include "proto/sweep.pb.h"
@@ -33,7 +34,9 @@ namespace scoe {
 
 class SweepScheduler final {
  public:
-  SweepScheduler() = default;
+  // The starter's 200 ms are measured on `clock` (not owned; it outlives
+  // the scheduler).
+  explicit SweepScheduler(Clock* clock = Clock::Real()) : clock_(clock) {}
   // Shuts the starter down and joins it.
   ~SweepScheduler();
   SweepScheduler(const SweepScheduler&) = delete;
@@ -73,6 +76,7 @@ class SweepScheduler final {
  private:
   void StartLoop(const std::function<bool()>& start_next);
 
+  Clock* const clock_;
   absl::Mutex mu_;
   std::map<std::string, SweepRecord> sweeps_ ABSL_GUARDED_BY(mu_);
   std::vector<std::string> order_ ABSL_GUARDED_BY(mu_);

@@ -1,14 +1,16 @@
 #include "common/runner/results_dir.h"
 
-#include <optional>
+#include <memory>
 #include <utility>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "common/base/text_proto.h"
-#include "common/domain/scenario_index.h"
+#include "common/domain/scenario_index_cache.h"
 #include "common/evolution/suite.h"
 #include "common/learner/dqn.h"
+#include "common/results/results_files.h"
 
 namespace scoe {
 namespace {
@@ -44,7 +46,8 @@ absl::Status WriteAudit(const Coordinator& job, const std::string& dir) {
     if (r.has_spearman()) absl::StrAppendFormat(&audit, "%.6f", r.spearman());
     absl::StrAppendFormat(&audit, ",%.6f\n", r.top_overlap());
   }
-  if (auto s = WriteFileAtomic(dir + "/audit.csv", audit); !s.ok()) return s;
+  if (auto s = WriteFileAtomic(ResultsPath(dir, kAuditCsv), audit); !s.ok())
+    return s;
   if (job.spec().mode() == "scoe" && job.curriculum_name() == "ga") {
     // The GA's final population: what `scoe certify --members` reads, as
     // it reads a curriculum's buffer.csv.
@@ -54,7 +57,8 @@ absl::Status WriteAudit(const Coordinator& job, const std::string& dir) {
       absl::StrAppendFormat(&population, "%d,\"%s\"\n", ++slot,
                             FormatScenario(job.layout(), ScenarioFromMask(m)));
     }
-    if (auto s = WriteFileAtomic(dir + "/population.csv", population); !s.ok())
+    if (auto s = WriteFileAtomic(ResultsPath(dir, kPopulationCsv), population);
+        !s.ok())
       return s;
   }
   if (job.spec().mode() != "scoe" || job.spec().eval().certify_every() <= 0) {
@@ -71,7 +75,7 @@ absl::Status WriteAudit(const Coordinator& job, const std::string& dir) {
             ? static_cast<double>(p.worst1_held()) / p.worst1_scenarios()
             : 0.0);
   }
-  return WriteFileAtomic(dir + "/worst1.csv", worst);
+  return WriteFileAtomic(ResultsPath(dir, kWorst1Csv), worst);
 }
 
 }  // namespace
@@ -82,7 +86,7 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
   // A certify job's weights are model.pb's, not the text's.
   JobSpec spec = job.spec();
   if (spec.has_certify_model()) spec.mutable_certify_model()->clear_params();
-  if (auto s = WriteFileAtomic(dir + "/spec.textproto", ToTextProto(spec));
+  if (auto s = WriteFileAtomic(ResultsPath(dir, kSpecFile), ToTextProto(spec));
       !s.ok()) {
     return s;
   }
@@ -102,7 +106,8 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
     if (certify) AppendWholeSpace(p, &curve);
     absl::StrAppend(&curve, "\n");
   }
-  if (auto s = WriteFileAtomic(dir + "/curve.csv", curve); !s.ok()) return s;
+  if (auto s = WriteFileAtomic(ResultsPath(dir, kCurveCsv), curve); !s.ok())
+    return s;
   if (job.spec().eval().audit_every() > 0) {
     if (auto s = WriteAudit(job, dir); !s.ok()) return s;
   }
@@ -114,7 +119,7 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
                             r.first_episode(), r.episodes(), r.replayed(),
                             r.distinct(), r.mean_distance());
     }
-    if (auto s = WriteFileAtomic(dir + "/rounds.csv", rounds); !s.ok())
+    if (auto s = WriteFileAtomic(ResultsPath(dir, kRoundsCsv), rounds); !s.ok())
       return s;
   }
   std::string train = "episode,score,success,steps\n";
@@ -123,71 +128,87 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
     absl::StrAppendFormat(&train, "%d,%d,%d,%d\n", ++i, e.score(),
                           e.success() ? 1 : 0, e.steps());
   }
-  if (auto s = WriteFileAtomic(dir + "/train.csv", train); !s.ok()) return s;
-  // Scenario ids cost an enumeration of the space: built once, only when
-  // there are scenarios to number, and left out (an empty id) for a space
-  // too large to number.
-  std::optional<ScenarioIndex> index;
+  if (auto s = WriteFileAtomic(ResultsPath(dir, kTrainCsv), train); !s.ok())
+    return s;
+  // Scenario ids cost an enumeration of the space: the process's shared
+  // index, only when there are scenarios to number, and left out (an empty
+  // id) for a space too large to number.
+  std::shared_ptr<const ScenarioIndex> index;
   if (!job.hardest().empty()) {
-    if (auto i = ScenarioIndex::Build(l); i.ok()) index.emplace(std::move(*i));
+    if (auto i = SharedScenarioIndex(l); i.ok()) index = *std::move(i);
   }
-  std::string hardest_csv = "rank,scenario,fitness,success,id\n", hardest_txt;
-  int rank = 0;
+  std::vector<HardestRow> hardest;
+  std::string hardest_txt;
   for (const ScoredScenario& h : job.hardest()) {
-    const std::string sc = FormatScenario(l, ScenarioFromMask(h.scenario()));
-    std::string id;
-    if (index.has_value()) {
+    HardestRow& row = hardest.emplace_back();
+    row.scenario = h.scenario();
+    row.fitness = h.fitness();
+    row.success = h.success();
+    if (index != nullptr) {
       auto i = index->IdOf(h.scenario());
       if (!i.ok()) return i.status();
-      id = absl::StrCat(*i);
+      row.id = *i;
     }
-    absl::StrAppendFormat(&hardest_csv, "%d,\"%s\",%d,%d,%s\n", ++rank, sc,
-                          h.fitness(), h.success() ? 1 : 0, id);
-    absl::StrAppend(&hardest_txt, sc, "\n");
+    absl::StrAppend(&hardest_txt,
+                    FormatScenario(l, ScenarioFromMask(h.scenario())), "\n");
   }
-  if (auto s = WriteFileAtomic(dir + "/hardest.csv", hardest_csv); !s.ok())
+  if (auto s = WriteFileAtomic(ResultsPath(dir, kHardestCsv),
+                               FormatHardestCsv(l, hardest));
+      !s.ok()) {
     return s;
-  if (auto s = WriteFileAtomic(dir + "/hardest.txt", hardest_txt); !s.ok())
+  }
+  if (auto s = WriteFileAtomic(ResultsPath(dir, kHardestTxt), hardest_txt);
+      !s.ok()) {
     return s;
+  }
   if (job.spec().mode() == "scoe") {
-    auto suite = SuiteFromJob(job, index.has_value() ? &*index : nullptr);
+    auto suite = SuiteFromJob(job, index.get());
     if (!suite.ok()) return suite.status();
-    if (auto s = WriteFileAtomic(dir + "/suite.textproto", ToTextProto(*suite));
+    if (auto s =
+            WriteFileAtomic(ResultsPath(dir, kSuiteFile), ToTextProto(*suite));
         !s.ok()) {
       return s;
     }
   }
-  if (auto s = WriteBinaryProto(dir + "/model.pb", job.model()); !s.ok())
+  if (auto s = WriteBinaryProto(ResultsPath(dir, kModelFile), job.model());
+      !s.ok())
     return s;
   // A certify job's result: the report `scoe certify --server` prints.
   if (job.certify_only()) {
-    if (auto s = WriteBinaryProto(dir + "/certify.pb", job.last_certify());
+    if (auto s = WriteBinaryProto(ResultsPath(dir, kCertifyFile),
+                                  job.last_certify());
         !s.ok()) {
       return s;
     }
   }
-  if (auto s = WriteBinaryProto(dir + "/learner.pb", job.learner()); !s.ok())
+  if (auto s = WriteBinaryProto(ResultsPath(dir, kLearnerFile), job.learner());
+      !s.ok())
     return s;
   const TimeBreakdown& t = job.time();
   const CurvePoint last =
       job.curve().empty() ? CurvePoint() : job.curve().back();
-  std::string summary = absl::StrFormat(
-      "mode %s\nseed %d\nepisodes %d\nfinal_mean_score "
-      "%.3f\nfinal_success_rate %.4f\n"
-      "final_mean_gap %.3f\ntrain_seconds %.3f\nreevaluate_seconds %.3f\n"
-      "generation_seconds %.3f\nsnapshot_seconds %.3f\nevaluations "
-      "%d\ncache_hits %d\n"
-      "loop_cuts %d\ngenerations %d\n",
-      job.spec().mode(), job.spec().seed(), job.episodes(), last.mean_score(),
-      last.success_rate(), last.mean_gap(), t.train_seconds(),
-      t.reevaluate_seconds(), t.generation_seconds(), t.snapshot_seconds(),
-      t.evaluations(), t.cache_hits(), t.loop_cuts(), t.generations());
+  std::vector<SummaryLine> summary = {
+      {kSummaryMode, job.spec().mode()},
+      {kSummarySeed, absl::StrCat(job.spec().seed())},
+      {kSummaryEpisodes, absl::StrCat(job.episodes())},
+      {kSummaryFinalMeanScore, absl::StrFormat("%.3f", last.mean_score())},
+      {kSummaryFinalSuccessRate, absl::StrFormat("%.4f", last.success_rate())},
+      {kSummaryFinalMeanGap, absl::StrFormat("%.3f", last.mean_gap())},
+      {kSummaryTrainSeconds, absl::StrFormat("%.3f", t.train_seconds())},
+      {kSummaryReevaluateSeconds,
+       absl::StrFormat("%.3f", t.reevaluate_seconds())},
+      {kSummaryGenerationSeconds,
+       absl::StrFormat("%.3f", t.generation_seconds())},
+      {kSummarySnapshotSeconds, absl::StrFormat("%.3f", t.snapshot_seconds())},
+      {kSummaryEvaluations, absl::StrCat(t.evaluations())},
+      {kSummaryCacheHits, absl::StrCat(t.cache_hits())},
+      {kSummaryLoopCuts, absl::StrCat(t.loop_cuts())},
+      {kSummaryGenerations, absl::StrCat(t.generations())}};
   if (job.has_buffer()) {
     // plr, accel, sfl: the curriculum and its final buffer (GA jobs keep
     // the summary they had).
-    absl::StrAppendFormat(&summary, "curriculum %s\nscore %s\n",
-                          job.spec().curriculum().kind(),
-                          job.spec().curriculum().score());
+    summary.push_back({kSummaryCurriculum, job.spec().curriculum().kind()});
+    summary.push_back({kSummaryScore, job.spec().curriculum().score()});
     std::string buffer = "slot,scenario,score,last_sampled\n";
     int r = 0;
     for (const CurriculumLevel& b : job.curriculum_state().buffer()) {
@@ -195,10 +216,11 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
                             FormatScenario(l, ScenarioFromMask(b.scenario())),
                             b.score(), b.last_sampled());
     }
-    if (auto s = WriteFileAtomic(dir + "/buffer.csv", buffer); !s.ok())
+    if (auto s = WriteFileAtomic(ResultsPath(dir, kBufferCsv), buffer); !s.ok())
       return s;
   }
-  return WriteFileAtomic(dir + "/summary.txt", summary);
+  return WriteFileAtomic(ResultsPath(dir, kSummaryFile),
+                         FormatSummary(summary));
 }
 
 }  // namespace scoe

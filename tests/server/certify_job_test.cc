@@ -27,12 +27,12 @@
 #include "common/interop/onnx_export.h"
 #include "common/interop/onnx_import.h"
 #include "common/learner/dqn.h"
+#include "common/results/results_files.h"
 #include "gmock/gmock.h"
 #include "google/protobuf/util/message_differencer.h"
 #include "gtest/gtest.h"
-#include "server/rpc_server.h"
+#include "tests/server/rpc_fixture.h"
 #include "tests/testing/small_model.h"
-#include "tests/testing/temp_dir.h"
 #include "worker/worker.h"
 
 namespace scoe {
@@ -78,7 +78,7 @@ CertifyReport Figures(CertifyReport r) {
   return r;
 }
 
-class CertifyJobTest : public ::testing::Test {
+class CertifyJobTest : public testing::RpcFixture {
  protected:
   void SetUp() override {
     ASSERT_TRUE(tmp_.ok()) << tmp_.error();
@@ -87,31 +87,19 @@ class CertifyJobTest : public ::testing::Test {
   }
   void TearDown() override { StopServer(); }
 
+  // RpcFixture's server with an admin, a viewer and a worker token, on the
+  // same data directory each time.
   void StartServer() {
-    HubOptions o;
-    o.data_dir = data_dir();
-    o.lease = absl::Seconds(3600);
-    hub_ = std::make_unique<Hub>(o);
-    ASSERT_TRUE(hub_->Start().ok());
     auto tokens = rpc::TokenTable::Parse(
         absl::StrCat("admin ", kAdmin, "\nviewer ", kViewer, "\nworker ",
                      kWorker, "\n"),
         "test tokens");
     ASSERT_TRUE(tokens.ok()) << tokens.status();
-    auto server =
-        RpcServer::Start(hub_.get(), *std::move(tokens), "127.0.0.1:0",
-                         grpc::InsecureServerCredentials());
-    ASSERT_TRUE(server.ok()) << server.status();
-    server_ = *std::move(server);
-    address_ = absl::StrCat("127.0.0.1:", server_->port());
-    rpc::ClientOptions c;
-    c.server = address_;
-    jobs_ = v1::JobService::NewStub(*rpc::MakeChannel(c));
+    RpcFixture::StartServer(*std::move(tokens));
   }
   void StopServer() {
     StopWorker();
-    if (hub_) hub_->Shutdown();
-    server_.reset();
+    RpcFixture::TearDown();
     hub_.reset();
   }
 
@@ -175,7 +163,7 @@ class CertifyJobTest : public ::testing::Test {
     CertifyReport r;
     if (!files.ok()) return r;
     for (const v1::ResultFile& f : files->files()) {
-      if (f.name() == "certify.pb") {
+      if (f.name() == kCertifyFile) {
         EXPECT_TRUE(r.ParseFromString(f.content()));
         return r;
       }
@@ -197,11 +185,6 @@ class CertifyJobTest : public ::testing::Test {
 
   std::string data_dir() const { return tmp_.path() + "/data"; }
 
-  TempDir tmp_{"scoe-certify-job-"};
-  std::unique_ptr<Hub> hub_;
-  std::unique_ptr<RpcServer> server_;
-  std::string address_;
-  std::unique_ptr<v1::JobService::Stub> jobs_;
   std::unique_ptr<worker::Worker> worker_;
   std::thread worker_thread_;
 };
