@@ -341,3 +341,37 @@ TEST_F(CertifyJobTest, AJobResumesAfterARestartWithTheSameReport) {
 
 }  // namespace
 }  // namespace scoe
+
+namespace scoe {
+namespace {
+
+// The resolution of mode certify (common/evolution/job_spec.cc): the model
+// decides the layout and the episodes; what a certify job cannot have is
+// refused by name.
+TEST(CertifyJobSpecTest, TheModelDecidesAndTheRestIsRefusedByName) {
+  const Model model = testing::BrieflyTrainedSmallModel(20, 2);
+  auto spec = ResolveJobSpec(ModelJob(model));
+  ASSERT_TRUE(spec.ok()) << spec.status();
+  EXPECT_EQ(spec->episodes(), 20);
+  EXPECT_EQ(spec->layout().rows(), 3);
+  EXPECT_EQ(spec->eval().certify_every(), spec->eval().snapshot_every());
+
+  JobSpec episodes = ModelJob(model);
+  episodes.set_episodes(100);
+  EXPECT_THAT(std::string(ResolveJobSpec(episodes).status().message()),
+              HasSubstr("episodes: set in a certify job"));
+  JobSpec audit = ModelJob(model);
+  audit.mutable_eval()->set_audit_every(250);
+  EXPECT_THAT(std::string(ResolveJobSpec(audit).status().message()),
+              HasSubstr("eval.audit_every: set in a certify job"));
+  JobSpec other_layout = ModelJob(model);
+  *other_layout.mutable_layout() = DefaultLayout().source;
+  EXPECT_THAT(std::string(ResolveJobSpec(other_layout).status().message()),
+              HasSubstr("layout: not the layout of certify_model"));
+  JobSpec unimported = OnnxJob("bytes");
+  EXPECT_THAT(std::string(ResolveJobSpec(unimported).status().message()),
+              HasSubstr("certify_onnx: not imported"));
+}
+
+}  // namespace
+}  // namespace scoe
