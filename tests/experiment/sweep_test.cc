@@ -274,7 +274,8 @@ TEST(SweepTest, RefusesBadSweepFiles) {
        "job 2 of 2 (ga.mu=1): ga.mu: 1 is out of range (allowed 2 to "
        "100000)"},
       {"axes { field: 'mode' values: ['scoe', 'evolve'] }",
-       "job 2 of 2 (mode=evolve): mode: 'evolve' (allowed: scoe, random)"},
+       "job 2 of 2 (mode=evolve): mode: 'evolve' (allowed: scoe, random, "
+       "certify)"},
       {"axes { field: 'preset' values: ['quick', 'fastest'] }",
        "job 2 of 2 (preset=fastest): unknown preset 'fastest'"},
       {"axes { field: 'preset' values: ['standard', ''] }",
