@@ -6,9 +6,7 @@
 namespace scoe {
 
 FactoryLevels::FactoryLevels(const FactoryLayout& layout, const GaConfig& ga)
-    : layout_(layout),
-      space_(layout_),
-      ops_(space_, ga){}
+    : layout_(layout), space_(layout_), ops_(space_, ga) {}
 
 uint64_t FactoryLevels::Sample(Rng& rng) const {
   return space_.Sample(rng).Mask();
@@ -49,9 +47,9 @@ bool FactoryLevels::enumerable() const {
 }
 
 absl::StatusOr<int64_t> FactoryLevels::Count() const {
-  auto masks = Enumerate();
-  if (!masks.ok()) return masks.status();
-  return static_cast<int64_t>(masks->size());
+  auto index = Index();
+  if (!index.ok()) return index.status();
+  return (*index)->count();
 }
 
 absl::StatusOr<std::shared_ptr<const ScenarioIndex>> FactoryLevels::Index()

@@ -103,7 +103,6 @@ class GaCurriculum final : public LevelCurriculum {
 
   int generation() const override { return generation_; }
   int round_episodes() const override { return round_episodes_; }
-  bool needs_optima() const override { return false; }
 
  private:
   // The population against the new model: its fitness.

@@ -40,11 +40,11 @@ void JobState::EmitEvalUnits(const std::vector<uint64_t>& todo,
   }
 }
 
-void JobState::Evaluate(const std::vector<uint64_t>& levels) {
+void JobState::Evaluate(const std::vector<uint64_t>& masks) {
   cache.UseVersion(model_version);
   absl::flat_hash_set<uint64_t> queued;
   std::vector<uint64_t> todo;
-  for (uint64_t m : levels) {
+  for (uint64_t m : masks) {
     if (!cache.Contains(m) && queued.insert(m).second) {
       todo.push_back(m);
     } else {

@@ -40,14 +40,14 @@ struct JobState {
                      const std::function<void(EvalUnit*)>& ask);
   // Queues evaluation units for the levels whose outcome at the current
   // model version is not cached (each once; the rest count as cache hits).
-  void Evaluate(const std::vector<uint64_t>& levels);
+  void Evaluate(const std::vector<uint64_t>& masks);
   // Takes a checked evaluation result of an outcome-only or scoring unit:
   // the outcomes into the cache, with `terms` the score terms too, and the
   // work counters.
   void AcceptEval(const EvalUnit& unit, const EvalResult& result, bool terms);
   // The GA fitness (ga.fitness) of each level, whose outcome is cached.
   // False, with `status` set, when an exact optimum it needs cannot be had.
-  bool FitnessOf(const std::vector<uint64_t>& levels, std::vector<int>* out);
+  bool FitnessOf(const std::vector<uint64_t>& masks, std::vector<int>* out);
   // The model of the learner's online network, at model_version.
   void SetModelFromLearner();
   // A model from elsewhere (a certify job's upload): its version and
