@@ -10,6 +10,7 @@
 
 #include <string>
 
+#include "absl/time/clock.h"
 #include "common/base/file_io.h"
 #include "common/base/text_proto.h"
 #include "gmock/gmock.h"
@@ -315,10 +316,17 @@ TEST_F(JobStoreTest, AFullDiskStallsTheJobUntilThereIsRoom) {
   EXPECT_EQ(stalls["j1"].since, clock.Now());
   EXPECT_EQ(stalls["j1"].attempts, 1);
   EXPECT_EQ(stalls.count("j2"), 0u);
-  // j2 is not held up by j1: the writer waits on the clock (for j1's retry)
-  // only once it has nothing else to write.
+  // j2 is not held up by j1: its meta is written while j1 waits for its
+  // retry, with the clock standing still. (The file is a real write, so the
+  // test waits for it to appear, bounded; then the writer waits on the clock
+  // for j1's retry, having nothing else to write.)
+  const std::string j2_meta = data + "/jobs/j2/meta.pb";
+  for (int i = 0; i < 1000 && ::access(j2_meta.c_str(), F_OK) != 0; ++i) {
+    absl::SleepFor(absl::Milliseconds(10));
+  }
+  EXPECT_EQ(::access(j2_meta.c_str(), F_OK), 0);
   ASSERT_TRUE(clock.AwaitWaiters(1));
-  EXPECT_EQ(::access((data + "/jobs/j2/meta.pb").c_str(), F_OK), 0);
+  EXPECT_EQ(store.Stalls()["j1"].attempts, 1);
   // Nothing durable was touched, nothing partial left.
   EXPECT_EQ(*ReadFile(dir + "/checkpoint.pb"), cp1);
   EXPECT_THAT(ListDir(dir), ElementsAre("checkpoint.pb", "learner-1.pb"));
