@@ -101,6 +101,21 @@ void PrintSummary(const Coordinator& c, const std::string& dir) {
         p.whole_space_mean_score(), p.whole_space_mean_gap(),
         p.whole_space_loop_cuts(), p.whole_space_seconds());
   }
+  if (c.spec().eval().sealed_split() && p.has_sealed_success_rate()) {
+    std::printf(
+        "sealed split: training half %.2f%% (failed %d), sealed half %.2f%% "
+        "(failed %d)\n",
+        100 * p.training_half_success_rate(), p.training_half_failed(),
+        100 * p.sealed_success_rate(), p.sealed_failed());
+  }
+  if (t.counterexample_seconds() > 0) {
+    std::printf(
+        "counterexample passes and re-checks %.1fs (%.2f of training's "
+        "time), %lld scenarios in passes\n",
+        t.counterexample_seconds(),
+        t.counterexample_seconds() / std::max(1e-9, t.train_seconds()),
+        static_cast<long long>(t.counterexample_evaluations()));
+  }
 }
 
 // --threads: up to this many worker threads (default: all cores).

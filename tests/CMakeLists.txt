@@ -30,6 +30,7 @@ scoe_test(evolution_test SOURCES
   evolution/unit_check_test.cc evolution/levels_test.cc
   evolution/ga_curriculum_test.cc evolution/random_curriculum_test.cc
   evolution/plr_curriculum_test.cc evolution/sfl_curriculum_test.cc
+  evolution/split_test.cc evolution/counterexample_curriculum_test.cc
   LIBS scoe_runner)
 scoe_test(experiment_test SOURCES experiment/sweep_test.cc LIBS scoe_experiment)
 # rpc/ (scoe_rpc): the tokens file's and the secret files' rules.

@@ -70,6 +70,11 @@ absl::StatusOr<Scenario> ParseScenario(const FactoryLayout& layout,
   return s;
 }
 
+ScenarioSpace::ScenarioSpace(const FactoryLayout& layout, Half only)
+    : ScenarioSpace(layout) {
+  only_ = only;
+}
+
 ScenarioSpace::ScenarioSpace(const FactoryLayout& layout) : layout_(&layout) {
   for (int c = 0; c < layout.num_cells; ++c) {
     if (c == layout.start || layout.ws_at[c] >= 0) continue;
@@ -201,6 +206,14 @@ absl::Status ScenarioSpace::Check(const Scenario& s) const {
       }
     }
   }
+  if (!Admits(mask)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("scenario is in the ", HalfName(HalfOf(mask)),
+                     " half of the sealed split; this space holds only the ",
+                     HalfName(*only_),
+                     " half (eval.sealed_split: the job trains, scores "
+                     "and keeps only training-half scenarios)"));
+  }
   return absl::OkStatus();
 }
 
@@ -216,7 +229,7 @@ Scenario ScenarioSpace::Sample(Rng& rng) const {
       const uint64_t bit = 1ULL << candidates_[t];
       chosen |= (chosen & bit) ? (1ULL << candidates_[j]) : bit;
     }
-    if (Finishable(chosen)) return ScenarioFromMask(chosen);
+    if (Finishable(chosen) && Admits(chosen)) return ScenarioFromMask(chosen);
   }
 }
 
@@ -230,7 +243,7 @@ std::vector<uint64_t> ScenarioSpace::EnumerateMasks() const {
   while (true) {
     uint64_t mask = 0;
     for (int i = 0; i < k; ++i) mask |= 1ULL << candidates_[idx[i]];
-    if (Finishable(mask)) out.push_back(mask);
+    if (Finishable(mask) && Admits(mask)) out.push_back(mask);
     int i = k - 1;
     while (i >= 0 && idx[i] == n - k + i) --i;
     if (i < 0) break;

@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,7 @@
 #include "absl/strings/string_view.h"
 #include "common/base/rng.h"
 #include "common/domain/layout.h"
+#include "common/domain/split.h"
 
 namespace scoe {
 
@@ -49,13 +51,20 @@ Scenario ScenarioFromMask(uint64_t mask);
 class ScenarioSpace {
  public:
   explicit ScenarioSpace(const FactoryLayout& layout);
+  // Only the scenarios of one half of the sealed split (common/domain/
+  // split.h): Check refuses the other half's, Sample never draws them,
+  // EnumerateMasks and CountValid leave them out. A job with
+  // eval.sealed_split draws every level from such a space.
+  ScenarioSpace(const FactoryLayout& layout, Half only);
 
   const FactoryLayout& layout() const { return *layout_; }
-  // Every validity rule of SPEC; the message names the broken rule.
+  // Every validity rule of SPEC; the message names the broken rule. A space
+  // of one half also refuses the other half's scenarios.
   absl::Status Check(const Scenario& s) const;
   bool IsValid(const Scenario& s) const { return Check(s).ok(); }
   // The fast check for a set of cells that are already known to be distinct
-  // candidate cells: is the task finishable (reachability rule)?
+  // candidate cells: is the task finishable (reachability rule)? The split
+  // does not enter it.
   bool Finishable(uint64_t obstacles) const;
   // Cells reachable from the start without crossing obstacles/workstations.
   uint64_t Reachable(uint64_t obstacles) const;
@@ -64,6 +73,13 @@ class ScenarioSpace {
   // the task stops being finishable. It gives up, answering false, after
   // `budget` sets; a usable layout answers at the first few.
   bool HasValidScenario(int64_t budget = int64_t{1} << 20) const;
+
+  // Whether a space of one half holds `mask` (always true for the whole).
+  bool Admits(uint64_t mask) const {
+    return !only_.has_value() || HalfOf(mask) == *only_;
+  }
+  // The half this space is restricted to, if any.
+  const std::optional<Half>& only() const { return only_; }
 
   // Uniform over valid scenarios (rejection sampling), canonical form.
   Scenario Sample(Rng& rng) const;
@@ -77,6 +93,7 @@ class ScenarioSpace {
 
  private:
   const FactoryLayout* layout_;
+  std::optional<Half> only_;
   std::vector<int> candidates_;
   uint64_t candidate_mask_ = 0;
   uint64_t not_first_col_ = 0;  // cells with y > 0

@@ -16,6 +16,7 @@
 #include "absl/time/time.h"
 #include "common/domain/scenario.h"
 #include "common/domain/solver.h"
+#include "common/domain/split.h"
 
 namespace scoe {
 namespace {
@@ -216,6 +217,28 @@ Distribution Summarize(std::vector<double> values, bool low_is_bad) {
   return d;
 }
 
+SplitReport SplitOf(absl::Span<const uint64_t> masks,
+                    absl::Span<const EpisodeOutcome> outcomes) {
+  SplitReport split;
+  double score[2] = {0, 0};
+  for (size_t i = 0; i < masks.size(); ++i) {
+    const bool sealed = HalfOf(masks[i]) == Half::kSealed;
+    HalfCounts* h = sealed ? split.mutable_sealed() : split.mutable_training();
+    h->set_scenarios(h->scenarios() + 1);
+    h->set_successes(h->successes() + outcomes[i].success);
+    score[sealed] += outcomes[i].score;
+  }
+  for (const bool sealed : {false, true}) {
+    HalfCounts* h = sealed ? split.mutable_sealed() : split.mutable_training();
+    h->set_failed(h->scenarios() - h->successes());
+    if (h->scenarios() > 0) {
+      h->set_success_rate(static_cast<double>(h->successes()) / h->scenarios());
+      h->set_mean_score(score[sealed] / h->scenarios());
+    }
+  }
+  return split;
+}
+
 CertifyReport BuildReport(const FactoryLayout& layout,
                           absl::Span<const uint64_t> masks,
                           absl::Span<const int> optima,
@@ -251,6 +274,7 @@ CertifyReport BuildReport(const FactoryLayout& layout,
   *r.mutable_score() = Summarize(std::move(scores), /*low_is_bad=*/true);
   *r.mutable_gap() = Summarize(std::move(gaps), /*low_is_bad=*/false);
   *r.mutable_optimum() = Summarize(std::move(optimum), /*low_is_bad=*/true);
+  *r.mutable_split() = SplitOf(masks, outcomes);
 
   // Lowest score first; a stable sort keeps equal scores in mask order.
   std::vector<int> order(n);
@@ -354,6 +378,13 @@ std::string FormatReport(const CertifyReport& r) {
                         "%d\n",
                         100 * r.success_rate(), r.successes(), r.failed(),
                         r.loop_cuts());
+  for (const bool sealed : {false, true}) {
+    const HalfCounts& h = sealed ? r.split().sealed() : r.split().training();
+    if (h.scenarios() == 0) continue;
+    absl::StrAppendFormat(&out, "  %-14s %.2f%% of %d; failed %d\n",
+                          sealed ? "sealed half" : "training half",
+                          100 * h.success_rate(), h.scenarios(), h.failed());
+  }
   if (r.without_plan() > 0) {
     absl::StrAppendFormat(&out,
                           "without a plan   %d (no plan within max_steps; "

@@ -64,6 +64,10 @@ double UpperTailMean(absl::Span<const double> sorted, double fraction);
 // when `low_is_bad` (scores), the high tail otherwise (gaps).
 Distribution Summarize(std::vector<double> values, bool low_is_bad);
 
+// The success of `outcomes` (per mask) on each half of the sealed split.
+SplitReport SplitOf(absl::Span<const uint64_t> masks,
+                    absl::Span<const EpisodeOutcome> outcomes);
+
 // One scenario of a report: its episode `o`, its optimum (kNoPlan: none),
 // its `rank` in the space, its id when `index` (the layout's) is given.
 CertifiedScenario DescribeCertified(const FactoryLayout& layout, uint64_t mask,

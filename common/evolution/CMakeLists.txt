@@ -8,6 +8,7 @@ add_library(scoe_evolution
   buffer_curriculum.cc
   certify_phase.cc
   coordinator.cc
+  counterexample_curriculum.cc
   curriculum_registry.cc
   eval_cache.cc
   factory_levels.cc

@@ -39,6 +39,7 @@ absl::Status ResolveBufferCurriculum(const std::string& mode, Curriculum* cur) {
   only(sfl, cur->has_sfl_samples(), "sfl_samples", "sfl");
   only(sfl, cur->has_sfl_keep(), "sfl_keep", "sfl");
   only(sfl, cur->has_sfl_buffer_fraction(), "sfl_buffer_fraction", "sfl");
+  only(false, HasCounterexampleFields(*cur), "cex_*", "counterexample");
   if (!check.status().ok()) return check.status();
   // replay_fraction and population_share are the GA's (a preset may set
   // them); plr, accel and sfl ignore them.

@@ -2,6 +2,7 @@
 
 #include <optional>
 
+#include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
 #include "common/domain/scenario_index.h"
 #include "common/eval/failure_atlas.h"
@@ -89,6 +90,27 @@ void CertifyPhase::Finish(JobState& job, double seconds) {
   p.set_whole_space_mean_gap(r.gap().mean());
   p.set_whole_space_loop_cuts(r.loop_cuts());
   p.set_whole_space_seconds(seconds);
+  // The split's figures for jobs with the sealed split (the others' curve
+  // points keep their bytes).
+  if (job.spec.eval().sealed_split()) {
+    const SplitReport& split = r.split();
+    p.set_training_half_success_rate(split.training().success_rate());
+    p.set_training_half_failed(split.training().failed());
+    p.set_sealed_success_rate(split.sealed().success_rate());
+    p.set_sealed_failed(split.sealed().failed());
+    // The curriculum's share of the agent's true failures: of its distinct
+    // levels, how many fail now.
+    const std::vector<EpisodeOutcome>& o = reducer_->outcomes();
+    absl::flat_hash_set<uint64_t> failing;
+    for (size_t i = 0; i < o.size(); ++i) {
+      if (!o[i].success) failing.insert(space_->masks[i]);
+    }
+    const absl::flat_hash_set<uint64_t> members(job.members.begin(),
+                                                job.members.end());
+    int held = 0;
+    for (uint64_t m : members) held += failing.contains(m);
+    p.set_members_failing(held);
+  }
   if (listener_) listener_(job, *space_, reducer_->outcomes());
   reducer_.reset();
   unit_of_.clear();

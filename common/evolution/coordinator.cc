@@ -4,6 +4,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
+#include "common/domain/split.h"
 #include "common/evolution/job_spec.h"
 #include "common/evolution/unit_check.h"
 #include "common/learner/dqn.h"
@@ -30,6 +31,10 @@ const char* PhaseName(Phase p) {
       return "certify";
     case Phase::kAudit:
       return "audit";
+    case Phase::kCexPass:
+      return "counterexample-pass";
+    case Phase::kCexCheck:
+      return "counterexample-check";
   }
   return "?";
 }
@@ -113,9 +118,11 @@ absl::StatusOr<std::unique_ptr<Coordinator>> Coordinator::Restore(
   if (!curriculum.ok()) return curriculum.status();
   const Phase phase = static_cast<Phase>(cp.phase());
   const std::vector<Phase> own = (*curriculum)->phases();
-  const bool curriculum_phase = phase == Phase::kReevaluate ||
-                                phase == Phase::kGeneration ||
-                                phase == Phase::kScore;
+  // Every phase but the ones each job has is some curriculum's.
+  const bool curriculum_phase =
+      phase != Phase::kSnapshot && phase != Phase::kTrain &&
+      phase != Phase::kFinal && phase != Phase::kDone &&
+      phase != Phase::kCertify && phase != Phase::kAudit;
   if (cp.phase() < 0 || cp.phase() > kLastPhase ||
       (phase == Phase::kCertify && spec->eval().certify_every() <= 0) ||
       (phase == Phase::kAudit && spec->eval().audit_every() <= 0) ||
@@ -195,6 +202,34 @@ void Coordinator::Enter(Phase p) {
   job_->ready.clear();
   pending_.clear();
   if (JobPhase* phase = PhaseOf(p); phase != nullptr) phase->Enter(*job_);
+  CheckSealedSplit();
+}
+
+void Coordinator::CheckSealedSplit() {
+  JobState& job = *job_;
+  if (!job.spec.eval().sealed_split()) return;
+  // The phases whose units decide what the job learns from: training and the
+  // curriculum's own (scoring, selection). The others only report.
+  const std::vector<Phase> own = curriculum_->phases();
+  if (phase_ != Phase::kTrain &&
+      std::find(own.begin(), own.end(), phase_) == own.end()) {
+    return;
+  }
+  for (const WorkUnit& u : job.ready) {
+    const auto& levels =
+        u.has_train() ? u.train().scenarios() : u.eval().scenarios();
+    for (uint64_t m : levels) {
+      if (HalfOf(m) == Half::kTraining) continue;
+      job.status = absl::InternalError(absl::StrCat(
+          "eval.sealed_split: the ", PhaseName(phase_), " phase of curriculum ",
+          curriculum_name_, " queued the sealed-half scenario ",
+          job.levels.Format(m),
+          "; a job with the sealed split trains and scores only on the "
+          "training half"));
+      job.ready.clear();
+      return;
+    }
+  }
 }
 
 Phase Coordinator::Next(Phase p) {

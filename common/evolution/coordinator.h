@@ -146,6 +146,10 @@ class Coordinator {
   // Enters `p`: marks what a checkpoint holds and lets the phase queue its
   // units.
   void Enter(Phase p);
+  // With eval.sealed_split, fails the job when the phase just entered is
+  // training or the curriculum's and queued a sealed-half scenario: the
+  // split is checked where units are made, whatever drew the levels.
+  void CheckSealedSplit();
   // Where the job goes once phase `p` is finished.
   Phase Next(Phase p);
   // Finishes phases whose units are all done (or that had none).

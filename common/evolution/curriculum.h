@@ -72,6 +72,9 @@ std::string CurriculumNameOf(const JobSpec& spec);
 // its kind selects ("ga" when unset) and checks them; an unknown kind is an
 // error listing the allowed ones. Part of ResolveJobSpec.
 absl::Status ResolveCurriculumSpec(const std::string& mode, Curriculum* cur);
+// Whether any of the counterexample curriculum's fields (cex_*) is set: the
+// other kinds refuse them.
+bool HasCounterexampleFields(const Curriculum& c);
 // Every registered name.
 std::vector<std::string> CurriculumNames();
 // The curriculum of a resolved spec; an unregistered name is an error

@@ -16,8 +16,12 @@ std::unique_ptr<LevelCurriculum> MakeRandomCurriculum(const JobSpec& spec);
 std::unique_ptr<LevelCurriculum> MakePlrCurriculum(const JobSpec& spec);
 std::unique_ptr<LevelCurriculum> MakeAccelCurriculum(const JobSpec& spec);
 std::unique_ptr<LevelCurriculum> MakeSflCurriculum(const JobSpec& spec);
+std::unique_ptr<LevelCurriculum> MakeCounterexampleCurriculum(
+    const JobSpec& spec);
 absl::Status ResolveGaCurriculum(const std::string& mode, Curriculum* cur);
 absl::Status ResolveBufferCurriculum(const std::string& mode, Curriculum* cur);
+absl::Status ResolveCounterexampleCurriculum(const std::string& mode,
+                                             Curriculum* cur);
 
 namespace {
 
@@ -37,6 +41,7 @@ constexpr Registration kCurricula[] = {
     {"plr", MakePlrCurriculum, ResolveBufferCurriculum},
     {"accel", MakeAccelCurriculum, ResolveBufferCurriculum},
     {"sfl", MakeSflCurriculum, ResolveBufferCurriculum},
+    {"counterexample", MakeCounterexampleCurriculum, ResolveCounterexampleCurriculum},
 };
 // clang-format on
 

@@ -3,18 +3,29 @@
 // edited and crossed by GeneticOps' operators (SPEC section 4), apart by the
 // Hamming distance of their masks, numbered by ScenarioIndex.
 //
-// Thread contract: immutable after construction; const methods may be
-// called from any number of threads. Keeps a copy of the layout; the index
-// is the process's shared one (SharedScenarioIndex), asked for on the first
-// Enumerate or Id.
+// With a half of the sealed split (common/domain/split.h), the levels are
+// that half's only: the space refuses and never draws the other half's, so
+// sampling, edits, crossover and the GA's operators stay inside it, and
+// Count, Enumerate and Id number that half alone.
+//
+// Thread contract: logically immutable after construction; const methods
+// may be called from any number of threads. Keeps a copy of the layout; the
+// index is the process's shared one (SharedScenarioIndex), asked for on the
+// first Enumerate or Id (a half's enumeration is filtered from it once).
 #ifndef SCOE_COMMON_EVOLUTION_FACTORY_LEVELS_H_
 #define SCOE_COMMON_EVOLUTION_FACTORY_LEVELS_H_
 
 #include <memory>
+#include <optional>
+#include <vector>
 
+#include "absl/base/thread_annotations.h"
+#include "absl/container/flat_hash_map.h"
+#include "absl/synchronization/mutex.h"
 #include "common/domain/layout.h"
 #include "common/domain/scenario.h"
 #include "common/domain/scenario_index.h"
+#include "common/domain/split.h"
 #include "common/evolution/ga.h"
 #include "common/evolution/levels.h"
 
@@ -23,7 +34,8 @@ namespace scoe {
 class FactoryLevels final : public Levels {
  public:
   // `ga` must be resolved; only its operators' settings matter here.
-  FactoryLevels(const FactoryLayout& layout, const GaConfig& ga);
+  FactoryLevels(const FactoryLayout& layout, const GaConfig& ga,
+                std::optional<Half> only = std::nullopt);
   FactoryLevels(const FactoryLevels&) = delete;
   FactoryLevels& operator=(const FactoryLevels&) = delete;
 
@@ -40,6 +52,8 @@ class FactoryLevels final : public Levels {
   absl::StatusOr<int64_t> Id(uint64_t level) const override;
 
   const FactoryLayout& layout() const { return layout_; }
+  // The half the levels are restricted to, if any.
+  const std::optional<Half>& only() const { return space_.only(); }
   const ScenarioSpace& space() const { return space_; }
   // The GA's operators on this space (the selection rules beside them).
   const GeneticOps& ops() const { return ops_; }
@@ -49,6 +63,16 @@ class FactoryLevels final : public Levels {
   ScenarioSpace space_;
   GeneticOps ops_;
   absl::StatusOr<std::shared_ptr<const ScenarioIndex>> Index() const;
+  // The half's levels in the index's order, and each one's position there
+  // (filtered from the index on first use).
+  struct HalfIndex {
+    std::vector<uint64_t> masks;
+    absl::flat_hash_map<uint64_t, int64_t> id;
+  };
+  absl::StatusOr<std::shared_ptr<const HalfIndex>> SplitIndex() const;
+
+  mutable absl::Mutex mu_;
+  mutable std::shared_ptr<const HalfIndex> half_ ABSL_GUARDED_BY(mu_);
 };
 
 }  // namespace scoe

@@ -193,12 +193,14 @@ absl::Status ResolveGaCurriculum(const std::string& mode, Curriculum* cur) {
       cur->has_chunk_episodes() || cur->has_rollouts() ||
       cur->has_rollout_epsilon() || cur->has_edits() ||
       cur->has_sfl_refresh_every() || cur->has_sfl_samples() ||
-      cur->has_sfl_keep() || cur->has_sfl_buffer_fraction()) {
+      cur->has_sfl_keep() || cur->has_sfl_buffer_fraction() ||
+      HasCounterexampleFields(*cur)) {
     return absl::InvalidArgumentError(
         "curriculum: score, buffer_size, temperature, staleness, "
         "replay_prob, min_fill, chunk_episodes, rollouts, rollout_epsilon, "
-        "edits and sfl_* belong to curriculum.kind plr, accel or sfl (the "
-        "GA uses ga.fitness, replay_fraction and population_share)");
+        "edits, sfl_* and cex_* belong to curriculum.kind plr, accel, sfl or "
+        "counterexample (the GA uses ga.fitness, replay_fraction and "
+        "population_share)");
   }
   return absl::OkStatus();
 }

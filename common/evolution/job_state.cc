@@ -23,7 +23,11 @@ Rng LoadRng(const RngState& r) {
 }
 
 JobState::JobState(const JobSpec& spec, const FactoryLayout& layout)
-    : spec(spec), layout(layout), levels(this->layout, spec.ga()) {}
+    : spec(spec),
+      layout(layout),
+      levels(this->layout, spec.ga(),
+             spec.eval().sealed_split() ? std::optional<Half>(Half::kTraining)
+                                        : std::nullopt) {}
 
 void JobState::EmitEvalUnits(const std::vector<uint64_t>& todo,
                              const std::function<void(EvalUnit*)>& ask) {

@@ -23,8 +23,11 @@ enum class Phase : int {
   kScore = 6,
   kCertify = 7,
   kAudit = 8,
+  // The counterexample curriculum's pass over its levels and its re-check.
+  kCexPass = 9,
+  kCexCheck = 10,
 };
-inline constexpr int kLastPhase = static_cast<int>(Phase::kAudit);
+inline constexpr int kLastPhase = static_cast<int>(Phase::kCexCheck);
 const char* PhaseName(Phase p);
 
 // One phase of a job. Enter queues its units into job.ready (a phase with

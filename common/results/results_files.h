@@ -104,6 +104,12 @@ inline constexpr char kSummaryLoopCuts[] = "loop_cuts";
 inline constexpr char kSummaryGenerations[] = "generations";
 inline constexpr char kSummaryCurriculum[] = "curriculum";
 inline constexpr char kSummaryScore[] = "score";
+// The counterexample curriculum's passes and re-checks: wall seconds, and
+// the scenarios its passes played.
+inline constexpr char kSummaryCounterexampleSeconds[] =
+    "counterexample_seconds";
+inline constexpr char kSummaryCounterexampleEvaluations[] =
+    "counterexample_evaluations";
 
 // One line of summary.txt: the key and the value as text (the writer fixes
 // each number's format).

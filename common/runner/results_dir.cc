@@ -78,6 +78,23 @@ absl::Status WriteAudit(const Coordinator& job, const std::string& dir) {
   return WriteFileAtomic(ResultsPath(dir, kWorst1Csv), worst);
 }
 
+constexpr char kSplitColumns[] =
+    ",training_half_success_rate,training_half_failed,sealed_success_rate,"
+    "sealed_failed,members_failing";
+
+// The sealed split's columns of a certified curve point (eval.sealed_split
+// jobs), "nan" elsewhere.
+void AppendSplit(const CurvePoint& p, std::string* out) {
+  if (!p.has_sealed_success_rate()) {
+    absl::StrAppend(out, ",nan,nan,nan,nan,nan");
+    return;
+  }
+  absl::StrAppendFormat(out, ",%.6f,%d,%.6f,%d,%d",
+                        p.training_half_success_rate(),
+                        p.training_half_failed(), p.sealed_success_rate(),
+                        p.sealed_failed(), p.members_failing());
+}
+
 }  // namespace
 
 absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
@@ -96,7 +113,11 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
   std::string curve =
       "episodes,train_seconds,mean_score,success_rate,mean_gap,model_version,"
       "distinct,mean_distance";
+  // The split's columns only for jobs with the sealed split, for the same
+  // reason.
+  const bool split = certify && job.spec().eval().sealed_split();
   if (certify) absl::StrAppend(&curve, kWholeSpaceColumns);
+  if (split) absl::StrAppend(&curve, kSplitColumns);
   absl::StrAppend(&curve, "\n");
   for (const CurvePoint& p : job.curve()) {
     absl::StrAppendFormat(&curve, "%d,%.3f,%.3f,%.4f,%.3f,%d,%d,%.4f",
@@ -104,6 +125,7 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
                           p.success_rate(), p.mean_gap(), p.model_version(),
                           p.distinct(), p.mean_distance());
     if (certify) AppendWholeSpace(p, &curve);
+    if (split) AppendSplit(p, &curve);
     absl::StrAppend(&curve, "\n");
   }
   if (auto s = WriteFileAtomic(ResultsPath(dir, kCurveCsv), curve); !s.ok())
@@ -208,7 +230,15 @@ absl::Status WriteResults(const Coordinator& job, const std::string& dir) {
     // plr, accel, sfl: the curriculum and its final buffer (GA jobs keep
     // the summary they had).
     summary.push_back({kSummaryCurriculum, job.spec().curriculum().kind()});
-    summary.push_back({kSummaryScore, job.spec().curriculum().score()});
+    if (job.spec().curriculum().has_score()) {
+      summary.push_back({kSummaryScore, job.spec().curriculum().score()});
+    }
+    if (job.curriculum_name() == "counterexample") {
+      summary.push_back({kSummaryCounterexampleSeconds,
+                         absl::StrFormat("%.3f", t.counterexample_seconds())});
+      summary.push_back({kSummaryCounterexampleEvaluations,
+                         absl::StrCat(t.counterexample_evaluations())});
+    }
     std::string buffer = "slot,scenario,score,last_sampled\n";
     int r = 0;
     for (const CurriculumLevel& b : job.curriculum_state().buffer()) {

@@ -74,13 +74,16 @@ TEST(LevelsTest, TheFactoryConformsOnTheSmallLayout) {
 }
 
 TEST(CurriculumRegistryTest, EverySpecNamesARegisteredCurriculum) {
-  EXPECT_THAT(CurriculumNames(), ::testing::UnorderedElementsAre(
-                                     "ga", "random", "plr", "accel", "sfl"));
+  EXPECT_THAT(CurriculumNames(),
+              ::testing::UnorderedElementsAre("ga", "random", "plr", "accel",
+                                              "sfl", "counterexample"));
   for (const char* text : {"mode: 'scoe'", "mode: 'random'",
                            "mode: 'scoe' curriculum { kind: "
                            "'plr' }",
                            "mode: 'scoe' curriculum { kind: 'accel' }",
-                           "mode: 'scoe' curriculum { kind: 'sfl' }"}) {
+                           "mode: 'scoe' curriculum { kind: 'sfl' }",
+                           "mode: 'scoe' curriculum { kind: "
+                           "'counterexample' }"}) {
     JobSpec s;
     ASSERT_TRUE(google::protobuf::TextFormat::ParseFromString(text, &s));
     auto resolved = ResolveJobSpec(s);
@@ -95,7 +98,8 @@ TEST(CurriculumRegistryTest, EverySpecNamesARegisteredCurriculum) {
   EXPECT_EQ(c.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_THAT(std::string(c.status().message()),
               ::testing::HasSubstr("'paired' is not registered (registered: "
-                                   "ga, random, plr, accel, sfl)"));
+                                   "ga, random, plr, accel, sfl, "
+                                   "counterexample)"));
 }
 
 }  // namespace
@@ -105,7 +109,7 @@ namespace scoe {
 namespace {
 
 TEST(CurriculumRegistryTest, KindsResolveThroughTheirCurriculum) {
-  for (const char* kind : {"", "ga", "plr", "accel", "sfl"}) {
+  for (const char* kind : {"", "ga", "plr", "accel", "sfl", "counterexample"}) {
     Curriculum c;
     c.set_kind(kind);
     EXPECT_TRUE(ResolveCurriculumSpec("scoe", &c).ok()) << kind;
@@ -124,7 +128,8 @@ TEST(CurriculumRegistryTest, KindsResolveThroughTheirCurriculum) {
     EXPECT_THAT(
         std::string(s.message()),
         ::testing::HasSubstr(absl::StrCat("curriculum.kind: '", bad,
-                                          "' (allowed: ga, plr, accel, sfl)")));
+                                          "' (allowed: ga, plr, accel, sfl, "
+                                          "counterexample)")));
   }
   Curriculum in_random;
   in_random.set_kind("sfl");
