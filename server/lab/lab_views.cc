@@ -105,7 +105,11 @@ absl::StatusOr<v1::LabPopulation> LabViews::Population(
         fitness.push_back(i < p->fitness_size() ? p->fitness(i) : 0);
       }
     } else {
-      out.set_fitness_name("curriculum score");
+      // The counterexample buffer: its failures, then its near failures,
+      // each with its greedy score when last played.
+      out.set_fitness_name(kind == "counterexample"
+                               ? "greedy score (failures first)"
+                               : "curriculum score");
       for (const CurriculumLevel& l : p->curriculum_state().buffer()) {
         masks.push_back(l.scenario());
         fitness.push_back(l.score());

@@ -303,10 +303,14 @@ def main():
             want = [[r["episodes"], r["success_rate"], r["mean_score"],
                      r["mean_gap"], r["model_version"]]
                     for r in csv.DictReader(f)]
-        got = [[td.text for td in tr.find_elements(By.TAG_NAME, "td")]
-               for tr in driver.find_elements(By.CSS_SELECTOR, "#curve tbody tr")]
+        # The first five columns; the certification's are empty for this job.
+        cells = [[td.text for td in tr.find_elements(By.TAG_NAME, "td")]
+                 for tr in driver.find_elements(By.CSS_SELECTOR, "#curve tbody tr")]
+        got = [c[:5] for c in cells]
         check(got == want, "the curve table equals curve.csv (%d rows)"
               % len(want))
+        check(all(c[5:] == ["", "", ""] for c in cells),
+              "no certification columns for a job that does not certify")
         with open(os.path.join(results, "hardest.csv")) as f:
             hardest = [r["scenario"] for r in csv.DictReader(f)]
         cards = driver.find_elements(By.CSS_SELECTOR, "#hardest .grid-card")
@@ -431,6 +435,19 @@ def main():
               int(report.get("failed", 0)),
               "the report's failed count is curve.csv's last whole_space_failed "
               "(%s)" % report.get("failed", 0))
+        # Its chart draws whole-space and sealed-half success at every
+        # certified snapshot (it trains on the sealed split's training half).
+        driver.get(base + "/jobs/%s" % cjob)
+        ready()
+        certified = sum(1 for r in crows if r["whole_space_success_rate"] != "nan")
+        sealed = sum(1 for r in crows if r.get("sealed_success_rate", "nan") != "nan")
+        canvas = lambda: driver.find_element(By.ID, "curve-chart")
+        wait_for(lambda: canvas().get_attribute("data-certified-points") ==
+                 str(certified), "the chart's certified points", 30)
+        check(certified > 0 and sealed == certified and
+              canvas().get_attribute("data-sealed-points") == str(sealed),
+              "the chart draws %d whole-space and %d sealed-half points, as "
+              "curve.csv has them" % (certified, sealed))
         driver.get(base + "/jobs/%s/atlas" % cjob)
         ms = ready()
         log("atlas page usable after %.0f ms" % ms)

@@ -301,7 +301,9 @@
     main.replaceChildren(
         el('h1', {}, 'Job ' + id + ' ', name),
         summary,
-        el('h2', {}, 'Test curve (success %, mean score and optimality gap vs episodes)'),
+        el('h2', {}, 'Test curve (success %, mean score and optimality gap vs ' +
+           'episodes; with eval.certify_every, whole-space and sealed-half ' +
+           'success at each certification)'),
         el('div', {class: 'chart-box'}, curveCanvas),
         partnerNote,
         el('h2', {}, 'GA rounds (distinct scenarios, mean distance)'),
@@ -309,7 +311,8 @@
         el('h2', {}, 'Curve points'),
         el('table', {id: 'curve'},
            el('thead', {}, el('tr', {}, ...['episodes', 'success_rate',
-             'mean_score', 'mean_gap', 'model_version'].map((h) => el('th', {}, h)))),
+             'mean_score', 'mean_gap', 'model_version', 'whole_space_success',
+             'sealed_success', 'members_failing'].map((h) => el('th', {}, h)))),
            curveBody),
         el('h2', {}, 'Population now (click a scenario: its greedy path)'),
         popInfo, popGrids, pathBox,
@@ -345,6 +348,14 @@
       {label: 'random partner success %', data: [], yAxisID: 'pct',
        borderColor: '#868e96', backgroundColor: '#868e96', borderDash: [6, 4],
        hidden: true},
+      // Certify during training: only the certified snapshots have a value;
+      // the line spans the others.
+      {label: 'whole-space success %', data: [], yAxisID: 'pct',
+       borderColor: '#0b7285', backgroundColor: '#0b7285', spanGaps: true,
+       hidden: true},
+      {label: 'sealed-half success %', data: [], yAxisID: 'pct',
+       borderColor: '#c2255c', backgroundColor: '#c2255c', spanGaps: true,
+       borderDash: [2, 3], hidden: true},
     ], {
       x: {title: {display: true, text: 'training episodes'}},
       pct: {position: 'left', min: 0, max: 100,
@@ -404,17 +415,36 @@
           chart.data.datasets[3].data = points.map((p) =>
               at.has(num(p.episodes)) ? at.get(num(p.episodes)) : null);
           chart.data.datasets[3].hidden = !curve.partnerJobId;
+          const pct = (p, f) => (p[f] === undefined ? null : 100 * num(p[f]));
+          chart.data.datasets[4].data =
+              points.map((p) => pct(p, 'wholeSpaceSuccessRate'));
+          chart.data.datasets[5].data =
+              points.map((p) => pct(p, 'sealedSuccessRate'));
+          chart.data.datasets[4].hidden =
+              !points.some((p) => p.wholeSpaceSuccessRate !== undefined);
+          chart.data.datasets[5].hidden =
+              !points.some((p) => p.sealedSuccessRate !== undefined);
           chart.update();
         }
         curveCanvas.dataset.points = String(points.length);
         curveCanvas.dataset.partnerPoints =
             String((curve.partnerPoints || []).length);
+        curveCanvas.dataset.certifiedPoints = String(
+            points.filter((p) => p.wholeSpaceSuccessRate !== undefined).length);
+        curveCanvas.dataset.sealedPoints = String(
+            points.filter((p) => p.sealedSuccessRate !== undefined).length);
         return points.map((p) => el('tr', {},
             el('td', {class: 'num'}, String(num(p.episodes))),
             el('td', {class: 'num'}, fixed(p.successRate, 4)),
             el('td', {class: 'num'}, fixed(p.meanScore, 3)),
             el('td', {class: 'num'}, fixed(p.meanGap, 3)),
-            el('td', {class: 'num'}, String(num(p.modelVersion)))));
+            el('td', {class: 'num'}, String(num(p.modelVersion))),
+            el('td', {class: 'num'}, p.wholeSpaceSuccessRate === undefined ?
+               '' : fixed(p.wholeSpaceSuccessRate, 4)),
+            el('td', {class: 'num'}, p.sealedSuccessRate === undefined ?
+               '' : fixed(p.sealedSuccessRate, 4)),
+            el('td', {class: 'num'}, p.membersFailing === undefined ?
+               '' : String(num(p.membersFailing)))));
       });
       const rounds = curve.rounds || [];
       if (rounds.length > 0 && roundsChart) {
