@@ -7,6 +7,10 @@ JOB/model.pb [--hardest JOB/hardest.csv] --json` writes) and prints:
      hardest scenarios are in the agent's true worst 1%;
   2. per mode, mean +- sd over seeds, and SCoE - random with Welch's t-test
      (scoe_analysis.stats) and a bootstrap 95% interval (10,000 resamples, seed 0).
+When every report has the sealed split's halves (`split`, every report
+since issue 33), both tables gain each half's success and failed
+scenarios and the generalisation gap (training-half minus sealed-half
+success, in points).
 
 Usage: python3 -m scoe_analysis.certify_table DIR
        python3 -m scoe_analysis.certify_table NAME=DIR[:FILTER] [NAME=DIR[:FILTER] ...]
@@ -32,6 +36,25 @@ FIGURES = [
     ("gap CVaR 1%", lambda r: r["gap"]["cvar1"]),
 ]
 
+# The halves of the sealed split (common/domain/split.h).
+SPLIT_FIGURES = [
+    ("sealed-half success, %", lambda r: 100 * half(r, "sealed", "success_rate")),
+    ("sealed-half failed", lambda r: half(r, "sealed", "failed")),
+    ("training-half success, %", lambda r: 100 * half(r, "training", "success_rate")),
+    ("training-half failed", lambda r: half(r, "training", "failed")),
+    ("generalisation gap, points", lambda r: 100 * (
+        half(r, "training", "success_rate") - half(r, "sealed", "success_rate"))),
+]
+
+
+def half(report, name, field):
+    """A figure of one half of the split (0 where the JSON omits it)."""
+    return report["split"][name].get(field, 0)
+
+
+def has_split(reports):
+    return bool(reports) and all("split" in r for r in reports.values())
+
 
 def load(root):
     """{(mode, seed): report} of the jobs under root with a certify.json."""
@@ -56,7 +79,7 @@ def load_arms(specs):
     return reports, order
 
 
-def compare(reports, first, second, rng, label):
+def compare(reports, first, second, rng, label, figures=FIGURES):
     """The mean +- sd table of arm `first` against arm `second`."""
     a_reports = [r for (mm, _), r in sorted(reports.items()) if mm == first]
     b_reports = [r for (mm, _), r in sorted(reports.items()) if mm == second]
@@ -64,7 +87,7 @@ def compare(reports, first, second, rng, label):
     print(f"| figure ({label[0]} {n[0]} seeds, {label[1]} {n[1]}) | {label[0]} (mean ± sd) |"
           f" {label[1]} (mean ± sd) | {label[0]} − {label[1]}, bootstrap 95% CI | Welch t, p |")
     print("|---|---|---|---|---|")
-    for name, get in FIGURES:
+    for name, get in figures:
         a = np.array([get(r) for r in a_reports], dtype=float)
         b = np.array([get(r) for r in b_reports], dtype=float)
         cell = lambda x: f"{x.mean():,.1f} ± {sd(x):,.1f}"
@@ -102,16 +125,27 @@ def main(argv):
               f"{r['failed']:,} | {r['score']['cvar1']:,.1f} | "
               f"{r['score']['cvar5']:,.1f} | {r['gap']['cvar1']:,.1f} | {hard} |")
     print()
+    figures = FIGURES
+    if has_split(reports):
+        figures = FIGURES + SPLIT_FIGURES
+        print("| agent | sealed-half success | sealed-half failed |"
+              " training-half success | training-half failed | gap, points |")
+        print("|---|---|---|---|---|---|")
+        for (mode, seed), r in sorted(reports.items()):
+            s, t = (100 * half(r, h, "success_rate") for h in ("sealed", "training"))
+            print(f"| {mode}, seed {seed} | {s:.2f}% | {half(r, 'sealed', 'failed'):,} |"
+                  f" {t:.2f}% | {half(r, 'training', 'failed'):,} | {t - s:+.2f} |")
+        print()
     rng = np.random.default_rng(0)
     if arms:
         for other in order[1:]:
-            compare(reports, other, order[0], rng, (other, order[0]))
+            compare(reports, other, order[0], rng, (other, order[0]), figures)
             print()
         return 0
     if not any(m == "scoe" for m, _ in reports) or not any(
             m == "random" for m, _ in reports):
         return 0
-    compare(reports, "scoe", "random", rng, ("SCoE", "random"))
+    compare(reports, "scoe", "random", rng, ("SCoE", "random"), figures)
     return 0
 
 
