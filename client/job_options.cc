@@ -41,8 +41,8 @@ void JobOptions::Add(CLI::App* cmd, bool with_mode_and_seed) {
   cmd->add_option("--fitness", fitness,
                   "What the GA minimises: score (default), regret or failure");
   cmd->add_option("--curriculum", curriculum_kind,
-                  "curriculum.kind in mode scoe: ga (default), plr, accel or "
-                  "sfl (docs/coevolution.md, Curricula)");
+                  "curriculum.kind in mode scoe: ga (default), plr, accel, "
+                  "sfl or counterexample (docs/coevolution.md, Curricula)");
   cmd->add_option("--score", score,
                   "curriculum.score of plr, accel, sfl: regret, learnability, "
                   "pvl or maxmc");
@@ -65,6 +65,10 @@ void JobOptions::Add(CLI::App* cmd, bool with_mode_and_seed) {
                    "episodes (and the last), a multiple of the snapshot "
                    "interval, 0..10000000 (default 0: off; writes "
                    "audit.csv)");
+  cmd->add_flag("--sealed-split", sealed_split,
+                "eval.sealed_split: train only on the training half of the "
+                "space (a fixed hash of each scenario); the sealed half is "
+                "only reported (docs/coevolution.md, The sealed split)");
   cmd->add_option("--layout", layout,
                   "Layout textproto (default: the shipped layout)");
   flags::AddNumber(cmd, "--max-steps", &max_steps, 1, 10000,
@@ -102,6 +106,7 @@ absl::StatusOr<JobSpec> JobOptions::Build() const {
   if (min_distance) spec.mutable_ga()->set_min_distance(*min_distance);
   if (certify_every) spec.mutable_eval()->set_certify_every(*certify_every);
   if (audit_every) spec.mutable_eval()->set_audit_every(*audit_every);
+  if (sealed_split) spec.mutable_eval()->set_sealed_split(true);
   if (!name.empty()) spec.set_name(name);
   if (!layout.empty() || max_steps) {
     auto l = LoadLayout(layout);

@@ -33,6 +33,7 @@ struct JobOptions {
   std::optional<int> min_distance;
   std::optional<int> certify_every;  // eval.certify_every
   std::optional<int> audit_every;    // eval.audit_every
+  bool sealed_split = false;         // eval.sealed_split
   std::string layout;
   std::optional<int> max_steps;
   std::string name;
