@@ -24,6 +24,7 @@ Hub::Hub(HubOptions options)
 Hub::~Hub() {
   Shutdown();
   if (reaper_.joinable()) reaper_.join();
+  if (poller_.joinable()) poller_.join();
   scheduler_.Join();
   store_.Join();
 }
@@ -69,6 +70,11 @@ absl::Status Hub::Start() {
     scheduler_.SortLoaded();
   }
   reaper_ = std::thread([this]() { ReapLoop(); });
+  {
+    absl::MutexLock lock(&work_mu_);
+    poller_running_ = true;
+  }
+  poller_ = std::thread([this]() { PollLoop(); });
   store_.StartWriter();
   scheduler_.StartThread([this]() { return StartNext(); });
   return absl::OkStatus();
@@ -113,7 +119,7 @@ absl::Status Hub::LoadJob(const std::string& id) {
       job->boundary_saved = job->coord->boundaries();
       job->learner_saved = cp.model_version();
       job->meta.set_restarts(job->meta.restarts() + 1);
-      job->model = std::make_shared<const Model>(job->coord->model());
+      job->model = job->coord->shared_model();
       job->ran_here = true;
       Log("scoe-server",
           "job %s: resumed from checkpoint (phase %s, episodes %d, model "
@@ -231,11 +237,16 @@ void Hub::SaveMeta(Job& job) {
 
 void Hub::SaveCheckpoint(Job& job) {
   JobCheckpoint cp;
-  // The learner state is copied only when its version is not on disk yet:
-  // most phase boundaries (a generation, a snapshot) do not train.
-  job.coord->Save(&cp, job.coord->model_version() != job.learner_saved);
-  job.learner_saved =
-      store_.SaveCheckpoint(job.id, std::move(cp), job.learner_saved);
+  // Never with the learner state: the store writes the coordinator's shared
+  // one (serialised by its writer, off this lock), and only when its version
+  // is not on disk yet (most phase boundaries, a generation or a snapshot,
+  // do not train).
+  job.coord->Save(&cp, /*with_learner=*/false);
+  std::shared_ptr<const LearnerState> learner;
+  if (job.coord->model_version() != job.learner_saved)
+    learner = job.coord->shared_learner();
+  job.learner_saved = store_.SaveCheckpoint(
+      job.id, std::move(cp), job.learner_saved, std::move(learner));
   job.boundary_saved = job.coord->boundaries();
   SaveMeta(job);
 }
@@ -243,48 +254,20 @@ void Hub::SaveCheckpoint(Job& job) {
 void Hub::Pump(Job& job) {
   if (!job.coord || job.meta.state() != v1::JOB_STATE_RUNNING) return;
   Coordinator& c = *job.coord;
-  if (job.model == nullptr || job.model->version() != c.model_version()) {
-    job.model = std::make_shared<const Model>(c.model());
-  }
+  // Shared with the coordinator, not copied: a new version is a new object.
+  job.model = c.shared_model();
   if (c.boundaries() != job.boundary_saved) SaveCheckpoint(job);
   if (c.done()) {
-    const std::string dir = store_.ResultsDir(job.id);
-    const absl::Status s = WriteResults(c, dir);
-    const absl::Time now = clock_->Now();
-    if (!s.ok()) {
-      // Disk full or an I/O error: the job waits, done, and the reaper tries
-      // again (the same bytes: the coordinator no longer changes).
-      if (!job.results_pending) {
-        job.stall.set_file(dir);
-        job.stall.set_since_unix(absl::ToUnixSeconds(now));
-        Log("scoe-server",
-            "job %s: write failed: %s: results not written, retrying in %s",
-            job.id, s.ToString(),
-            absl::FormatDuration(options_.write_retry.DelayAfter(1)));
-      }
-      job.results_pending = true;
-      job.stall.set_error(std::string(s.message()));
-      job.stall.set_attempts(job.stall.attempts() + 1);
-      job.results_retry =
-          now + options_.write_retry.DelayAfter(job.stall.attempts());
-      return;
-    }
-    if (job.results_pending) {
-      Log("scoe-server", "job %s: results written after %d failed attempts",
-          job.id, job.stall.attempts());
-      job.results_pending = false;
-      job.stall.Clear();
-    }
-    Finish(job, v1::JOB_STATE_SUCCEEDED, "");
+    EndJob(job);
     return;
   }
-  std::vector<WorkUnit> units = c.TakeUnits();
-  for (WorkUnit& u : units) {
-    u.set_job_id(job.id);  // the coordinator does not know its id
-    const int64_t id = u.unit_id();
+  std::vector<SharedUnit> units = c.TakeSharedUnits();
+  for (SharedUnit& u : units) {
+    u.unit.set_job_id(job.id);  // the coordinator does not know its id
+    const int64_t id = u.unit.unit_id();
     job.issued.insert(id);
     job.queue.push_back(id);
-    job.out[id] = Job::Outstanding{std::move(u), 0};
+    job.out[id] = Job::Outstanding{std::move(u.unit), std::move(u.learner), 0};
   }
   if (!units.empty()) NotifyWork();
   if (job.out.empty()) {
@@ -292,6 +275,52 @@ void Hub::Pump(Job& job) {
            c.status().ok() ? "coordinator has no work but is not done"
                            : std::string(c.status().message()));
   }
+}
+
+void Hub::EndJob(Job& job) {
+  // One thread writes; a Pump that comes meanwhile (a retry, a late
+  // completion) leaves the job's end to it.
+  if (job.results_writing) return;
+  job.results_writing = true;
+  // A finished coordinator no longer changes: its results are written from
+  // it without the job's lock, so that the job's status, the Lab and the
+  // writer are not held up by the results directory (a Cancel meanwhile
+  // drops job.coord; this reference keeps it alive).
+  const std::shared_ptr<const Coordinator> coord = job.coord;
+  const std::string dir = store_.ResultsDir(job.id);
+  job.mu.Unlock();
+  const absl::Status s = WriteResults(*coord, dir);
+  job.mu.Lock();
+  job.results_writing = false;
+  if (job.coord != coord || job.meta.state() != v1::JOB_STATE_RUNNING) {
+    return;  // cancelled while its results were written
+  }
+  const absl::Time now = clock_->Now();
+  if (!s.ok()) {
+    // Disk full or an I/O error: the job waits, done, and the reaper tries
+    // again (the same bytes: the coordinator no longer changes).
+    if (!job.results_pending) {
+      job.stall.set_file(dir);
+      job.stall.set_since_unix(absl::ToUnixSeconds(now));
+      Log("scoe-server",
+          "job %s: write failed: %s: results not written, retrying in %s",
+          job.id, s.ToString(),
+          absl::FormatDuration(options_.write_retry.DelayAfter(1)));
+    }
+    job.results_pending = true;
+    job.stall.set_error(std::string(s.message()));
+    job.stall.set_attempts(job.stall.attempts() + 1);
+    job.results_retry =
+        now + options_.write_retry.DelayAfter(job.stall.attempts());
+    return;
+  }
+  if (job.results_pending) {
+    Log("scoe-server", "job %s: results written after %d failed attempts",
+        job.id, job.stall.attempts());
+    job.results_pending = false;
+    job.stall.Clear();
+  }
+  Finish(job, v1::JOB_STATE_SUCCEEDED, "");
 }
 
 void Hub::DropWork(Job& job) {

@@ -42,6 +42,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -58,6 +59,7 @@
 #include "proto/sweep.pb.h"
 #include "server/job.h"
 #include "server/job_store.h"
+#include "server/lease_answer.h"
 #include "server/lease_table.h"
 #include "server/metrics.h"
 #include "server/sweep_scheduler.h"
@@ -94,13 +96,39 @@ class Hub final {
   // WorkerService.
   absl::StatusOr<v1::RegisterResponse> Register(const v1::RegisterRequest& req,
                                                 const std::string& peer);
+  // Long-polls up to req.wait_ms; the answer owns its bytes (a training
+  // unit's learner state is copied into it).
   absl::StatusOr<v1::LeaseUnitResponse> LeaseUnit(
       const v1::LeaseUnitRequest& req);
+  // The same into `answer`, whose training unit borrows the job's learner
+  // state (LeaseAnswer): nothing copied.
+  absl::Status Lease(const v1::LeaseUnitRequest& req, LeaseAnswer* answer);
+  // LeaseUnit without a thread of the caller's waiting: `done` runs exactly
+  // once, with OK and `answer` filled (units, or none when req.wait_ms ran
+  // out or the Hub shut down) or with the request's error; from this thread
+  // before StartLease returns when there is nothing to wait for, else later
+  // from the Hub's poller thread (one thread for every waiting long poll).
+  // `answer` must stay valid, and untouched, until `done` runs. Returns a
+  // ticket for CancelLease.
+  using LeaseDone = std::function<void(absl::Status)>;
+  int64_t StartLease(const v1::LeaseUnitRequest& req, LeaseAnswer* answer,
+                     LeaseDone done);
+  // The call of a waiting StartLease went away: its `done` runs now, with
+  // CANCELLED, unless it has already run or is running.
+  void CancelLease(int64_t ticket);
   absl::StatusOr<v1::ExtendLeaseResponse> ExtendLease(
       const v1::ExtendLeaseRequest& req);
   absl::StatusOr<v1::CompleteUnitResponse> CompleteUnit(
       const v1::CompleteUnitRequest& req);
+  // The same; an accepted training result's learner state is moved out of
+  // `req` into the job instead of copied.
+  absl::StatusOr<v1::CompleteUnitResponse> CompleteUnit(
+      v1::CompleteUnitRequest&& req);
   absl::StatusOr<v1::GetModelResponse> GetModel(const v1::GetModelRequest& req);
+  // GetModel's model itself, shared (never copied): FAILED_PRECONDITION if
+  // req.version() is not the job's current one.
+  absl::StatusOr<std::shared_ptr<const Model>> ModelAt(
+      const v1::GetModelRequest& req);
 
   // JobService.
   absl::StatusOr<v1::SubmitResponse> Submit(const v1::SubmitRequest& req);
@@ -166,6 +194,11 @@ class Hub final {
   // Moves new units from the coordinator into the queue, checkpoints at a
   // phase boundary, finishes the job when it is done.
   void Pump(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
+  // The end of a done job: its results directory, written with job.mu
+  // released (it is held again on return; the job may have changed
+  // meanwhile), then Finish. At most one thread at a time; a failed write
+  // leaves the job done and results_pending for the reaper's retry.
+  void EndJob(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
   void SaveCheckpoint(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
   // The meta, with the wall time of the current run added while it runs.
   void SaveMeta(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
@@ -177,15 +210,38 @@ class Hub final {
   void Touch(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
   // A unit entered some queue: wakes the waiting LeaseUnit calls.
   void NotifyWork() ABSL_LOCKS_EXCLUDED(work_mu_);
+  // A checked LeaseUnit request with what its passes need.
+  struct LeaseRequest {
+    v1::LeaseUnitRequest req;
+    LeaseTable::WorkerInfo me;
+    int max_units = 1;
+    absl::Time arrived, give_up;
+  };
+  // INVALID_ARGUMENT for bad sizes, NOT_FOUND for an unknown worker.
+  absl::StatusOr<LeaseRequest> CheckLease(const v1::LeaseUnitRequest& req);
+  // One pass over the running jobs, round-robin, one job lock at a time:
+  // true once units are leased into `answer`; else false, with one line per
+  // job whose numerics refused the worker in `refusals`.
+  bool LeasePass(const LeaseRequest& r, LeaseAnswer* answer,
+                 std::vector<std::string>* refusals) ABSL_LOCKS_EXCLUDED(mu_);
+  // The answer without a unit: the refusals of the last pass.
+  void AnswerEmpty(const LeaseRequest& r,
+                   const std::vector<std::string>& refusals,
+                   LeaseAnswer* answer);
   // Leases queued units of `job` that `role` serves to the worker, as many
-  // as `max_units` and the request's max_scenarios allow, into `resp`;
+  // as `max_units` and the request's max_scenarios allow, into `answer`;
   // returns how many.
   int LeaseFrom(Job& job, const std::string& worker_id, v1::Role role,
                 int max_units, const v1::LeaseUnitRequest& req,
-                v1::LeaseUnitResponse* resp)
-      ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
+                LeaseAnswer* answer) ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
   v1::SweepStatus SweepStatusOf(const SweepRecord& sweep) const
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // CompleteUnit's body; `taking` (null, or req's result) may be moved from.
+  absl::StatusOr<v1::CompleteUnitResponse> CompleteUnitImpl(
+      const v1::CompleteUnitRequest& req, UnitResult* taking);
+  // The poller thread's loop (StartLease); returns at shutdown once every
+  // waiter is answered.
+  void PollLoop();
   // The starter's step (SweepScheduler::StartThread): starts the queued job
   // NextToStart names, creating its coordinator (which solves the test set)
   // outside every lock. False if there was none to start.
@@ -228,7 +284,21 @@ class Hub final {
   absl::CondVar work_cv_;  // a unit entered some queue (work_epoch_ moved)
   absl::CondVar reap_cv_;  // shutdown, for the reaper
   int64_t work_epoch_ ABSL_GUARDED_BY(work_mu_) = 0;
+  // Long polls of StartLease waiting for work, by ticket.
+  struct Waiter {
+    int64_t ticket;
+    LeaseRequest r;
+    LeaseAnswer* answer;
+    LeaseDone done;
+    int64_t epoch;  // work_epoch_ read before its last pass
+  };
+  std::map<int64_t, Waiter> waiters_ ABSL_GUARDED_BY(work_mu_);
+  int64_t next_ticket_ ABSL_GUARDED_BY(work_mu_) = 1;
+  bool poller_running_ ABSL_GUARDED_BY(work_mu_) = false;
   std::thread reaper_;
+  // Runs PollLoop: passes for the waiters whose epoch moved, answers those
+  // whose wait ran out.
+  std::thread poller_;
 };
 
 }  // namespace scoe

@@ -45,7 +45,8 @@ absl::StatusOr<v1::RegisterResponse> Hub::Register(
 
 int Hub::LeaseFrom(Job& job, const std::string& worker_id, v1::Role role,
                    int max_units, const v1::LeaseUnitRequest& req,
-                   v1::LeaseUnitResponse* resp) {
+                   LeaseAnswer* answer) {
+  v1::LeaseUnitResponse* resp = &answer->response();
   int units = 0;
   int64_t scenarios = 0;
   for (auto it = job.queue.begin(); it != job.queue.end();) {
@@ -63,14 +64,18 @@ int Hub::LeaseFrom(Job& job, const std::string& worker_id, v1::Role role,
     o.lease_id = lease_id;
     ++job.leased;
     job.metrics.leases_issued[ServerMetrics::RoleIndex(role)]->Increment();
+    WorkUnit* unit;
     if (units == 0) {
-      *resp->mutable_unit() = o.unit;
+      unit = resp->mutable_unit();
       resp->set_lease_id(lease_id);
     } else {
       v1::LeasedUnit* more = resp->add_more();
-      *more->mutable_unit() = o.unit;
+      unit = more->mutable_unit();
       more->set_lease_id(lease_id);
     }
+    // Small without the learner state, which is lent, not copied.
+    *unit = o.unit;
+    if (o.learner != nullptr) answer->Lend(unit->mutable_train(), o.learner);
     it = job.queue.erase(it);
     scenarios += size;
     if (++units == max_units) break;
@@ -78,7 +83,7 @@ int Hub::LeaseFrom(Job& job, const std::string& worker_id, v1::Role role,
   return units;
 }
 
-absl::StatusOr<v1::LeaseUnitResponse> Hub::LeaseUnit(
+absl::StatusOr<Hub::LeaseRequest> Hub::CheckLease(
     const v1::LeaseUnitRequest& req) {
   if (req.wait_ms() < 0) {
     return absl::InvalidArgumentError(
@@ -89,26 +94,99 @@ absl::StatusOr<v1::LeaseUnitResponse> Hub::LeaseUnit(
         absl::StrCat("max_units is ", req.max_units(), " and max_scenarios is ",
                      req.max_scenarios(), " (both must be >= 0)"));
   }
-  const absl::Time arrived = clock_->Now();
-  const absl::Time give_up =
-      arrived + absl::Milliseconds(std::min(req.wait_ms(), kMaxWaitMs));
+  LeaseRequest r;
+  r.req = req;
+  r.arrived = clock_->Now();
+  r.give_up =
+      r.arrived + absl::Milliseconds(std::min(req.wait_ms(), kMaxWaitMs));
   const std::optional<LeaseTable::WorkerInfo> me =
       leases_.Find(req.worker_id());
   if (!me) {
     return absl::NotFoundError(absl::StrCat(
         "worker '", req.worker_id(), "' is not registered (register again)"));
   }
-  const v1::Role role = me->role;
-  const int max_units = role == v1::ROLE_EVALUATOR
-                            ? std::clamp(req.max_units(), 1, kMaxUnitsPerLease)
-                            : 1;
+  r.me = *me;
+  r.max_units = me->role == v1::ROLE_EVALUATOR
+                    ? std::clamp(req.max_units(), 1, kMaxUnitsPerLease)
+                    : 1;
+  return r;
+}
+
+bool Hub::LeasePass(const LeaseRequest& r, LeaseAnswer* answer,
+                    std::vector<std::string>* refusals) {
+  const v1::LeaseUnitRequest& req = r.req;
+  const LeaseTable::WorkerInfo& me = r.me;
+  const v1::Role role = me.role;
   // Only an evaluator with a fingerprint, offered a job not pinned yet, is
   // judged by the connected learners' fingerprints.
-  const bool reads_learners = role != v1::ROLE_LEARNER && !me->numerics.empty();
-  v1::LeaseUnitResponse resp;
-  // Job id -> why `me` may not serve it (numerics), from the latest pass.
-  std::map<std::string, std::string> refused;
-  std::vector<Job*> jobs;
+  const bool reads_learners = role != v1::ROLE_LEARNER && !me.numerics.empty();
+  const absl::Time now = clock_->Now();
+  leases_.Seen(req.worker_id(), now);
+  refusals->clear();
+  std::vector<std::string> learners;
+  bool learners_read = false;
+  const std::vector<Job*> jobs = JobsInOrder();
+  const size_t n = jobs.size();
+  const size_t start = n == 0 ? 0 : round_robin_.load() % n;
+  // Job index -> why `me` may not serve it (numerics).
+  std::map<size_t, std::string> refused;
+  for (size_t k = 0; k < n; ++k) {
+    Job& job = *jobs[(start + k) % n];
+    absl::MutexLock job_lock(&job.mu);
+    // A stalled job's results could not be made durable: none of its
+    // units until its writes go through again.
+    if (job.meta.state() != v1::JOB_STATE_RUNNING || Stalled(job)) continue;
+    const std::string& pinned = job.meta.numerics_fingerprint();
+    if (reads_learners && pinned.empty() && !learners_read) {
+      learners = leases_.ConnectedLearnerNumerics(now);
+      learners_read = true;
+    }
+    NumericsAdmission admission = AdmitNumerics(
+        job.id, pinned, me.numerics, role == v1::ROLE_LEARNER, learners);
+    if (!admission.admit) {
+      if (leases_.FirstRefusal(req.worker_id(), admission.refusal)) {
+        Log("scoe-server", "worker %s (%s): %s", req.worker_id(), me.name,
+            admission.refusal);
+      }
+      refused[(start + k) % n] = std::move(admission.refusal);
+      continue;
+    }
+    if (LeaseFrom(job, req.worker_id(), role, r.max_units, req, answer) > 0) {
+      if (admission.pin) {
+        job.meta.set_numerics_fingerprint(me.numerics);
+        Log("scoe-server",
+            "job %s: pinned to numerics %s (its first unit went to %s %s, "
+            "%s)",
+            job.id, me.numerics,
+            role == v1::ROLE_LEARNER ? "learner" : "evaluator", req.worker_id(),
+            me.name);
+        SaveMeta(job);
+      }
+      round_robin_.store((start + k + 1) % n);
+      answer->response().set_lease_ms(
+          absl::ToInt64Milliseconds(leases_.lease()));
+      Touch(job);
+      metrics_.lease_latency_seconds(role).Observe(
+          absl::ToDoubleSeconds(clock_->Now() - r.arrived));
+      return true;
+    }
+  }
+  // In submission order.
+  for (auto& [index, why] : refused) refusals->push_back(std::move(why));
+  return false;
+}
+
+void Hub::AnswerEmpty(const LeaseRequest& r,
+                      const std::vector<std::string>& refusals,
+                      LeaseAnswer* answer) {
+  for (const std::string& why : refusals) answer->response().add_refusals(why);
+  if (!refusals.empty()) metrics_.numerics_refusals(r.me.role).Increment();
+}
+
+absl::Status Hub::Lease(const v1::LeaseUnitRequest& req, LeaseAnswer* answer) {
+  absl::StatusOr<LeaseRequest> r = CheckLease(req);
+  if (!r.ok()) return r.status();
+  std::vector<std::string> refusals;
   while (true) {
     // Read before the pass: a unit queued after it moves the epoch, and the
     // wait below then returns at once.
@@ -117,66 +195,121 @@ absl::StatusOr<v1::LeaseUnitResponse> Hub::LeaseUnit(
       absl::MutexLock lock(&work_mu_);
       epoch = work_epoch_;
     }
-    const absl::Time now = clock_->Now();
-    leases_.Seen(req.worker_id(), now);
-    refused.clear();
-    std::vector<std::string> learners;
-    bool learners_read = false;
-    jobs = JobsInOrder();
-    const size_t n = jobs.size();
-    const size_t start = n == 0 ? 0 : round_robin_.load() % n;
-    for (size_t k = 0; k < n; ++k) {
-      Job& job = *jobs[(start + k) % n];
-      absl::MutexLock job_lock(&job.mu);
-      // A stalled job's results could not be made durable: none of its
-      // units until its writes go through again.
-      if (job.meta.state() != v1::JOB_STATE_RUNNING || Stalled(job)) continue;
-      const std::string& pinned = job.meta.numerics_fingerprint();
-      if (reads_learners && pinned.empty() && !learners_read) {
-        learners = leases_.ConnectedLearnerNumerics(now);
-        learners_read = true;
-      }
-      NumericsAdmission admission = AdmitNumerics(
-          job.id, pinned, me->numerics, role == v1::ROLE_LEARNER, learners);
-      if (!admission.admit) {
-        if (leases_.FirstRefusal(req.worker_id(), admission.refusal)) {
-          Log("scoe-server", "worker %s (%s): %s", req.worker_id(), me->name,
-              admission.refusal);
+    if (LeasePass(*r, answer, &refusals)) return absl::OkStatus();
+    if (shutdown_ || clock_->Now() >= r->give_up) break;
+    absl::MutexLock lock(&work_mu_);
+    while (work_epoch_ == epoch && !shutdown_ && clock_->Now() < r->give_up) {
+      clock_->WaitWithDeadline(&work_mu_, &work_cv_, r->give_up);
+    }
+  }
+  AnswerEmpty(*r, refusals, answer);
+  return absl::OkStatus();
+}
+
+int64_t Hub::StartLease(const v1::LeaseUnitRequest& req, LeaseAnswer* answer,
+                        LeaseDone done) {
+  absl::StatusOr<LeaseRequest> r = CheckLease(req);
+  if (!r.ok()) {
+    done(r.status());
+    return 0;
+  }
+  int64_t epoch;
+  {
+    absl::MutexLock lock(&work_mu_);
+    epoch = work_epoch_;
+  }
+  std::vector<std::string> refusals;
+  if (LeasePass(*r, answer, &refusals)) {
+    done(absl::OkStatus());
+    return 0;
+  }
+  {
+    absl::MutexLock lock(&work_mu_);
+    if (!shutdown_ && poller_running_ && clock_->Now() < r->give_up) {
+      const int64_t ticket = next_ticket_++;
+      waiters_.emplace(ticket, Waiter{ticket, *std::move(r), answer,
+                                      std::move(done), epoch});
+      // The poller may be waiting for a later deadline than this one's.
+      work_cv_.SignalAll();
+      return ticket;
+    }
+  }
+  AnswerEmpty(*r, refusals, answer);
+  done(absl::OkStatus());
+  return 0;
+}
+
+void Hub::CancelLease(int64_t ticket) {
+  LeaseDone done;
+  {
+    absl::MutexLock lock(&work_mu_);
+    auto it = waiters_.find(ticket);
+    if (it == waiters_.end()) return;  // answered, or being answered
+    done = std::move(it->second.done);
+    waiters_.erase(it);
+  }
+  done(absl::CancelledError("the call was cancelled while it waited"));
+}
+
+void Hub::PollLoop() {
+  while (true) {
+    std::vector<Waiter> due;
+    {
+      absl::MutexLock lock(&work_mu_);
+      while (true) {
+        const absl::Time now = clock_->Now();
+        absl::Time next = absl::InfiniteFuture();
+        for (auto it = waiters_.begin(); it != waiters_.end();) {
+          Waiter& w = it->second;
+          if (shutdown_ || w.epoch != work_epoch_ || now >= w.r.give_up) {
+            due.push_back(std::move(w));
+            it = waiters_.erase(it);
+          } else {
+            next = std::min(next, w.r.give_up);
+            ++it;
+          }
         }
-        refused[job.id] = std::move(admission.refusal);
+        if (!due.empty()) break;
+        if (shutdown_) {
+          poller_running_ = false;
+          return;
+        }
+        clock_->WaitWithDeadline(&work_mu_, &work_cv_, next);
+      }
+    }
+    std::vector<std::string> refusals;
+    for (Waiter& w : due) {
+      int64_t epoch;
+      {
+        absl::MutexLock lock(&work_mu_);
+        epoch = work_epoch_;
+      }
+      if (LeasePass(w.r, w.answer, &refusals)) {
+        w.done(absl::OkStatus());
         continue;
       }
-      if (LeaseFrom(job, req.worker_id(), role, max_units, req, &resp) > 0) {
-        if (admission.pin) {
-          job.meta.set_numerics_fingerprint(me->numerics);
-          Log("scoe-server",
-              "job %s: pinned to numerics %s (its first unit went to %s %s, "
-              "%s)",
-              job.id, me->numerics,
-              role == v1::ROLE_LEARNER ? "learner" : "evaluator",
-              req.worker_id(), me->name);
-          SaveMeta(job);
+      {
+        absl::MutexLock lock(&work_mu_);
+        if (!shutdown_ && clock_->Now() < w.r.give_up) {
+          // A unit queued during the pass moved the epoch: the next round
+          // passes again at once.
+          w.epoch = epoch;
+          const int64_t ticket = w.ticket;
+          waiters_.emplace(ticket, std::move(w));
+          continue;
         }
-        round_robin_.store((start + k + 1) % n);
-        resp.set_lease_ms(absl::ToInt64Milliseconds(leases_.lease()));
-        Touch(job);
-        metrics_.lease_latency_seconds(role).Observe(
-            absl::ToDoubleSeconds(clock_->Now() - arrived));
-        return resp;
       }
-    }
-    if (shutdown_ || clock_->Now() >= give_up) break;
-    absl::MutexLock lock(&work_mu_);
-    while (work_epoch_ == epoch && !shutdown_ && clock_->Now() < give_up) {
-      clock_->WaitWithDeadline(&work_mu_, &work_cv_, give_up);
+      AnswerEmpty(w.r, refusals, w.answer);
+      w.done(absl::OkStatus());
     }
   }
-  for (Job* job : jobs) {
-    if (auto it = refused.find(job->id); it != refused.end())
-      resp.add_refusals(it->second);
-  }
-  if (resp.refusals_size() > 0) metrics_.numerics_refusals(role).Increment();
-  return resp;
+}
+
+absl::StatusOr<v1::LeaseUnitResponse> Hub::LeaseUnit(
+    const v1::LeaseUnitRequest& req) {
+  LeaseAnswer answer;
+  if (absl::Status s = Lease(req, &answer); !s.ok()) return s;
+  return answer.Copy();
 }
 
 absl::StatusOr<v1::ExtendLeaseResponse> Hub::ExtendLease(
@@ -191,6 +324,16 @@ absl::StatusOr<v1::ExtendLeaseResponse> Hub::ExtendLease(
 
 absl::StatusOr<v1::CompleteUnitResponse> Hub::CompleteUnit(
     const v1::CompleteUnitRequest& req) {
+  return CompleteUnitImpl(req, nullptr);
+}
+
+absl::StatusOr<v1::CompleteUnitResponse> Hub::CompleteUnit(
+    v1::CompleteUnitRequest&& req) {
+  return CompleteUnitImpl(req, req.mutable_result());
+}
+
+absl::StatusOr<v1::CompleteUnitResponse> Hub::CompleteUnitImpl(
+    const v1::CompleteUnitRequest& req, UnitResult* taking) {
   const UnitResult& r = req.result();
   if (!r.has_train() && !r.has_eval()) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -218,7 +361,10 @@ absl::StatusOr<v1::CompleteUnitResponse> Hub::CompleteUnit(
     return absl::NotFoundError(absl::StrCat("job ", job.id, ": unit ",
                                             r.unit_id(), " was never issued"));
   }
-  if (absl::Status s = job.coord->Complete(r); !s.ok()) {
+  if (absl::Status s = taking != nullptr
+                           ? job.coord->Complete(std::move(*taking))
+                           : job.coord->Complete(r);
+      !s.ok()) {
     job.metrics.rejected->Increment();
     Log("scoe-server", "job %s: rejected result of unit %d from %s: %s", job.id,
         r.unit_id(), req.worker_id(), s.ToString());
@@ -244,25 +390,29 @@ absl::StatusOr<v1::CompleteUnitResponse> Hub::CompleteUnit(
   return resp;
 }
 
+absl::StatusOr<std::shared_ptr<const Model>> Hub::ModelAt(
+    const v1::GetModelRequest& req) {
+  auto found = LookUp(req.job_id());
+  if (!found.ok()) return found.status();
+  Job& job = **found;
+  absl::MutexLock job_lock(&job.mu);
+  if (job.model == nullptr || job.model->version() != req.version()) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("job ", job.id, ": model version ", req.version(),
+                     " is not the current one (",
+                     job.model ? job.model->version() : -1, ")"));
+  }
+  metrics_.model_fetches().Increment();
+  return job.model;
+}
+
 absl::StatusOr<v1::GetModelResponse> Hub::GetModel(
     const v1::GetModelRequest& req) {
-  std::shared_ptr<const Model> model;
-  {
-    auto found = LookUp(req.job_id());
-    if (!found.ok()) return found.status();
-    Job& job = **found;
-    absl::MutexLock job_lock(&job.mu);
-    if (job.model == nullptr || job.model->version() != req.version()) {
-      return absl::FailedPreconditionError(
-          absl::StrCat("job ", job.id, ": model version ", req.version(),
-                       " is not the current one (",
-                       job.model ? job.model->version() : -1, ")"));
-    }
-    model = job.model;
-    metrics_.model_fetches().Increment();
-  }
+  absl::StatusOr<std::shared_ptr<const Model>> model = ModelAt(req);
+  if (!model.ok()) return model.status();
+  // Copied outside the job's lock.
   v1::GetModelResponse resp;
-  *resp.mutable_model() = *model;
+  *resp.mutable_model() = **model;
   return resp;
 }
 

@@ -31,7 +31,10 @@ namespace scoe {
 
 struct Job {
   struct Outstanding {
+    // A training unit without its learner state, which is `learner` (the
+    // coordinator's, shared): a lease sends it without copying it.
     WorkUnit unit;
+    std::shared_ptr<const LearnerState> learner;
     int64_t lease_id = 0;  // 0: in the queue
   };
 
@@ -42,8 +45,10 @@ struct Job {
   // Signalled whenever seq moves (and at shutdown), for WaitForChange.
   absl::CondVar changed;
   v1::JobMeta meta ABSL_GUARDED_BY(mu);
-  // Null while queued and once finished.
-  std::unique_ptr<Coordinator> coord ABSL_GUARDED_BY(mu);
+  // Null while queued and once finished. Shared so that the job's end can
+  // write its results from it without holding `mu` (a finished coordinator
+  // no longer changes) while a Cancel may drop it.
+  std::shared_ptr<Coordinator> coord ABSL_GUARDED_BY(mu);
   // A queued job whose coordinator the starter is creating.
   bool starting ABSL_GUARDED_BY(mu) = false;
   // The job ran in this server process: its live counters (completed,
@@ -75,6 +80,9 @@ struct Job {
   // The results directory could not be written; Pump tries again from the
   // reaper at results_retry.
   bool results_pending ABSL_GUARDED_BY(mu) = false;
+  // A thread is writing the results directory (with `mu` released): no other
+  // starts the job's end.
+  bool results_writing ABSL_GUARDED_BY(mu) = false;
   absl::Time results_retry ABSL_GUARDED_BY(mu);
 };
 

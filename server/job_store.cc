@@ -165,11 +165,19 @@ void JobStore::SaveSpec(const std::string& id, const JobSpec& spec) {
 }
 
 int64_t JobStore::SaveCheckpoint(const std::string& id, JobCheckpoint cp,
-                                 int64_t learner_saved) {
+                                 int64_t learner_saved,
+                                 std::shared_ptr<const LearnerState> learner) {
   const std::string dir = JobDir(id);
   const int64_t version = cp.model_version();
   if (version != learner_saved) {
-    QueueWrite(id, LearnerPath(dir, version), SealMessage(cp.learner()));
+    if (learner == nullptr) {
+      learner = std::make_shared<const LearnerState>(
+          std::move(*cp.mutable_learner()));
+    }
+    // Not coalescable: each version's file is written (the checkpoints
+    // after it name it).
+    QueueSealed(id, LearnerPath(dir, version), std::move(learner), "", nullptr,
+                /*coalescable=*/false);
   }
   cp.clear_learner();
   // checkpoint.prev.pb (after the link) names learner_saved. A checkpoint
@@ -247,11 +255,11 @@ void JobStore::Enqueue(Write w) {
 void JobStore::QueueSealed(
     std::string key, std::string path,
     std::shared_ptr<const google::protobuf::Message> message,
-    std::string keep_previous, std::function<void()> after) {
+    std::string keep_previous, std::function<void()> after, bool coalescable) {
   absl::MutexLock lock(&mu_);
   // The newest write of this file, if every write of the key after it is
   // coalescable too and none of them (nor it) is being written.
-  for (auto it = writes_.rbegin(); it != writes_.rend(); ++it) {
+  for (auto it = writes_.rbegin(); coalescable && it != writes_.rend(); ++it) {
     if (it->key != key) continue;
     if (!it->coalescable || it->in_progress) break;
     if (it->path == path) {
@@ -264,7 +272,7 @@ void JobStore::QueueSealed(
   w.key = std::move(key);
   w.path = std::move(path);
   w.message = std::move(message);
-  w.coalescable = true;
+  w.coalescable = coalescable;
   w.keep_previous = std::move(keep_previous);
   w.after = std::move(after);
   Enqueue(std::move(w));

@@ -121,9 +121,12 @@ class JobStore final {
   // the checkpoint queued before names. The old checkpoint.pb becomes
   // checkpoint.prev.pb just before the new one replaces it; once it is down,
   // learner files named by neither are removed. Returns the version of the
-  // learner file the checkpoint names.
+  // learner file the checkpoint names. `learner`, when set, is that state
+  // (shared, immutable) instead of cp.learner(): the writer serialises it, so
+  // the caller neither copies nor serialises its megabytes.
   int64_t SaveCheckpoint(const std::string& id, JobCheckpoint cp,
-                         int64_t learner_saved);
+                         int64_t learner_saved,
+                         std::shared_ptr<const LearnerState> learner = nullptr);
   void SaveSweep(const SweepRecord& rec);
   // Deletes a job's checkpoint and learner files now (a sweep job queued to
   // run again from the start).
@@ -171,12 +174,14 @@ class JobStore final {
   void QueueWrite(std::string key, std::string path, std::string data,
                   std::string keep_previous = "",
                   std::function<void()> after = nullptr);
-  // A coalescable write of `message`, sealed by the writer. When it replaces
-  // an older write, that one keeps its `keep_previous` and `after`.
+  // A write of `message`, sealed by the writer; `coalescable`: a later one
+  // of the same path may replace it before its turn (then the replaced one
+  // keeps its `keep_previous` and `after`).
   void QueueSealed(std::string key, std::string path,
                    std::shared_ptr<const google::protobuf::Message> message,
                    std::string keep_previous = "",
-                   std::function<void()> after = nullptr);
+                   std::function<void()> after = nullptr,
+                   bool coalescable = true);
   // Gives `w` the next ticket and queues it.
   void Enqueue(Write w) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // The first write whose key has no earlier pending write and is not

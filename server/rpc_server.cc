@@ -18,9 +18,11 @@ namespace scoe {
 namespace {
 
 // gRPC answers a request whose bytes do not parse as the method's request
-// type with INTERNAL and, for proto3 messages, an empty message: a client's
-// mistake reported as the server's, naming nothing. This interceptor turns
-// that answer into INVALID_ARGUMENT naming the rpc and the type expected.
+// type with INTERNAL and, for proto3 messages, an empty message (a
+// synchronous method), or with UNIMPLEMENTED and no message (a callback
+// method): a client's mistake reported as the server's, naming nothing.
+// This interceptor turns that answer into INVALID_ARGUMENT naming the rpc
+// and the type expected.
 // One per call; gRPC calls it from one thread at a time.
 class BadRequestInterceptor final : public grpc::experimental::Interceptor {
  public:
@@ -37,8 +39,14 @@ class BadRequestInterceptor final : public grpc::experimental::Interceptor {
     if (m->QueryInterceptionHookPoint(
             InterceptionHookPoints::PRE_SEND_STATUS)) {
       const grpc::Status s = m->GetSendStatus();
-      if (s.error_code() == grpc::StatusCode::INTERNAL &&
-          (unparsed_ || s.error_message().empty())) {
+      const bool internal = s.error_code() == grpc::StatusCode::INTERNAL &&
+                            (unparsed_ || s.error_message().empty());
+      // A method that exists is implemented: its UNIMPLEMENTED without a
+      // message is the callback handler's for a request that did not parse.
+      const bool unimplemented =
+          s.error_code() == grpc::StatusCode::UNIMPLEMENTED &&
+          s.error_message().empty() && Method() != nullptr;
+      if (internal || unimplemented) {
         m->ModifySendStatus(grpc::Status(
             grpc::StatusCode::INVALID_ARGUMENT,
             absl::StrCat("the request to ", method_, " is not a valid ",
@@ -49,14 +57,18 @@ class BadRequestInterceptor final : public grpc::experimental::Interceptor {
   }
 
  private:
-  // "scoe.v1.SubmitRequest" for "/scoe.v1.JobService/Submit".
-  std::string RequestType() const {
+  // The descriptor of "/scoe.v1.JobService/Submit"; null for a method no
+  // linked .proto declares.
+  const google::protobuf::MethodDescriptor* Method() const {
     std::string name = method_.substr(method_.empty() ? 0 : 1);
     const size_t slash = name.rfind('/');
     if (slash != std::string::npos) name[slash] = '.';
-    const google::protobuf::MethodDescriptor* d =
-        google::protobuf::DescriptorPool::generated_pool()->FindMethodByName(
-            name);
+    return google::protobuf::DescriptorPool::generated_pool()->FindMethodByName(
+        name);
+  }
+  // "scoe.v1.SubmitRequest" for "/scoe.v1.JobService/Submit".
+  std::string RequestType() const {
+    const google::protobuf::MethodDescriptor* d = Method();
     return d != nullptr ? d->input_type()->full_name() : "request message";
   }
 

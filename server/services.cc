@@ -1,8 +1,10 @@
 // WorkerService and JobService over Hub; see services.h.
 #include "server/services.h"
 
+#include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
@@ -62,6 +64,117 @@ grpc::Status Reply(absl::StatusOr<T> result, T* out) {
   return grpc::Status::OK;
 }
 
+// A callback method's answer with `status`, nothing left to do.
+grpc::ServerUnaryReactor* Answer(grpc::CallbackServerContext* ctx,
+                                 const grpc::Status& status) {
+  grpc::ServerUnaryReactor* r = ctx->DefaultReactor();
+  r->Finish(status);
+  return r;
+}
+
+// The message pair of one call of a callback method, allocated here
+// (grpc::MessageAllocator) rather than by gRPC: the handler owns the
+// request, so it may move a learner state out of it, and the pair is
+// destroyed only by Release, after the response was sent, so that a
+// response may borrow shared immutable bytes until then. One per call, used
+// by one thread at a time.
+template <typename Request, typename Response>
+class CallMessages : public grpc::MessageHolder<Request, Response> {
+ public:
+  using RequestType = Request;
+  using ResponseType = Response;
+  CallMessages() {
+    this->set_request(&request_);
+    this->set_response(&response_);
+  }
+  void Release() override { delete this; }
+
+ protected:
+  Request request_;
+  Response response_;
+};
+
+// The messages of the call `ctx`, whose method allocates `Messages`.
+template <typename Messages>
+Messages& MessagesOf(grpc::CallbackServerContext* ctx) {
+  return *static_cast<Messages*>(ctx->GetRpcAllocatorState());
+}
+
+template <typename Messages>
+class AllocatorOf final
+    : public grpc::MessageAllocator<typename Messages::RequestType,
+                                    typename Messages::ResponseType> {
+ public:
+  grpc::MessageHolder<typename Messages::RequestType,
+                      typename Messages::ResponseType>*
+  AllocateMessages() override {
+    return new Messages();
+  }
+};
+
+// LeaseUnit: the response is a LeaseAnswer's (its training unit borrows the
+// job's learner state).
+class LeaseMessages final
+    : public grpc::MessageHolder<v1::LeaseUnitRequest, v1::LeaseUnitResponse> {
+ public:
+  using RequestType = v1::LeaseUnitRequest;
+  using ResponseType = v1::LeaseUnitResponse;
+  LeaseMessages() {
+    set_request(&request_);
+    set_response(&answer_.response());
+  }
+  void Release() override { delete this; }
+  LeaseAnswer& answer() { return answer_; }
+
+ private:
+  v1::LeaseUnitRequest request_;
+  LeaseAnswer answer_;
+};
+
+using CompleteMessages =
+    CallMessages<v1::CompleteUnitRequest, v1::CompleteUnitResponse>;
+
+// GetModel: the response borrows the job's model.
+class ModelMessages final
+    : public CallMessages<v1::GetModelRequest, v1::GetModelResponse> {
+ public:
+  ~ModelMessages() override {
+    if (lent_ != nullptr) response_.unsafe_arena_release_model();
+  }
+  void Lend(std::shared_ptr<const Model> model) {
+    // Only read while lent (serialised): const_cast for protobuf's
+    // ownership-transfer API, which takes a mutable pointer.
+    response_.unsafe_arena_set_allocated_model(const_cast<Model*>(model.get()));
+    lent_ = std::move(model);
+  }
+
+ private:
+  std::shared_ptr<const Model> lent_;
+};
+
+// A LeaseUnit call: answered at once, or, when it must wait, by the Hub's
+// poller once work comes or its wait runs out (Hub::StartLease); no thread
+// waits for it meanwhile.
+class LeasePoll final : public grpc::ServerUnaryReactor {
+ public:
+  explicit LeasePoll(Hub* hub) : hub_(hub) {}
+  // Called from the method handler: gRPC calls neither OnCancel nor OnDone
+  // before the handler has returned this reactor, so ticket_ is set before
+  // either reads it (a Finish from the poller before that is fine).
+  void Start(const v1::LeaseUnitRequest& req, LeaseAnswer* answer) {
+    ticket_ = hub_->StartLease(
+        req, answer, [this](absl::Status s) { Finish(rpc::ToGrpc(s)); });
+  }
+  void OnCancel() override {
+    if (ticket_ != 0) hub_->CancelLease(ticket_);
+  }
+  void OnDone() override { delete this; }
+
+ private:
+  Hub* const hub_;
+  int64_t ticket_ = 0;
+};
+
 }  // namespace
 
 const std::map<std::string, std::vector<rpc::TokenRole>>& MethodRoles() {
@@ -88,7 +201,7 @@ const std::map<std::string, std::vector<rpc::TokenRole>>& MethodRoles() {
   return *table;
 }
 
-grpc::Status Authorize(const grpc::ServerContext& ctx,
+grpc::Status Authorize(const grpc::ServerContextBase& ctx,
                        const rpc::TokenTable& tokens,
                        const std::string& method) {
   if (tokens.open()) return grpc::Status::OK;
@@ -136,6 +249,26 @@ grpc::Status Authorize(const grpc::ServerContext& ctx,
     return s;                                                               \
   }
 
+// The same for a callback method: the refusal is the call's answer.
+#define SCOE_AUTHORIZE_CALLBACK(ctx, service, method)                       \
+  if (grpc::Status s = Authorize(                                           \
+          *(ctx), *tokens_,                                                 \
+          absl::StrCat("/", v1::service::service_full_name(), "/" method)); \
+      !s.ok()) {                                                            \
+    return Answer(ctx, s);                                                  \
+  }
+
+WorkerServiceImpl::WorkerServiceImpl(Hub* hub, const rpc::TokenTable* tokens)
+    : hub_(hub),
+      tokens_(tokens),
+      lease_messages_(std::make_unique<AllocatorOf<LeaseMessages>>()),
+      complete_messages_(std::make_unique<AllocatorOf<CompleteMessages>>()),
+      model_messages_(std::make_unique<AllocatorOf<ModelMessages>>()) {
+  SetMessageAllocatorFor_LeaseUnit(lease_messages_.get());
+  SetMessageAllocatorFor_CompleteUnit(complete_messages_.get());
+  SetMessageAllocatorFor_GetModel(model_messages_.get());
+}
+
 grpc::Status WorkerServiceImpl::Register(grpc::ServerContext* ctx,
                                          const v1::RegisterRequest* req,
                                          v1::RegisterResponse* resp) {
@@ -143,11 +276,13 @@ grpc::Status WorkerServiceImpl::Register(grpc::ServerContext* ctx,
   return Reply(hub_->Register(*req, ctx->peer()), resp);
 }
 
-grpc::Status WorkerServiceImpl::LeaseUnit(grpc::ServerContext* ctx,
-                                          const v1::LeaseUnitRequest* req,
-                                          v1::LeaseUnitResponse* resp) {
-  SCOE_AUTHORIZE(ctx, WorkerService, "LeaseUnit");
-  return Reply(hub_->LeaseUnit(*req), resp);
+grpc::ServerUnaryReactor* WorkerServiceImpl::LeaseUnit(
+    grpc::CallbackServerContext* ctx, const v1::LeaseUnitRequest* req,
+    v1::LeaseUnitResponse* /*resp: the answer's*/) {
+  SCOE_AUTHORIZE_CALLBACK(ctx, WorkerService, "LeaseUnit");
+  auto* poll = new LeasePoll(hub_);
+  poll->Start(*req, &MessagesOf<LeaseMessages>(ctx).answer());
+  return poll;
 }
 
 grpc::Status WorkerServiceImpl::ExtendLease(grpc::ServerContext* ctx,
@@ -157,18 +292,23 @@ grpc::Status WorkerServiceImpl::ExtendLease(grpc::ServerContext* ctx,
   return Reply(hub_->ExtendLease(*req), resp);
 }
 
-grpc::Status WorkerServiceImpl::CompleteUnit(grpc::ServerContext* ctx,
-                                             const v1::CompleteUnitRequest* req,
-                                             v1::CompleteUnitResponse* resp) {
-  SCOE_AUTHORIZE(ctx, WorkerService, "CompleteUnit");
-  return Reply(hub_->CompleteUnit(*req), resp);
+grpc::ServerUnaryReactor* WorkerServiceImpl::CompleteUnit(
+    grpc::CallbackServerContext* ctx, const v1::CompleteUnitRequest* /*req*/,
+    v1::CompleteUnitResponse* resp) {
+  SCOE_AUTHORIZE_CALLBACK(ctx, WorkerService, "CompleteUnit");
+  // Ours (CompleteMessages): its learner state is moved into the job.
+  v1::CompleteUnitRequest& req = *MessagesOf<CompleteMessages>(ctx).request();
+  return Answer(ctx, Reply(hub_->CompleteUnit(std::move(req)), resp));
 }
 
-grpc::Status WorkerServiceImpl::GetModel(grpc::ServerContext* ctx,
-                                         const v1::GetModelRequest* req,
-                                         v1::GetModelResponse* resp) {
-  SCOE_AUTHORIZE(ctx, WorkerService, "GetModel");
-  return Reply(hub_->GetModel(*req), resp);
+grpc::ServerUnaryReactor* WorkerServiceImpl::GetModel(
+    grpc::CallbackServerContext* ctx, const v1::GetModelRequest* req,
+    v1::GetModelResponse* /*resp: the messages'*/) {
+  SCOE_AUTHORIZE_CALLBACK(ctx, WorkerService, "GetModel");
+  absl::StatusOr<std::shared_ptr<const Model>> model = hub_->ModelAt(*req);
+  if (!model.ok()) return Answer(ctx, rpc::ToGrpc(model.status()));
+  MessagesOf<ModelMessages>(ctx).Lend(*std::move(model));
+  return Answer(ctx, grpc::Status::OK);
 }
 
 grpc::Status JobServiceImpl::Submit(grpc::ServerContext* ctx,

@@ -6,9 +6,11 @@
 #define SCOE_SERVER_SERVICES_H_
 
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "grpcpp/support/message_allocator.h"
 #include "proto/scoe_service.grpc.pb.h"
 #include "rpc/tokens.h"
 #include "server/hub.h"
@@ -25,33 +27,52 @@ const std::map<std::string, std::vector<rpc::TokenRole>>& MethodRoles();
 // <token>` metadata or with a token the table does not know;
 // PERMISSION_DENIED, naming the token's role and the roles allowed, for a
 // known token whose role may not call it.
-grpc::Status Authorize(const grpc::ServerContext& ctx,
+grpc::Status Authorize(const grpc::ServerContextBase& ctx,
                        const rpc::TokenTable& tokens,
                        const std::string& method);
 
-class WorkerServiceImpl final : public v1::WorkerService::Service {
+// LeaseUnit, GetModel and CompleteUnit are callback (asynchronous) methods:
+// a LeaseUnit long poll that waits holds no thread (Hub::StartLease), a
+// lease's learner state and a model are sent from the job's shared bytes
+// without a copy, and a completion's learner state is moved into the job,
+// not copied. The other rpcs are synchronous.
+class WorkerServiceImpl final
+    : public v1::WorkerService::WithCallbackMethod_LeaseUnit<
+          v1::WorkerService::WithCallbackMethod_CompleteUnit<
+              v1::WorkerService::WithCallbackMethod_GetModel<
+                  v1::WorkerService::Service>>> {
  public:
-  WorkerServiceImpl(Hub* hub, const rpc::TokenTable* tokens)
-      : hub_(hub), tokens_(tokens) {}
+  WorkerServiceImpl(Hub* hub, const rpc::TokenTable* tokens);
   grpc::Status Register(grpc::ServerContext* ctx,
                         const v1::RegisterRequest* req,
                         v1::RegisterResponse* resp) override;
-  grpc::Status LeaseUnit(grpc::ServerContext* ctx,
-                         const v1::LeaseUnitRequest* req,
-                         v1::LeaseUnitResponse* resp) override;
+  grpc::ServerUnaryReactor* LeaseUnit(grpc::CallbackServerContext* ctx,
+                                      const v1::LeaseUnitRequest* req,
+                                      v1::LeaseUnitResponse* resp) override;
   grpc::Status ExtendLease(grpc::ServerContext* ctx,
                            const v1::ExtendLeaseRequest* req,
                            v1::ExtendLeaseResponse* resp) override;
-  grpc::Status CompleteUnit(grpc::ServerContext* ctx,
-                            const v1::CompleteUnitRequest* req,
-                            v1::CompleteUnitResponse* resp) override;
-  grpc::Status GetModel(grpc::ServerContext* ctx,
-                        const v1::GetModelRequest* req,
-                        v1::GetModelResponse* resp) override;
+  grpc::ServerUnaryReactor* CompleteUnit(
+      grpc::CallbackServerContext* ctx, const v1::CompleteUnitRequest* req,
+      v1::CompleteUnitResponse* resp) override;
+  grpc::ServerUnaryReactor* GetModel(grpc::CallbackServerContext* ctx,
+                                     const v1::GetModelRequest* req,
+                                     v1::GetModelResponse* resp) override;
 
  private:
   Hub* const hub_;
   const rpc::TokenTable* const tokens_;  // outlives the service
+  // Where gRPC gets each call's messages from (services.cc); they outlive
+  // the server (RpcServer shuts it down before destroying this).
+  std::unique_ptr<
+      grpc::MessageAllocator<v1::LeaseUnitRequest, v1::LeaseUnitResponse>>
+      lease_messages_;
+  std::unique_ptr<
+      grpc::MessageAllocator<v1::CompleteUnitRequest, v1::CompleteUnitResponse>>
+      complete_messages_;
+  std::unique_ptr<
+      grpc::MessageAllocator<v1::GetModelRequest, v1::GetModelResponse>>
+      model_messages_;
 };
 
 class JobServiceImpl final : public v1::JobService::Service {

@@ -77,7 +77,7 @@ void CertifyPhase::Finish(JobState& job, double seconds) {
   last_.set_model_episodes(job.episodes);
   // The atlas plays the worst failures again with the certified model: a
   // bounded cost (kAtlasWorst short episodes) beside the space's reduction.
-  if (auto net = NetworkFromModel(job.model, job.layout); net.ok()) {
+  if (auto net = NetworkFromModel(*job.model, job.layout); net.ok()) {
     *last_.mutable_atlas() =
         BuildFailureAtlas(job.layout, *net, space_->masks, space_->optima,
                           reducer_->outcomes(), kAtlasWorst);

@@ -1,6 +1,8 @@
 #include "common/evolution/coordinator.h"
 
 #include <algorithm>
+#include <memory>
+#include <utility>
 
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
@@ -92,7 +94,9 @@ absl::StatusOr<std::unique_ptr<Coordinator>> Coordinator::Create(
   auto learner = DqnLearner::Create(
       spec->dqn(), job.layout, Rng::Derive(spec->seed(), "learner").Next());
   if (!learner.ok()) return learner.status();
-  (*learner)->SaveState(&job.learner);
+  auto state = std::make_shared<LearnerState>();
+  (*learner)->SaveState(state.get());
+  job.learner = std::move(state);
   job.SetModelFromLearner();
   job.ga_rng = Rng::Derive(spec->seed(), "ga");
   job.train_rng = Rng::Derive(spec->seed(), "train-scenarios");
@@ -143,7 +147,7 @@ absl::StatusOr<std::unique_ptr<Coordinator>> Coordinator::Restore(
     }
     job.SetModel(spec->certify_model());
   } else {
-    if (job.learner.online_size() == 0) {
+    if (job.learner->online_size() == 0) {
       return absl::InvalidArgumentError("checkpoint.learner: missing");
     }
     job.SetModelFromLearner();
@@ -230,17 +234,38 @@ void Coordinator::Advance() {
   }
 }
 
-std::vector<WorkUnit> Coordinator::TakeUnits() {
-  std::vector<WorkUnit> out;
+std::vector<SharedUnit> Coordinator::TakeSharedUnits() {
+  std::vector<SharedUnit> out;
   for (WorkUnit& u : job_->ready) {
     pending_.emplace(u.unit_id(), u);
-    out.push_back(std::move(u));
+    std::shared_ptr<const LearnerState> learner;
+    if (u.has_train()) learner = job_->learner;
+    out.push_back({std::move(u), std::move(learner)});
   }
   job_->ready.clear();
   return out;
 }
 
+std::vector<WorkUnit> Coordinator::TakeUnits() {
+  std::vector<WorkUnit> out;
+  for (SharedUnit& s : TakeSharedUnits()) {
+    if (s.learner != nullptr)
+      *s.unit.mutable_train()->mutable_learner() = *s.learner;
+    out.push_back(std::move(s.unit));
+  }
+  return out;
+}
+
 absl::Status Coordinator::Complete(const UnitResult& r) {
+  return CompleteUnit(r, nullptr);
+}
+
+absl::Status Coordinator::Complete(UnitResult&& r) {
+  return CompleteUnit(r, &r);
+}
+
+absl::Status Coordinator::CompleteUnit(const UnitResult& r,
+                                       UnitResult* taking) {
   auto it = pending_.find(r.unit_id());
   if (it == pending_.end()) {
     return absl::NotFoundError(
@@ -248,10 +273,19 @@ absl::Status Coordinator::Complete(const UnitResult& r) {
                      " is not outstanding (already completed, from an "
                      "earlier phase, or never issued)"));
   }
-  if (auto s = CheckUnitResult(it->second, r, job_->layout); !s.ok()) return s;
-  if (auto s = PhaseOf(phase_)->Accept(it->second, r, *job_); !s.ok()) {
+  const WorkUnit& unit = it->second;
+  // A pending training unit continues the job's current learner state.
+  if (auto s = unit.has_train()
+                   ? CheckUnitResult(unit, *job_->learner, r, job_->layout)
+                   : CheckUnitResult(unit, r, job_->layout);
+      !s.ok()) {
     return s;
   }
+  absl::Status accepted =
+      taking != nullptr && phase_ == Phase::kTrain && unit.has_train()
+          ? training_.AcceptTaking(unit, *taking, *job_)
+          : PhaseOf(phase_)->Accept(unit, r, *job_);
+  if (!accepted.ok()) return accepted;
   pending_.erase(it);
   Advance();
   return absl::OkStatus();

@@ -52,6 +52,15 @@ namespace scoe {
 // default).
 inline constexpr int kCertifyJobWorst = 10;
 
+// A unit as Coordinator::TakeSharedUnits hands it out. A training unit's
+// learner state is not in `unit` (its TrainUnit.learner is unset) but in
+// `learner`: the job's own, immutable and shared, so that issuing, keeping
+// and sending the unit copies none of its megabytes. Null for other units.
+struct SharedUnit {
+  WorkUnit unit;
+  std::shared_ptr<const LearnerState> learner;
+};
+
 struct CoordinatorOptions {
   // Where a job that certifies during training gets the whole space of its
   // layout. Default: SharedWholeSpace with the default optima cache.
@@ -72,12 +81,19 @@ class Coordinator {
   Coordinator& operator=(const Coordinator&) = delete;
 
   // Units of the current phase not yet handed out (each exactly once; a
-  // caller that loses one re-runs the same WorkUnit).
+  // caller that loses one re-runs the same unit), training units with the
+  // learner state beside them (the server's way: nothing copied).
+  std::vector<SharedUnit> TakeSharedUnits();
+  // The same with the learner state copied into each training unit: what an
+  // in-process runner runs.
   std::vector<WorkUnit> TakeUnits();
   // Consumes a result. Unknown, already completed or mismatching results are
   // rejected with a status naming the problem (CheckUnitResult), and change
   // nothing.
   absl::Status Complete(const UnitResult& result);
+  // The same; a training result's learner state is taken out of `result`
+  // (moved, not copied) when it is accepted.
+  absl::Status Complete(UnitResult&& result);
 
   bool done() const { return phase_ == Phase::kDone; }
   // Mode "certify": the job certifies spec().certify_model() and nothing
@@ -103,8 +119,16 @@ class Coordinator {
   int generation() const { return curriculum_->generation(); }
   int64_t model_version() const { return job_->model_version; }
   // The model of the current version (what eval units name).
-  const Model& model() const { return job_->model; }
-  const LearnerState& learner() const { return job_->learner; }
+  const Model& model() const { return *job_->model; }
+  const LearnerState& learner() const { return *job_->learner; }
+  // The same objects, shared: they never change; a new version is a new
+  // object.
+  const std::shared_ptr<const Model>& shared_model() const {
+    return job_->model;
+  }
+  const std::shared_ptr<const LearnerState>& shared_learner() const {
+    return job_->learner;
+  }
   const std::vector<CurvePoint>& curve() const { return job_->curve; }
   const std::vector<ScoredScenario>& hardest() const { return job_->hardest; }
   const TimeBreakdown& time() const { return job_->time; }
@@ -150,6 +174,9 @@ class Coordinator {
   Phase Next(Phase p);
   // Finishes phases whose units are all done (or that had none).
   void Advance();
+  // Complete's body; `taking` (null, or `result` itself): the training
+  // result's learner state may be moved out of it.
+  absl::Status CompleteUnit(const UnitResult& result, UnitResult* taking);
 
   std::unique_ptr<JobState> job_;
   std::unique_ptr<LevelCurriculum> curriculum_;
@@ -162,7 +189,8 @@ class Coordinator {
   Phase phase_ = Phase::kSnapshot;
   int64_t boundaries_ = 0;
   absl::Time phase_start_;
-  // Units handed out and not completed, by id.
+  // Units handed out and not completed, by id (training units without their
+  // learner state: it is job_->learner until the result is accepted).
   std::map<int64_t, WorkUnit> pending_;
 };
 

@@ -1,5 +1,7 @@
 #include "common/evolution/job_phases.h"
 
+#include <utility>
+
 #include "absl/container/flat_hash_set.h"
 #include "common/eval/evaluation.h"
 #include "common/evolution/ga.h"
@@ -59,22 +61,34 @@ void TrainingPhase::Enter(JobState& job) {
   TrainUnit* t = u.mutable_train();
   t->set_new_model_version(job.model_version + 1);
   curriculum_->FillTraining(job, t);
-  *t->mutable_learner() = job.learner;
   job.ready.push_back(std::move(u));
 }
 
 absl::Status TrainingPhase::Accept(const WorkUnit& unit,
                                    const UnitResult& result, JobState& job) {
+  Adopt(unit, result, result.train().learner(), job);
+  return absl::OkStatus();
+}
+
+absl::Status TrainingPhase::AcceptTaking(const WorkUnit& unit,
+                                         UnitResult& result, JobState& job) {
+  // A move of a message without an arena swaps pointers: no copy.
+  LearnerState learner = std::move(*result.mutable_train()->mutable_learner());
+  Adopt(unit, result, std::move(learner), job);
+  return absl::OkStatus();
+}
+
+void TrainingPhase::Adopt(const WorkUnit& unit, const UnitResult& result,
+                          LearnerState learner, JobState& job) {
   const TrainUnit& t = unit.train();
-  job.learner = result.train().learner();
-  job.learner.set_model_version(t.new_model_version());
+  learner.set_model_version(t.new_model_version());
+  job.learner = std::make_shared<const LearnerState>(std::move(learner));
   job.model_version = t.new_model_version();
   job.SetModelFromLearner();
   job.episodes += t.scenarios_size();
   curriculum_->Trained(job, t);
   for (const auto& e : result.train().episodes())
     job.train_episodes.push_back(e);
-  return absl::OkStatus();
 }
 
 void TrainingPhase::Finish(JobState& job, double seconds) {

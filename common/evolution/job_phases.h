@@ -44,13 +44,22 @@ class TrainingPhase final : public JobPhase {
   // `curriculum` chooses the levels and must outlive this.
   explicit TrainingPhase(LevelCurriculum* curriculum)
       : curriculum_(curriculum) {}
+  // The unit names the levels; it does not carry the learner state, which
+  // is the job's (Coordinator::TakeUnits adds it).
   void Enter(JobState& job) override;
-  // The new learner state becomes the job's, at the unit's model version.
+  // A copy of the new learner state becomes the job's, at the unit's model
+  // version.
   absl::Status Accept(const WorkUnit& unit, const UnitResult& result,
                       JobState& job) override;
+  // The same, taking the learner state out of `result` (left without one)
+  // instead of copying its megabytes.
+  absl::Status AcceptTaking(const WorkUnit& unit, UnitResult& result,
+                            JobState& job);
   void Finish(JobState& job, double seconds) override;
 
  private:
+  void Adopt(const WorkUnit& unit, const UnitResult& result,
+             LearnerState learner, JobState& job);
   LevelCurriculum* curriculum_;
 };
 

@@ -1,6 +1,7 @@
 #include "common/evolution/job_state.h"
 
 #include <algorithm>
+#include <utility>
 
 #include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
@@ -98,17 +99,18 @@ bool JobState::FitnessOf(const std::vector<uint64_t>& masks,
 }
 
 void JobState::SetModelFromLearner() {
-  model.Clear();
-  model.set_version(model_version);
-  *model.mutable_network() = learner.config().network();
-  *model.mutable_layout() = learner.layout();
+  auto m = std::make_shared<Model>();
+  m->set_version(model_version);
+  *m->mutable_network() = learner->config().network();
+  *m->mutable_layout() = learner->layout();
   // A dueling head is folded into a plain output layer, as ExportModel does.
-  ExportParams(learner.config(), learner.online(), model.mutable_params());
-  model.set_episodes(learner.episodes());
+  ExportParams(learner->config(), learner->online(), m->mutable_params());
+  m->set_episodes(learner->episodes());
+  model = std::move(m);
 }
 
 void JobState::SetModel(const Model& m) {
-  model = m;
+  model = std::make_shared<const Model>(m);
   model_version = m.version();
   episodes = m.episodes();
 }
@@ -143,7 +145,7 @@ void JobState::Save(JobCheckpoint* out, bool with_learner) const {
   *out->mutable_time() = entry_time_;
   cache.Save(out);
   for (const auto& e : train_episodes) *out->add_train_episodes() = e;
-  if (with_learner) *out->mutable_learner() = learner;
+  if (with_learner) *out->mutable_learner() = *learner;
 }
 
 absl::Status JobState::Restore(const JobCheckpoint& cp) {
@@ -165,7 +167,7 @@ absl::Status JobState::Restore(const JobCheckpoint& cp) {
   time = cp.time();
   if (auto s = cache.Restore(cp); !s.ok()) return s;
   train_episodes.assign(cp.train_episodes().begin(), cp.train_episodes().end());
-  learner = cp.learner();
+  learner = std::make_shared<const LearnerState>(cp.learner());
   return absl::OkStatus();
 }
 

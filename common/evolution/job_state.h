@@ -83,8 +83,13 @@ struct JobState {
   std::vector<ScoredScenario> hardest;
   TimeBreakdown time;
   std::vector<EpisodeSummary> train_episodes;
-  LearnerState learner;
-  Model model;
+  // The learner state (~3.5 MB) and its model, each held once and never
+  // changed in place: a new version replaces the pointer, so a training unit
+  // in flight, a checkpoint being written and a lease being sent share these
+  // bytes instead of copying them. Never null.
+  std::shared_ptr<const LearnerState> learner =
+      std::make_shared<const LearnerState>();
+  std::shared_ptr<const Model> model = std::make_shared<const Model>();
   // The levels the curriculum keeps (GA: its population; plr, accel, sfl:
   // the buffer's levels), in order, and the GA fitness of each against the
   // model they were last evaluated with (may be empty).

@@ -61,9 +61,9 @@ absl::Status CheckEval(int64_t id, const EvalUnit& e, const EvalResult& er,
   return absl::OkStatus();
 }
 
-absl::Status CheckTrain(int64_t id, const TrainUnit& t, const TrainResult& r) {
+absl::Status CheckTrain(int64_t id, const TrainUnit& t, const LearnerState& in,
+                        const TrainResult& r) {
   const LearnerState& l = r.learner();
-  const LearnerState& in = t.learner();
   if (r.episodes_size() != t.scenarios_size() ||
       l.episodes() != in.episodes() + t.scenarios_size() ||
       l.online_size() != in.online_size() ||
@@ -83,6 +83,12 @@ absl::Status CheckTrain(int64_t id, const TrainUnit& t, const TrainResult& r) {
 
 absl::Status CheckUnitResult(const WorkUnit& unit, const UnitResult& result,
                              const FactoryLayout& layout) {
+  return CheckUnitResult(unit, unit.train().learner(), result, layout);
+}
+
+absl::Status CheckUnitResult(const WorkUnit& unit, const LearnerState& learner,
+                             const UnitResult& result,
+                             const FactoryLayout& layout) {
   const int64_t id = result.unit_id();
   if (unit.has_eval()) {
     if (!result.has_eval()) {
@@ -95,7 +101,7 @@ absl::Status CheckUnitResult(const WorkUnit& unit, const UnitResult& result,
     return absl::InvalidArgumentError(
         absl::StrCat("unit ", id, " is a training unit; the result is not"));
   }
-  return CheckTrain(id, unit.train(), result.train());
+  return CheckTrain(id, unit.train(), learner, result.train());
 }
 
 }  // namespace scoe

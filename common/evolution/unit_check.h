@@ -19,6 +19,12 @@ namespace scoe {
 // OK, or InvalidArgument naming the unit, what is wrong and what is allowed.
 absl::Status CheckUnitResult(const WorkUnit& unit, const UnitResult& result,
                              const FactoryLayout& layout);
+// The same for a training unit issued without its learner state (the server
+// sends the job's shared one alongside): `learner` is the state the unit
+// continues, in place of unit.train().learner().
+absl::Status CheckUnitResult(const WorkUnit& unit, const LearnerState& learner,
+                             const UnitResult& result,
+                             const FactoryLayout& layout);
 
 }  // namespace scoe
 

@@ -299,6 +299,50 @@ TEST(CoordinatorTest, CachedCandidatesEmitNoUnits) {
   EXPECT_FALSE(c->hardest().empty());
 }
 
+// The server's way: a training unit is issued without its learner state,
+// which is the job's own object beside it (shared, not copied), and an
+// accepted result's state is moved into the job (the result is left without
+// one); the job ends as when every unit carries a copy.
+TEST(CoordinatorTest, TrainingUnitsShareTheLearnerAndResultsAreMovedIn) {
+  auto c = Coordinator::Create(Tiny());
+  ASSERT_TRUE(c.ok()) << c.status();
+  UnitRunner runner;
+  int trained = 0;
+  while (!(*c)->done()) {
+    std::vector<SharedUnit> units = (*c)->TakeSharedUnits();
+    ASSERT_FALSE(units.empty()) << (*c)->status();
+    const Model model = (*c)->model();
+    for (SharedUnit& u : units) {
+      if (!u.unit.has_train()) {
+        EXPECT_EQ(u.learner, nullptr);
+        ASSERT_TRUE((*c)->Complete(MustRun(runner, u.unit, model)).ok());
+        continue;
+      }
+      EXPECT_FALSE(u.unit.train().has_learner());
+      ASSERT_NE(u.learner, nullptr);
+      EXPECT_EQ(u.learner.get(), (*c)->shared_learner().get());
+      WorkUnit full = u.unit;
+      *full.mutable_train()->mutable_learner() = *u.learner;
+      UnitResult r = MustRun(runner, full, model);
+      const int64_t episodes = r.train().learner().episodes();
+      const float* trained_weights = r.train().learner().online().data();
+      ASSERT_TRUE((*c)->Complete(std::move(r)).ok());
+      // Moved, not copied: the job holds the very weights of the result.
+      EXPECT_EQ((*c)->learner().online().data(), trained_weights);
+      EXPECT_EQ((*c)->learner().episodes(), episodes);
+      EXPECT_EQ(r.train().learner().online_size(), 0);  // NOLINT: moved from
+      EXPECT_NE(u.learner.get(), (*c)->shared_learner().get());
+      ++trained;
+    }
+  }
+  EXPECT_GT(trained, 0);
+  auto reference = Coordinator::Create(Tiny());
+  ASSERT_TRUE(reference.ok()) << reference.status();
+  Trace t;
+  Drive(**reference, &t);
+  EXPECT_EQ(Outcome(**c), Outcome(**reference));
+}
+
 TEST(CoordinatorTest, CompleteRejectsBadResultsAndChangesNothing) {
   auto c = MustCreateCoordinator(Tiny("scoe", "eval_unit_size: 8"));
   std::vector<WorkUnit> units = c->TakeUnits();

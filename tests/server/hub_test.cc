@@ -17,6 +17,7 @@
 #include <thread>
 #include <vector>
 
+#include "absl/synchronization/notification.h"
 #include "absl/time/clock.h"
 #include "common/base/file_io.h"
 #include "common/base/text_proto.h"
@@ -547,6 +548,143 @@ TEST_F(HubDurability, AJobThatCannotPersistGetsNoUnitsUntilItCan) {
           << job << " " << f.name();
     }
   }
+}
+
+}  // namespace
+}  // namespace scoe
+
+namespace scoe {
+namespace {
+
+// LeaseUnit's long poll without a waiting thread (Hub::StartLease, what the
+// callback service calls): StartLease returns at once, and the answer comes
+// from the Hub's poller when work is queued, when the wait runs out on the
+// Hub's clock, at shutdown, or (CANCELLED) when the call goes away; exactly
+// once. A training unit's answer lends the job's learner state.
+class HubLongPoll : public HubNumerics {
+ protected:
+  void UseFakeClock() {
+    options_.clock = &clock_;
+    Restart();
+  }
+  // Starts a long poll of `worker` waiting up to `wait_ms`.
+  int64_t Start(const std::string& worker, int wait_ms) {
+    v1::LeaseUnitRequest req;
+    req.set_worker_id(worker);
+    req.set_wait_ms(wait_ms);
+    return hub_->StartLease(req, &answer_, [this](absl::Status s) {
+      status_ = std::move(s);
+      ++answers_;
+      answered_.Notify();
+    });
+  }
+  bool Answered() {
+    return answered_.WaitForNotificationWithTimeout(absl::Seconds(60));
+  }
+
+  FakeClock clock_;
+  LeaseAnswer answer_;
+  absl::Notification answered_;
+  absl::Status status_ = absl::UnknownError("not answered");
+  std::atomic<int> answers_{0};
+};
+
+TEST_F(HubLongPoll, AWaitingPollIsAnsweredWhenWorkIsQueued) {
+  UseFakeClock();
+  const std::string eval = Register(v1::ROLE_EVALUATOR, "fp");
+  const int64_t ticket = Start(eval, 10000);
+  // Nothing to lease: StartLease returned without waiting, the poll waits.
+  EXPECT_NE(ticket, 0);
+  absl::SleepFor(absl::Milliseconds(20));
+  EXPECT_FALSE(answered_.HasBeenNotified());
+  const std::string job = Submit();  // queues its test set's units
+  ASSERT_TRUE(Answered());
+  ASSERT_TRUE(status_.ok()) << status_;
+  EXPECT_EQ(answer_.response().unit().job_id(), job);
+  EXPECT_TRUE(answer_.response().unit().has_eval());
+  EXPECT_GT(answer_.response().lease_id(), 0);
+  EXPECT_EQ(answers_.load(), 1);
+}
+
+TEST_F(HubLongPoll, AWaitingPollEndsEmptyWhenItsWaitRunsOut) {
+  UseFakeClock();
+  const std::string eval = Register(v1::ROLE_EVALUATOR, "fp");
+  ASSERT_NE(Start(eval, 1000), 0);
+  ASSERT_TRUE(clock_.Advance(absl::Milliseconds(999)));
+  absl::SleepFor(absl::Milliseconds(20));
+  EXPECT_FALSE(answered_.HasBeenNotified())
+      << "answered before its wait ran out";
+  ASSERT_TRUE(clock_.Advance(absl::Milliseconds(1)));
+  ASSERT_TRUE(Answered());
+  ASSERT_TRUE(status_.ok()) << status_;
+  EXPECT_FALSE(answer_.response().has_unit());
+  EXPECT_EQ(answers_.load(), 1);
+}
+
+TEST_F(HubLongPoll, ACancelledPollIsAnsweredOnceWithCancelled) {
+  UseFakeClock();
+  const std::string eval = Register(v1::ROLE_EVALUATOR, "fp");
+  const int64_t ticket = Start(eval, 10000);
+  ASSERT_NE(ticket, 0);
+  hub_->CancelLease(ticket);
+  ASSERT_TRUE(answered_.HasBeenNotified());
+  EXPECT_EQ(status_.code(), absl::StatusCode::kCancelled) << status_;
+  hub_->CancelLease(ticket);  // answered already: nothing
+  (void)Submit();             // work for nobody: the poll is gone
+  absl::SleepFor(absl::Milliseconds(20));
+  EXPECT_EQ(answers_.load(), 1);
+}
+
+TEST_F(HubLongPoll, ShutdownAnswersAWaitingPoll) {
+  const std::string eval = Register(v1::ROLE_EVALUATOR, "fp");
+  ASSERT_NE(Start(eval, 30000), 0);
+  hub_->Shutdown();
+  ASSERT_TRUE(Answered());
+  EXPECT_TRUE(status_.ok()) << status_;
+  EXPECT_FALSE(answer_.response().has_unit());
+}
+
+TEST_F(HubLongPoll, ABadRequestIsAnsweredAtOnce) {
+  EXPECT_EQ(Start("nobody", 1000), 0);
+  ASSERT_TRUE(answered_.HasBeenNotified());
+  EXPECT_EQ(status_.code(), absl::StatusCode::kNotFound) << status_;
+  const std::string eval = Register(v1::ROLE_EVALUATOR, "fp");
+  LeaseAnswer answer;
+  v1::LeaseUnitRequest req;
+  req.set_worker_id(eval);
+  req.set_wait_ms(-1);
+  EXPECT_EQ(hub_->Lease(req, &answer).code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+TEST_F(HubLongPoll, ATrainingUnitLendsTheJobsLearnerState) {
+  (void)Submit();
+  const std::string learner = Register(v1::ROLE_LEARNER, "fp");
+  const std::string eval = Register(v1::ROLE_EVALUATOR, "fp");
+  v1::LeaseUnitRequest req;
+  req.set_worker_id(learner);
+  req.set_wait_ms(0);
+  LeaseAnswer lent;
+  // The test set first, until the training unit is queued.
+  for (int i = 0; i < 100; ++i) {
+    ASSERT_TRUE(hub_->Lease(req, &lent).ok());
+    if (lent.response().has_unit()) break;
+    lent.Clear();
+    const v1::LeaseUnitResponse e = Lease(eval);
+    ASSERT_TRUE(e.has_unit());
+    RunAndComplete(eval, e);
+  }
+  ASSERT_TRUE(lent.response().unit().has_train());
+  EXPECT_TRUE(lent.lends());
+  // What is sent is what a copy of the whole unit would send.
+  const v1::LeaseUnitResponse copy = lent.Copy();
+  EXPECT_GT(copy.unit().train().learner().online_size(), 0);
+  EXPECT_EQ(lent.response().SerializeAsString(), copy.SerializeAsString());
+  // The job moves on to the trained state; the lent one lives on while the
+  // answer (a response being sent) holds it.
+  RunAndComplete(learner, copy);
+  EXPECT_EQ(lent.response().unit().train().learner().SerializeAsString(),
+            copy.unit().train().learner().SerializeAsString());
 }
 
 }  // namespace
