@@ -26,13 +26,37 @@ std::string SealHeader() {
 }  // namespace
 
 std::string SealMessage(const google::protobuf::Message& message) {
+  const size_t size = message.ByteSizeLong();
   v1::SealedFile sealed;
   sealed.set_magic(kSealMagic);
-  std::string* payload = sealed.mutable_payload();
-  message.SerializeToString(payload);
-  sealed.set_length(payload->size());
-  sealed.set_sha256(Sha256Hex(*payload));
-  return sealed.SerializeAsString();
+  if (size == 0) {  // proto3 leaves out the empty payload and zero length
+    sealed.set_sha256(Sha256Hex(""));
+    return sealed.SerializeAsString();
+  }
+  // The bytes of SealedFile{magic, length, sha256, payload} (fields in
+  // number order), with the payload serialised once, in place: a learner
+  // state's megabytes are not serialised into a string and then copied into
+  // the envelope. The digest is always 64 hex digits, so the head before the
+  // payload has the same size before and after it is known.
+  sealed.set_length(size);
+  auto head = [&sealed, size](const std::string& digest) {
+    sealed.set_sha256(digest);
+    std::string h = sealed.SerializeAsString();
+    h.push_back('\x22');  // field 4, length-delimited
+    uint64_t v = size;
+    for (; v >= 0x80; v >>= 7)
+      h.push_back(static_cast<char>((v & 0x7f) | 0x80));
+    h.push_back(static_cast<char>(v));
+    return h;
+  };
+  const size_t head_size = head(std::string(64, '0')).size();
+  std::string out(head_size + size, '\0');
+  message.SerializeWithCachedSizesToArray(
+      reinterpret_cast<uint8_t*>(&out[head_size]));
+  const std::string h =
+      head(Sha256Hex(absl::string_view(&out[head_size], size)));
+  out.replace(0, head_size, h);
+  return out;
 }
 
 absl::Status UnsealMessage(const std::string& path, absl::string_view data,

@@ -2,6 +2,8 @@
 // scoe.v1.WorkerService and scoe.v1.JobService on --listen, persists every
 // job under --data-dir and resumes unfinished ones on start. SIGINT/SIGTERM
 // shut it down (in-flight work is simply issued again after a restart).
+#include <malloc.h>
+
 #include <csignal>
 #include <cstdio>
 #include <fstream>
@@ -33,6 +35,16 @@ int Fail(const std::string& msg) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Freed memory is kept for reuse, not handed back to the kernel: by
+  // default glibc maps a block over its (moving) threshold fresh and unmaps
+  // it on free, and trims a heap whose free top passes 128 KiB, so every
+  // training unit's megabytes (its learner state received and sent, a
+  // checkpoint's learner file) would touch fresh pages, about 10 us per
+  // 4 KiB on these machines. Blocks up to 32 MiB (glibc's ceiling) come from
+  // the heaps, and the heaps are not trimmed below 1 GiB of free memory; the
+  // peak resident memory is what it was.
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
   CLI::App app{"scoe-server: the SCoE job server"};
   std::string listen = "127.0.0.1:50051";
   std::string data_dir;

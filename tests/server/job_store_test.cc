@@ -8,9 +8,11 @@
 
 #include <unistd.h>
 
+#include <initializer_list>
 #include <string>
 
 #include "absl/time/clock.h"
+#include "common/base/content_hash.h"
 #include "common/base/file_io.h"
 #include "common/base/text_proto.h"
 #include "gmock/gmock.h"
@@ -276,6 +278,27 @@ TEST_F(JobStoreTest, SealedFilesAreCheckedAndBareOnesStillRead) {
   // Written before the envelope: read as it is.
   ASSERT_TRUE(UnsealMessage("m.pb", meta.SerializeAsString(), &back).ok());
   EXPECT_EQ(back.job_id(), "j1");
+}
+
+// SealMessage writes the payload in place; its bytes are those of the
+// SealedFile message (what every file on disk holds), for an empty payload,
+// a small one and one whose length takes a four-byte varint.
+TEST_F(JobStoreTest, SealedBytesAreTheSealedFileMessage) {
+  LearnerState big;
+  big.mutable_online()->Resize(700000, 0.25f);  // 2.8 MB of floats
+  v1::JobMeta small;
+  small.set_job_id("j7");
+  for (const google::protobuf::Message* m :
+       std::initializer_list<const google::protobuf::Message*>{
+           &v1::JobMeta::default_instance(), &small, &big}) {
+    v1::SealedFile want;
+    want.set_magic(0x53434f4553454131ULL);
+    want.set_payload(m->SerializeAsString());
+    want.set_length(want.payload().size());
+    want.set_sha256(Sha256Hex(want.payload()));
+    EXPECT_EQ(SealMessage(*m), want.SerializeAsString())
+        << m->GetTypeName() << " of " << m->ByteSizeLong() << " bytes";
+  }
 }
 
 // A 1 MiB tmpfs: a 1.5 MB learner file of j1 cannot be written. j1 stalls
