@@ -13,20 +13,26 @@
 // lock another job needs. mu_ guards only the job map, the submission order
 // and the id counters, and is held only to find a job or to add one (and, for
 // the rare sweep submissions and the starter's choice, while they look at
-// every job). A checkpoint (the learner state copied out of the coordinator
-// and serialised) is taken under its job's lock alone. Lock order: mu_
+// every job). A checkpoint is taken under its job's lock alone and never
+// copies the learner state (the store's writer serialises the shared one);
+// a job's end writes its results directory with the job's lock released
+// (EndJob). Learner states and models are held once, immutable, and lent to
+// the responses that send them (LeaseAnswer). Lock order: mu_
 // before any Job::mu (one at a time) before work_mu_ and the mutex of any
 // part; nothing holding a Job::mu takes mu_; a part never calls into the Hub
-// with its own mutex held. LeaseUnit looks at the jobs round-robin, one job
-// lock at a time, and waits for new work on work_cv_ (work_mu_, with a
-// counter bumped whenever a unit enters some queue, so that no wakeup is
-// lost between its pass and its wait); WaitForChange waits on the job's own
-// Job::changed. Threads: the reaper (ReapLoop: every 100 ms, expires leases
-// into their jobs' queues and updates the server metrics; it stays here, not
-// in the lease table, because it works on the jobs' queues), the store's
-// writer, and the scheduler's starter (which calls StartNext). Shutdown
-// wakes them all; the destructor joins the threads (reaper, starter, then
-// writer, so that the writer drains the starter's last writes).
+// with its own mutex held. A lease pass looks at the jobs round-robin, one
+// job lock at a time (a job whose lock is busy last); LeaseUnit waits for new
+// work on work_cv_ (work_mu_, with a counter bumped whenever a unit enters
+// some queue, so that no wakeup is lost between its pass and its wait), and
+// StartLease's waiting polls are passed again by the poller thread when the
+// counter moves; WaitForChange waits on the job's own Job::changed.
+// Threads: the reaper (ReapLoop: every 100 ms, expires leases into their
+// jobs' queues and updates the server metrics; it stays here, not in the
+// lease table, because it works on the jobs' queues), the poller
+// (PollLoop), the store's writer, and the scheduler's starter (which calls
+// StartNext). Shutdown wakes them all; the destructor joins the threads
+// (reaper, poller, starter, then writer, so that the writer drains the
+// starter's last writes).
 //
 // Time: the Hub and its parts read the time and wait only on
 // HubOptions.clock (common/base/clock.h): the reaper's and the starter's

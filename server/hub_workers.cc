@@ -130,12 +130,12 @@ bool Hub::LeasePass(const LeaseRequest& r, LeaseAnswer* answer,
   const size_t start = n == 0 ? 0 : round_robin_.load() % n;
   // Job index -> why `me` may not serve it (numerics).
   std::map<size_t, std::string> refused;
-  for (size_t k = 0; k < n; ++k) {
-    Job& job = *jobs[(start + k) % n];
-    absl::MutexLock job_lock(&job.mu);
+  // Leases from the job at `index` of `jobs`, whose lock is held.
+  auto serve = [&](Job& job,
+                   size_t index) ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu) {
     // A stalled job's results could not be made durable: none of its
     // units until its writes go through again.
-    if (job.meta.state() != v1::JOB_STATE_RUNNING || Stalled(job)) continue;
+    if (job.meta.state() != v1::JOB_STATE_RUNNING || Stalled(job)) return false;
     const std::string& pinned = job.meta.numerics_fingerprint();
     if (reads_learners && pinned.empty() && !learners_read) {
       learners = leases_.ConnectedLearnerNumerics(now);
@@ -148,28 +148,47 @@ bool Hub::LeasePass(const LeaseRequest& r, LeaseAnswer* answer,
         Log("scoe-server", "worker %s (%s): %s", req.worker_id(), me.name,
             admission.refusal);
       }
-      refused[(start + k) % n] = std::move(admission.refusal);
+      refused[index] = std::move(admission.refusal);
+      return false;
+    }
+    if (LeaseFrom(job, req.worker_id(), role, r.max_units, req, answer) == 0)
+      return false;
+    if (admission.pin) {
+      job.meta.set_numerics_fingerprint(me.numerics);
+      Log("scoe-server",
+          "job %s: pinned to numerics %s (its first unit went to %s %s, "
+          "%s)",
+          job.id, me.numerics,
+          role == v1::ROLE_LEARNER ? "learner" : "evaluator", req.worker_id(),
+          me.name);
+      SaveMeta(job);
+    }
+    round_robin_.store((index + 1) % n);
+    answer->response().set_lease_ms(absl::ToInt64Milliseconds(leases_.lease()));
+    Touch(job);
+    metrics_.lease_latency_seconds(role).Observe(
+        absl::ToDoubleSeconds(clock_->Now() - r.arrived));
+    return true;
+  };
+  // A job whose lock is held (a completion breeding its next generation, a
+  // checkpoint, a job's end) is passed over first and waited for only if no
+  // other job has work: a lease does not queue behind one busy job.
+  std::vector<size_t> busy;
+  for (size_t k = 0; k < n; ++k) {
+    const size_t index = (start + k) % n;
+    Job& job = *jobs[index];
+    if (!job.mu.TryLock()) {
+      busy.push_back(index);
       continue;
     }
-    if (LeaseFrom(job, req.worker_id(), role, r.max_units, req, answer) > 0) {
-      if (admission.pin) {
-        job.meta.set_numerics_fingerprint(me.numerics);
-        Log("scoe-server",
-            "job %s: pinned to numerics %s (its first unit went to %s %s, "
-            "%s)",
-            job.id, me.numerics,
-            role == v1::ROLE_LEARNER ? "learner" : "evaluator", req.worker_id(),
-            me.name);
-        SaveMeta(job);
-      }
-      round_robin_.store((start + k + 1) % n);
-      answer->response().set_lease_ms(
-          absl::ToInt64Milliseconds(leases_.lease()));
-      Touch(job);
-      metrics_.lease_latency_seconds(role).Observe(
-          absl::ToDoubleSeconds(clock_->Now() - r.arrived));
-      return true;
-    }
+    const bool leased = serve(job, index);
+    job.mu.Unlock();
+    if (leased) return true;
+  }
+  for (size_t index : busy) {
+    Job& job = *jobs[index];
+    absl::MutexLock job_lock(&job.mu);
+    if (serve(job, index)) return true;
   }
   // In submission order.
   for (auto& [index, why] : refused) refusals->push_back(std::move(why));
@@ -278,15 +297,27 @@ void Hub::PollLoop() {
       }
     }
     std::vector<std::string> refusals;
+    // (role, numerics) -> the epoch at which a pass for such a worker found
+    // nothing. Whether a pass finds a unit depends on the worker only
+    // through these (and every change that could make it find one moves the
+    // epoch), so the other waiters of that kind wait on without a pass of
+    // their own: one queued unit does not cost a pass per idle evaluator.
+    std::map<std::pair<v1::Role, std::string>, int64_t> dry;
     for (Waiter& w : due) {
       int64_t epoch;
       {
         absl::MutexLock lock(&work_mu_);
         epoch = work_epoch_;
       }
-      if (LeasePass(w.r, w.answer, &refusals)) {
-        w.done(absl::OkStatus());
-        continue;
+      const auto kind = std::make_pair(w.r.me.role, w.r.me.numerics);
+      auto d = dry.find(kind);
+      const bool skip = d != dry.end() && d->second == epoch;
+      if (!skip) {
+        if (LeasePass(w.r, w.answer, &refusals)) {
+          w.done(absl::OkStatus());
+          continue;
+        }
+        dry[kind] = epoch;
       }
       {
         absl::MutexLock lock(&work_mu_);
@@ -298,6 +329,12 @@ void Hub::PollLoop() {
           waiters_.emplace(ticket, std::move(w));
           continue;
         }
+      }
+      // Its wait is over. One that skipped passes once itself, for the
+      // refusals it is told (or a unit queued meanwhile).
+      if (skip && LeasePass(w.r, w.answer, &refusals)) {
+        w.done(absl::OkStatus());
+        continue;
       }
       AnswerEmpty(w.r, refusals, w.answer);
       w.done(absl::OkStatus());

@@ -296,9 +296,14 @@ grpc::ServerUnaryReactor* WorkerServiceImpl::CompleteUnit(
     grpc::CallbackServerContext* ctx, const v1::CompleteUnitRequest* /*req*/,
     v1::CompleteUnitResponse* resp) {
   SCOE_AUTHORIZE_CALLBACK(ctx, WorkerService, "CompleteUnit");
-  // Ours (CompleteMessages): its learner state is moved into the job.
-  v1::CompleteUnitRequest& req = *MessagesOf<CompleteMessages>(ctx).request();
-  return Answer(ctx, Reply(hub_->CompleteUnit(std::move(req)), resp));
+  // Ours (CompleteMessages): its learner state is moved into the job. The
+  // request and response live until the call is done, after Finish.
+  v1::CompleteUnitRequest* req = MessagesOf<CompleteMessages>(ctx).request();
+  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  completions_.Run([this, req, resp, reactor]() {
+    reactor->Finish(Reply(hub_->CompleteUnit(std::move(*req)), resp));
+  });
+  return reactor;
 }
 
 grpc::ServerUnaryReactor* WorkerServiceImpl::GetModel(

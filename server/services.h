@@ -13,6 +13,7 @@
 #include "grpcpp/support/message_allocator.h"
 #include "proto/scoe_service.grpc.pb.h"
 #include "rpc/tokens.h"
+#include "server/call_pool.h"
 #include "server/hub.h"
 
 namespace scoe {
@@ -35,7 +36,9 @@ grpc::Status Authorize(const grpc::ServerContextBase& ctx,
 // a LeaseUnit long poll that waits holds no thread (Hub::StartLease), a
 // lease's learner state and a model are sent from the job's shared bytes
 // without a copy, and a completion's learner state is moved into the job,
-// not copied. The other rpcs are synchronous.
+// not copied; completions run on a pool of their own (CallPool), so that
+// gRPC's callback threads never wait for a checkpoint or a job's end. The
+// other rpcs are synchronous.
 class WorkerServiceImpl final
     : public v1::WorkerService::WithCallbackMethod_LeaseUnit<
           v1::WorkerService::WithCallbackMethod_CompleteUnit<
@@ -73,6 +76,9 @@ class WorkerServiceImpl final
   std::unique_ptr<
       grpc::MessageAllocator<v1::GetModelRequest, v1::GetModelResponse>>
       model_messages_;
+  // Runs the completions (which may block for milliseconds) off gRPC's
+  // callback threads; destroyed first, once the server has shut down.
+  CallPool completions_{4};
 };
 
 class JobServiceImpl final : public v1::JobService::Service {

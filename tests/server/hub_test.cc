@@ -606,6 +606,47 @@ TEST_F(HubLongPoll, AWaitingPollIsAnsweredWhenWorkIsQueued) {
   EXPECT_EQ(answers_.load(), 1);
 }
 
+// Three idle evaluators of one kind and a job whose test set is two units:
+// two polls get a unit each, the third waits on (the poller passes once for
+// the kind, not once per poll) and ends empty when its wait runs out.
+TEST_F(HubLongPoll, IdlePollsOfOneKindShareAPassAndEachIsAnsweredOnce) {
+  UseFakeClock();
+  struct Poll {
+    LeaseAnswer answer;
+    absl::Notification answered;
+    absl::Status status = absl::UnknownError("not answered");
+    std::atomic<int> answers{0};
+  };
+  Poll polls[3];
+  for (Poll& p : polls) {
+    v1::LeaseUnitRequest req;
+    req.set_worker_id(Register(v1::ROLE_EVALUATOR, "fp"));
+    req.set_wait_ms(1000);
+    ASSERT_NE(hub_->StartLease(req, &p.answer,
+                               [&p](absl::Status s) {
+                                 p.status = std::move(s);
+                                 ++p.answers;
+                                 p.answered.Notify();
+                               }),
+              0);
+  }
+  const std::string job = Submit();  // 4 test scenarios in units of 2
+  int with_unit = 0;
+  for (Poll& p : polls) {
+    if (!p.answered.WaitForNotificationWithTimeout(absl::Seconds(1))) continue;
+    ASSERT_TRUE(p.status.ok()) << p.status;
+    ASSERT_TRUE(p.answer.response().has_unit());
+    EXPECT_EQ(p.answer.response().unit().job_id(), job);
+    ++with_unit;
+  }
+  EXPECT_EQ(with_unit, 2);
+  ASSERT_TRUE(clock_.Advance(absl::Milliseconds(1000)));
+  for (Poll& p : polls) {
+    ASSERT_TRUE(p.answered.WaitForNotificationWithTimeout(absl::Seconds(60)));
+    EXPECT_EQ(p.answers.load(), 1);
+  }
+}
+
 TEST_F(HubLongPoll, AWaitingPollEndsEmptyWhenItsWaitRunsOut) {
   UseFakeClock();
   const std::string eval = Register(v1::ROLE_EVALUATOR, "fp");
