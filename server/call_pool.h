@@ -29,6 +29,7 @@ class CallPool {
     {
       absl::MutexLock lock(&mu_);
       stop_ = true;
+      ready_.SignalAll();
     }
     for (std::thread& t : threads_) t.join();
   }
@@ -38,6 +39,9 @@ class CallPool {
   void Run(std::function<void()> task) {
     absl::MutexLock lock(&mu_);
     tasks_.push_back(std::move(task));
+    // One thread per task: a condition every idle thread waits on would
+    // wake them all.
+    ready_.Signal();
   }
 
  private:
@@ -46,7 +50,7 @@ class CallPool {
       std::function<void()> task;
       {
         absl::MutexLock lock(&mu_);
-        mu_.Await(absl::Condition(this, &CallPool::Ready));
+        while (!stop_ && tasks_.empty()) ready_.Wait(&mu_);
         if (tasks_.empty()) return;  // stopped, nothing left
         task = std::move(tasks_.front());
         tasks_.pop_front();
@@ -54,11 +58,9 @@ class CallPool {
       task();
     }
   }
-  bool Ready() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
-    return stop_ || !tasks_.empty();
-  }
 
   absl::Mutex mu_;
+  absl::CondVar ready_;  // a task was queued, or stop
   std::deque<std::function<void()>> tasks_ ABSL_GUARDED_BY(mu_);
   bool stop_ ABSL_GUARDED_BY(mu_) = false;
   std::vector<std::thread> threads_;

@@ -15,6 +15,7 @@
 
 #include "CLI/CLI.hpp"
 #include "absl/strings/str_cat.h"
+#include "absl/synchronization/mutex.h"
 #include "absl/time/clock.h"
 #include "flags/cli_flags.h"
 #include "grpcpp/grpcpp.h"
@@ -45,6 +46,11 @@ int main(int argc, char** argv) {
   // peak resident memory is what it was.
   mallopt(M_MMAP_THRESHOLD, 32 << 20);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  // Debian's Abseil is built with its mutex deadlock detection on, which
+  // keeps a graph of lock orders on every Lock (a few percent of the
+  // server's CPU); the lock order is the code's (hub.h), checked by the
+  // tests, which keep the detection.
+  absl::SetMutexDeadlockDetectionMode(absl::OnDeadlockCycle::kIgnore);
   CLI::App app{"scoe-server: the SCoE job server"};
   std::string listen = "127.0.0.1:50051";
   std::string data_dir;
