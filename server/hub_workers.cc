@@ -131,8 +131,8 @@ bool Hub::LeasePass(const LeaseRequest& r, LeaseAnswer* answer,
   // Job index -> why `me` may not serve it (numerics).
   std::map<size_t, std::string> refused;
   // Leases from the job at `index` of `jobs`, whose lock is held.
-  auto serve = [&](Job& job,
-                   size_t index) ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu) {
+  auto serve = [&](Job& job, size_t index) {
+    job.mu.AssertHeld();
     // A stalled job's results could not be made durable: none of its
     // units until its writes go through again.
     if (job.meta.state() != v1::JOB_STATE_RUNNING || Stalled(job)) return false;
