@@ -17,7 +17,7 @@ scoe_test(domain_test SOURCES
   domain/scenario_index_cache_test.cc LIBS scoe_domain)
 scoe_test(learner_test SOURCES
   learner/dqn_test.cc learner/dqn_golden_test.cc learner/dqn_options_test.cc
-  learner/loop_rule_test.cc
+  learner/loop_rule_test.cc learner/munchausen_test.cc
   LIBS scoe_runner)
 scoe_test(eval_test SOURCES eval/evaluator_test.cc eval/certify_test.cc
   eval/score_terms_test.cc eval/episode_trace_test.cc LIBS scoe_runner)

@@ -100,6 +100,10 @@ DqnLearner::DqnLearner(const DqnConfig& config, const FactoryLayout& layout)
   batch_actions_.resize(b);
   bootstrap_.resize(b);
   if (config.double_dqn()) q_next_online_.resize(head_outputs_ * b);
+  if (config.munchausen()) {
+    q_cur_target_.resize(head_outputs_ * b);
+    if (config.dueling()) q_cur_target_agg_.resize(kNumActions * b);
+  }
   if (config.dueling()) {
     q_agg_.resize(kNumActions * b);
     q_next_agg_.resize(kNumActions * b);
@@ -296,8 +300,13 @@ float DqnLearner::TrainStep() {
       weights_[i] = static_cast<float>(weights_[i] / max_w);
     }
   }
-  auto target_forward = [this, b] {
+  const bool munchausen = config_.munchausen();
+  auto target_forward = [this, b, munchausen] {
     target_.Forward(batch_next_, b, absl::MakeSpan(q_next_));
+    // Munchausen's log-policy bonus is the target network's on s.
+    if (munchausen) {
+      target_.Forward(batch_obs_, b, absl::MakeSpan(q_cur_target_));
+    }
   };
   if (background_) {
     background_->Start(target_forward);
@@ -312,12 +321,22 @@ float DqnLearner::TrainStep() {
   online_.Forward(batch_obs_, b, absl::MakeSpan(q_));
   if (background_) background_->Wait();
   const float* qn = QFrom(q_next_, b, q_next_agg_);
-  const float* qo =
-      config_.double_dqn() ? QFrom(q_next_online_, b, q_next_online_agg_) : qn;
-  for (int i = 0; i < b; ++i) {
-    const float* q = qn + i * kNumActions;
-    const int a = ArgMax(qo + i * kNumActions, kNumActions);
-    targets_[i] += bootstrap_[i] * q[a];
+  if (munchausen) {
+    const float* qc = QFrom(q_cur_target_, b, q_cur_target_agg_);
+    const size_t n = static_cast<size_t>(b) * kNumActions;
+    MunchausenTargets(absl::MakeConstSpan(qc, n), absl::MakeConstSpan(qn, n), b,
+                      kNumActions, batch_actions_, targets_, bootstrap_,
+                      config_.munchausen_alpha(), config_.munchausen_tau(),
+                      config_.munchausen_clip(), absl::MakeSpan(targets_));
+  } else {
+    const float* qo = config_.double_dqn()
+                          ? QFrom(q_next_online_, b, q_next_online_agg_)
+                          : qn;
+    for (int i = 0; i < b; ++i) {
+      const float* q = qn + i * kNumActions;
+      const int a = ArgMax(qo + i * kNumActions, kNumActions);
+      targets_[i] += bootstrap_[i] * q[a];
+    }
   }
   const bool plain_mse = config_.huber_delta() == 0 && !prioritized;
   const float* qcur = QFrom(q_, b, q_agg_);

@@ -2,8 +2,8 @@
 // epsilon-greedy exploration, a replay buffer of compact states, and the
 // sample-efficiency options of DqnConfig (Double DQN, Huber loss, reward
 // scaling, n-step returns, a dueling head, prioritized replay, gradient
-// clipping, soft target updates) and the loop rule against greedy cycles,
-// each off by default. Its whole
+// clipping, soft target updates, Munchausen-DQN targets) and the loop rule
+// against greedy cycles, each off by default. Its whole
 // state saves to and restores from a `LearnerState` message; a restored learner
 // continues bit-identically to one that never stopped. Not thread-safe.
 #ifndef SCOE_COMMON_LEARNER_DQN_H_
@@ -135,6 +135,9 @@ class DqnLearner {
   std::vector<float> bootstrap_;      // gamma^k, 0 after success
   std::vector<float> q_next_online_;  // double DQN: online Q of next states
   std::vector<float> q_agg_, q_next_agg_, q_next_online_agg_;  // dueling
+  // Munchausen: the target network's Q of the current states (and its
+  // dueling aggregation).
+  std::vector<float> q_cur_target_, q_cur_target_agg_;
   std::vector<float> grad_q_;     // dueling: d(loss)/dQ before the head
   std::vector<int> batch_slots_;  // prioritized: the sampled slots
   std::vector<float> weights_;    // prioritized: IS weights

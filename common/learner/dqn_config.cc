@@ -1,6 +1,7 @@
 #include "common/learner/dqn_config.h"
 
 #include <cmath>
+#include <utility>
 
 #include "absl/algorithm/container.h"
 #include "absl/strings/str_cat.h"
@@ -136,6 +137,46 @@ absl::StatusOr<DqnConfig> ResolveDqnConfig(const DqnConfig& in) {
       check.Add(absl::InvalidArgumentError(
           absl::StrCat("dqn.loop_rule: '", c.loop_rule(),
                        "' needs n_step 1 (n_step is ", c.n_step(), ")")));
+    }
+  }
+  // Munchausen: as loop_rule, the default (off) adds no byte; its three
+  // parameters are resolved only when it is on.
+  if (c.has_munchausen() && !c.munchausen()) c.clear_munchausen();
+  if (c.munchausen()) {
+    if (!c.has_munchausen_alpha()) c.set_munchausen_alpha(0.9f);
+    if (!c.has_munchausen_tau()) c.set_munchausen_tau(0.03f);
+    if (!c.has_munchausen_clip()) c.set_munchausen_clip(-1.0f);
+    check.Range("munchausen_alpha", c.munchausen_alpha(), 0, 1);
+    check.Range("munchausen_tau", c.munchausen_tau(), 1e-6, 100);
+    if (!(c.munchausen_clip() >= -1e6 && c.munchausen_clip() < 0)) {
+      check.Add(absl::InvalidArgumentError(absl::StrFormat(
+          "dqn.munchausen_clip: %g is out of range (allowed -1e6 to below 0)",
+          c.munchausen_clip())));
+    }
+    if (c.double_dqn()) {
+      check.Add(absl::InvalidArgumentError(
+          "dqn.munchausen: does not combine with double_dqn (allowed: "
+          "double_dqn false; the soft bootstrap over the target network's "
+          "policy replaces double DQN's argmax)"));
+    }
+    if (c.n_step() != 1) {
+      check.Add(absl::InvalidArgumentError(absl::StrCat(
+          "dqn.munchausen: needs n_step 1 (n_step is ", c.n_step(),
+          "; allowed: 1, since the log-policy bonuses of the steps inside an "
+          "n-step return are not stored)")));
+    }
+  } else {
+    for (const auto& [field, set] :
+         {std::pair<const char*, bool>{"munchausen_alpha",
+                                       c.has_munchausen_alpha()},
+          {"munchausen_tau", c.has_munchausen_tau()},
+          {"munchausen_clip", c.has_munchausen_clip()}}) {
+      if (set) {
+        check.Add(absl::InvalidArgumentError(
+            absl::StrCat("dqn.", field,
+                         ": set while munchausen is off (allowed: only "
+                         "with munchausen: true)")));
+      }
     }
   }
   if (!check.status().ok()) return check.status();

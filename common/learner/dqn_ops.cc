@@ -119,4 +119,57 @@ double DiscountedSum(absl::Span<const float> rewards, double gamma) {
   return g;
 }
 
+namespace {
+
+// max q and sum_b exp((q_b - max q) / tau), in index order.
+void ShiftedSum(const float* q, int n, double tau, double* max_q, double* sum) {
+  double m = q[0];
+  for (int b = 1; b < n; ++b) m = std::max(m, static_cast<double>(q[b]));
+  double total = 0;
+  for (int b = 0; b < n; ++b) total += std::exp((q[b] - m) / tau);
+  *max_q = m;
+  *sum = total;
+}
+
+}  // namespace
+
+double ScaledLogPolicy(const float* q, int n, int a, double tau) {
+  double m, sum;
+  ShiftedSum(q, n, tau, &m, &sum);
+  return (q[a] - m) - tau * std::log(sum);
+}
+
+double SoftValue(const float* q, int n, double tau) {
+  double m, sum;
+  ShiftedSum(q, n, tau, &m, &sum);
+  return m + tau * std::log(sum);
+}
+
+void MunchausenTargets(absl::Span<const float> q_cur,
+                       absl::Span<const float> q_next, int batch, int outputs,
+                       absl::Span<const int> actions,
+                       absl::Span<const float> rewards,
+                       absl::Span<const float> bootstrap, double alpha,
+                       double tau, double clip_min, absl::Span<float> targets) {
+  ABSL_RAW_CHECK(q_cur.size() >= static_cast<size_t>(batch) * outputs &&
+                     q_next.size() >= static_cast<size_t>(batch) * outputs &&
+                     actions.size() >= static_cast<size_t>(batch) &&
+                     rewards.size() >= static_cast<size_t>(batch) &&
+                     bootstrap.size() >= static_cast<size_t>(batch) &&
+                     targets.size() >= static_cast<size_t>(batch),
+                 "MunchausenTargets: span too small");
+  for (int b = 0; b < batch; ++b) {
+    const size_t row = static_cast<size_t>(b) * outputs;
+    const double log_pi =
+        ScaledLogPolicy(q_cur.data() + row, outputs, actions[b], tau);
+    const double bonus = alpha * std::clamp(log_pi, clip_min, 0.0);
+    double y = static_cast<double>(rewards[b]) + bonus;
+    if (bootstrap[b] != 0) {
+      y += static_cast<double>(bootstrap[b]) *
+           SoftValue(q_next.data() + row, outputs, tau);
+    }
+    targets[b] = static_cast<float>(y);
+  }
+}
+
 }  // namespace scoe

@@ -1,8 +1,8 @@
 // The DQN learner's small numeric pieces, each testable on its own against a
 // hand computation: the TD loss (squared or Huber, optionally weighted), the
 // dueling head's aggregation and its adjoint, gradient-norm clipping, Polyak
-// averaging and the n-step return. Fixed summation orders throughout, so the
-// results do not depend on the machine.
+// averaging, the n-step return and the Munchausen-DQN target. Fixed summation
+// orders throughout, so the results do not depend on the machine.
 #ifndef SCOE_COMMON_LEARNER_DQN_OPS_H_
 #define SCOE_COMMON_LEARNER_DQN_OPS_H_
 
@@ -41,6 +41,29 @@ void PolyakUpdate(absl::Span<const float> online, float tau,
 
 // sum_k gamma^k rewards[k], accumulated in double from the last reward back.
 double DiscountedSum(absl::Span<const float> rewards, double gamma);
+
+// tau * ln softmax(q / tau)[a] over the `n` values of q, computed stably in
+// double as q_a - max q - tau * ln sum_b exp((q_b - max q) / tau). tau > 0.
+double ScaledLogPolicy(const float* q, int n, int a, double tau);
+// tau * ln sum_b exp(q_b / tau), which equals the entropy-regularised value
+// sum_b pi_b (q_b - tau ln pi_b) of pi = softmax(q / tau); in double. As tau
+// goes to 0 it tends to max q.
+double SoftValue(const float* q, int n, double tau);
+
+// Munchausen-DQN targets (Vieillard et al. 2020; DqnConfig.munchausen) per
+// sample b, from the target network's Q-values of the current states
+// (`q_cur`) and of the next states (`q_next`), each batch x outputs:
+//   targets[b] = rewards[b]
+//              + alpha * clip(ScaledLogPolicy(q_cur[b], a_b), clip_min, 0)
+//              + bootstrap[b] * SoftValue(q_next[b]),
+// bootstrap[b] being g^k, or 0 after success. Summed in double in that
+// order, then rounded to float. `targets` may be `rewards` itself.
+void MunchausenTargets(absl::Span<const float> q_cur,
+                       absl::Span<const float> q_next, int batch, int outputs,
+                       absl::Span<const int> actions,
+                       absl::Span<const float> rewards,
+                       absl::Span<const float> bootstrap, double alpha,
+                       double tau, double clip_min, absl::Span<float> targets);
 
 }  // namespace scoe
 

@@ -27,25 +27,19 @@
 namespace scoe {
 namespace {
 
+using ::scoe::testing::AdamStepByHand;
+using ::scoe::testing::HandStep;
+using ::scoe::testing::HandStepOf;
 using ::scoe::testing::MustCreate;
+using ::scoe::testing::OneStepConfig;
 using ::scoe::testing::Scenarios;
 using ::scoe::testing::TinyConfig;
 
 using ::google::protobuf::util::MessageDifferencer;
 using ::testing::HasSubstr;
 
-constexpr char kTiny[] =
-    "rows: 3 cols: 4 start { x: 1 y: 0 } num_obstacles: 1 max_steps: 30\n"
-    "workstations { type: 'A' cell { x: 0 y: 0 } }\n"
-    "workstations { type: 'B' cell { x: 2 y: 3 } }\n"
-    "items { start_workstation: 0 sequence: 'B' }\n";
-
 FactoryLayout Tiny(int max_steps = 30) {
-  auto l = ParseLayout(kTiny, "tiny");
-  EXPECT_TRUE(l.ok()) << l.status();
-  FactoryLayout out = *l;
-  EXPECT_TRUE(SetMaxSteps(max_steps, &out).ok());
-  return out;
+  return ::scoe::testing::TinyLayout(max_steps);
 }
 
 // TinyConfig with every option switched on (n-step returns too).
@@ -344,15 +338,7 @@ TEST(NStepTest, TransitionsMatchANaiveReference) {
 // a* = argmax_a Q_online(s', a), and differ from the plain max target.
 TEST(DoubleDqnTest, TargetUsesOnlineArgmaxAndTargetValue) {
   const FactoryLayout l = Tiny(/*max_steps=*/1);
-  DqnConfig c = TinyConfig();
-  c.set_replay_capacity(1);
-  c.set_batch_size(1);
-  c.set_warmup(1);
-  c.set_train_every(1);
-  c.set_gamma(0.9f);
-  c.set_epsilon_start(0);
-  c.set_epsilon_end(0);
-  c.set_target_sync(1000000);
+  DqnConfig c = OneStepConfig(/*replay_capacity=*/1);
   c.set_double_dqn(true);
   c.set_reward_scale(0.5f);
   c.set_learning_rate(0.05f);  // so that online and target part quickly
@@ -362,40 +348,14 @@ TEST(DoubleDqnTest, TargetUsesOnlineArgmaxAndTargetValue) {
 
   auto expected = [&](const LearnerState& before, const Transition& t,
                       bool use_double) {
-    Model m;
-    *m.mutable_network() = before.config().network();
-    *m.mutable_params() = before.online();
-    auto online = NetworkFromModel(m, l);
-    EXPECT_TRUE(online.ok());
-    nn::Network target = *online;
-    std::memcpy(target.params().data(), before.target().data(),
-                sizeof(float) * target.num_params());
-    std::vector<float> obs(online->input_size()), next(online->input_size());
-    const Factory f(l, t.obstacles());
-    f.WriteObservation(t.state, obs.data());
-    f.WriteObservation(t.next, next.data());
-    std::vector<float> q(6), qt(6), qo(6), grad(6);
-    target.Forward(next, 1, absl::MakeSpan(qt));
-    online->Forward(next, 1, absl::MakeSpan(qo));
+    HandStep h = HandStepOf(before, l, t);
+    std::vector<float> qt(6), qo(6);
+    h.target.Forward(h.next, 1, absl::MakeSpan(qt));
+    h.online.Forward(h.next, 1, absl::MakeSpan(qo));
     const int a_star = use_double ? ArgMax(qo.data(), 6) : ArgMax(qt.data(), 6);
     float y = t.reward * 0.5f;
     y += 0.9f * qt[a_star];
-    online->Forward(obs, 1, absl::MakeSpan(q));
-    const std::vector<int> actions = {t.action};
-    const std::vector<float> targets = {y};
-    nn::SelectedActionMse(q, 1, 6, actions, targets, absl::MakeSpan(grad));
-    online->Backward(grad, 1);
-    nn::AdamConfig ac;
-    ac.learning_rate = before.config().learning_rate();
-    ac.epsilon = before.config().adam_epsilon();
-    nn::Adam adam(online->num_params(), ac);
-    std::memcpy(adam.m().data(), before.adam_m().data(),
-                sizeof(float) * adam.m().size());
-    std::memcpy(adam.v().data(), before.adam_v().data(),
-                sizeof(float) * adam.v().size());
-    adam.set_step(before.adam_step());
-    adam.Step(online->params(), online->grads());
-    return std::vector<float>(online->params().begin(), online->params().end());
+    return AdamStepByHand(before, h, t.action, y);
   };
 
   int discriminating = 0;

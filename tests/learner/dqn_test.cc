@@ -24,27 +24,19 @@
 namespace scoe {
 namespace {
 
+using ::scoe::testing::AdamStepByHand;
+using ::scoe::testing::HandStep;
+using ::scoe::testing::HandStepOf;
 using ::scoe::testing::MustCreate;
+using ::scoe::testing::OneStepConfig;
 using ::scoe::testing::Scenarios;
 using ::scoe::testing::TinyConfig;
 
 using ::google::protobuf::util::MessageDifferencer;
 using ::testing::HasSubstr;
 
-// 3x4, start (1,0), A at (0,0) holds the item, B at (2,3) finishes it; one
-// obstacle. With the obstacle at (1,2) the optimum is P E S E D (5 actions).
-constexpr char kTiny[] =
-    "rows: 3 cols: 4 start { x: 1 y: 0 } num_obstacles: 1 max_steps: 30\n"
-    "workstations { type: 'A' cell { x: 0 y: 0 } }\n"
-    "workstations { type: 'B' cell { x: 2 y: 3 } }\n"
-    "items { start_workstation: 0 sequence: 'B' }\n";
-
 FactoryLayout Tiny(int max_steps = 30) {
-  auto l = ParseLayout(kTiny, "tiny");
-  EXPECT_TRUE(l.ok()) << l.status();
-  FactoryLayout out = *l;
-  EXPECT_TRUE(SetMaxSteps(max_steps, &out).ok());
-  return out;
+  return ::scoe::testing::TinyLayout(max_steps);
 }
 
 Scenario Fixed(const FactoryLayout& l) {
@@ -236,14 +228,7 @@ TEST(ReplayBufferTest, LoadRejectsInconsistentSizes) {
 // bootstrapping) transition or a planted terminal one.
 TEST(DqnTest, TdTargetBootstrapsExceptAfterSuccess) {
   const FactoryLayout l = Tiny(/*max_steps=*/1);
-  DqnConfig c = TinyConfig();
-  c.set_replay_capacity(2);
-  c.set_batch_size(1);
-  c.set_warmup(1);
-  c.set_train_every(1);
-  c.set_gamma(0.9f);
-  c.set_epsilon_start(0);
-  c.set_epsilon_end(0);
+  DqnConfig c = OneStepConfig(/*replay_capacity=*/2);
   c.set_target_sync(1000);
   const Scenario scenario = Fixed(l);
   const Factory factory(l, scenario);
@@ -264,43 +249,12 @@ TEST(DqnTest, TdTargetBootstrapsExceptAfterSuccess) {
   // The update for transition `t`, bootstrapping when `bootstrap`.
   auto expected = [&](const LearnerState& before, const Transition& t,
                       bool bootstrap) {
-    auto online = NetworkFromModel(
-        [&] {
-          Model m;
-          *m.mutable_network() = before.config().network();
-          *m.mutable_params() = before.online();
-          return m;
-        }(),
-        l);
-    EXPECT_TRUE(online.ok());
-    nn::Network target = *online;
-    std::memcpy(target.params().data(), before.target().data(),
-                sizeof(float) * target.num_params());
-    std::vector<float> obs(online->input_size()), next(online->input_size());
-    const Factory f(l, t.obstacles());
-    f.WriteObservation(t.state, obs.data());
-    f.WriteObservation(t.next, next.data());
-    std::vector<float> q(kNumActions), qn(kNumActions), grad(kNumActions);
-    target.Forward(next, 1, absl::MakeSpan(qn));
+    HandStep h = HandStepOf(before, l, t);
+    std::vector<float> qn(kNumActions);
+    h.target.Forward(h.next, 1, absl::MakeSpan(qn));
     float y = t.reward;
     if (bootstrap) y += 0.9f * qn[ArgMax(qn.data(), kNumActions)];
-    online->Forward(obs, 1, absl::MakeSpan(q));
-    const std::vector<int> actions = {t.action};
-    const std::vector<float> targets = {y};
-    nn::SelectedActionMse(q, 1, kNumActions, actions, targets,
-                          absl::MakeSpan(grad));
-    online->Backward(grad, 1);
-    nn::AdamConfig ac;
-    ac.learning_rate = before.config().learning_rate();
-    ac.epsilon = before.config().adam_epsilon();
-    nn::Adam adam(online->num_params(), ac);
-    std::memcpy(adam.m().data(), before.adam_m().data(),
-                sizeof(float) * adam.m().size());
-    std::memcpy(adam.v().data(), before.adam_v().data(),
-                sizeof(float) * adam.v().size());
-    adam.set_step(before.adam_step());
-    adam.Step(online->params(), online->grads());
-    return std::vector<float>(online->params().begin(), online->params().end());
+    return AdamStepByHand(before, h, t.action, y);
   };
 
   int checked_terminal = 0, checked_truncated = 0;
