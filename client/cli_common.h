@@ -59,6 +59,7 @@ void AddSuiteCommands(CLI::App& app);
 void AddCertifyCommands(CLI::App& app);
 void AddExportCommands(CLI::App& app);
 void AddSweepCommands(CLI::App& app);
+void AddImitateCommands(CLI::App& app);
 
 }  // namespace scoe::cli
 

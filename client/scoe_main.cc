@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   scoe::cli::AddRunCommands(app);
   scoe::cli::AddRemoteCommands(app);
   scoe::cli::AddSweepCommands(app);
+  scoe::cli::AddImitateCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -6,6 +6,8 @@
 #   scoe_nn         nn/          the network, its kernels, Adam, losses
 #   scoe_learner    learner/     the DQN learner (on scoe_domain + scoe_nn)
 #   scoe_eval       eval/        greedy evaluation, certify, the optima cache
+#   scoe_imitation  imitation/   the planner as a teacher, the sealed split,
+#                                behaviour cloning (on scoe_learner)
 #   scoe_interop    interop/     ONNX import and export (on scoe_learner)
 #   scoe_evolution  evolution/   GA, fitness, job spec, coordinator, suites
 #   scoe_runner     runner/      unit runner, a whole job in one process,
@@ -19,6 +21,7 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt)
 endif()
 add_subdirectory(learner)
 add_subdirectory(eval)
+add_subdirectory(imitation)
 add_subdirectory(interop)
 add_subdirectory(evolution)
 add_subdirectory(runner)

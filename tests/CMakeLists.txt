@@ -19,6 +19,9 @@ scoe_test(learner_test SOURCES
   learner/dqn_test.cc learner/dqn_golden_test.cc learner/dqn_options_test.cc
   learner/loop_rule_test.cc learner/munchausen_test.cc
   LIBS scoe_runner)
+# The planner as a teacher, the sealed split and behaviour cloning.
+scoe_test(imitation_test SOURCES imitation/expert_test.cc
+  imitation/imitation_test.cc LIBS scoe_imitation scoe_eval)
 scoe_test(eval_test SOURCES eval/evaluator_test.cc eval/certify_test.cc
   eval/score_terms_test.cc eval/episode_trace_test.cc LIBS scoe_runner)
 scoe_test(runner_test SOURCES runner/local_runner_test.cc
