@@ -33,6 +33,7 @@ struct ImitateArgs {
   LayoutOptions layout;
   std::string out;
   std::string preset = "fast";
+  std::string config;
   std::string half = "training";
   std::optional<uint64_t> seed;
   std::optional<int> scenarios, dagger_rounds, dagger_scenarios, batch;
@@ -52,6 +53,11 @@ int RunImitate(const ImitateArgs& a) {
   }
   auto preset = DqnPreset(a.preset);
   if (!preset.ok()) return Fail(preset.status());
+  if (!a.config.empty()) {
+    DqnConfig overrides;
+    if (auto s = ReadTextProto(a.config, &overrides); !s.ok()) return Fail(s);
+    preset->MergeFrom(overrides);
+  }
   ImitationOptions o;
   o.half = *half;
   o.network = preset->network();
@@ -167,6 +173,9 @@ void AddImitateCommands(CLI::App& app) {
     cmd->add_option("--preset", a->preset,
                     "Learner preset whose network is trained: paper, "
                     "standard or fast (default; all share one network)");
+    cmd->add_option("--config", a->config,
+                    "DqnConfig textproto whose network overrides the "
+                    "preset's (its other fields are not used)");
     cmd->add_option("--half", a->half,
                     "Scenarios trained on: training (default: the half whose "
                     "split hash is even) or all");

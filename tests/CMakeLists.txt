@@ -51,6 +51,10 @@ add_dependencies(cli_domain_test scoe)
 # `scoe certify` end to end on a small layout.
 scoe_test(cli_certify_test SOURCES client/cli_certify_test.cc LIBS scoe_eval)
 add_dependencies(cli_certify_test scoe)
+# `scoe imitate` and `scoe certify-split` end to end on a small layout.
+scoe_test(cli_imitate_test SOURCES client/cli_imitate_test.cc
+  LIBS scoe_imitation scoe_base)
+add_dependencies(cli_imitate_test scoe)
 # Every numeric flag of scoe, scoe-server and scoe-worker, run as processes.
 scoe_test(cli_flags_test SOURCES client/cli_flags_test.cc LIBS absl::strings absl::str_format)
 add_dependencies(cli_flags_test scoe)

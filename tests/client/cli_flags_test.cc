@@ -77,6 +77,10 @@ std::vector<FlagCase> Table() {
       "train", "--layout", kMissing, "--out", kMissing, "--episodes", "1"};
   const std::vector<std::string> eval = {"eval", "--model", kMissing};
   const std::vector<std::string> certify = {"certify", "--model", kMissing};
+  const std::vector<std::string> certify_split = {"certify-split", "--model",
+                                                  kMissing};
+  const std::vector<std::string> imitate = {"imitate", "--layout", kMissing,
+                                            "--out", TempPath("model.pb")};
   const std::vector<std::string> run = {"run", "--config", kMissing, "--out",
                                         TempPath("out")};
   const std::vector<std::string> compare = {"compare", "--config", kMissing,
@@ -109,6 +113,18 @@ std::vector<FlagCase> Table() {
       {scoe, certify, "--worst", Kind::kInt, 0, 100000},
       {scoe, certify, "--threads", Kind::kInt, 1, 1024},
       {scoe, certify, "--batch", Kind::kInt, 1, 10000},
+      {scoe, certify_split, "--worst", Kind::kInt, 0, 100000},
+      {scoe, certify_split, "--threads", Kind::kInt, 1, 1024},
+      {scoe, certify_split, "--batch", Kind::kInt, 1, 10000},
+      {scoe, imitate, "--seed", Kind::kUint64, 0, u64max},
+      {scoe, imitate, "--max-steps", Kind::kInt, 1, 10000},
+      {scoe, imitate, "--scenarios", Kind::kInt, 1, 10000000},
+      {scoe, imitate, "--steps", Kind::kInt, 0, 10000000000},
+      {scoe, imitate, "--dagger-rounds", Kind::kInt, 0, 1000},
+      {scoe, imitate, "--dagger-scenarios", Kind::kInt, 1, 10000000},
+      {scoe, imitate, "--dagger-steps", Kind::kInt, 0, 10000000000},
+      {scoe, imitate, "--batch", Kind::kInt, 1, 4096},
+      {scoe, imitate, "--learning-rate", Kind::kDouble, 1e-8, 1},
       {scoe, compare, "--seeds", Kind::kUint64, 0, u64max},
       {scoe, compare, "--threads", Kind::kInt, 1, 1024},
       {scoe, watch, "--reconnect-seconds", Kind::kDouble, 0, 86400},
