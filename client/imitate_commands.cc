@@ -38,7 +38,7 @@ struct ImitateArgs {
   std::optional<uint64_t> seed;
   std::optional<int> scenarios, dagger_rounds, dagger_scenarios, batch;
   std::optional<int64_t> steps, dagger_steps;
-  std::optional<double> learning_rate;
+  std::optional<double> learning_rate, final_learning_rate;
 };
 
 int RunImitate(const ImitateArgs& a) {
@@ -69,6 +69,7 @@ int RunImitate(const ImitateArgs& a) {
   if (a.dagger_steps) o.dagger_steps = *a.dagger_steps;
   if (a.batch) o.batch = *a.batch;
   if (a.learning_rate) o.learning_rate = *a.learning_rate;
+  if (a.final_learning_rate) o.final_learning_rate = *a.final_learning_rate;
   std::printf(
       "round rolled_out successes optimal added_states data_size mean_loss "
       "train_accuracy seconds\n");
@@ -203,6 +204,11 @@ void AddImitateCommands(CLI::App& app) {
                      "Minibatch size, 1..4096 (default 64)");
     flags::AddNumber(cmd, "--learning-rate", &a->learning_rate, 1e-8, 1.0,
                      "Adam learning rate, 1e-8..1 (default 0.001)");
+    flags::AddNumber(cmd, "--final-learning-rate", &a->final_learning_rate,
+                     1e-8, 1.0,
+                     "The last DAgger round's learning rate, 1e-8..1; the "
+                     "rounds between decay geometrically (default: "
+                     "--learning-rate throughout)");
     SetRunner(cmd, [a]() { return RunImitate(*a); });
   }
   {

@@ -109,6 +109,12 @@ absl::Status ValidateImitationOptions(const ImitationOptions& o) {
   check.Range("dagger-scenarios", o.dagger_scenarios, 1, 1e7);
   check.Range("dagger-steps", static_cast<double>(o.dagger_steps), 0, 1e10);
   check.Range("batch", o.batch, 1, 4096);
+  if (!(o.final_learning_rate == 0 ||
+        (o.final_learning_rate > 0 && o.final_learning_rate <= 1))) {
+    check.Add(absl::InvalidArgumentError(absl::StrCat(
+        "--final-learning-rate: ", o.final_learning_rate,
+        " is out of range (allowed 0 for none, or above 0 to 1)")));
+  }
   if (!(o.learning_rate > 0 && o.learning_rate <= 1)) {
     check.Add(absl::InvalidArgumentError(
         absl::StrCat("--learning-rate: ", o.learning_rate,
@@ -199,6 +205,20 @@ absl::StatusOr<ImitationResult> TrainImitation(
   ac.learning_rate = static_cast<float>(o.learning_rate);
   ac.epsilon = 1e-7f;
   nn::Adam adam(net.num_params(), ac);
+  // The round's learning rate: a fresh Adam with the old one's moments.
+  auto set_rate = [&](int round) {
+    if (o.final_learning_rate <= 0 || o.dagger_rounds == 0) return;
+    nn::AdamConfig rc = ac;
+    rc.learning_rate = static_cast<float>(
+        o.learning_rate *
+        std::pow(o.final_learning_rate / o.learning_rate,
+                 static_cast<double>(round) / o.dagger_rounds));
+    nn::Adam next(net.num_params(), rc);
+    std::copy(adam.m().begin(), adam.m().end(), next.m().begin());
+    std::copy(adam.v().begin(), adam.v().end(), next.v().begin());
+    next.set_step(adam.step());
+    adam = std::move(next);
+  };
   net.Reserve(o.batch, /*backward=*/true);
   Rng batches = Rng::Derive(o.seed, "imitate-batches");
   Rng sample = Rng::Derive(o.seed, "imitate-accuracy");
@@ -289,6 +309,7 @@ absl::StatusOr<ImitationResult> TrainImitation(
     }
     r.added_states = static_cast<int64_t>(data.size() - before);
     r.data_size = static_cast<int64_t>(data.size());
+    set_rate(round);
     r.mean_loss = train(o.dagger_steps);
     r.train_accuracy = accuracy();
     r.seconds = seconds();

@@ -46,6 +46,11 @@ struct ImitationOptions {
   // Minibatch size, 1..4096; Adam learning rate, (0, 1].
   int batch = 64;
   double learning_rate = 1e-3;
+  // With dagger_rounds > 0 and a final rate in (0, 1]: round r trains at
+  // learning_rate * (final / learning_rate)^(r / dagger_rounds), so the
+  // last round at the final rate (Adam's moments carry over). 0 (default):
+  // learning_rate throughout.
+  double final_learning_rate = 0;
 };
 
 // The options' ranges; the error names the option.

@@ -125,6 +125,7 @@ std::vector<FlagCase> Table() {
       {scoe, imitate, "--dagger-steps", Kind::kInt, 0, 10000000000},
       {scoe, imitate, "--batch", Kind::kInt, 1, 4096},
       {scoe, imitate, "--learning-rate", Kind::kDouble, 1e-8, 1},
+      {scoe, imitate, "--final-learning-rate", Kind::kDouble, 1e-8, 1},
       {scoe, compare, "--seeds", Kind::kUint64, 0, u64max},
       {scoe, compare, "--threads", Kind::kInt, 1, 1024},
       {scoe, watch, "--reconnect-seconds", Kind::kDouble, 0, 86400},

@@ -142,6 +142,24 @@ TEST(ImitationTest, DaggerAddsTheStatesOfNonOptimalEpisodes) {
   EXPECT_GE(round.added_states, (round.rolled_out - round.optimal) * 5);
 }
 
+// The learning-rate decay: at a final rate equal to the first, the rounds'
+// fresh Adams carry the moments exactly (the same bytes as no decay); a
+// lower final rate changes the result.
+TEST(ImitationTest, LearningRateDecayCarriesAdamsMoments) {
+  const FactoryLayout l = TinyLayout();
+  ImitationOptions o = Small();
+  auto constant = TrainImitation(l, o);
+  o.final_learning_rate = o.learning_rate;
+  auto same = TrainImitation(l, o);
+  o.final_learning_rate = o.learning_rate / 100;
+  auto decayed = TrainImitation(l, o);
+  ASSERT_TRUE(constant.ok() && same.ok() && decayed.ok());
+  EXPECT_EQ(constant->model.SerializeAsString(),
+            same->model.SerializeAsString());
+  EXPECT_NE(constant->model.SerializeAsString(),
+            decayed->model.SerializeAsString());
+}
+
 TEST(ImitationTest, OptionsAreValidatedByName) {
   const FactoryLayout l = TinyLayout();
   struct Case {
@@ -153,6 +171,8 @@ TEST(ImitationTest, OptionsAreValidatedByName) {
       {"--batch", [](ImitationOptions* o) { o->batch = 0; }},
       {"--dagger-rounds", [](ImitationOptions* o) { o->dagger_rounds = -1; }},
       {"--learning-rate", [](ImitationOptions* o) { o->learning_rate = 0; }},
+      {"--final-learning-rate",
+       [](ImitationOptions* o) { o->final_learning_rate = 2; }},
       {"dqn.network.filters",
        [](ImitationOptions* o) { o->network.set_filters(0); }},
   };
