@@ -17,8 +17,11 @@ scoe_test(domain_test SOURCES
   domain/scenario_index_cache_test.cc LIBS scoe_domain)
 scoe_test(learner_test SOURCES
   learner/dqn_test.cc learner/dqn_golden_test.cc learner/dqn_options_test.cc
-  learner/loop_rule_test.cc
+  learner/loop_rule_test.cc learner/munchausen_test.cc
   LIBS scoe_runner)
+# The planner as a teacher, the sealed split and behaviour cloning.
+scoe_test(imitation_test SOURCES imitation/expert_test.cc
+  imitation/imitation_test.cc LIBS scoe_imitation scoe_eval)
 scoe_test(eval_test SOURCES eval/evaluator_test.cc eval/certify_test.cc
   eval/score_terms_test.cc eval/episode_trace_test.cc LIBS scoe_runner)
 scoe_test(runner_test SOURCES runner/local_runner_test.cc
@@ -49,6 +52,10 @@ add_dependencies(cli_domain_test scoe)
 # `scoe certify` end to end on a small layout.
 scoe_test(cli_certify_test SOURCES client/cli_certify_test.cc LIBS scoe_eval)
 add_dependencies(cli_certify_test scoe)
+# `scoe imitate` and `scoe certify-split` end to end on a small layout.
+scoe_test(cli_imitate_test SOURCES client/cli_imitate_test.cc
+  LIBS scoe_imitation scoe_base)
+add_dependencies(cli_imitate_test scoe)
 # Every numeric flag of scoe, scoe-server and scoe-worker, run as processes.
 scoe_test(cli_flags_test SOURCES client/cli_flags_test.cc LIBS absl::strings absl::str_format)
 add_dependencies(cli_flags_test scoe)
