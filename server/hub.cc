@@ -119,6 +119,7 @@ absl::Status Hub::LoadJob(const std::string& id) {
       job->boundary_saved = job->coord->boundaries();
       job->learner_saved = cp.model_version();
       job->meta.set_restarts(job->meta.restarts() + 1);
+      absl::MutexLock model_lock(&job->model_mu);
       job->model = job->coord->shared_model();
       job->ran_here = true;
       Log("scoe-server",
@@ -254,8 +255,12 @@ void Hub::SaveCheckpoint(Job& job) {
 void Hub::Pump(Job& job) {
   if (!job.coord || job.meta.state() != v1::JOB_STATE_RUNNING) return;
   Coordinator& c = *job.coord;
-  // Shared with the coordinator, not copied: a new version is a new object.
-  job.model = c.shared_model();
+  {
+    // Shared with the coordinator, not copied: a new version is a new
+    // object.
+    absl::MutexLock model_lock(&job.model_mu);
+    job.model = c.shared_model();
+  }
   if (c.boundaries() != job.boundary_saved) SaveCheckpoint(job);
   if (c.done()) {
     EndJob(job);

@@ -219,7 +219,10 @@ absl::StatusOr<std::shared_ptr<const Model>> Hub::CurrentModel(
   Job& job = **found;
   {
     absl::MutexLock job_lock(&job.mu);
-    if (job.model != nullptr) return job.model;
+    {
+      absl::MutexLock model_lock(&job.model_mu);
+      if (job.model != nullptr) return job.model;
+    }
     if (job.meta.state() != v1::JOB_STATE_SUCCEEDED) {
       return absl::FailedPreconditionError(absl::StrCat(
           "job ", job.id, " is ", rpc::JobStateName(job.meta.state()),
@@ -236,7 +239,7 @@ absl::StatusOr<std::shared_ptr<const Model>> Hub::CurrentModel(
   if (!model->ParseFromString(*bytes)) {
     return absl::DataLossError(absl::StrCat(path, ": not a Model"));
   }
-  absl::MutexLock job_lock(&job.mu);
+  absl::MutexLock model_lock(&job.model_mu);
   if (job.model == nullptr) job.model = model;
   return job.model;
 }
@@ -309,7 +312,10 @@ bool Hub::StartNext() {
 void Hub::Requeue(Job& job, const JobSpec& spec) {
   DropWork(job);
   job.coord.reset();
-  job.model.reset();
+  {
+    absl::MutexLock model_lock(&job.model_mu);
+    job.model.reset();
+  }
   job.issued.clear();
   job.meta.set_state(v1::JOB_STATE_QUEUED);
   job.meta.clear_error();

@@ -432,7 +432,7 @@ absl::StatusOr<std::shared_ptr<const Model>> Hub::ModelAt(
   auto found = LookUp(req.job_id());
   if (!found.ok()) return found.status();
   Job& job = **found;
-  absl::MutexLock job_lock(&job.mu);
+  absl::MutexLock model_lock(&job.model_mu);
   if (job.model == nullptr || job.model->version() != req.version()) {
     return absl::FailedPreconditionError(
         absl::StrCat("job ", job.id, ": model version ", req.version(),

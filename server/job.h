@@ -68,8 +68,12 @@ struct Job {
   int64_t duplicates ABSL_GUARDED_BY(mu) = 0;
   int64_t expired ABSL_GUARDED_BY(mu) = 0;
   int64_t leased ABSL_GUARDED_BY(mu) = 0;
+  // Guards `model` alone, so that a model fetch (GetModel, on one of gRPC's
+  // callback threads) never waits for `mu`, which a completion holds while
+  // it breeds or checkpoints. Taken after `mu`, never before.
+  absl::Mutex model_mu ABSL_ACQUIRED_AFTER(mu);
   // The current model version.
-  std::shared_ptr<const Model> model ABSL_GUARDED_BY(mu);
+  std::shared_ptr<const Model> model ABSL_GUARDED_BY(model_mu);
   // Progress already counted in metrics.episodes / metrics.evaluations.
   int64_t episodes_counted ABSL_GUARDED_BY(mu) = 0;
   int64_t evals_counted ABSL_GUARDED_BY(mu) = 0;
