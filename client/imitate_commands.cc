@@ -44,9 +44,9 @@ struct ImitateArgs {
 int RunImitate(const ImitateArgs& a) {
   auto layout = a.layout.Load();
   if (!layout.ok()) return Fail(layout.status());
-  auto half = ParseHalf(a.half);
+  auto half = ParseHalfSelection(a.half);
   if (!half.ok()) return Fail(half.status());
-  if (*half == Half::kSealed) {
+  if (*half == HalfSelection::kSealed) {
     return Fail(absl::InvalidArgumentError(
         "--half: 'sealed' (allowed: training, all; the sealed half is kept "
         "for testing)"));
@@ -119,12 +119,13 @@ int RunCertifySplit(const CertifySplitArgs& a) {
   const std::vector<EpisodeOutcome> outcomes = EvaluateAll(
       *layout, *net, *masks, threads, a.batch.value_or(500), nullptr);
   std::string json = "{\n";
-  for (Half half : {Half::kAll, Half::kTraining, Half::kSealed}) {
+  for (HalfSelection half : {HalfSelection::kAll, HalfSelection::kTraining,
+                             HalfSelection::kSealed}) {
     std::vector<uint64_t> m;
     std::vector<int> opt;
     std::vector<EpisodeOutcome> out;
     for (size_t i = 0; i < masks->size(); ++i) {
-      if (!InHalf(half, (*masks)[i])) continue;
+      if (!InSelection(half, (*masks)[i])) continue;
       m.push_back((*masks)[i]);
       opt.push_back((*optima)[i]);
       out.push_back(outcomes[i]);
@@ -144,11 +145,11 @@ int RunCertifySplit(const CertifySplitArgs& a) {
           !s.ok()) {
         return Fail(absl::InternalError(s.ToString()));
       }
-      absl::StrAppend(&json, half == Half::kAll ? "" : ",\n", "\"",
-                      HalfName(half), "\": ", text);
+      absl::StrAppend(&json, half == HalfSelection::kAll ? "" : ",\n", "\"",
+                      SelectionName(half), "\": ", text);
     } else {
       std::printf("%-8s %7d scenarios  %7d successes  %6d failed  %.4f%%\n",
-                  HalfName(half).c_str(), report.scenarios(),
+                  SelectionName(half).c_str(), report.scenarios(),
                   report.successes(), report.failed(),
                   100.0 * report.success_rate());
     }

@@ -179,10 +179,11 @@ absl::StatusOr<ImitationResult> TrainImitation(
   }
 
   std::vector<uint64_t> pool =
-      MasksInHalf(o.half, ScenarioSpace(layout).EnumerateMasks());
+      MasksInSelection(o.half, ScenarioSpace(layout).EnumerateMasks());
   if (pool.empty()) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "the layout has no valid scenario in the ", HalfName(o.half), " half"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("the layout has no valid scenario in the ",
+                     SelectionName(o.half), " half"));
   }
   Rng order = Rng::Derive(o.seed, "imitate-scenarios");
   for (size_t i = pool.size() - 1; i > 0; --i) {

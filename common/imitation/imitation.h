@@ -28,7 +28,7 @@ namespace scoe {
 struct ImitationOptions {
   uint64_t seed = 1;
   // Scenarios are drawn from this half of the layout's valid scenarios.
-  Half half = Half::kTraining;
+  HalfSelection half = HalfSelection::kTraining;
   // The network (resolved as DqnConfig.network is; default: the presets').
   NetworkSpec network;
   // Scenarios whose optimal trajectories seed the data set; >= 1.

@@ -4,50 +4,43 @@
 
 namespace scoe {
 
-uint64_t SplitHash(uint64_t mask) {
-  uint64_t z = mask + 0x9E3779B97F4A7C15ULL;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  z ^= z >> 31;
-  return z;
-}
-
-absl::StatusOr<Half> ParseHalf(absl::string_view name) {
-  if (name == "training") return Half::kTraining;
-  if (name == "sealed") return Half::kSealed;
-  if (name == "all") return Half::kAll;
+absl::StatusOr<HalfSelection> ParseHalfSelection(absl::string_view name) {
+  if (name == "training") return HalfSelection::kTraining;
+  if (name == "sealed") return HalfSelection::kSealed;
+  if (name == "all") return HalfSelection::kAll;
   return absl::InvalidArgumentError(
       absl::StrCat("--half: '", name, "' (allowed: training, sealed, all)"));
 }
 
-std::string HalfName(Half half) {
-  switch (half) {
-    case Half::kTraining:
+std::string SelectionName(HalfSelection s) {
+  switch (s) {
+    case HalfSelection::kTraining:
       return "training";
-    case Half::kSealed:
+    case HalfSelection::kSealed:
       return "sealed";
-    case Half::kAll:
+    case HalfSelection::kAll:
       return "all";
   }
   return "all";
 }
 
-bool InHalf(Half half, uint64_t mask) {
-  switch (half) {
-    case Half::kTraining:
-      return InTrainingHalf(mask);
-    case Half::kSealed:
-      return !InTrainingHalf(mask);
-    case Half::kAll:
+bool InSelection(HalfSelection s, uint64_t mask) {
+  switch (s) {
+    case HalfSelection::kTraining:
+      return HalfOf(mask) == Half::kTraining;
+    case HalfSelection::kSealed:
+      return HalfOf(mask) == Half::kSealed;
+    case HalfSelection::kAll:
       return true;
   }
   return true;
 }
 
-std::vector<uint64_t> MasksInHalf(Half half, absl::Span<const uint64_t> masks) {
+std::vector<uint64_t> MasksInSelection(HalfSelection s,
+                                       absl::Span<const uint64_t> masks) {
   std::vector<uint64_t> out;
   for (uint64_t m : masks) {
-    if (InHalf(half, m)) out.push_back(m);
+    if (InSelection(s, m)) out.push_back(m);
   }
   return out;
 }

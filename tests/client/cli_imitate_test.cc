@@ -123,7 +123,8 @@ TEST_F(CliImitateTest, ClonedModelIsCertifiedAndTheHalvesAddUp) {
   ASSERT_TRUE(layout.ok());
   const auto masks = ScenarioSpace(*layout).EnumerateMasks();
   EXPECT_EQ(training.scenarios(),
-            static_cast<int>(MasksInHalf(Half::kTraining, masks).size()));
+            static_cast<int>(
+                MasksInSelection(HalfSelection::kTraining, masks).size()));
   EXPECT_GT(training.scenarios(), 0);
   EXPECT_GT(sealed.scenarios(), 0);
 }

@@ -31,25 +31,25 @@ TEST(ScenarioSplitTest, HashMatchesTheRuleOnFixedMasks) {
   EXPECT_EQ(SplitHash(1), 0x910a2dec89025cc1ULL);
   const uint64_t m = (1ULL << 10) | (1ULL << 20) | (1ULL << 30) | (1ULL << 40);
   EXPECT_EQ(SplitHash(m), 0x2d486601f1db9176ULL);
-  EXPECT_FALSE(InTrainingHalf(0));
-  EXPECT_TRUE(InTrainingHalf(m));
+  EXPECT_FALSE((HalfOf(0) == Half::kTraining));
+  EXPECT_TRUE((HalfOf(m) == Half::kTraining));
 }
 
 TEST(ScenarioSplitTest, HalvesPartitionTheDefaultSpace) {
   const FactoryLayout l = Default();
   const std::vector<uint64_t> all = ScenarioSpace(l).EnumerateMasks();
-  const auto training = MasksInHalf(Half::kTraining, all);
-  const auto sealed = MasksInHalf(Half::kSealed, all);
-  EXPECT_EQ(MasksInHalf(Half::kAll, all).size(), all.size());
+  const auto training = MasksInSelection(HalfSelection::kTraining, all);
+  const auto sealed = MasksInSelection(HalfSelection::kSealed, all);
+  EXPECT_EQ(MasksInSelection(HalfSelection::kAll, all).size(), all.size());
   EXPECT_EQ(training.size() + sealed.size(), all.size());
   // About half each (a binomial(229765, 1/2) is within 1% of half).
   EXPECT_NEAR(static_cast<double>(training.size()) / all.size(), 0.5, 0.01);
-  for (uint64_t mask : sealed) ASSERT_FALSE(InTrainingHalf(mask));
-  auto bad = ParseHalf("test");
+  for (uint64_t mask : sealed) ASSERT_FALSE((HalfOf(mask) == Half::kTraining));
+  auto bad = ParseHalfSelection("test");
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.status().message().find("allowed: training, sealed, all"),
             absl::string_view::npos);
-  EXPECT_EQ(*ParseHalf("sealed"), Half::kSealed);
+  EXPECT_EQ(*ParseHalfSelection("sealed"), HalfSelection::kSealed);
 }
 
 // --- the expert --------------------------------------------------------------

@@ -76,7 +76,7 @@ ImitationOptions Small() {
   o.network.set_filters(8);
   o.network.set_padding("same");
   o.network.set_dense_units(32);
-  o.half = Half::kAll;
+  o.half = HalfSelection::kAll;
   o.scenarios = 6;
   o.steps = 600;
   o.dagger_rounds = 2;
