@@ -106,9 +106,13 @@ uint64_t ScenarioSpace::Reachable(uint64_t obstacles) const {
   const FactoryLayout& l = *layout_;
   const uint64_t free = l.AllCells() & ~obstacles & ~l.ws_mask;
   const int c = l.cols;
+  // A row of 64 cells (a 1 x 64 layout) has no row above or below it; a
+  // shift by 64 would be undefined.
+  auto up = [c](uint64_t m) { return c < 64 ? m >> c : 0; };
+  auto down = [c](uint64_t m) { return c < 64 ? m << c : 0; };
   uint64_t reach = (1ULL << l.start) & free;
   while (true) {
-    uint64_t next = reach | (reach >> c) | (reach << c) |
+    uint64_t next = reach | up(reach) | down(reach) |
                     ((reach & not_first_col_) >> 1) |
                     ((reach & not_last_col_) << 1);
     next &= free;

@@ -138,6 +138,26 @@ TEST(ScenarioTest, UnreachableTypeOnACustomLayout) {
   EXPECT_TRUE(space.Check(*ParseScenario(*l, "0,2;1,1")).ok());
 }
 
+// A single row of 64 cells (the most a layout has): moving a row up or down
+// leaves the grid, and the flood fill must not shift by 64 (the layout
+// fuzzer found that undefined shift).
+TEST(ScenarioTest, ReachableOnOneRowOfSixtyFourCells) {
+  auto l = ParseLayout(
+      "rows: 1 cols: 64 start { x: 0 y: 1 } num_obstacles: 4\n"
+      "workstations { type: \"A\" cell { x: 0 y: 6 } }\n"
+      "items { start_workstation: 0 sequence: \"A\" }\n",
+      "test");
+  ASSERT_TRUE(l.ok()) << l.status();
+  ScenarioSpace space(*l);
+  // Nothing in the way: y = 0..5, up to the workstation, which walls the
+  // row (a workstation is not a free cell).
+  EXPECT_EQ(space.Reachable(0), 0b111111ULL);
+  // An obstacle at y = 3 cuts the row: only y = 0..2 are reachable.
+  EXPECT_EQ(space.Reachable(1ULL << 3), 0b111ULL);
+  EXPECT_FALSE(space.Finishable(1ULL << 3));
+  EXPECT_TRUE(space.Finishable(1ULL << 40));
+}
+
 TEST(ScenarioTest, WrongNumberOfObstacles) {
   Scenario s = Parse("0,0;0,1;0,2;0,3");
   s.size = 3;
