@@ -16,7 +16,7 @@ set_tests_properties(deploy.compose PROPERTIES LABELS compose TIMEOUT 1800
 add_test(NAME deploy.multihost
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/multihost_test.sh ${CMAKE_BINARY_DIR}
     ${CMAKE_SOURCE_DIR})
-set_tests_properties(deploy.multihost PROPERTIES LABELS multihost TIMEOUT 900
+set_tests_properties(deploy.multihost PROPERTIES LABELS multihost TIMEOUT 1200
   SKIP_RETURN_CODE 77 COST 5000)
 
 # The chaos test (tests/deploy/chaos_test.py, docs/testing.md): a seeded

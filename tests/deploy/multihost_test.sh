@@ -80,13 +80,15 @@ if ip netns exec "scoe-ev1-$tag" "$scoe" list --server 10.213.3.1:50051 >/dev/nu
 fi
 
 # The quick job in units of two scenarios and with a larger test set, so that
-# evaluation phases last seconds and keep both evaluators leasing: a cut
-# during one then catches ev1 holding a unit. (Results do not depend on the
+# each test-set snapshot is 2,000 units and lasts seconds with both
+# evaluators leasing: a cut during one then catches ev1 holding units.
+# (Evaluators lease 16 units per call and a 1,000-scenario snapshot was over
+# before a status call could see it under load. Results do not depend on the
 # unit size; the reference runs the same spec.)
 cat >"$work/spec.textproto" <<'SPEC'
 preset: "quick"
 eval_unit_size: 2
-eval { test_count: 1000 }
+eval { test_count: 4000 }
 SPEC
 job=$(client submit --config "$work/spec.textproto" --seed 1 | tail -n 1)
 log "submitted $job"
@@ -97,17 +99,26 @@ pids+=("$ref_pid")
 
 status() { client status "$job"; }
 expired() { status | sed -n 's/.* \([0-9]*\) leases expired.*/\1/p'; }
-evaluating() { status | grep -Eq 'phase (snapshot|generation|reevaluate)' && grep -q 'ev1' "$work/server.log"; }
-# Cut ev1's link until the server gives one of its leases up. If ev1 held no
-# unit at that moment, restore, give it 5 s to reconnect and take one, and
-# cut again (bounded). The server creates a job's coordinator after Submit
-# returns, so the first units appear a moment after the job id: the first
-# cut waits 2 s for ev1 to hold some.
+# An evaluation phase with units still queued (so evaluators are leasing for
+# a while yet), once ev1 has registered.
+evaluating() {
+  local st queued
+  st=$(status) || return 1
+  grep -Eq 'phase (snapshot|generation|reevaluate)' <<<"$st" || return 1
+  queued=$(sed -n 's/^ *units: \([0-9]*\) queued.*/\1/p' <<<"$st")
+  [ "${queued:-0}" -ge 100 ] && grep -q 'ev1' "$work/server.log"
+}
+# Cut ev1's link, during an evaluation phase with units queued, until the
+# server gives one of its leases up. If ev1 held no unit at that moment,
+# restore, give it 5 s to reconnect, and cut again (bounded).
 cut_ok=""
 for attempt in 1 2 3 4 5 6 7 8; do
-  # Phases change within a second: poll fast.
-  for _ in $(seq 6000); do evaluating && break; sleep 0.1; done
-  [ "$attempt" -gt 1 ] || sleep 2
+  # Phases change within a second: poll fast (bounded: the job ends first).
+  for _ in $(seq 1500); do
+    evaluating && break
+    status | grep -q 'succeeded' && break
+    sleep 0.1
+  done
   before=$(expired)
   ip -n "$srv" link set "sv${tag}2" down
   log "cut ev1's link (attempt $attempt, $before leases expired so far)"
