@@ -135,4 +135,34 @@ CertifyReport CertifyReducer::Report(const FactoryLayout& layout,
   return r;
 }
 
+int CertifyUnitSize(const EvalProtocol& ev) {
+  return ev.has_certify_unit_size() ? ev.certify_unit_size() : kCertifyUnitSize;
+}
+
+CertifyRun::CertifyRun(absl::Span<const uint64_t> masks, int unit_size,
+                       int64_t model_version, int64_t* next_unit_id,
+                       std::vector<WorkUnit>* ready)
+    : reducer_(
+          static_cast<int64_t>(masks.size()),
+          PlanCertifyUnits(static_cast<int64_t>(masks.size()), unit_size)) {
+  for (int k = 0; k < reducer_.units(); ++k) {
+    WorkUnit u;
+    u.set_unit_id((*next_unit_id)++);
+    *u.mutable_eval() =
+        MakeCertifyUnit(masks, reducer_.range(k), model_version);
+    unit_of_[u.unit_id()] = k;
+    ready->push_back(std::move(u));
+  }
+}
+
+absl::Status CertifyRun::Add(int64_t unit_id, const EvalResult& result,
+                             absl::string_view what) {
+  auto it = unit_of_.find(unit_id);
+  if (it == unit_of_.end()) {
+    return absl::InternalError(
+        absl::StrCat("unit ", unit_id, " is not a ", what, " unit"));
+  }
+  return reducer_.Add(it->second, result);
+}
+
 }  // namespace scoe

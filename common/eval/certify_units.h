@@ -12,7 +12,9 @@
 #include <string>
 #include <vector>
 
+#include "absl/container/flat_hash_map.h"
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 #include "absl/types/span.h"
 #include "common/domain/layout.h"
 #include "common/domain/scenario_index.h"
@@ -103,6 +105,30 @@ class CertifyReducer {
   std::vector<bool> have_;
   int stored_ = 0;
   int64_t loop_cuts_ = 0;
+};
+
+// eval.certify_unit_size, or kCertifyUnitSize when it is unset.
+int CertifyUnitSize(const EvalProtocol& ev);
+
+// One certification of `masks` run as units by a job's phase: the plan's
+// units, numbered from `*next_unit_id` (which it advances) and appended to
+// `*ready`, and the reducer of their results, found by unit id. Used by the
+// certify phase and by the counterexample curriculum's passes.
+class CertifyRun {
+ public:
+  CertifyRun(absl::Span<const uint64_t> masks, int unit_size,
+             int64_t model_version, int64_t* next_unit_id,
+             std::vector<WorkUnit>* ready);
+
+  // Stores the result of unit `unit_id`: InternalError naming `what` (the
+  // phase) for a unit not of this run, else as CertifyReducer::Add.
+  absl::Status Add(int64_t unit_id, const EvalResult& result,
+                   absl::string_view what);
+  const CertifyReducer& reducer() const { return reducer_; }
+
+ private:
+  CertifyReducer reducer_;
+  absl::flat_hash_map<int64_t, int> unit_of_;
 };
 
 }  // namespace scoe

@@ -37,31 +37,13 @@ bool CertifyPhase::Due(const JobState& job) {
 }
 
 void CertifyPhase::Enter(JobState& job) {
-  const EvalProtocol& ev = job.spec.eval();
-  std::vector<CertifyRange> plan = PlanCertifyUnits(
-      space_->masks.size(),
-      ev.has_certify_unit_size() ? ev.certify_unit_size() : kCertifyUnitSize);
-  unit_of_.clear();
-  for (size_t k = 0; k < plan.size(); ++k) {
-    WorkUnit u;
-    u.set_unit_id(job.next_unit_id++);
-    *u.mutable_eval() =
-        MakeCertifyUnit(space_->masks, plan[k], job.model_version);
-    unit_of_[u.unit_id()] = static_cast<int>(k);
-    job.ready.push_back(std::move(u));
-  }
-  reducer_ =
-      std::make_unique<CertifyReducer>(space_->masks.size(), std::move(plan));
+  run_.emplace(space_->masks, CertifyUnitSize(job.spec.eval()),
+               job.model_version, &job.next_unit_id, &job.ready);
 }
 
 absl::Status CertifyPhase::Accept(const WorkUnit& unit,
                                   const UnitResult& result, JobState& job) {
-  auto it = unit_of_.find(unit.unit_id());
-  if (it == unit_of_.end()) {
-    return absl::InternalError(
-        absl::StrCat("unit ", unit.unit_id(), " is not a certify unit"));
-  }
-  return reducer_->Add(it->second, result.eval());
+  return run_->Add(unit.unit_id(), result.eval(), "certify");
 }
 
 void CertifyPhase::Finish(JobState& job, double seconds) {
@@ -71,8 +53,8 @@ void CertifyPhase::Finish(JobState& job, double seconds) {
     index.emplace(ScenarioIndex::FromEnumeration(job.layout, space_->masks));
   }
   const CertifyReport r =
-      reducer_->Report(job.layout, space_->masks, space_->optima, worst_,
-                       index ? &*index : nullptr);
+      run_->reducer().Report(job.layout, space_->masks, space_->optima, worst_,
+                             index ? &*index : nullptr);
   last_ = r;
   last_.set_model_version(job.model_version);
   last_.set_model_episodes(job.episodes);
@@ -81,7 +63,7 @@ void CertifyPhase::Finish(JobState& job, double seconds) {
   if (auto net = NetworkFromModel(*job.model, job.layout); net.ok()) {
     *last_.mutable_atlas() =
         BuildFailureAtlas(job.layout, *net, space_->masks, space_->optima,
-                          reducer_->outcomes(), kAtlasWorst);
+                          run_->reducer().outcomes(), kAtlasWorst);
   }
   CurvePoint& p = job.curve.back();
   p.set_whole_space_success_rate(r.success_rate());
@@ -100,7 +82,7 @@ void CertifyPhase::Finish(JobState& job, double seconds) {
     p.set_sealed_failed(split.sealed().failed());
     // The curriculum's share of the agent's true failures: of its distinct
     // levels, how many fail now.
-    const std::vector<EpisodeOutcome>& o = reducer_->outcomes();
+    const std::vector<EpisodeOutcome>& o = run_->reducer().outcomes();
     absl::flat_hash_set<uint64_t> failing;
     for (size_t i = 0; i < o.size(); ++i) {
       if (!o[i].success) failing.insert(space_->masks[i]);
@@ -111,9 +93,8 @@ void CertifyPhase::Finish(JobState& job, double seconds) {
     for (uint64_t m : members) held += failing.contains(m);
     p.set_members_failing(held);
   }
-  if (listener_) listener_(job, *space_, reducer_->outcomes());
-  reducer_.reset();
-  unit_of_.clear();
+  if (listener_) listener_(job, *space_, run_->reducer().outcomes());
+  run_.reset();
 }
 
 void CertifyPhase::Save(JobCheckpoint* out) const {

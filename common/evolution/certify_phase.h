@@ -10,9 +10,9 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <vector>
 
-#include "absl/container/flat_hash_map.h"
 #include "absl/status/statusor.h"
 #include "common/eval/certify.h"
 #include "common/eval/certify_units.h"
@@ -59,8 +59,7 @@ class CertifyPhase final : public JobPhase {
   Listener listener_;
   std::shared_ptr<const WholeSpace> space_;
   // While the phase runs: the reducer and each unit id's index in its plan.
-  std::unique_ptr<CertifyReducer> reducer_;
-  absl::flat_hash_map<int64_t, int> unit_of_;
+  std::optional<CertifyRun> run_;
   CertifyReport last_;
   int worst_ = 0;
 };

@@ -19,9 +19,9 @@
 #include <algorithm>
 #include <memory>
 #include <numeric>
+#include <optional>
 #include <vector>
 
-#include "absl/container/flat_hash_map.h"
 #include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
@@ -194,33 +194,15 @@ class CounterexampleCurriculum final : public LevelCurriculum {
         levels_ =
             std::make_shared<const std::vector<uint64_t>>(*std::move(all));
       }
-      const EvalProtocol& ev = job.spec.eval();
-      std::vector<CertifyRange> plan = PlanCertifyUnits(
-          levels_->size(), ev.has_certify_unit_size() ? ev.certify_unit_size()
-                                                      : kCertifyUnitSize);
-      unit_of_.clear();
-      for (size_t k = 0; k < plan.size(); ++k) {
-        WorkUnit u;
-        u.set_unit_id(job.next_unit_id++);
-        *u.mutable_eval() =
-            MakeCertifyUnit(*levels_, plan[k], job.model_version);
-        unit_of_[u.unit_id()] = static_cast<int>(k);
-        job.ready.push_back(std::move(u));
-      }
-      reducer_ =
-          std::make_unique<CertifyReducer>(levels_->size(), std::move(plan));
+      run_.emplace(*levels_, CertifyUnitSize(job.spec.eval()),
+                   job.model_version, &job.next_unit_id, &job.ready);
     }
     absl::Status Accept(const WorkUnit& unit, const UnitResult& result,
                         JobState& job) override {
-      auto it = unit_of_.find(unit.unit_id());
-      if (it == unit_of_.end()) {
-        return absl::InternalError(absl::StrCat(
-            "unit ", unit.unit_id(), " is not a counterexample pass unit"));
-      }
-      return reducer_->Add(it->second, result.eval());
+      return run_->Add(unit.unit_id(), result.eval(), "counterexample pass");
     }
     void Finish(JobState& job, double seconds) override {
-      const std::vector<EpisodeOutcome>& o = reducer_->outcomes();
+      const std::vector<EpisodeOutcome>& o = run_->reducer().outcomes();
       std::vector<Played> played;
       played.reserve(o.size());
       for (size_t i = 0; i < o.size(); ++i) {
@@ -232,15 +214,13 @@ class CounterexampleCurriculum final : public LevelCurriculum {
                                        static_cast<int64_t>(o.size()));
       c_->state_.set_last_refresh(job.episodes);
       c_->Rebuild(job, std::move(played));
-      reducer_.reset();
-      unit_of_.clear();
+      run_.reset();
     }
 
    private:
     CounterexampleCurriculum* c_;
     std::shared_ptr<const std::vector<uint64_t>> levels_;
-    std::unique_ptr<CertifyReducer> reducer_;
-    absl::flat_hash_map<int64_t, int> unit_of_;
+    std::optional<CertifyRun> run_;
   };
 
   // The buffer's levels and fresh ones, played again.
