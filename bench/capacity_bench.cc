@@ -56,6 +56,7 @@
 #include <vector>
 
 #include "absl/container/flat_hash_map.h"
+#include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
@@ -164,19 +165,23 @@ class FromRecording final : public testing::Answerer {
   const Recording& rec_;
 };
 
-// VmHWM of the process, in MiB (0 if unreadable).
-double PeakRssMiB(pid_t pid) {
+// The number in field `name` ("VmHWM:", "Threads:") of /proc/PID/status (0
+// if unreadable).
+double StatusField(pid_t pid, absl::string_view name) {
   std::ifstream in(absl::StrCat("/proc/", pid, "/status"));
   std::string line;
   while (std::getline(in, line)) {
-    if (line.rfind("VmHWM:", 0) != 0) continue;
+    if (!absl::StartsWith(line, name)) continue;
     std::vector<std::string> f =
-        absl::StrSplit(line, ' ', absl::SkipWhitespace());
-    double kb = 0;
-    if (f.size() >= 2 && absl::SimpleAtod(f[1], &kb)) return kb / 1024;
+        absl::StrSplit(line, absl::ByAnyChar(" \t"), absl::SkipWhitespace());
+    double v = 0;
+    if (f.size() >= 2 && absl::SimpleAtod(f[1], &v)) return v;
   }
   return 0;
 }
+
+// VmHWM of the process, in MiB.
+double PeakRssMiB(pid_t pid) { return StatusField(pid, "VmHWM:") / 1024; }
 
 // curve.csv without the wall-clock column (train_seconds).
 std::string CurveScores(const std::string& csv) {
@@ -216,6 +221,7 @@ std::string Compare(const v1::FetchResultsResponse& got, const Reference& ref) {
 struct Measured {
   int evaluators = 0, jobs = 0, cpus = 0;
   double wall = 0, cpu = 0, busy_cpu = 0, busy_seconds = 0, rss_mib = 0;
+  int threads = 0;  // the server's most threads at once (sampled)
   int64_t units = 0, episodes = 0;
   double lease_p50 = 0, lease_p99 = 0, complete_p50 = 0, complete_p99 = 0;
 
@@ -271,11 +277,13 @@ Measured RunCell(const JobSpec& spec, const Recording& rec,
   struct Sample {
     double t, cpu;
     int64_t units;
+    int threads;
   };
   std::vector<Sample> samples;
   std::atomic<bool> sampling{true};
   const auto t0 = Clock::now();
-  samples.push_back({0, ProcessCpuSeconds(server.pid), 0});
+  samples.push_back({0, ProcessCpuSeconds(server.pid), 0,
+                     static_cast<int>(StatusField(server.pid, "Threads:"))});
   // The evaluators lease as scoe-worker does (up to 16 units, about 1,000
   // scenarios per response) and answer from the recording.
   testing::SimFleetOptions fleet_options;
@@ -291,7 +299,8 @@ Measured RunCell(const JobSpec& spec, const Recording& rec,
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
       const testing::SimFleet* f = started.load();
       samples.push_back(
-          {Since(t0), ProcessCpuSeconds(server.pid), f ? f->units() : 0});
+          {Since(t0), ProcessCpuSeconds(server.pid), f ? f->units() : 0,
+           static_cast<int>(StatusField(server.pid, "Threads:"))});
     }
   });
   const pid_t learner =
@@ -325,6 +334,8 @@ Measured RunCell(const JobSpec& spec, const Recording& rec,
   cell.cpus = cpus;
   cell.wall = samples.back().t - samples.front().t;
   cell.cpu = samples.back().cpu - samples.front().cpu;
+  for (const Sample& x : samples)
+    cell.threads = std::max(cell.threads, x.threads);
   for (size_t i = 1; i < samples.size(); ++i) {
     if (samples[i].units == samples[i - 1].units) continue;
     cell.busy_seconds += samples[i].t - samples[i - 1].t;
@@ -476,10 +487,11 @@ int Main(int argc, char** argv) {
       static_cast<long>(rec.train_units), Since(r0));
   std::printf("load average: %s; %d CPUs; median of %d\n",
               bench::LoadAverage().c_str(), ncpu, repeats);
-  std::printf("%5s %4s %4s | %9s %9s %8s %8s | %8s %9s | %13s %13s | %6s %6s\n",
-              "evals", "jobs", "cpus", "ms/1k ep", "busy", "us/unit", "ms/job",
-              "units/s", "episodes/s", "lease p50/99", "compl p50/99", "RSS MB",
-              "wall s");
+  std::printf(
+      "%5s %4s %4s | %9s %9s %8s %8s | %8s %9s | %13s %13s | %6s %4s %6s\n",
+      "evals", "jobs", "cpus", "ms/1k ep", "busy", "us/unit", "ms/job",
+      "units/s", "episodes/s", "lease p50/99", "compl p50/99", "RSS MB", "thr",
+      "wall s");
   for (int c : cpus) {
     for (int j : jobs) {
       for (int e : evaluators) {
@@ -495,7 +507,7 @@ int Main(int argc, char** argv) {
         };
         std::printf(
             "%5d %4d %4s | %9.3f %9.3f %8.0f %8.1f | %8.0f %9.0f | %6.2f %6.2f "
-            "%6.2f %6.2f | %6.0f %6.1f\n",
+            "%6.2f %6.2f | %6.0f %4.0f %6.1f\n",
             e, j, c == 0 ? "all" : absl::StrCat(c).c_str(),
             med([](const Measured& x) { return x.MsPer1000(); }),
             med([](const Measured& x) { return x.BusyMsPer1000(); }),
@@ -508,6 +520,7 @@ int Main(int argc, char** argv) {
             med([](const Measured& x) { return x.complete_p50; }),
             med([](const Measured& x) { return x.complete_p99; }),
             med([](const Measured& x) { return x.rss_mib; }),
+            med([](const Measured& x) { return double(x.threads); }),
             med([](const Measured& x) { return x.wall; }));
       }
     }
