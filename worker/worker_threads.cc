@@ -47,11 +47,17 @@ void Worker::ExtendLoop() {
     if (ids.empty()) continue;
     const std::string me = worker_id_;
     mu_.Unlock();
+    std::vector<std::pair<int64_t, absl::Status>> failed;
     for (int64_t id : ids) {
       absl::Status s = server_.Extend(me, id);
-      if (!s.ok()) Log("extend lease %d: %s", id, s.message());
+      if (!s.ok()) failed.emplace_back(id, std::move(s));
     }
     mu_.Lock();
+    // A lease handed in meanwhile (its completion raced the extension) is
+    // not news; one still held is.
+    for (const auto& [id, s] : failed) {
+      if (held_.count(id) > 0) Log("extend lease %d: %s", id, s.message());
+    }
   }
 }
 
