@@ -43,19 +43,24 @@ else
 fi
 
 # The arm of a job label: "seed=S,curriculum.kind=K[,...]" -> "K" with
-# ga named robust.
+# ga named robust; a label without the kind ("seed=S") -> the sweep's name
+# without its "certified-" prefix (arm_of LABEL SWEEP_NAME).
 arm_of() {
   local kind
   kind=$(sed -n 's/.*curriculum\.kind=\([^,]*\).*/\1/p' <<<"$1")
   case "$kind" in
     ga) echo robust ;;
+    "") echo "${2#certified-}" ;;
     *) echo "$kind" ;;
   esac
 }
 
 ids=()
+declare -A name_of
 for sweep in "$@"; do
-  ids+=("$("$scoe" sweep submit "$sweep" --server "$addr" | tail -n 1)")
+  id=$("$scoe" sweep submit "$sweep" --server "$addr" | tail -n 1)
+  ids+=("$id")
+  name_of[$id]=$(sed -n 's/^name: "\(.*\)"$/\1/p' "$sweep")
 done
 echo "sweeps: ${ids[*]}"
 
@@ -67,7 +72,7 @@ while true; do
       [ -s "$dir/summary.txt" ] || continue
       label=$(basename "$dir")
       seed=$(sed -n 's/^seed=\([0-9]*\).*/\1/p' <<<"$label")
-      dest="$res/$(arm_of "$label")/seed=$seed"
+      dest="$res/$(arm_of "$label" "${name_of[$id]}")/seed=$seed"
       [ -s "$dest/certify.json" ] && continue
       "$scoe" certify --model "$dir/model.pb" --hardest "$dir/hardest.csv" \
         --threads 1 --json >"$dir/certify.json.part"
