@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <limits>
 #include <utility>
 
 #include "absl/strings/numbers.h"
@@ -12,6 +13,7 @@
 #include "common/base/file_io.h"
 #include "common/base/log.h"
 #include "common/base/text_proto.h"
+#include "server/result_log.h"
 #include "server/sealed_file.h"
 
 namespace scoe {
@@ -31,6 +33,15 @@ void RemoveLearnersBut(const std::string& dir, int64_t a, int64_t b) {
       continue;
     }
     if (v != a && v != b) ::unlink((dir + "/" + name).c_str());
+  }
+}
+
+// Removes the result log segments of `dir` that start before `next_seq`
+// (every record in them is older than the checkpoint just written).
+void RemoveLogsBefore(const std::string& dir, int64_t next_seq) {
+  for (const std::string& name : ResultLogSegments(dir)) {
+    if (ResultLogFirstSeq(name) < next_seq)
+      ::unlink((dir + "/" + name).c_str());
   }
 }
 
@@ -164,10 +175,83 @@ void JobStore::SaveSpec(const std::string& id, const JobSpec& spec) {
   QueueWrite(id, JobDir(id) + "/spec.textproto", ToTextProto(spec));
 }
 
+void JobStore::AppendResult(const std::string& id, int64_t seq,
+                            std::string result_bytes,
+                            std::function<void(absl::Status)> durable) {
+  absl::Status refused;
+  {
+    absl::MutexLock lock(&mu_);
+    if (shutdown_ && !writer_running_) {
+      // Nothing would write it.
+      refused = absl::UnavailableError(absl::StrCat(
+          "job ", id, ": result ", seq, " not logged: the server is stopping"));
+    } else if (auto st = stalls_.find(id); st != stalls_.end()) {
+      // Queued behind the job's failing write: answered now, not after
+      // however long the disk takes to come back; written with the rest.
+      refused = absl::DataLossError(absl::StrCat(
+          "the result is accepted but not durable: ", st->second.stall.error));
+      QueueAppend(id, seq, std::move(result_bytes), [](absl::Status) {});
+    } else {
+      QueueAppend(id, seq, std::move(result_bytes), std::move(durable));
+      return;
+    }
+  }
+  durable(refused);
+}
+
+void JobStore::QueueAppend(const std::string& id, int64_t seq,
+                           std::string result_bytes,
+                           std::function<void(absl::Status)> durable) {
+  auto seg = log_segment_.try_emplace(id, seq).first;
+  const std::string path = JobDir(id) + "/" + ResultLogName(seg->second);
+  // The newest write of the job, if it is an append to the same segment not
+  // yet being written: the record joins its batch.
+  for (auto it = writes_.rbegin(); it != writes_.rend(); ++it) {
+    if (it->key != id) continue;
+    if (it->append && !it->in_progress && it->path == path) {
+      it->records.emplace_back(seq, std::move(result_bytes));
+      it->durable.push_back(std::move(durable));
+      return;
+    }
+    break;
+  }
+  Write w;
+  w.key = id;
+  w.path = path;
+  w.append = true;
+  w.records.emplace_back(seq, std::move(result_bytes));
+  w.durable.push_back(std::move(durable));
+  Enqueue(std::move(w));
+}
+
+void JobStore::StartResultLog(const std::string& id, int64_t next_seq) {
+  absl::MutexLock lock(&mu_);
+  log_segment_[id] = next_seq;
+}
+
+void JobStore::RemoveResultLog(const std::string& id) const {
+  RemoveLogsBefore(JobDir(id), std::numeric_limits<int64_t>::max());
+}
+
+int64_t JobStore::LogAppends() {
+  absl::MutexLock lock(&mu_);
+  return log_appends_;
+}
+
+int64_t JobStore::LogRecords() {
+  absl::MutexLock lock(&mu_);
+  return log_records_;
+}
+
 int64_t JobStore::SaveCheckpoint(const std::string& id, JobCheckpoint cp,
                                  int64_t learner_saved,
-                                 std::shared_ptr<const LearnerState> learner) {
+                                 std::shared_ptr<const LearnerState> learner,
+                                 int64_t next_seq) {
   const std::string dir = JobDir(id);
+  {
+    absl::MutexLock lock(&mu_);
+    log_segment_[id] = next_seq;
+  }
   const int64_t version = cp.model_version();
   if (version != learner_saved) {
     if (learner == nullptr) {
@@ -187,8 +271,10 @@ int64_t JobStore::SaveCheckpoint(const std::string& id, JobCheckpoint cp,
   // learner_saved: this `after` stays right for it.
   QueueSealed(id, dir + "/checkpoint.pb",
               std::make_shared<const JobCheckpoint>(std::move(cp)),
-              dir + "/checkpoint.prev.pb", [dir, version, learner_saved]() {
+              dir + "/checkpoint.prev.pb",
+              [dir, version, learner_saved, next_seq]() {
                 RemoveLearnersBut(dir, version, learner_saved);
+                RemoveLogsBefore(dir, next_seq);
               });
   return version;
 }
@@ -202,7 +288,8 @@ void JobStore::SaveSweep(const SweepRecord& rec) {
 void JobStore::ForgetRun(const std::string& id) const {
   const std::string dir = JobDir(id);
   for (const std::string& name : ListDir(dir)) {
-    if (name.rfind("checkpoint.", 0) == 0 || name.rfind("learner-", 0) == 0) {
+    if (name.rfind("checkpoint.", 0) == 0 || name.rfind("learner-", 0) == 0 ||
+        ResultLogFirstSeq(name) >= 0) {
       ::unlink((dir + "/" + name).c_str());
     }
   }
@@ -302,7 +389,13 @@ JobStore::Write* JobStore::NextWrite(absl::Time now, absl::Time* wake) {
   return nullptr;
 }
 
-absl::Status JobStore::DoWrite(const Write& w) {
+absl::Status JobStore::DoWrite(Write& w) {
+  if (w.append) {
+    std::string data;
+    for (const auto& [seq, bytes] : w.records)
+      data += FrameResultRecord(seq, bytes);
+    return AppendFileDurable(w.path, &w.append_offset, data);
+  }
   if (!w.keep_previous.empty() && ::access(w.path.c_str(), F_OK) == 0) {
     if (auto s = LinkOver(w.path, w.keep_previous); !s.ok()) return s;
   }
@@ -336,6 +429,16 @@ void JobStore::WriteLoop() {
     const int64_t seq = w->seq;
     const std::string key = w->key;
     const absl::Time now = clock_->Now();
+    // The appended records' callbacks, run below with mu_ released: OK once
+    // they are down, else the first failure's error (answered once; the
+    // batch is still retried).
+    std::vector<std::function<void(absl::Status)>> notify =
+        std::move(w->durable);
+    w->durable.clear();
+    if (s.ok() && w->append) {
+      ++log_appends_;
+      log_records_ += static_cast<int64_t>(w->records.size());
+    }
     if (s.ok()) {
       if (auto it = stalls_.find(key); it != stalls_.end()) {
         Log("scoe-server", "%s: '%s' written after %d failed attempts (%.1f s)",
@@ -369,12 +472,23 @@ void JobStore::WriteLoop() {
           }
           Log("scoe-server", "%s: '%s' not written at shutdown: %s", key,
               it->path, ks.stall.error);
+          for (auto& d : it->durable) notify.push_back(std::move(d));
           it = writes_.erase(it);
         }
         stalls_.erase(key);
       }
     }
     write_cv_.SignalAll();
+    if (!notify.empty()) {
+      mu_.Unlock();
+      for (auto& d : notify) {
+        d(s.ok()
+              ? s
+              : absl::DataLossError(absl::StrCat(
+                    "the result is accepted but not durable: ", s.message())));
+      }
+      mu_.Lock();
+    }
   }
   writer_running_ = false;
   write_cv_.SignalAll();

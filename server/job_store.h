@@ -29,8 +29,17 @@
 //                                  sweep job)
 //   jobs/<job id>/spec.textproto   the resolved JobSpec as text (for people;
 //                                  the server does not read it back)
-//   jobs/<job id>/checkpoint.pb    JobCheckpoint at the last phase boundary,
-//                                  learner removed
+//   jobs/<job id>/checkpoint.pb    JobCheckpoint at a phase boundary (the
+//                                  Hub's cadence: every few seconds or
+//                                  units, and at the job's end), learner
+//                                  removed; its log_seq names the last
+//                                  result it includes
+//   jobs/<job id>/results-<seq>.log  the job's result log
+//                                  (server/result_log.h): every result it
+//                                  accepted since the segment before the
+//                                  checkpoint's; a new segment starts with
+//                                  each checkpoint and the older ones are
+//                                  removed once it is down
 //   jobs/<job id>/checkpoint.prev.pb  the checkpoint before it (a hard link
 //                                  made just before checkpoint.pb is
 //                                  replaced): what a restart falls back to
@@ -55,6 +64,7 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "absl/base/thread_annotations.h"
@@ -116,6 +126,26 @@ class JobStore final {
   // Queued writes.
   void SaveMeta(const std::string& id, const v1::JobMeta& meta);
   void SaveSpec(const std::string& id, const JobSpec& spec);
+  // Appends the result (`result_bytes`: a serialized UnitResult) to the
+  // job's result log as record `seq` (1, 2, ... in the order the job
+  // accepted them). Group commit: records queued while the writer is busy
+  // with an earlier append of the same segment join one batch, written with
+  // one fdatasync. `durable` runs once, on the writer's thread and with no
+  // lock held: OK once the record is on disk, or the error of the first
+  // failed attempt (the batch stays queued and is retried like any write)
+  // or of its being dropped at shutdown.
+  void AppendResult(const std::string& id, int64_t seq,
+                    std::string result_bytes,
+                    std::function<void(absl::Status)> durable);
+  // Results appended from now on go to a new segment starting at
+  // `next_seq` (a restarted job's, after its log was replayed).
+  void StartResultLog(const std::string& id, int64_t next_seq);
+  // Deletes the job's result log files now (a log that cannot be replayed).
+  void RemoveResultLog(const std::string& id) const;
+  // Appends written (each one fdatasync) and records in them, so far.
+  int64_t LogAppends();
+  int64_t LogRecords();
+
   // Writes `cp` without its learner state, and the learner state (~3.3 MB)
   // only if its version is not `learner_saved` (-1: none yet), the version
   // the checkpoint queued before names. The old checkpoint.pb becomes
@@ -124,12 +154,17 @@ class JobStore final {
   // learner file the checkpoint names. `learner`, when set, is that state
   // (shared, immutable) instead of cp.learner(): the writer serialises it, so
   // the caller neither copies nor serialises its megabytes.
+  // `next_seq`: the seq of the job's next result; cp.log_seq() must be the
+  // one before it (the checkpoint includes every result logged so far).
+  // Results appended after this call go to a new segment, and once the
+  // checkpoint is down the segments before it are removed.
   int64_t SaveCheckpoint(const std::string& id, JobCheckpoint cp,
                          int64_t learner_saved,
-                         std::shared_ptr<const LearnerState> learner = nullptr);
+                         std::shared_ptr<const LearnerState> learner = nullptr,
+                         int64_t next_seq = 1);
   void SaveSweep(const SweepRecord& rec);
-  // Deletes a job's checkpoint and learner files now (a sweep job queued to
-  // run again from the start).
+  // Deletes a job's checkpoint, learner and result log files now (a sweep job
+  // queued to run again from the start).
   void ForgetRun(const std::string& id) const;
 
   // How many writes have been queued so far; WaitForWrites(ticket) returns
@@ -170,6 +205,14 @@ class JobStore final {
     std::string keep_previous;
     // Runs on the writer once `path` is down.
     std::function<void()> after;
+    // An append to the result log `path` (see AppendResult): the records
+    // (seq, serialized UnitResult) framed by the writer, each one's
+    // `durable`, and where the batch starts in the file (-1 before the
+    // first attempt; a retry cuts what a failed one left from there).
+    bool append = false;
+    std::vector<std::pair<int64_t, std::string>> records;
+    std::vector<std::function<void(absl::Status)>> durable;
+    int64_t append_offset = -1;
   };
   void QueueWrite(std::string key, std::string path, std::string data,
                   std::string keep_previous = "",
@@ -182,13 +225,18 @@ class JobStore final {
                    std::string keep_previous = "",
                    std::function<void()> after = nullptr,
                    bool coalescable = true);
+  // AppendResult's queueing: joins the job's pending append or queues one.
+  void QueueAppend(const std::string& id, int64_t seq, std::string result_bytes,
+                   std::function<void(absl::Status)> durable)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // Gives `w` the next ticket and queues it.
   void Enqueue(Write w) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // The first write whose key has no earlier pending write and is not
   // waiting for its retry time; null if none (`*wake`: the earliest retry).
   Write* NextWrite(absl::Time now, absl::Time* wake)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  static absl::Status DoWrite(const Write& w);
+  // `w` is the writer's (in_progress): an append records its offset in it.
+  static absl::Status DoWrite(Write& w);
   void WriteLoop();
 
   const std::string data_dir_;
@@ -203,6 +251,10 @@ class JobStore final {
   std::deque<Write> writes_ ABSL_GUARDED_BY(mu_);
   int64_t writes_queued_ ABSL_GUARDED_BY(mu_) = 0;
   int64_t coalesced_ ABSL_GUARDED_BY(mu_) = 0;
+  int64_t log_appends_ ABSL_GUARDED_BY(mu_) = 0;
+  int64_t log_records_ ABSL_GUARDED_BY(mu_) = 0;
+  // Job id -> the first seq of the segment its next result goes to.
+  std::map<std::string, int64_t> log_segment_ ABSL_GUARDED_BY(mu_);
   struct KeyStall {
     Stall stall;
     absl::Time next_try;

@@ -72,7 +72,7 @@ if(TARGET scoe_server_lib)
   scoe_test(hub_test SOURCES server/hub_test.cc LIBS scoe_server_lib)
   scoe_test(hub_parts_test SOURCES server/numerics_admission_test.cc
     server/lease_table_test.cc server/sweep_scheduler_test.cc
-    server/job_store_test.cc LIBS scoe_server_lib)
+    server/job_store_test.cc server/result_log_test.cc LIBS scoe_server_lib)
   # The Lab's HTTP layer and JSON API (server/lab/).
   scoe_test(lab_test SOURCES server/lab_test.cc LIBS scoe_lab scoe_runner)
   # The gRPC server over loopback: every rpc with every role (and the token

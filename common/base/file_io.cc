@@ -24,10 +24,11 @@ namespace scoe {
 namespace {
 
 // TEST HOOK (tests/deploy/chaos_test.py), off unless the environment sets
-// SCOE_TEST_CRASH_AT_WRITE=N (N >= 1): the Nth WriteFileAtomic of this
-// process writes the first half of its data to the temporary file and then
-// SIGKILLs its own process, leaving what a process killed in the middle of
-// a write leaves: a torn `.tmp` and the old file in place.
+// SCOE_TEST_CRASH_AT_WRITE=N (N >= 1): the Nth write of this process
+// (WriteFileAtomic or AppendFileDurable, counted together) writes the first
+// half of its data and then SIGKILLs its own process, leaving what a
+// process killed in the middle of a write leaves: a torn `.tmp` and the old
+// file in place, or a torn tail of the appended file.
 void MaybeCrashMidWrite(int fd, const std::string& tmp,
                         absl::string_view data) {
   // Read at every write (a getenv beside an fsync costs nothing); only the
@@ -72,6 +73,20 @@ std::string DirOf(const std::string& path) {
 
 std::string Errno() { return std::strerror(errno); }
 
+// Writes all of `data` to `fd`; false with errno set on an error.
+bool WriteAll(int fd, absl::string_view data) {
+  size_t done = 0;
+  while (done < data.size()) {
+    const ssize_t n = ::write(fd, data.data() + done, data.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    done += static_cast<size_t>(n);
+  }
+  return true;
+}
+
 }  // namespace
 
 absl::Status SyncDir(const std::string& path) {
@@ -111,19 +126,62 @@ absl::Status WriteFileAtomic(const std::string& path, absl::string_view data) {
         absl::StrCat("cannot write '", path, "': ", what, ": ", err));
   };
   MaybeCrashMidWrite(fd, tmp, data);
-  size_t done = 0;
-  while (done < data.size()) {
-    const ssize_t n = ::write(fd, data.data() + done, data.size() - done);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      return fail("write", true);
-    }
-    done += static_cast<size_t>(n);
-  }
+  if (!WriteAll(fd, data)) return fail("write", true);
   if (::fsync(fd) != 0) return fail("fsync", true);
   if (::close(fd) != 0) return fail("close", false);
   if (::rename(tmp.c_str(), path.c_str()) != 0) return fail("rename", false);
   return SyncDir(DirOf(path));
+}
+
+absl::Status AppendFileDurable(const std::string& path, int64_t* offset,
+                               absl::string_view data) {
+  const bool existed = ::access(path.c_str(), F_OK) == 0;
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT, 0644);
+  if (fd < 0) {
+    const int e = errno;
+    const std::string msg = absl::StrCat("cannot append to '", path,
+                                         "': cannot open: ", std::strerror(e));
+    return e == EACCES || e == EPERM ? absl::PermissionDeniedError(msg)
+                                     : absl::DataLossError(msg);
+  }
+  auto fail = [&](absl::string_view what) {
+    const std::string err = Errno();
+    ::close(fd);
+    return absl::DataLossError(
+        absl::StrCat("cannot append to '", path, "': ", what, ": ", err));
+  };
+  if (*offset < 0) {
+    const off_t end = ::lseek(fd, 0, SEEK_END);
+    if (end < 0) return fail("lseek");
+    *offset = end;
+  } else if (::ftruncate(fd, *offset) != 0) {
+    // A failed attempt's torn bytes go before the batch is written again.
+    return fail("ftruncate");
+  }
+  if (::lseek(fd, *offset, SEEK_SET) < 0) return fail("lseek");
+  MaybeCrashMidWrite(fd, path, data);
+  if (!WriteAll(fd, data)) return fail("write");
+  if (::fdatasync(fd) != 0) return fail("fdatasync");
+  if (::close(fd) != 0) {
+    return absl::DataLossError(
+        absl::StrCat("cannot append to '", path, "': close: ", Errno()));
+  }
+  return existed ? absl::OkStatus() : SyncDir(DirOf(path));
+}
+
+absl::Status TruncateFile(const std::string& path, int64_t size) {
+  if (::truncate(path.c_str(), size) != 0) {
+    return absl::DataLossError(absl::StrCat("cannot truncate '", path, "' to ",
+                                            size, " bytes: ", Errno()));
+  }
+  const int fd = ::open(path.c_str(), O_WRONLY);
+  if (fd < 0 || ::fsync(fd) != 0) {
+    const std::string err = Errno();
+    if (fd >= 0) ::close(fd);
+    return absl::DataLossError(absl::StrCat("cannot sync '", path, "': ", err));
+  }
+  ::close(fd);
+  return absl::OkStatus();
 }
 
 absl::Status LinkOver(const std::string& from, const std::string& to) {

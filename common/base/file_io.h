@@ -5,6 +5,7 @@
 #ifndef SCOE_COMMON_BASE_FILE_IO_H_
 #define SCOE_COMMON_BASE_FILE_IO_H_
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,17 @@ absl::StatusOr<std::string> ReadFile(const std::string& path);
 // (Test hook: SCOE_TEST_CRASH_AT_WRITE=N in the environment kills the
 // process in the middle of its Nth write; see file_io.cc.)
 absl::Status WriteFileAtomic(const std::string& path, absl::string_view data);
+// Appends `data` to `path` (created if missing, its directory then
+// fsynced) at byte `*offset` and fdatasyncs it: once it returns OK the
+// bytes survive a power loss. `*offset` < 0: at the end of the file, and
+// `*offset` is set to where that was, so that a retry after a failure
+// passes it back and first cuts what the failed attempt left (the file is
+// truncated to `*offset`). Errors name `path` and the OS error. (The test
+// hook of WriteFileAtomic counts these writes too.)
+absl::Status AppendFileDurable(const std::string& path, int64_t* offset,
+                               absl::string_view data);
+// Truncates `path` to `size` bytes and fsyncs it.
+absl::Status TruncateFile(const std::string& path, int64_t size);
 // Makes `to` a second name of the file `from` (a hard link, atomically
 // replacing `to`; a copy where the filesystem has no hard links), then
 // fsyncs the directory. Both must be in one directory.
