@@ -12,8 +12,26 @@
 #include "common/base/log.h"
 #include "common/runner/results_dir.h"
 #include "rpc/job_state.h"
+#include "server/result_log.h"
 
 namespace scoe {
+
+absl::Status ValidateHubOptions(const HubOptions& options) {
+  const double seconds = absl::ToDoubleSeconds(options.checkpoint_every);
+  if (!(seconds >= 0 && seconds <= 86400)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("checkpoint_every (--checkpoint-seconds) is ", seconds,
+                     " s: must be 0..86400"));
+  }
+  if (options.checkpoint_every_units < 0 ||
+      options.checkpoint_every_units > 100000000) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("checkpoint_every_units (--checkpoint-units) is ",
+                     options.checkpoint_every_units, ": must be 0..100000000"));
+  }
+  return absl::OkStatus();
+}
+
 Hub::Hub(HubOptions options)
     : options_(std::move(options)),
       clock_(options_.clock != nullptr ? options_.clock : Clock::Real()),
@@ -30,6 +48,7 @@ Hub::~Hub() {
 }
 
 absl::Status Hub::Start() {
+  if (auto s = ValidateHubOptions(options_); !s.ok()) return s;
   if (auto s = store_.Open(); !s.ok()) return s;
   {
     absl::MutexLock lock(&mu_);
@@ -108,6 +127,16 @@ absl::Status Hub::LoadJob(const std::string& id) {
     absl::StatusOr<std::unique_ptr<Coordinator>> c =
         s.ok() ? Coordinator::Restore(cp)
                : absl::StatusOr<std::unique_ptr<Coordinator>>(s);
+    if (c.ok()) {
+      job->coord = std::move(*c);
+      job->boundary_saved = job->coord->boundaries();
+      if (absl::Status r = ReplayLog(*job, cp.log_seq()); !r.ok()) {
+        DropWork(*job);
+        job->issued.clear();
+        job->coord.reset();
+        c = r;
+      }
+    }
     if (!c.ok()) {
       job->meta.set_state(v1::JOB_STATE_FAILED);
       job->meta.set_error(
@@ -115,20 +144,17 @@ absl::Status Hub::LoadJob(const std::string& id) {
       Log("scoe-server", "job %s: %s", id, job->meta.error());
       SaveMeta(*job);
     } else {
-      job->coord = std::move(*c);
-      job->boundary_saved = job->coord->boundaries();
       job->learner_saved = cp.model_version();
       job->meta.set_restarts(job->meta.restarts() + 1);
       absl::MutexLock model_lock(&job->model_mu);
       job->model = job->coord->shared_model();
       job->ran_here = true;
       Log("scoe-server",
-          "job %s: resumed from checkpoint (phase %s, episodes %d, model "
-          "version %d, "
-          "restart %d)",
-          id, Coordinator::PhaseName(job->coord->phase()),
-          job->coord->episodes(), job->coord->model_version(),
-          job->meta.restarts());
+          "job %s: resumed from checkpoint and %d logged results (phase %s, "
+          "episodes %d, model version %d, restart %d)",
+          id, job->next_seq - 1 - cp.log_seq(),
+          Coordinator::PhaseName(job->coord->phase()), job->coord->episodes(),
+          job->coord->model_version(), job->meta.restarts());
     }
   }
   Job& ref = *job;
@@ -146,6 +172,47 @@ absl::Status Hub::LoadJob(const std::string& id) {
     SaveMeta(ref);
     Pump(ref);
   }
+  return absl::OkStatus();
+}
+
+absl::Status Hub::ReplayLog(Job& job, int64_t log_seq) {
+  const std::string dir = store_.JobDir(job.id);
+  absl::StatusOr<std::vector<LoggedResult>> log = ReadResultLog(dir);
+  if (!log.ok()) return log.status();
+  auto first = std::find_if(log->begin(), log->end(), [log_seq](const auto& r) {
+    return r.seq > log_seq;
+  });
+  job.next_seq = log_seq + 1;
+  if (first != log->end() && first->seq != log_seq + 1) {
+    // The checkpoint is older than the log's start (checkpoint.pb was
+    // damaged and checkpoint.prev.pb read instead): the records after it
+    // are gone, so the ones left cannot be replayed. Their units are issued
+    // again and give the same results.
+    Log("scoe-server",
+        "job %s: result log starts at record %d, after checkpoint's %d: "
+        "records %d..%d are not replayed (their units are issued again)",
+        job.id, log->front().seq, log_seq, first->seq, log->back().seq);
+    store_.RemoveResultLog(job.id);
+    store_.StartResultLog(job.id, job.next_seq);
+    job.checkpoint_at = clock_->Now();
+    return absl::OkStatus();
+  }
+  for (auto it = first; it != log->end(); ++it) {
+    Issue(job);
+    const int64_t unit = it->result.unit_id();
+    if (absl::Status s = job.coord->Complete(std::move(it->result)); !s.ok()) {
+      return absl::DataLossError(absl::StrCat(
+          "result log '", it->file, "' byte ", it->offset, ": record ", it->seq,
+          " cannot be replayed: ", s.message()));
+    }
+    job.out.erase(unit);
+    job.queue.erase(std::remove(job.queue.begin(), job.queue.end(), unit),
+                    job.queue.end());
+    job.next_seq = it->seq + 1;
+  }
+  job.logged_since_checkpoint = job.next_seq - 1 - log_seq;
+  job.checkpoint_at = clock_->Now();
+  store_.StartResultLog(job.id, job.next_seq);
   return absl::OkStatus();
 }
 
@@ -246,9 +313,15 @@ void Hub::SaveCheckpoint(Job& job) {
   std::shared_ptr<const LearnerState> learner;
   if (job.coord->model_version() != job.learner_saved)
     learner = job.coord->shared_learner();
-  job.learner_saved = store_.SaveCheckpoint(
-      job.id, std::move(cp), job.learner_saved, std::move(learner));
+  // Every result logged so far is in it: it is taken right after a
+  // completion (or at the job's start), under the lock that numbers them.
+  cp.set_log_seq(job.next_seq - 1);
+  job.learner_saved =
+      store_.SaveCheckpoint(job.id, std::move(cp), job.learner_saved,
+                            std::move(learner), job.next_seq);
   job.boundary_saved = job.coord->boundaries();
+  job.logged_since_checkpoint = 0;
+  job.checkpoint_at = clock_->Now();
   SaveMeta(job);
 }
 
@@ -261,12 +334,29 @@ void Hub::Pump(Job& job) {
     absl::MutexLock model_lock(&job.model_mu);
     job.model = c.shared_model();
   }
-  if (c.boundaries() != job.boundary_saved) SaveCheckpoint(job);
+  // A checkpoint records the state at the start of the current phase, so
+  // one is worth taking only at a new phase boundary; the results between
+  // two are in the log.
+  if (c.boundaries() != job.boundary_saved &&
+      (c.done() ||
+       job.logged_since_checkpoint >= options_.checkpoint_every_units ||
+       clock_->Now() - job.checkpoint_at >= options_.checkpoint_every)) {
+    SaveCheckpoint(job);
+  }
   if (c.done()) {
     EndJob(job);
     return;
   }
-  std::vector<SharedUnit> units = c.TakeSharedUnits();
+  Issue(job);
+  if (job.out.empty()) {
+    Finish(job, v1::JOB_STATE_FAILED,
+           c.status().ok() ? "coordinator has no work but is not done"
+                           : std::string(c.status().message()));
+  }
+}
+
+void Hub::Issue(Job& job) {
+  std::vector<SharedUnit> units = job.coord->TakeSharedUnits();
   for (SharedUnit& u : units) {
     u.unit.set_job_id(job.id);  // the coordinator does not know its id
     const int64_t id = u.unit.unit_id();
@@ -275,11 +365,6 @@ void Hub::Pump(Job& job) {
     job.out[id] = Job::Outstanding{std::move(u.unit), std::move(u.learner), 0};
   }
   if (!units.empty()) NotifyWork();
-  if (job.out.empty()) {
-    Finish(job, v1::JOB_STATE_FAILED,
-           c.status().ok() ? "coordinator has no work but is not done"
-                           : std::string(c.status().message()));
-  }
 }
 
 void Hub::EndJob(Job& job) {

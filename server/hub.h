@@ -80,11 +80,25 @@ struct HubOptions {
   // When a failed write of the data directory (disk full, I/O error) is
   // tried again. Default every 1 s.
   RetryPolicy write_retry;
+  // How often a running job's whole state is checkpointed: at the first
+  // phase boundary once `checkpoint_every` has passed or
+  // `checkpoint_every_units` results were logged since its last checkpoint,
+  // and always at the job's end. Between checkpoints every accepted result
+  // is in the job's result log (server/result_log.h), which a restart
+  // replays. 0 (either): at every phase boundary. Defaults 10 s, 2,000
+  // units; ValidateHubOptions checks the ranges.
+  absl::Duration checkpoint_every = absl::Seconds(10);
+  int64_t checkpoint_every_units = 2000;
   // What every part measures time on (leases, retries, the reaper's and the
   // starter's periods, waits); not owned, outlives the Hub. Null: the system
   // clock (Clock::Real()). Tests pass a FakeClock.
   Clock* clock = nullptr;
 };
+
+// InvalidArgument naming the field (and the server flag) and its range:
+// checkpoint_every 0..86400 s (--checkpoint-seconds), checkpoint_every_units
+// 0..100,000,000 (--checkpoint-units).
+absl::Status ValidateHubOptions(const HubOptions& options);
 
 class Hub final {
  public:
@@ -130,6 +144,15 @@ class Hub final {
   // `req` into the job instead of copied.
   absl::StatusOr<v1::CompleteUnitResponse> CompleteUnit(
       v1::CompleteUnitRequest&& req);
+  // CompleteUnit without waiting: an accepted result is answered once its
+  // record of the job's result log is durable (`done` then runs on the
+  // store's writer thread, with no lock held; UNAVAILABLE if the append
+  // fails, the result staying accepted and its write retried); anything
+  // else is answered from this thread before it returns. The learner state
+  // of an accepted training result is moved out of `req`.
+  using CompleteDone =
+      std::function<void(absl::StatusOr<v1::CompleteUnitResponse>)>;
+  void StartComplete(v1::CompleteUnitRequest&& req, CompleteDone done);
   absl::StatusOr<v1::GetModelResponse> GetModel(const v1::GetModelRequest& req);
   // GetModel's model itself, shared (never copied): FAILED_PRECONDITION if
   // req.version() is not the job's current one.
@@ -198,8 +221,17 @@ class Hub final {
   absl::Status LoadJob(const std::string& id)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // Moves new units from the coordinator into the queue, checkpoints at a
-  // phase boundary, finishes the job when it is done.
+  // phase boundary when one is due (HubOptions.checkpoint_every), finishes
+  // the job when it is done.
   void Pump(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
+  // Pump's first step: the coordinator's new units into the job's queue.
+  void Issue(Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
+  // A restored job's result log after its checkpoint, through its
+  // coordinator (the units each record completes are issued and completed
+  // as they were); the next result's seq. An error names the file and the
+  // offset of the record that cannot be read or replayed.
+  absl::Status ReplayLog(Job& job, int64_t log_seq)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(job.mu);
   // The end of a done job: its results directory, written with job.mu
   // released (it is held again on return; the job may have changed
   // meanwhile), then Finish. At most one thread at a time; a failed write
@@ -243,8 +275,8 @@ class Hub final {
   v1::SweepStatus SweepStatusOf(const SweepRecord& sweep) const
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // CompleteUnit's body; `taking` (null, or req's result) may be moved from.
-  absl::StatusOr<v1::CompleteUnitResponse> CompleteUnitImpl(
-      const v1::CompleteUnitRequest& req, UnitResult* taking);
+  void CompleteUnitImpl(const v1::CompleteUnitRequest& req, UnitResult* taking,
+                        CompleteDone done);
   // The poller thread's loop (StartLease); returns at shutdown once every
   // waiter is answered.
   void PollLoop();

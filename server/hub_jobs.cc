@@ -286,6 +286,7 @@ bool Hub::StartNext() {
     job.ran_here = true;
     job.boundary_saved = -1;
     job.learner_saved = -1;
+    job.next_seq = 1;
     job.episodes_counted = 0;
     job.evals_counted = 0;
     job.meta.set_state(v1::JOB_STATE_RUNNING);

@@ -359,72 +359,134 @@ absl::StatusOr<v1::ExtendLeaseResponse> Hub::ExtendLease(
   return resp;
 }
 
+namespace {
+
+// Waits for a CompleteDone's answer (the synchronous CompleteUnit).
+class CompleteWaiter {
+ public:
+  Hub::CompleteDone Done() {
+    return [this](absl::StatusOr<v1::CompleteUnitResponse> r) {
+      absl::MutexLock lock(&mu_);
+      result_ = std::move(r);
+      answered_ = true;
+    };
+  }
+  absl::StatusOr<v1::CompleteUnitResponse> Wait() {
+    absl::MutexLock lock(&mu_);
+    mu_.Await(absl::Condition(&answered_));
+    return std::move(result_);
+  }
+
+ private:
+  absl::Mutex mu_;
+  bool answered_ ABSL_GUARDED_BY(mu_) = false;
+  absl::StatusOr<v1::CompleteUnitResponse> result_ ABSL_GUARDED_BY(mu_);
+};
+
+}  // namespace
+
 absl::StatusOr<v1::CompleteUnitResponse> Hub::CompleteUnit(
     const v1::CompleteUnitRequest& req) {
-  return CompleteUnitImpl(req, nullptr);
+  CompleteWaiter waiter;
+  CompleteUnitImpl(req, nullptr, waiter.Done());
+  return waiter.Wait();
 }
 
 absl::StatusOr<v1::CompleteUnitResponse> Hub::CompleteUnit(
     v1::CompleteUnitRequest&& req) {
-  return CompleteUnitImpl(req, req.mutable_result());
+  CompleteWaiter waiter;
+  CompleteUnitImpl(req, req.mutable_result(), waiter.Done());
+  return waiter.Wait();
 }
 
-absl::StatusOr<v1::CompleteUnitResponse> Hub::CompleteUnitImpl(
-    const v1::CompleteUnitRequest& req, UnitResult* taking) {
+void Hub::StartComplete(v1::CompleteUnitRequest&& req, CompleteDone done) {
+  CompleteUnitImpl(req, req.mutable_result(), std::move(done));
+}
+
+void Hub::CompleteUnitImpl(const v1::CompleteUnitRequest& req,
+                           UnitResult* taking, CompleteDone done) {
   const UnitResult& r = req.result();
   if (!r.has_train() && !r.has_eval()) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "unit ", r.unit_id(), ": the result has neither train nor eval"));
+    done(absl::InvalidArgumentError(absl::StrCat(
+        "unit ", r.unit_id(), ": the result has neither train nor eval")));
+    return;
   }
   const absl::Time arrived = clock_->Now();
   const v1::Role role = r.has_train() ? v1::ROLE_LEARNER : v1::ROLE_EVALUATOR;
   leases_.Seen(req.worker_id(), clock_->Now());
   auto found = LookUp(r.job_id());
-  if (!found.ok()) return found.status();
+  if (!found.ok()) {
+    done(found.status());
+    return;
+  }
   Job& job = **found;
-  // This job's lock only: completions of other jobs go on meanwhile.
-  absl::MutexLock job_lock(&job.mu);
-  v1::CompleteUnitResponse resp;
-  auto it = job.out.find(r.unit_id());
-  if (it == job.out.end() || job.meta.state() != v1::JOB_STATE_RUNNING) {
-    if (job.meta.state() != v1::JOB_STATE_RUNNING ||
-        job.issued.contains(r.unit_id())) {
-      ++job.duplicates;
-      if (job.metrics.duplicates) job.metrics.duplicates->Increment();
-      resp.set_accepted(false);
-      return resp;
+  // The result log's record, serialised before the job's lock (a training
+  // result's learner state is megabytes) and framed by the store's writer.
+  std::string record = r.SerializeAsString();
+  absl::StatusOr<v1::CompleteUnitResponse> now_answer;
+  {
+    // This job's lock only: completions of other jobs go on meanwhile.
+    absl::MutexLock job_lock(&job.mu);
+    v1::CompleteUnitResponse resp;
+    auto it = job.out.find(r.unit_id());
+    if (it == job.out.end() || job.meta.state() != v1::JOB_STATE_RUNNING) {
+      if (job.meta.state() != v1::JOB_STATE_RUNNING ||
+          job.issued.contains(r.unit_id())) {
+        ++job.duplicates;
+        if (job.metrics.duplicates) job.metrics.duplicates->Increment();
+        resp.set_accepted(false);
+        now_answer = resp;
+      } else {
+        metrics_.unknown_unit_completions().Increment();
+        now_answer = absl::NotFoundError(absl::StrCat(
+            "job ", job.id, ": unit ", r.unit_id(), " was never issued"));
+      }
+    } else if (absl::Status s = taking != nullptr
+                                    ? job.coord->Complete(std::move(*taking))
+                                    : job.coord->Complete(r);
+               !s.ok()) {
+      job.metrics.rejected->Increment();
+      Log("scoe-server", "job %s: rejected result of unit %d from %s: %s",
+          job.id, r.unit_id(), req.worker_id(), s.ToString());
+      now_answer = s;
+    } else {
+      if (it->second.lease_id != 0) {
+        leases_.Release(it->second.lease_id);
+      } else {
+        job.queue.erase(
+            std::remove(job.queue.begin(), job.queue.end(), r.unit_id()),
+            job.queue.end());
+      }
+      job.out.erase(it);
+      ++job.completed;
+      job.metrics.units_completed[ServerMetrics::RoleIndex(role)]->Increment();
+      if (req.run_seconds() >= 0)
+        metrics_.unit_run_seconds(role).Observe(req.run_seconds());
+      resp.set_accepted(true);
+      // Logged before Pump: a checkpoint it queues comes after the record
+      // and includes it.
+      const int64_t seq = job.next_seq++;
+      ++job.logged_since_checkpoint;
+      store_.AppendResult(
+          job.id, seq, std::move(record),
+          [done, resp, job_id = job.id, unit = r.unit_id()](absl::Status s) {
+            if (s.ok()) {
+              done(resp);
+              return;
+            }
+            done(absl::UnavailableError(absl::StrCat(
+                "job ", job_id, ": unit ", unit, ": ", s.message(),
+                " (it is retried; a later completion of the unit is a "
+                "duplicate)")));
+          });
+      Pump(job);
+      Touch(job);
+      metrics_.complete_latency_seconds(role).Observe(
+          absl::ToDoubleSeconds(clock_->Now() - arrived));
+      return;
     }
-    metrics_.unknown_unit_completions().Increment();
-    return absl::NotFoundError(absl::StrCat("job ", job.id, ": unit ",
-                                            r.unit_id(), " was never issued"));
   }
-  if (absl::Status s = taking != nullptr
-                           ? job.coord->Complete(std::move(*taking))
-                           : job.coord->Complete(r);
-      !s.ok()) {
-    job.metrics.rejected->Increment();
-    Log("scoe-server", "job %s: rejected result of unit %d from %s: %s", job.id,
-        r.unit_id(), req.worker_id(), s.ToString());
-    return s;
-  }
-  if (it->second.lease_id != 0) {
-    leases_.Release(it->second.lease_id);
-  } else {
-    job.queue.erase(
-        std::remove(job.queue.begin(), job.queue.end(), r.unit_id()),
-        job.queue.end());
-  }
-  job.out.erase(it);
-  ++job.completed;
-  job.metrics.units_completed[ServerMetrics::RoleIndex(role)]->Increment();
-  if (req.run_seconds() >= 0)
-    metrics_.unit_run_seconds(role).Observe(req.run_seconds());
-  resp.set_accepted(true);
-  Pump(job);
-  Touch(job);
-  metrics_.complete_latency_seconds(role).Observe(
-      absl::ToDoubleSeconds(clock_->Now() - arrived));
-  return resp;
+  done(std::move(now_answer));
 }
 
 absl::StatusOr<std::shared_ptr<const Model>> Hub::ModelAt(

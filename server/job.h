@@ -61,6 +61,11 @@ struct Job {
   // Every unit id seen in this run.
   absl::flat_hash_set<int64_t> issued ABSL_GUARDED_BY(mu);
   int64_t boundary_saved ABSL_GUARDED_BY(mu) = -1;
+  // The seq of the next accepted result in the job's result log, the
+  // results logged since the last checkpoint and when that was queued.
+  int64_t next_seq ABSL_GUARDED_BY(mu) = 1;
+  int64_t logged_since_checkpoint ABSL_GUARDED_BY(mu) = 0;
+  absl::Time checkpoint_at ABSL_GUARDED_BY(mu);
   int64_t learner_saved ABSL_GUARDED_BY(mu) = -1;
   int64_t seq ABSL_GUARDED_BY(mu) = 0;  // bumped on every change, for Watch
   absl::Time run_start ABSL_GUARDED_BY(mu);

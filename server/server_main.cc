@@ -54,7 +54,9 @@ int main(int argc, char** argv) {
   CLI::App app{"scoe-server: the SCoE job server"};
   std::string listen = "127.0.0.1:50051";
   std::string data_dir;
-  std::optional<double> lease_flag;  // default 30
+  std::optional<double> lease_flag;          // default 30
+  std::optional<double> checkpoint_seconds;  // default 10
+  std::optional<int64_t> checkpoint_units;   // default 2000
   std::string tls_cert, tls_key, tls_client_ca, token_file, tokens_file,
       metrics_listen, port_file, http_listen, http_port_file;
   app.add_option("--listen", listen,
@@ -64,6 +66,16 @@ int main(int argc, char** argv) {
   scoe::flags::AddNumber(
       &app, "--lease-seconds", &lease_flag, 0.1, 86400.0,
       "Lease duration without ExtendLease, 0.1..86400 seconds (default 30)");
+  scoe::flags::AddNumber(
+      &app, "--checkpoint-seconds", &checkpoint_seconds, 0.0, 86400.0,
+      "A running job's full checkpoint at the first phase boundary this "
+      "long after its last one (or --checkpoint-units), and at its end; the "
+      "results between are in its write-ahead log. 0..86400 seconds "
+      "(default 10; 0: at every phase boundary)");
+  scoe::flags::AddNumber<int64_t>(
+      &app, "--checkpoint-units", &checkpoint_units, 0, 100000000,
+      "... or once this many results were logged since it, 0..100000000 "
+      "(default 2000; 0: at every phase boundary)");
   app.add_option("--tls-cert", tls_cert,
                  "PEM server certificate (enables TLS)");
   app.add_option("--tls-key", tls_key, "PEM private key of --tls-cert");
@@ -122,6 +134,11 @@ int main(int argc, char** argv) {
   scoe::HubOptions opts;
   opts.data_dir = data_dir;
   opts.lease = absl::Seconds(lease_seconds);
+  if (checkpoint_seconds)
+    opts.checkpoint_every = absl::Seconds(*checkpoint_seconds);
+  if (checkpoint_units) opts.checkpoint_every_units = *checkpoint_units;
+  if (auto s = scoe::ValidateHubOptions(opts); !s.ok())
+    return Fail(s.ToString());
   scoe::Hub hub(opts);
   if (auto s = hub.Start(); !s.ok()) return Fail(s.ToString());
 

@@ -301,7 +301,13 @@ grpc::ServerUnaryReactor* WorkerServiceImpl::CompleteUnit(
   v1::CompleteUnitRequest* req = MessagesOf<CompleteMessages>(ctx).request();
   grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
   completions_.Run([this, req, resp, reactor]() {
-    reactor->Finish(Reply(hub_->CompleteUnit(std::move(*req)), resp));
+    // Answered once the result's log record is durable, from the store's
+    // writer (group commit): this pool's thread does not wait for it.
+    hub_->StartComplete(
+        std::move(*req),
+        [resp, reactor](absl::StatusOr<v1::CompleteUnitResponse> r) {
+          reactor->Finish(Reply(std::move(r), resp));
+        });
   });
   return reactor;
 }

@@ -37,8 +37,10 @@ grpc::Status Authorize(const grpc::ServerContextBase& ctx,
 // lease's learner state and a model are sent from the job's shared bytes
 // without a copy, and a completion's learner state is moved into the job,
 // not copied; completions run on a pool of their own (CallPool), so that
-// gRPC's callback threads never wait for a checkpoint or a job's end. The
-// other rpcs are synchronous.
+// gRPC's callback threads never wait for a checkpoint or a job's end, and an
+// accepted one is answered by the store's writer once its record of the
+// job's result log is durable (Hub::StartComplete), holding no thread
+// meanwhile. The other rpcs are synchronous.
 class WorkerServiceImpl final
     : public v1::WorkerService::WithCallbackMethod_LeaseUnit<
           v1::WorkerService::WithCallbackMethod_CompleteUnit<

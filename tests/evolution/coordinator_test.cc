@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <map>
 #include <set>
 #include <string>
 #include <utility>
@@ -524,6 +525,70 @@ TEST(CoordinatorTest, RestoreWithFitnessCurriculumAndClearing) {
       Tiny("scoe",
            "eval_unit_size: 6 ga { fitness: 'regret' min_distance: 4 } "
            "curriculum { replay_fraction: 0.5 population_share: 0.5 }"));
+}
+
+// What the server's result log relies on (server/result_log.h): a job's
+// checkpoint at a phase boundary, restored, then fed the results accepted
+// after it in the order they were accepted (each batch here completed in
+// reverse order of its units, as a fleet may hand them in), ends with the
+// bytes of the uninterrupted run, whatever phase the log runs into.
+TEST(CoordinatorTest, RestoreThenReplayOfTheLoggedResultsEndsLikeTheRun) {
+  const JobSpec spec = Tiny("scoe", "eval_unit_size: 6");
+  auto ref = MustCreateCoordinator(spec);
+  Trace rt;
+  Drive(*ref, &rt);
+  const std::string expected = Outcome(*ref);
+  // The arrival order: every batch's results, last unit first. The
+  // checkpoints: the one taken before each batch (a phase boundary).
+  auto run = MustCreateCoordinator(spec);
+  UnitRunner runner;
+  std::vector<UnitResult> log;
+  std::vector<std::pair<JobCheckpoint, size_t>> checkpoints;
+  while (!run->done()) {
+    JobCheckpoint cp;
+    run->Save(&cp);
+    checkpoints.emplace_back(std::move(cp), log.size());
+    std::vector<WorkUnit> units = run->TakeUnits();
+    ASSERT_FALSE(units.empty());
+    const Model model = run->model();
+    for (auto u = units.rbegin(); u != units.rend(); ++u) {
+      log.push_back(MustRun(runner, *u, model));
+      ASSERT_TRUE(run->Complete(log.back()).ok());
+    }
+  }
+  EXPECT_EQ(Outcome(*run), expected);
+  ASSERT_GT(checkpoints.size(), 10u);
+  for (size_t k : {size_t{0}, size_t{1}, size_t{3}, checkpoints.size() / 2,
+                   checkpoints.size() - 1}) {
+    // Replays from checkpoint k to the end of the log, or through the next
+    // few batches and then runs the rest.
+    for (size_t extra : {size_t{1}, size_t{3}, log.size()}) {
+      const auto& [cp, first] = checkpoints[k];
+      const size_t last = std::min(log.size(), first + extra * 3);
+      SCOPED_TRACE(absl::StrCat("checkpoint ", k, ", log ", first, "..", last));
+      JobCheckpoint wire;
+      ASSERT_TRUE(wire.ParseFromString(cp.SerializeAsString()));
+      auto c = Coordinator::Restore(wire);
+      ASSERT_TRUE(c.ok()) << c.status();
+      // Handed out and not completed by the log: run after it (the units
+      // a server issues again).
+      std::map<int64_t, WorkUnit> out;
+      for (size_t i = first; i < last; ++i) {
+        for (WorkUnit& u : (*c)->TakeUnits()) out[u.unit_id()] = std::move(u);
+        ASSERT_TRUE((*c)->Complete(log[i]).ok()) << "record " << i;
+        out.erase(log[i].unit_id());
+      }
+      for (WorkUnit& u : (*c)->TakeUnits()) out[u.unit_id()] = std::move(u);
+      const Model model = (*c)->model();
+      for (const auto& [id, u] : out)
+        ASSERT_TRUE((*c)->Complete(MustRun(runner, u, model)).ok());
+      Trace t;
+      Drive(**c, &t);
+      ASSERT_TRUE((*c)->done());
+      EXPECT_EQ(Outcome(**c), expected);
+      EXPECT_EQ(RoundsText(**c), RoundsText(*ref));
+    }
+  }
 }
 
 TEST(CoordinatorTest, RestoreRejectsABadCheckpoint) {

@@ -26,6 +26,8 @@
 #include "common/runner/unit_runner.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "server/result_log.h"
+#include "server/sealed_file.h"
 #include "tests/testing/fake_clock.h"
 #include "tests/testing/hub_worker.h"
 #include "tests/testing/temp_dir.h"
@@ -504,8 +506,22 @@ TEST_F(HubDurability, AJobThatCannotPersistGetsNoUnitsUntilItCan) {
       for (const std::string& w : {learner, eval}) {
         v1::LeaseUnitResponse lease = Lease(w);
         if (!lease.has_unit()) continue;
-        if (lease.unit().job_id() == a) ++*of_a;
-        RunAndComplete(w, lease);
+        if (lease.unit().job_id() != a) {
+          RunAndComplete(w, lease);
+          continue;
+        }
+        ++*of_a;
+        // Accepted, but its log record cannot be written: not acknowledged
+        // (the record is retried with the job's other writes).
+        std::unique_ptr<UnitRunner>& runner = runners_[a];
+        if (!runner) runner = std::make_unique<UnitRunner>();
+        auto r = testing::RunAndComplete(*hub_, *runner, w, lease);
+        if (!r.ok()) {
+          EXPECT_EQ(r.status().code(), absl::StatusCode::kUnavailable)
+              << r.status();
+          EXPECT_THAT(std::string(r.status().message()),
+                      HasSubstr("accepted but not durable"));
+        }
       }
       (void)hub_->WaitForWrites();  // DataLoss while `a` is stalled
       if (!clock_.Advance(absl::Milliseconds(100))) return false;
@@ -548,6 +564,122 @@ TEST_F(HubDurability, AJobThatCannotPersistGetsNoUnitsUntilItCan) {
           << job << " " << f.name();
     }
   }
+}
+
+// The result log through the Hub (server/result_log.h): with checkpoints
+// far apart, a restart replays the results accepted after the last one
+// through the restored coordinator (a completion of one of them is then a
+// duplicate) and the job ends with the bytes of the job run in-process; a
+// corrupt record in the middle of the log fails the job's restore naming
+// the file and the offset; the cadence options are checked.
+class HubResultLog : public HubNumerics {
+ protected:
+  void SetUp() override {
+    options_.checkpoint_every = absl::Hours(1);
+    options_.checkpoint_every_units = 1000000;
+    HubNumerics::SetUp();
+  }
+  // Leases and completes units (learner and evaluator in turn) until
+  // `units` results were accepted or the job ended; returns the leases.
+  std::vector<v1::LeaseUnitResponse> Run(const std::string& job, int units) {
+    const std::string learner = Register(v1::ROLE_LEARNER, "fp");
+    const std::string eval = Register(v1::ROLE_EVALUATOR, "fp");
+    std::vector<v1::LeaseUnitResponse> done;
+    for (int i = 0; i < 10000 && static_cast<int>(done.size()) < units &&
+                    Status(job).state() == v1::JOB_STATE_RUNNING;
+         ++i) {
+      for (const std::string& w : {learner, eval}) {
+        v1::LeaseUnitResponse lease = Lease(w);
+        if (!lease.has_unit()) continue;
+        RunAndComplete(w, lease);
+        done.push_back(lease);
+        if (static_cast<int>(done.size()) == units) break;
+      }
+    }
+    return done;
+  }
+  std::string JobDir(const std::string& job) {
+    return dir_ + "/data/jobs/" + job;
+  }
+  int64_t CheckpointLogSeq(const std::string& job) {
+    JobCheckpoint cp;
+    EXPECT_TRUE(ReadSealedProto(JobDir(job) + "/checkpoint.pb", &cp).ok());
+    return cp.log_seq();
+  }
+};
+
+TEST_F(HubResultLog,
+       ARestartBetweenCheckpointsReplaysTheLogAndEndsAsInProcess) {
+  const std::string job = Submit();
+  const std::vector<v1::LeaseUnitResponse> before = Run(job, 7);
+  ASSERT_EQ(before.size(), 7u);
+  // Several phases in: the checkpoint is still the first one, the results
+  // are in the log.
+  EXPECT_EQ(CheckpointLogSeq(job), 0);
+  auto log = ReadResultLog(JobDir(job));
+  ASSERT_TRUE(log.ok()) << log.status();
+  ASSERT_EQ(log->size(), 7u);
+  for (size_t i = 0; i < log->size(); ++i) {
+    EXPECT_EQ((*log)[i].seq, static_cast<int64_t>(i) + 1);
+    EXPECT_EQ((*log)[i].result.unit_id(), before[i].unit().unit_id());
+  }
+  Restart();
+  EXPECT_EQ(Status(job).state(), v1::JOB_STATE_RUNNING);
+  EXPECT_EQ(Status(job).restarts(), 1);
+  // Replayed, not issued again: a worker of the old run handing one in is
+  // told it is a duplicate.
+  const std::string old = Register(v1::ROLE_EVALUATOR, "fp");
+  UnitRunner runner;
+  auto again = testing::RunAndComplete(*hub_, runner, old, before.back());
+  ASSERT_TRUE(again.ok()) << again.status();
+  EXPECT_FALSE(again->accepted());
+  Run(job, 1 << 20);
+  ASSERT_EQ(Status(job).state(), v1::JOB_STATE_SUCCEEDED)
+      << Status(job).error();
+  ExpectSameAsInProcess(job, TinySpec());
+  // The job's end checkpoints every result; the segments before it are
+  // removed.
+  EXPECT_GT(CheckpointLogSeq(job), 7);
+  EXPECT_THAT(ResultLogSegments(JobDir(job)), IsEmpty());
+}
+
+TEST_F(HubResultLog,
+       ACorruptRecordInTheMiddleFailsTheRestoreNamingFileAndOffset) {
+  const std::string job = Submit();
+  ASSERT_EQ(Run(job, 4).size(), 4u);
+  hub_.reset();  // drains the writer
+  const std::vector<std::string> segments = ResultLogSegments(JobDir(job));
+  ASSERT_THAT(segments, ElementsAre(ResultLogName(1)));
+  const std::string path = JobDir(job) + "/" + segments[0];
+  std::string data = *ReadFile(path);
+  data[20] ^= 0x10;  // in the first record
+  ASSERT_TRUE(WriteFileAtomic(path, data).ok());
+  StartHub();
+  const v1::JobStatus st = Status(job);
+  EXPECT_EQ(st.state(), v1::JOB_STATE_FAILED);
+  EXPECT_THAT(st.error(), HasSubstr("cannot resume"));
+  EXPECT_THAT(st.error(),
+              HasSubstr(absl::StrCat("'", path, "' is damaged at byte 0")));
+}
+
+TEST(HubOptionsTest, CheckpointCadenceIsCheckedNamingTheFlagAndTheRange) {
+  HubOptions o;
+  o.data_dir = "unused";
+  EXPECT_TRUE(ValidateHubOptions(o).ok());
+  o.checkpoint_every = absl::Seconds(-1);
+  EXPECT_EQ(
+      ValidateHubOptions(o).message(),
+      "checkpoint_every (--checkpoint-seconds) is -1 s: must be 0..86400");
+  o.checkpoint_every = absl::Seconds(86401);
+  EXPECT_THAT(std::string(ValidateHubOptions(o).message()),
+              HasSubstr("must be 0..86400"));
+  o.checkpoint_every = absl::ZeroDuration();
+  o.checkpoint_every_units = -5;
+  EXPECT_EQ(ValidateHubOptions(o).message(),
+            "checkpoint_every_units (--checkpoint-units) is -5: must be "
+            "0..100000000");
+  Hub hub(o);
+  EXPECT_EQ(hub.Start().code(), absl::StatusCode::kInvalidArgument);
 }
 
 }  // namespace
