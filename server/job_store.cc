@@ -451,6 +451,13 @@ void JobStore::WriteLoop() {
                        [seq](const Write& x) { return x.seq == seq; }));
     } else {
       KeyStall& ks = stalls_[key];
+      // Every record queued behind the failed write waits for it too: they
+      // are answered now, with its error (and written after it).
+      for (Write& x : writes_) {
+        if (x.key != key) continue;
+        for (auto& d : x.durable) notify.push_back(std::move(d));
+        x.durable.clear();
+      }
       if (ks.stall.attempts == 0) {
         ks.stall.file = w->path;
         ks.stall.since = now;

@@ -131,9 +131,11 @@ class JobStore final {
   // accepted them). Group commit: records queued while the writer is busy
   // with an earlier append of the same segment join one batch, written with
   // one fdatasync. `durable` runs once, on the writer's thread and with no
-  // lock held: OK once the record is on disk, or the error of the first
-  // failed attempt (the batch stays queued and is retried like any write)
-  // or of its being dropped at shutdown.
+  // lock held: OK once the record is on disk; else, at once, the error of
+  // the job's failing write it is queued behind (its own batch's or an
+  // earlier write's: the record stays queued and is written once that
+  // goes through, like any write) or UNAVAILABLE when nothing will write
+  // it (shut down).
   void AppendResult(const std::string& id, int64_t seq,
                     std::string result_bytes,
                     std::function<void(absl::Status)> durable);

@@ -247,6 +247,36 @@ TEST_F(Distributed, ServerRestartResumesTheJob) {
             Slurp(dir_ + "/reference/model.pb"));
 }
 
+// With checkpoints far apart (the job's first one is the only one before
+// the kill), the server killed mid-job replays its result log after the
+// restart: the results it had acknowledged are not issued again, and the job
+// still ends byte-identical to `scoe run`.
+TEST_F(Distributed, ServerRestartReplaysTheResultLogAfterTheCheckpoint) {
+  const std::vector<std::string> rare = {"--checkpoint-seconds", "86400",
+                                         "--checkpoint-units", "100000000"};
+  pid_t server = StartServer(FreePort(), rare);
+  StartWorker("learner");
+  StartWorker("evaluator");
+  const std::string job = Submit();
+  WaitUntil(job, [](const v1::JobStatus& s) {
+    return s.episodes() >= 20 || s.state() != 1;
+  });
+  ASSERT_EQ(Status(job).state(), v1::JOB_STATE_RUNNING)
+      << "job finished before the kill";
+  Kill(server);
+  server = StartServer(port_, rare);
+  ExpectSameAsReference(job);
+  EXPECT_EQ(Status(job).restarts(), 1);
+  const std::string log = Slurp(dir_ + "/server.log");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(
+      log, m,
+      std::regex("job " + job +
+                 ": resumed from checkpoint and ([0-9]+) logged results")))
+      << log;
+  EXPECT_GT(std::stoi(m[1]), 0) << log;
+}
+
 // The server checkpoints the curriculum's coin stream, replay position and
 // rounds, and solves the regret fitness's optima again after the restart.
 TEST_F(Distributed, ServerRestartResumesAVariantJob) {

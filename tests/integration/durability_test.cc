@@ -169,7 +169,13 @@ void Corrupt(const std::string& path) {
 
 TEST_F(Durability, DamagedCheckpointsResumeFromThePreviousOrFailNamingTheFile) {
   Reference();
-  const pid_t server = StartServer(0);
+  // A checkpoint at every phase boundary, so that each job has a previous
+  // one mid-job (with the default cadence a short job's first checkpoint is
+  // its only one for 10 s). Job a's fallback is older than its result log
+  // (removed when checkpoint.pb landed): the log is not replayed and the
+  // phases after checkpoint.prev.pb run again.
+  const std::vector<std::string> every = {"--checkpoint-seconds", "0"};
+  const pid_t server = StartServer(0, every);
   StartWorker("learner");
   StartWorker("evaluator");
   const std::string a = Submit(), b = Submit(), c = Submit(), d = Submit();
@@ -195,7 +201,7 @@ TEST_F(Durability, DamagedCheckpointsResumeFromThePreviousOrFailNamingTheFile) {
   Corrupt(jobs + b + "/checkpoint.pb");       // both bad: fails
   Truncate(jobs + b + "/checkpoint.prev.pb", 12);
   Corrupt(jobs + c + "/meta.pb");  // fails naming meta.pb
-  StartServer(port_);
+  StartServer(port_, every);
 
   const std::string log = Slurp(dir_ + "/server.log");
   EXPECT_TRUE(absl::StrContains(

@@ -14,10 +14,12 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/synchronization/mutex.h"
+#include "absl/synchronization/notification.h"
 #include "common/base/file_io.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "server/job_store.h"
+#include "tests/testing/fake_clock.h"
 #include "tests/testing/temp_dir.h"
 
 namespace scoe {
@@ -220,6 +222,41 @@ TEST_F(JobStoreResultLog, GroupCommitWritesManyResultsWithFewerSyncs) {
   absl::Status late;
   store.AppendResult("j1", 603, "", [&](absl::Status s) { late = s; });
   EXPECT_EQ(late.code(), absl::StatusCode::kUnavailable);
+}
+
+// A record queued behind a job's failing write (here its meta, into a job
+// directory that is a plain file) is answered at once with that write's
+// error rather than after the retry, and so is one appended while the job
+// is stalled; nothing is written past the failure.
+TEST_F(JobStoreResultLog, ARecordBehindAFailingWriteIsAnsweredAtOnce) {
+  FakeClock clock;  // never moved: no retry falls due
+  JobStore store(dir_ + "/data", RetryPolicy::Every(absl::Hours(1)), &clock);
+  ASSERT_TRUE(store.Open().ok());
+  ASSERT_TRUE(WriteFileAtomic(store.JobDir("j1"), "not a directory").ok());
+  v1::JobMeta meta;
+  meta.set_job_id("j1");
+  store.SaveMeta("j1", meta);
+  absl::Notification first, second;
+  absl::Status s1, s2;
+  store.AppendResult("j1", 1, Result(10, 1).SerializeAsString(),
+                     [&](absl::Status s) {
+                       s1 = s;
+                       first.Notify();
+                     });
+  store.StartWriter();
+  ASSERT_TRUE(first.WaitForNotificationWithTimeout(absl::Seconds(60)));
+  EXPECT_EQ(s1.code(), absl::StatusCode::kDataLoss);
+  EXPECT_THAT(std::string(s1.message()),
+              HasSubstr("the result is accepted but not durable: "));
+  EXPECT_THAT(std::string(s1.message()), HasSubstr("Not a directory"));
+  store.AppendResult("j1", 2, Result(20, 1).SerializeAsString(),
+                     [&](absl::Status s) {
+                       s2 = s;
+                       second.Notify();
+                     });
+  ASSERT_TRUE(second.WaitForNotificationWithTimeout(absl::Seconds(60)));
+  EXPECT_THAT(std::string(s2.message()), HasSubstr("Not a directory"));
+  EXPECT_EQ(store.LogAppends(), 0);
 }
 
 }  // namespace
