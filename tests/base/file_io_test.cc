@@ -92,6 +92,30 @@ TEST_F(FileIoTest, CrashHookKillsTheProcessInTheMiddleOfTheNthWrite) {
   EXPECT_EQ(*ReadFile(path + ".tmp"), "new c");
 }
 
+// Appends count as writes too, and one killed half way leaves a torn tail
+// (what the result log's reader cuts); a retried append first cuts what a
+// failed attempt left at its offset.
+TEST_F(FileIoTest, CrashHookCoversAppendsAndARetryCutsATornAttempt) {
+  const std::string path = tmp_.path() + "/log";
+  int64_t offset = -1;
+  ASSERT_TRUE(AppendFileDurable(path, &offset, "abc").ok());
+  EXPECT_EQ(offset, 0);
+  EXPECT_EXIT(
+      {
+        setenv("SCOE_TEST_CRASH_AT_WRITE", "2", 1);
+        int64_t at = -1;
+        if (!AppendFileDurable(path, &at, "def").ok()) std::exit(3);
+        at = -1;
+        AppendFileDurable(path, &at, "123456").IgnoreError();
+        std::exit(4);  // not reached
+      },
+      ::testing::KilledBySignal(SIGKILL), "SCOE_TEST_CRASH_AT_WRITE=2");
+  EXPECT_EQ(*ReadFile(path), "abcdef123");
+  offset = 6;  // the torn attempt's offset, as a retry passes it back
+  ASSERT_TRUE(AppendFileDurable(path, &offset, "123456").ok());
+  EXPECT_EQ(*ReadFile(path), "abcdef123456");
+}
+
 TEST_F(FileIoTest, LinkOverGivesASecondNameThatOutlivesTheFirst) {
   const std::string a = tmp_.path() + "/a", b = tmp_.path() + "/b";
   ASSERT_TRUE(WriteFileAtomic(a, "one").ok());

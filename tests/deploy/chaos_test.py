@@ -12,7 +12,8 @@ test"):
   kill-server       SIGKILL scoe-server, restart it on its data directory
   crash-at-write    SIGKILL it and restart it with SCOE_TEST_CRASH_AT_WRITE=N
                     (common/base/file_io.cc): it kills itself in the middle
-                    of its Nth file write; then restart it plainly
+                    of its Nth file write or result log append; then restart
+                    it plainly
   kill-learner      SIGKILL a learner, start a new one
   kill-evaluator    SIGKILL an evaluator, start a new one
   stop-worker       SIGSTOP a worker for longer than the lease, then SIGCONT
@@ -397,8 +398,10 @@ class Chaos:
             self.start_server()
         elif kind == "crash-at-write":
             # At start the server rewrites each running job's meta (about 10
-            # writes), then checkpoints at every phase boundary (3 writes
-            # each): N up to 30 crashes it in either.
+            # writes), then appends each batch of accepted results to its
+            # job's result log (one write per batch; the hook counts appends
+            # too, leaving a torn log tail) and checkpoints every few
+            # seconds (3 writes each): N up to 30 crashes it in any of them.
             n = r.randint(1, 30)
             self.let_stops_expire()
             self.scrape()
