@@ -14,7 +14,7 @@ namespace scoe::cli {
 
 void JobOptions::Add(CLI::App* cmd, bool with_mode_and_seed) {
   cmd->add_option("--preset", preset,
-                  "quick, standard (default), paper or robust");
+                  "quick, standard (default), paper, robust or certified");
   cmd->add_option("--config", config,
                   "JobSpec textproto; its fields override the preset");
   if (with_mode_and_seed) {

@@ -17,7 +17,7 @@
 
 namespace scoe {
 std::vector<std::string> JobPresetNames() {
-  return {"quick", "standard", "paper", "robust"};
+  return {"quick", "standard", "paper", "robust", "certified"};
 }
 
 absl::StatusOr<JobSpec> JobPreset(absl::string_view name) {
@@ -66,6 +66,19 @@ absl::StatusOr<JobSpec> JobPreset(absl::string_view name) {
     s.mutable_ga()->set_fitness("regret");
     s.mutable_ga()->set_min_distance(4);
     s.mutable_curriculum()->set_replay_fraction(0.5);
+  } else if (name == "certified") {
+    // The best arm of the certified-agent experiment (experiments/certified,
+    // docs/RESULTS.md): `robust` with the counterexample curriculum at its
+    // defaults, trained on the training half of the sealed split and
+    // certified every 2,500 episodes, so that its sealed-half success is
+    // measured on scenarios it never trained on.
+    auto robust = JobPreset("robust");
+    if (!robust.ok()) return robust.status();
+    s = *robust;
+    s.set_preset(std::string(name));
+    s.mutable_curriculum()->set_kind("counterexample");
+    s.mutable_eval()->set_sealed_split(true);
+    s.mutable_eval()->set_certify_every(2500);
   } else {
     return absl::InvalidArgumentError(absl::StrCat(
         "unknown preset '", name,

@@ -44,7 +44,9 @@ TEST(JobSpecTest, EveryPresetResolvesCompletely) {
                 s->curriculum().has_population_share());
     EXPECT_EQ(s->layout().rows(), 7);
     EXPECT_EQ(s->layout().max_steps(), 150);
-    if (name == "robust") continue;  // RobustIsTheSearchsBestConfiguration
+    // RobustIsTheSearchsBestConfiguration; certified:
+    // tests/experiment/sweep_test.cc, CertifiedIsTheExperimentsBestArm.
+    if (name == "robust" || name == "certified") continue;
     // The paper's co-evolution unless a field says otherwise.
     EXPECT_EQ(s->ga().fitness(), "score");
     EXPECT_EQ(s->ga().min_distance(), 0);

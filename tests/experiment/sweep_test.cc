@@ -322,6 +322,38 @@ TEST(SweepTest, ShippedSweepFilesExpand) {
   }
 }
 
+// The `certified` preset is exactly the counterexample arm of the
+// experiment that chose it (experiments/certified/certified.textproto, its
+// jobs with curriculum.kind counterexample), seed for seed, but for the
+// preset's name and the job's name.
+TEST(SweepTest, CertifiedIsTheExperimentsBestArm) {
+  auto sweep = ReadSweepSpec(absl::StrCat(
+      SCOE_SOURCE_DIR, "/experiments/certified/certified.textproto"));
+  ASSERT_TRUE(sweep.ok()) << sweep.status();
+  auto e = ExpandSweep(*sweep);
+  ASSERT_TRUE(e.ok()) << e.status();
+  int arms = 0;
+  for (const SweepJob& job : e->jobs) {
+    if (job.spec.curriculum().kind() != "counterexample") continue;
+    SCOPED_TRACE(job.label);
+    ++arms;
+    JobSpec overrides;
+    overrides.set_preset("certified");
+    overrides.set_seed(job.spec.seed());
+    auto preset = ResolveJobSpec(overrides);
+    ASSERT_TRUE(preset.ok()) << preset.status();
+    JobSpec a = *preset, b = job.spec;
+    EXPECT_EQ(a.preset(), "certified");
+    a.clear_preset();
+    b.clear_preset();
+    b.clear_name();  // the sweep names its jobs
+    EXPECT_TRUE(google::protobuf::util::MessageDifferencer::Equals(a, b))
+        << a.DebugString() << "\nvs\n"
+        << b.DebugString();
+  }
+  EXPECT_EQ(arms, 5);
+}
+
 TEST(SweepTest, ReadSweepSpecNamesTheFile) {
   auto r = ReadSweepSpec("/nonexistent/sweep.textproto");
   ASSERT_FALSE(r.ok());
