@@ -271,6 +271,11 @@ void Hub::UpdateServerMetrics() {
   const int64_t coalesced = store_.Coalesced();
   metrics_.writes_coalesced().Increment(static_cast<double>(coalesced) -
                                         metrics_.writes_coalesced().Value());
+  for (auto [counter, total] :
+       {std::pair(&metrics_.result_log_appends(), store_.LogAppends()),
+        std::pair(&metrics_.result_log_records(), store_.LogRecords())}) {
+    counter->Increment(static_cast<double>(total) - counter->Value());
+  }
   // Queue gauges here, not on every change: counting costs O(units
   // outstanding), and a snapshot of units of 1 has thousands.
   std::map<v1::JobState, int> by_state;

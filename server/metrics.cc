@@ -77,6 +77,20 @@ ServerMetrics::ServerMetrics()
                "same file before the writer reached them.")
            .Register(*registry_)
            .Add({});
+  result_log_appends_ =
+      &BuildCounter()
+           .Name("scoe_result_log_appends_total")
+           .Help(
+               "Appends to the jobs' result logs, one fdatasync each: a "
+               "group commit of the results that arrived meanwhile.")
+           .Register(*registry_)
+           .Add({});
+  result_log_records_ =
+      &BuildCounter()
+           .Name("scoe_result_log_records_total")
+           .Help("Accepted results written to the jobs' result logs.")
+           .Register(*registry_)
+           .Add({});
   unknown_unit_completions_ =
       &BuildCounter()
            .Name("scoe_unknown_unit_completions_total")

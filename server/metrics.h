@@ -64,6 +64,10 @@ class ServerMetrics {
   // Checkpoint and meta writes replaced by a newer one before their turn
   // (JobStore::Coalesced).
   prometheus::Counter& writes_coalesced() { return *writes_coalesced_; }
+  // Result log appends (one fdatasync each: a group commit) and the records
+  // they held (JobStore::LogAppends, LogRecords).
+  prometheus::Counter& result_log_appends() { return *result_log_appends_; }
+  prometheus::Counter& result_log_records() { return *result_log_records_; }
   prometheus::Gauge& connected_workers(v1::Role role) {
     return *connected_workers_[RoleIndex(role)];
   }
@@ -100,6 +104,8 @@ class ServerMetrics {
   std::array<prometheus::Counter*, 2> numerics_refusals_;
   prometheus::Counter* unknown_unit_completions_;
   prometheus::Counter* writes_coalesced_;
+  prometheus::Counter* result_log_appends_;
+  prometheus::Counter* result_log_records_;
   std::array<prometheus::Gauge*, 2> connected_workers_;
   std::array<prometheus::Gauge*, 5> jobs_;
   std::array<prometheus::Histogram*, 2> unit_run_;

@@ -647,6 +647,12 @@ TEST_F(Distributed, MetricsAreServedInThePrometheusFormat) {
             0);
   EXPECT_EQ(value("scoe_jobs", {{"state", "succeeded"}}), 1);
   EXPECT_GE(value("scoe_model_fetches_total", {}), 1);
+  // Every accepted result went through the result log, in group commits
+  // (the counters are synced every 100 ms, so they may lag the last ones).
+  EXPECT_EQ(types["scoe_result_log_records_total"], "counter");
+  EXPECT_GT(value("scoe_result_log_appends_total", {}), 0);
+  EXPECT_GE(value("scoe_result_log_records_total", {}),
+            value("scoe_result_log_appends_total", {}));
   // One run-time observation per accepted unit.
   EXPECT_EQ(value("scoe_unit_run_seconds_count", {}), st.units_completed());
   // One latency observation per LeaseUnit answer with units (several units

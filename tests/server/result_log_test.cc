@@ -174,7 +174,16 @@ TEST_F(JobStoreResultLog, GroupCommitWritesManyResultsWithFewerSyncs) {
   EXPECT_EQ(store.LogAppends(), 1);
   EXPECT_EQ(store.LogRecords(), 200);
   {
+    // The writer answers a batch just after its write is counted done, so
+    // the answers may still be on their way when WaitForWrites returns
+    // (under load, 4 runs in 60 here saw 0 to 198 of them): wait for them,
+    // bounded.
     absl::MutexLock lock(&mu);
+    auto all = [&]() {
+      mu.AssertHeld();
+      return answered.size() + failed >= 200;
+    };
+    mu.AwaitWithTimeout(absl::Condition(&all), absl::Seconds(60));
     EXPECT_EQ(answered.size(), 200u);
     EXPECT_EQ(failed, 0);
   }
