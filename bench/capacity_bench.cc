@@ -65,6 +65,7 @@
 #include "common/base/text_proto.h"
 #include "common/evolution/coordinator.h"
 #include "common/evolution/job_spec.h"
+#include "common/runner/results_dir.h"
 #include "common/runner/unit_runner.h"
 #include "proto/scoe_service.grpc.pb.h"
 #include "rpc/transport.h"
@@ -111,6 +112,7 @@ JobSpec Spec(int unit_size, int test_count, int mu, int generations) {
 // Every evaluation unit of the job (its bytes) and its result.
 struct Recording {
   absl::flat_hash_map<std::string, EvalResult> results;
+  absl::flat_hash_map<int64_t, TrainResult> train;  // by unit id
   int64_t eval_units = 0, episodes = 0, train_units = 0;
 };
 
@@ -129,6 +131,7 @@ Recording Record(const JobSpec& spec) {
       if (u.has_train()) {
         auto t = runner.RunTrain(u.train());
         if (!t.ok()) Die(t.status().ToString());
+        rec.train[u.unit_id()] = *t;
         *r.mutable_train() = std::move(*t);
         ++rec.train_units;
       } else {
@@ -143,6 +146,46 @@ Recording Record(const JobSpec& spec) {
     }
   }
   return rec;
+}
+
+// The baseline: the CPU seconds this process spends driving `jobs` fresh
+// Coordinators of `spec` from the recording, one after the other, and
+// writing each one's results directory under `dir` (what the server does
+// for a job apart from the protocol and its durability: checking and
+// consuming every result, the phase boundaries with their breeding, the
+// job's end; the first job's end builds the layout's scenario index, as the
+// server's does). Creating the coordinators (Submit's work) is not counted.
+double CoordinatorAloneSeconds(const JobSpec& spec, const Recording& rec,
+                               int jobs, const std::string& dir) {
+  double cpu = 0;
+  for (int j = 0; j < jobs; ++j) {
+    auto made = Coordinator::Create(spec);
+    if (!made.ok()) Die(made.status().ToString());
+    Coordinator& c = **made;
+    const double t0 = ProcessCpuSeconds(getpid());
+    while (!c.done()) {
+      std::vector<SharedUnit> units = c.TakeSharedUnits();
+      if (units.empty()) Die("baseline: the coordinator has no work");
+      for (const SharedUnit& u : units) {
+        UnitResult r;
+        r.set_unit_id(u.unit.unit_id());
+        if (u.unit.has_train()) {
+          auto it = rec.train.find(u.unit.unit_id());
+          if (it == rec.train.end()) Die("baseline: a training unit is new");
+          *r.mutable_train() = it->second;
+        } else {
+          auto it = rec.results.find(u.unit.eval().SerializeAsString());
+          if (it == rec.results.end()) Die("baseline: a unit is new");
+          *r.mutable_eval() = it->second;
+        }
+        if (auto s = c.Complete(std::move(r)); !s.ok()) Die(s.ToString());
+      }
+    }
+    if (auto s = WriteResults(c, absl::StrCat(dir, "/job-", j)); !s.ok())
+      Die(s.ToString());
+    cpu += ProcessCpuSeconds(getpid()) - t0;
+  }
+  return cpu;
 }
 
 // A simulated evaluator's answers: each unit's result from the recording
@@ -223,6 +266,9 @@ struct Measured {
   double wall = 0, cpu = 0, busy_cpu = 0, busy_seconds = 0, rss_mib = 0;
   int threads = 0;  // the server's most threads at once (sampled)
   int64_t units = 0, episodes = 0;
+  int64_t calls =
+      0;  // the evaluators' calls: leases, long polls, models, completions
+  double coordinator_cpu = 0;  // the baseline, CoordinatorAloneSeconds
   double lease_p50 = 0, lease_p99 = 0, complete_p50 = 0, complete_p99 = 0;
 
   double MsPer1000() const {
@@ -235,6 +281,12 @@ struct Measured {
   // job.
   double OtherMsPerJob() const { return 1e3 * (cpu - busy_cpu) / jobs; }
   double UsPerUnit() const { return 1e6 * cpu / std::max<int64_t>(units, 1); }
+  double CoordinatorUsPerUnit() const {
+    return 1e6 * coordinator_cpu / std::max<int64_t>(units, 1);
+  }
+  double CallsPerUnit() const {
+    return static_cast<double>(calls) / std::max<int64_t>(units, 1);
+  }
   double UnitsPerSecond() const { return units / std::max(busy_seconds, 1e-9); }
   double EpisodesPerSecond() const {
     return episodes / std::max(busy_seconds, 1e-9);
@@ -349,6 +401,8 @@ Measured RunCell(const JobSpec& spec, const Recording& rec,
   cell.lease_p99 = Percentile(tally.lease_ms, 0.99);
   cell.complete_p50 = Percentile(tally.complete_ms, 0.5);
   cell.complete_p99 = Percentile(tally.complete_ms, 0.99);
+  cell.calls = tally.quick_leases + tally.long_polls + tally.model_fetches +
+               static_cast<int64_t>(tally.complete_ms.size());
   for (const std::string& e : tally.errors)
     std::fprintf(stderr, "capacity_bench: %s\n", e.c_str());
   if (failure.empty() && !tally.errors.empty()) failure = tally.errors[0];
@@ -370,6 +424,10 @@ Measured RunCell(const JobSpec& spec, const Recording& rec,
     }
   }
   bench::StopAll({learner, server.pid});
+  if (failure.empty()) {
+    cell.coordinator_cpu =
+        CoordinatorAloneSeconds(spec, rec, jobs, dir + "/baseline");
+  }
   if (!failure.empty()) {
     std::printf("MISMATCH: %s (logs in %s)\n", failure.c_str(), dir.c_str());
     std::fflush(stdout);
@@ -488,10 +546,11 @@ int Main(int argc, char** argv) {
   std::printf("load average: %s; %d CPUs; median of %d\n",
               bench::LoadAverage().c_str(), ncpu, repeats);
   std::printf(
-      "%5s %4s %4s | %9s %9s %8s %8s | %8s %9s | %13s %13s | %6s %4s %6s\n",
+      "%5s %4s %4s | %9s %9s %8s %8s | %8s %6s %9s | %8s %9s | %13s %13s | "
+      "%6s %4s %6s\n",
       "evals", "jobs", "cpus", "ms/1k ep", "busy", "us/unit", "ms/job",
-      "units/s", "episodes/s", "lease p50/99", "compl p50/99", "RSS MB", "thr",
-      "wall s");
+      "coord us", "x coord", "calls/unit", "units/s", "episodes/s",
+      "lease p50/99", "compl p50/99", "RSS MB", "thr", "wall s");
   for (int c : cpus) {
     for (int j : jobs) {
       for (int e : evaluators) {
@@ -506,13 +565,18 @@ int Main(int argc, char** argv) {
           return Median(v);
         };
         std::printf(
-            "%5d %4d %4s | %9.3f %9.3f %8.0f %8.1f | %8.0f %9.0f | %6.2f %6.2f "
-            "%6.2f %6.2f | %6.0f %4.0f %6.1f\n",
+            "%5d %4d %4s | %9.3f %9.3f %8.0f %8.1f | %8.0f %6.2f %9.1f | %8.0f "
+            "%9.0f | %6.2f %6.2f %6.2f %6.2f | %6.0f %4.0f %6.1f\n",
             e, j, c == 0 ? "all" : absl::StrCat(c).c_str(),
             med([](const Measured& x) { return x.MsPer1000(); }),
             med([](const Measured& x) { return x.BusyMsPer1000(); }),
             med([](const Measured& x) { return x.UsPerUnit(); }),
             med([](const Measured& x) { return x.OtherMsPerJob(); }),
+            med([](const Measured& x) { return x.CoordinatorUsPerUnit(); }),
+            med([](const Measured& x) {
+              return x.UsPerUnit() / std::max(x.CoordinatorUsPerUnit(), 1e-9);
+            }),
+            med([](const Measured& x) { return x.CallsPerUnit(); }),
             med([](const Measured& x) { return x.UnitsPerSecond(); }),
             med([](const Measured& x) { return x.EpisodesPerSecond(); }),
             med([](const Measured& x) { return x.lease_p50; }),

@@ -58,8 +58,24 @@ absl::StatusOr<v1::RegisterResponse> ServerLink::Register(
 
 absl::StatusOr<v1::LeaseUnitResponse> ServerLink::Lease(
     const v1::LeaseUnitRequest& req) {
-  return Call<v1::LeaseUnitResponse>(&v1::WorkerService::Stub::LeaseUnit, req,
-                                     absl::Seconds(15));
+  v1::LeaseUnitResponse resp;
+  auto ctx = rpc::MakeContext(token_, absl::Seconds(15));
+  {
+    absl::MutexLock lock(&lease_mu_);
+    lease_ctx_ = ctx.get();
+  }
+  const grpc::Status g = stub_->LeaseUnit(ctx.get(), req, &resp);
+  {
+    absl::MutexLock lock(&lease_mu_);
+    lease_ctx_ = nullptr;
+  }
+  if (absl::Status s = rpc::FromGrpc(g); !s.ok()) return s;
+  return resp;
+}
+
+void ServerLink::CancelLease() {
+  absl::MutexLock lock(&lease_mu_);
+  if (lease_ctx_ != nullptr) lease_ctx_->TryCancel();
 }
 
 absl::Status ServerLink::Extend(const std::string& worker_id,

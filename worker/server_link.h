@@ -14,6 +14,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "absl/synchronization/mutex.h"
 #include "absl/time/time.h"
 #include "grpcpp/grpcpp.h"
 #include "proto/scoe_service.grpc.pb.h"
@@ -48,6 +49,10 @@ class ServerLink {
                                                 const std::string& numerics);
   // Deadline 15 s (a long poll waits at most req.wait_ms on the server).
   absl::StatusOr<v1::LeaseUnitResponse> Lease(const v1::LeaseUnitRequest& req);
+  // Cancels the Lease call in flight, if there is one: it returns CANCELLED
+  // at once. Callable from any thread (not from a signal handler); a Lease
+  // that starts after it is not affected.
+  void CancelLease();
   // Deadline 5 s.
   absl::Status Extend(const std::string& worker_id, int64_t lease_id);
   // The model version `version` of job `job`. Deadline 30 s.
@@ -64,6 +69,9 @@ class ServerLink {
 
   const std::unique_ptr<v1::WorkerService::Stub> stub_;
   const std::string token_;
+  absl::Mutex lease_mu_;
+  // The context of the Lease call in flight (null: none).
+  grpc::ClientContext* lease_ctx_ ABSL_GUARDED_BY(lease_mu_) = nullptr;
 };
 
 }  // namespace scoe::worker

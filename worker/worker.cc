@@ -192,7 +192,7 @@ void Worker::LeaseLoop() {
     if (WorkerId().empty() && !Register()) break;
     v1::LeaseUnitRequest req;
     req.set_worker_id(WorkerId());
-    req.set_wait_ms(1000);
+    req.set_wait_ms(kLongPollMs);
     if (depth_ > 0) {
       int64_t want = o_.lease_units.value_or(16);
       if (o_.max_units) want = std::min(want, *o_.max_units - leased);
@@ -200,6 +200,8 @@ void Worker::LeaseLoop() {
       req.set_max_scenarios(o_.lease_scenarios.value_or(1000));
     }
     absl::StatusOr<v1::LeaseUnitResponse> resp = server_.Lease(req);
+    // A stop cancels the long poll (ExtendLoop): not an error.
+    if (!resp.ok() && Stopping()) break;
     if (absl::IsNotFound(resp.status())) {
       Log("server does not know %s (restarted?): registering again",
           req.worker_id());

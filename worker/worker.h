@@ -48,6 +48,12 @@
 
 namespace scoe::worker {
 
+// How long an idle worker's LeaseUnit waits on the server for work (the
+// server answers as soon as a unit is queued, so the wait costs no latency;
+// a stop cancels it). Each idle worker makes a call every 10 s instead of
+// every second: at 64 idle evaluators, 6 calls a second instead of 64.
+inline constexpr int kLongPollMs = 10000;
+
 struct WorkerOptions {
   // The server, its TLS and the token (rpc/transport.h).
   rpc::ClientOptions client;

@@ -32,10 +32,14 @@ bool Worker::StopsWithin(absl::Duration d) {
 }
 
 // Extends each held lease a third of the lease duration after it was
-// leased or last extended (checked every 50 ms).
+// leased or last extended (checked every 50 ms); once the worker stops,
+// cancels the leaser's long poll.
 void Worker::ExtendLoop() {
   absl::MutexLock lock(&mu_);
   while (!StopsWithin(absl::Milliseconds(50))) {
+    // A stop ends the leaser's long poll now rather than after its wait
+    // (the leaser is told apart from a failure by Stopping()).
+    if (Stopping()) server_.CancelLease();
     const absl::Time now = absl::Now();
     const absl::Duration every = absl::Milliseconds(lease_ms_) / 3;
     std::vector<int64_t> ids;

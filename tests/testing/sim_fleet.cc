@@ -47,7 +47,21 @@ SimFleet::~SimFleet() {
 
 SimTally SimFleet::Finish() {
   stop_ = true;
+  // Cancels the long polls in flight every 20 ms until every evaluator has
+  // seen stop_ (a poll can start just after a round of cancels).
+  std::atomic<bool> joined{false};
+  std::thread canceller([this, &joined]() {
+    while (!joined.load()) {
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        for (worker::ServerLink* l : links_) l->CancelLease();
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  });
   for (std::thread& t : threads_) t.join();
+  joined = true;
+  canceller.join();
   threads_.clear();
   std::lock_guard<std::mutex> lock(mu_);
   return std::move(tally_);
@@ -74,6 +88,18 @@ void SimFleet::Evaluate(int index) {
       "");
   // The same arithmetic as the learner (UnitRunner runs in this process): a
   // worker without a fingerprint gets no units of a pinned job.
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    links_.insert(&server);
+  }
+  struct Unlink {
+    SimFleet* fleet;
+    worker::ServerLink* link;
+    ~Unlink() {
+      std::lock_guard<std::mutex> lock(fleet->mu_);
+      fleet->links_.erase(link);
+    }
+  } unlink{this, &server};
   auto me =
       server.Register(v1::ROLE_EVALUATOR, absl::StrCat(o_.name_prefix, index),
                       nn::NumericsFingerprint());
@@ -91,13 +117,16 @@ void SimFleet::Evaluate(int index) {
     lreq.set_wait_ms(0);
     const auto t0 = Clock::now();
     auto lease = server.Lease(lreq);
+    ++mine.quick_leases;
     if (lease.ok()) {
       (lease->has_unit() ? mine.lease_ms : mine.empty_lease_ms)
           .push_back(MsSince(t0));
     }
     if (lease.ok() && !lease->has_unit()) {
+      if (stop_.load()) break;
       lreq.set_wait_ms(o_.long_poll_ms);
       lease = server.Lease(lreq);
+      ++mine.long_polls;
     }
     if (!lease.ok()) {
       if (stop_.load()) break;
@@ -115,6 +144,7 @@ void SimFleet::Evaluate(int index) {
           std::make_pair(unit.job_id(), unit.eval().model_version());
       if (models.count(key) == 0) {
         auto model = server.GetModel(key.first, key.second);
+        ++mine.model_fetches;
         // The job moved on (a re-issued stale unit): let the lease lapse.
         if (!model.ok()) continue;
         answerer->AddModel(key.first, key.second, *std::move(model));
@@ -159,6 +189,9 @@ void SimFleet::Evaluate(int index) {
   tally_.resent_refused += mine.resent_refused;
   tally_.first_refused += mine.first_refused;
   tally_.abandoned += mine.abandoned;
+  tally_.quick_leases += mine.quick_leases;
+  tally_.long_polls += mine.long_polls;
+  tally_.model_fetches += mine.model_fetches;
   for (auto [to, from] :
        {std::make_pair(&tally_.lease_ms, &mine.lease_ms),
         std::make_pair(&tally_.empty_lease_ms, &mine.empty_lease_ms),

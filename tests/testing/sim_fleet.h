@@ -19,6 +19,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 #include <thread>
 #include <utility>
@@ -28,6 +29,8 @@
 #include "common/runner/unit_runner.h"
 #include "proto/dqn.pb.h"
 #include "proto/job.pb.h"
+#include "worker/server_link.h"
+#include "worker/worker.h"
 
 namespace scoe::testing {
 
@@ -68,8 +71,9 @@ struct SimFleetOptions {
   // LeaseUnitRequest.max_scenarios. 0 (default): not sent.
   int max_scenarios = 0;
   // wait_ms of the long poll that follows a lease without wait that came
-  // back empty. Default 1000.
-  int long_poll_ms = 1000;
+  // back empty. Default: scoe-worker's (worker::kLongPollMs, 10 s); Finish
+  // cancels the polls in flight.
+  int long_poll_ms = worker::kLongPollMs;
   // Every resend_every-th unit an evaluator runs is handed in twice (the
   // server must refuse the second). 0 (default): never.
   int resend_every = 0;
@@ -92,6 +96,9 @@ struct SimTally {
   // Round trips, in ms: LeaseUnit calls without wait that returned a unit
   // and those that returned none; every CompleteUnit call.
   std::vector<double> lease_ms, empty_lease_ms, complete_ms;
+  // Calls made, by kind: LeaseUnit without wait, LeaseUnit long polls,
+  // GetModel (CompleteUnit calls are complete_ms.size()).
+  int64_t quick_leases = 0, long_polls = 0, model_fetches = 0;
   std::vector<std::string> errors;
 };
 
@@ -125,6 +132,9 @@ class SimFleet {
   std::atomic<int64_t> units_{0}, episodes_{0};
   std::mutex mu_;
   SimTally tally_;  // guarded by mu_
+  // The evaluators' links to the server, for Finish to cancel their long
+  // polls. Guarded by mu_.
+  std::set<worker::ServerLink*> links_;
   std::vector<std::thread> threads_;
 };
 

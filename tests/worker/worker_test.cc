@@ -169,13 +169,15 @@ TEST_F(WorkerTest, TheResendHookSendsADuplicateThatTheServerIgnores) {
 TEST_F(WorkerTest, StopReturnsPromptlyWhenIdle) {
   auto evaluator = Start(v1::ROLE_EVALUATOR, "idle");
   ASSERT_TRUE(evaluator);
-  // Still running with nothing to do (no job), then stopped: the leaser's
-  // long poll is 1 s.
+  // Still running with nothing to do (no job), in its 10 s long poll, then
+  // stopped: the stop cancels the poll, so it exits well before the poll
+  // would have ended.
+  static_assert(kLongPollMs >= 10000, "the bound below must be below it");
   EXPECT_FALSE(evaluator->WaitForExit(absl::Milliseconds(300)));
   const absl::Time t0 = absl::Now();
   evaluator->worker().Stop();
-  ASSERT_TRUE(evaluator->WaitForExit(absl::Seconds(5)));
-  EXPECT_LT(absl::Now() - t0, absl::Seconds(5));
+  ASSERT_TRUE(evaluator->WaitForExit(absl::Seconds(3)));
+  EXPECT_LT(absl::Now() - t0, absl::Seconds(3));
   EXPECT_TRUE(evaluator->status().ok()) << evaluator->status();
 }
 
