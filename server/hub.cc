@@ -200,10 +200,33 @@ absl::Status Hub::ReplayLog(Job& job, int64_t log_seq) {
   for (auto it = first; it != log->end(); ++it) {
     Issue(job);
     const int64_t unit = it->result.unit_id();
+    const int64_t learner_version = it->learner_version;
+    if (learner_version > 0) {
+      // A training result logged without its learner state: it is in the
+      // learner file the record names.
+      if (absl::Status s =
+              store_.LoadLearner(job.id, learner_version,
+                                 it->result.mutable_train()->mutable_learner());
+          !s.ok()) {
+        return absl::DataLossError(absl::StrCat(
+            "result log '", it->file, "' byte ", it->offset, ": record ",
+            it->seq, " names learner version ", learner_version,
+            ", which cannot be read: ", s.message()));
+      }
+    }
     if (absl::Status s = job.coord->Complete(std::move(it->result)); !s.ok()) {
       return absl::DataLossError(absl::StrCat(
           "result log '", it->file, "' byte ", it->offset, ": record ", it->seq,
           " cannot be replayed: ", s.message()));
+    }
+    if (learner_version > 0) {
+      if (job.coord->model_version() != learner_version) {
+        return absl::DataLossError(absl::StrCat(
+            "result log '", it->file, "' byte ", it->offset, ": record ",
+            it->seq, " names learner version ", learner_version,
+            " but replaying it made version ", job.coord->model_version()));
+      }
+      job.learner_on_disk = learner_version;
     }
     job.out.erase(unit);
     job.queue.erase(std::remove(job.queue.begin(), job.queue.end(), unit),
@@ -316,14 +339,15 @@ void Hub::SaveCheckpoint(Job& job) {
   // do not train).
   job.coord->Save(&cp, /*with_learner=*/false);
   std::shared_ptr<const LearnerState> learner;
-  if (job.coord->model_version() != job.learner_saved)
+  const bool on_disk = job.coord->model_version() == job.learner_on_disk;
+  if (job.coord->model_version() != job.learner_saved && !on_disk)
     learner = job.coord->shared_learner();
   // Every result logged so far is in it: it is taken right after a
   // completion (or at the job's start), under the lock that numbers them.
   cp.set_log_seq(job.next_seq - 1);
   job.learner_saved =
       store_.SaveCheckpoint(job.id, std::move(cp), job.learner_saved,
-                            std::move(learner), job.next_seq);
+                            std::move(learner), job.next_seq, on_disk);
   job.boundary_saved = job.coord->boundaries();
   job.logged_since_checkpoint = 0;
   job.checkpoint_at = clock_->Now();

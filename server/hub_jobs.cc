@@ -286,6 +286,7 @@ bool Hub::StartNext() {
     job.ran_here = true;
     job.boundary_saved = -1;
     job.learner_saved = -1;
+    job.learner_on_disk = -1;
     // job.next_seq goes on from an earlier run's: a result of that run
     // still queued when ForgetRun removed its log lands in a segment older
     // than this run's first checkpoint, which removes it.

@@ -420,9 +420,21 @@ void Hub::CompleteUnitImpl(const v1::CompleteUnitRequest& req,
     return;
   }
   Job& job = **found;
-  // The result log's record, serialised before the job's lock (a training
-  // result's learner state is megabytes) and framed by the store's writer.
-  std::string record = r.SerializeAsString();
+  // The result log's record, serialised before the job's lock and framed by
+  // the store's writer. A training result's learner state (megabytes) is
+  // left out of it: once accepted, it is written once, as the learner file
+  // of the version it makes (which the record names), and the checkpoints
+  // after it do not write it again.
+  const bool learner_apart =
+      taking != nullptr && taking->has_train() && taking->train().has_learner();
+  std::string record;
+  if (learner_apart) {
+    LearnerState* state = taking->mutable_train()->release_learner();
+    record = r.SerializeAsString();
+    taking->mutable_train()->set_allocated_learner(state);
+  } else {
+    record = r.SerializeAsString();
+  }
   absl::StatusOr<v1::CompleteUnitResponse> now_answer;
   {
     // This job's lock only: completions of other jobs go on meanwhile.
@@ -467,8 +479,15 @@ void Hub::CompleteUnitImpl(const v1::CompleteUnitRequest& req,
       // and includes it.
       const int64_t seq = job.next_seq++;
       ++job.logged_since_checkpoint;
+      int64_t learner_version = 0;
+      if (learner_apart) {
+        learner_version = job.coord->model_version();
+        store_.SaveLearner(job.id, learner_version,
+                           job.coord->shared_learner());
+        job.learner_on_disk = learner_version;
+      }
       store_.AppendResult(
-          job.id, seq, std::move(record),
+          job.id, seq, std::move(record), learner_version,
           [done, resp, job_id = job.id, unit = r.unit_id()](absl::Status s) {
             if (s.ok()) {
               done(resp);

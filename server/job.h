@@ -67,6 +67,10 @@ struct Job {
   int64_t logged_since_checkpoint ABSL_GUARDED_BY(mu) = 0;
   absl::Time checkpoint_at ABSL_GUARDED_BY(mu);
   int64_t learner_saved ABSL_GUARDED_BY(mu) = -1;
+  // The newest version whose learner file a training result's completion
+  // queued (JobStore::SaveLearner; -1: none): a checkpoint of that version
+  // does not write it again.
+  int64_t learner_on_disk ABSL_GUARDED_BY(mu) = -1;
   int64_t seq ABSL_GUARDED_BY(mu) = 0;  // bumped on every change, for Watch
   absl::Time run_start ABSL_GUARDED_BY(mu);
   int64_t completed ABSL_GUARDED_BY(mu) = 0;

@@ -23,7 +23,9 @@ std::string LearnerPath(const std::string& dir, int64_t version) {
   return absl::StrCat(dir, "/learner-", version, ".pb");
 }
 
-// Removes the learner-<v>.pb files of `dir` whose v is neither `a` nor `b`.
+// Removes the learner-<v>.pb files of `dir` whose v is older than `a` and
+// not `b` (the newer ones belong to training results logged after the
+// checkpoint that names `a`).
 void RemoveLearnersBut(const std::string& dir, int64_t a, int64_t b) {
   for (const std::string& name : ListDir(dir)) {
     int64_t v;
@@ -32,7 +34,7 @@ void RemoveLearnersBut(const std::string& dir, int64_t a, int64_t b) {
         !absl::SimpleAtoi(name.substr(8, name.size() - 11), &v)) {
       continue;
     }
-    if (v != a && v != b) ::unlink((dir + "/" + name).c_str());
+    if (v < a && v != b) ::unlink((dir + "/" + name).c_str());
   }
 }
 
@@ -176,7 +178,7 @@ void JobStore::SaveSpec(const std::string& id, const JobSpec& spec) {
 }
 
 void JobStore::AppendResult(const std::string& id, int64_t seq,
-                            std::string result_bytes,
+                            std::string result_bytes, int64_t learner_version,
                             std::function<void(absl::Status)> durable) {
   absl::Status refused;
   {
@@ -190,9 +192,11 @@ void JobStore::AppendResult(const std::string& id, int64_t seq,
       // however long the disk takes to come back; written with the rest.
       refused = absl::DataLossError(absl::StrCat(
           "the result is accepted but not durable: ", st->second.stall.error));
-      QueueAppend(id, seq, std::move(result_bytes), [](absl::Status) {});
+      QueueAppend(id, seq, std::move(result_bytes), learner_version,
+                  [](absl::Status) {});
     } else {
-      QueueAppend(id, seq, std::move(result_bytes), std::move(durable));
+      QueueAppend(id, seq, std::move(result_bytes), learner_version,
+                  std::move(durable));
       return;
     }
   }
@@ -200,7 +204,7 @@ void JobStore::AppendResult(const std::string& id, int64_t seq,
 }
 
 void JobStore::QueueAppend(const std::string& id, int64_t seq,
-                           std::string result_bytes,
+                           std::string result_bytes, int64_t learner_version,
                            std::function<void(absl::Status)> durable) {
   auto seg = log_segment_.try_emplace(id, seq).first;
   const std::string path = JobDir(id) + "/" + ResultLogName(seg->second);
@@ -209,7 +213,7 @@ void JobStore::QueueAppend(const std::string& id, int64_t seq,
   for (auto it = writes_.rbegin(); it != writes_.rend(); ++it) {
     if (it->key != id) continue;
     if (it->append && !it->in_progress && it->path == path) {
-      it->records.emplace_back(seq, std::move(result_bytes));
+      it->records.push_back({seq, std::move(result_bytes), learner_version});
       it->durable.push_back(std::move(durable));
       return;
     }
@@ -219,7 +223,7 @@ void JobStore::QueueAppend(const std::string& id, int64_t seq,
   w.key = id;
   w.path = path;
   w.append = true;
-  w.records.emplace_back(seq, std::move(result_bytes));
+  w.records.push_back({seq, std::move(result_bytes), learner_version});
   w.durable.push_back(std::move(durable));
   Enqueue(std::move(w));
 }
@@ -246,14 +250,14 @@ int64_t JobStore::LogRecords() {
 int64_t JobStore::SaveCheckpoint(const std::string& id, JobCheckpoint cp,
                                  int64_t learner_saved,
                                  std::shared_ptr<const LearnerState> learner,
-                                 int64_t next_seq) {
+                                 int64_t next_seq, bool learner_on_disk) {
   const std::string dir = JobDir(id);
   {
     absl::MutexLock lock(&mu_);
     log_segment_[id] = next_seq;
   }
   const int64_t version = cp.model_version();
-  if (version != learner_saved) {
+  if (version != learner_saved && !learner_on_disk) {
     if (learner == nullptr) {
       learner = std::make_shared<const LearnerState>(
           std::move(*cp.mutable_learner()));
@@ -277,6 +281,18 @@ int64_t JobStore::SaveCheckpoint(const std::string& id, JobCheckpoint cp,
                 RemoveLogsBefore(dir, next_seq);
               });
   return version;
+}
+
+void JobStore::SaveLearner(const std::string& id, int64_t version,
+                           std::shared_ptr<const LearnerState> learner) {
+  // Not coalescable: each version's file is written (records name it).
+  QueueSealed(id, LearnerPath(JobDir(id), version), std::move(learner), "",
+              nullptr, /*coalescable=*/false);
+}
+
+absl::Status JobStore::LoadLearner(const std::string& id, int64_t version,
+                                   LearnerState* learner) const {
+  return ReadSealedProto(LearnerPath(JobDir(id), version), learner);
 }
 
 void JobStore::SaveSweep(const SweepRecord& rec) {
@@ -392,8 +408,11 @@ JobStore::Write* JobStore::NextWrite(absl::Time now, absl::Time* wake) {
 absl::Status JobStore::DoWrite(Write& w) {
   if (w.append) {
     std::string data;
-    for (const auto& [seq, bytes] : w.records)
-      data += FrameResultRecord(seq, bytes);
+    size_t size = 0;
+    for (const Write::Record& r : w.records) size += r.bytes.size() + 48;
+    data.reserve(size);  // framed in place: one copy of each result
+    for (const Write::Record& r : w.records)
+      AppendResultRecord(r.seq, r.bytes, r.learner_version, &data);
     return AppendFileDurable(w.path, &w.append_offset, data);
   }
   if (!w.keep_previous.empty() && ::access(w.path.c_str(), F_OK) == 0) {

@@ -136,9 +136,21 @@ class JobStore final {
   // earlier write's: the record stays queued and is written once that
   // goes through, like any write) or UNAVAILABLE when nothing will write
   // it (shut down).
+  // `learner_version` > 0: a training result without its learner state,
+  // written before it by SaveLearner (ResultLogRecord.learner_version).
   void AppendResult(const std::string& id, int64_t seq,
-                    std::string result_bytes,
+                    std::string result_bytes, int64_t learner_version,
                     std::function<void(absl::Status)> durable);
+  // Queues the learner state of model version `version` as the job's
+  // learner file (learner-<version>.pb), written before anything of the job
+  // queued after it: a training result's record that names it, and the
+  // checkpoints, which then do not write it again (SaveCheckpoint's
+  // `learner_on_disk`).
+  void SaveLearner(const std::string& id, int64_t version,
+                   std::shared_ptr<const LearnerState> learner);
+  // The job's learner file of `version`, as SaveLearner wrote it.
+  absl::Status LoadLearner(const std::string& id, int64_t version,
+                           LearnerState* learner) const;
   // Results appended from now on go to a new segment starting at
   // `next_seq` (a restarted job's, after its log was replayed).
   void StartResultLog(const std::string& id, int64_t next_seq);
@@ -160,10 +172,13 @@ class JobStore final {
   // one before it (the checkpoint includes every result logged so far).
   // Results appended after this call go to a new segment, and once the
   // checkpoint is down the segments before it are removed.
+  // `learner_on_disk`: the learner file of cp's version is queued already
+  // (SaveLearner), so it is not written again. Learner files of versions
+  // after cp's (training results logged after it) are kept.
   int64_t SaveCheckpoint(const std::string& id, JobCheckpoint cp,
                          int64_t learner_saved,
                          std::shared_ptr<const LearnerState> learner = nullptr,
-                         int64_t next_seq = 1);
+                         int64_t next_seq = 1, bool learner_on_disk = false);
   void SaveSweep(const SweepRecord& rec);
   // Deletes a job's checkpoint, learner and result log files now (a sweep job
   // queued to run again from the start).
@@ -208,11 +223,17 @@ class JobStore final {
     // Runs on the writer once `path` is down.
     std::function<void()> after;
     // An append to the result log `path` (see AppendResult): the records
-    // (seq, serialized UnitResult) framed by the writer, each one's
+    // (seq, serialized UnitResult, learner_version) framed by the writer,
+    // each one's
     // `durable`, and where the batch starts in the file (-1 before the
     // first attempt; a retry cuts what a failed one left from there).
     bool append = false;
-    std::vector<std::pair<int64_t, std::string>> records;
+    struct Record {
+      int64_t seq;
+      std::string bytes;
+      int64_t learner_version;
+    };
+    std::vector<Record> records;
     std::vector<std::function<void(absl::Status)>> durable;
     int64_t append_offset = -1;
   };
@@ -229,6 +250,7 @@ class JobStore final {
                    bool coalescable = true);
   // AppendResult's queueing: joins the job's pending append or queues one.
   void QueueAppend(const std::string& id, int64_t seq, std::string result_bytes,
+                   int64_t learner_version,
                    std::function<void(absl::Status)> durable)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // Gives `w` the next ticket and queues it.

@@ -68,25 +68,41 @@ std::vector<std::string> ResultLogSegments(const std::string& dir) {
   return out;
 }
 
-std::string FrameResultRecord(int64_t seq, absl::string_view result_bytes) {
-  // ResultLogRecord{seq = 1, result = 2}, fields in number order.
+std::string FrameResultRecord(int64_t seq, absl::string_view result_bytes,
+                              int64_t learner_version) {
+  std::string out;
+  out.reserve(kHeaderBytes + 3 * 11 + result_bytes.size());
+  AppendResultRecord(seq, result_bytes, learner_version, &out);
+  return out;
+}
+
+void AppendResultRecord(int64_t seq, absl::string_view result_bytes,
+                        int64_t learner_version, std::string* out) {
+  // ResultLogRecord{seq = 1, result = 2, learner_version = 3}, fields in
+  // number order (the last only when set).
   std::string head;
   head.push_back('\x08');
   PutVarint(static_cast<uint64_t>(seq), &head);
   head.push_back('\x12');
   PutVarint(result_bytes.size(), &head);
+  std::string tail;
+  if (learner_version != 0) {
+    tail.push_back('\x18');
+    PutVarint(static_cast<uint64_t>(learner_version), &tail);
+  }
   const uint32_t length =
-      static_cast<uint32_t>(head.size() + result_bytes.size());
-  std::string out;
-  out.reserve(kHeaderBytes + length);
-  out.append(kChecksumBytes, '\0');
+      static_cast<uint32_t>(head.size() + result_bytes.size() + tail.size());
+  const size_t start = out->size();
+  out->append(kChecksumBytes, '\0');
   for (int i = 0; i < 4; ++i)
-    out.push_back(static_cast<char>(length >> (8 * i)));
-  out.append(head);
-  out.append(result_bytes.data(), result_bytes.size());
-  const uint64_t sum = Checksum(absl::string_view(out).substr(kChecksumBytes));
-  for (int i = 0; i < 8; ++i) out[i] = static_cast<char>(sum >> (8 * (7 - i)));
-  return out;
+    out->push_back(static_cast<char>(length >> (8 * i)));
+  out->append(head);
+  out->append(result_bytes.data(), result_bytes.size());
+  out->append(tail);
+  const uint64_t sum =
+      Checksum(absl::string_view(*out).substr(start + kChecksumBytes));
+  for (int i = 0; i < 8; ++i)
+    (*out)[start + i] = static_cast<char>(sum >> (8 * (7 - i)));
 }
 
 absl::StatusOr<std::vector<LoggedResult>> ReadResultLog(
@@ -161,6 +177,7 @@ absl::StatusOr<std::vector<LoggedResult>> ReadResultLog(
       LoggedResult& r = out.emplace_back();
       r.seq = rec.seq();
       r.result = std::move(*rec.mutable_result());
+      r.learner_version = rec.learner_version();
       r.file = path;
       r.offset = static_cast<int64_t>(at);
       at += kHeaderBytes + length;

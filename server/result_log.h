@@ -38,13 +38,21 @@ std::vector<std::string> ResultLogSegments(const std::string& dir);
 // The first seq a segment name stands for; -1 if `name` is not one.
 int64_t ResultLogFirstSeq(absl::string_view name);
 
-// The framed bytes of ResultLogRecord{seq, result}, from the result's
-// serialized bytes (UnitResult::SerializeAsString), without parsing them.
-std::string FrameResultRecord(int64_t seq, absl::string_view result_bytes);
+// The framed bytes of ResultLogRecord{seq, result, learner_version}, from
+// the result's serialized bytes (UnitResult::SerializeAsString), without
+// parsing them.
+std::string FrameResultRecord(int64_t seq, absl::string_view result_bytes,
+                              int64_t learner_version = 0);
+// The same appended to `out`, framed in place.
+void AppendResultRecord(int64_t seq, absl::string_view result_bytes,
+                        int64_t learner_version, std::string* out);
 
 struct LoggedResult {
   int64_t seq = 0;
   UnitResult result;
+  // ResultLogRecord.learner_version: > 0 when the result's learner state is
+  // in its learner file instead.
+  int64_t learner_version = 0;
   std::string file;    // the segment's path
   int64_t offset = 0;  // where the record starts in it
 };

@@ -623,6 +623,25 @@ TEST_F(HubResultLog,
     EXPECT_EQ((*log)[i].seq, static_cast<int64_t>(i) + 1);
     EXPECT_EQ((*log)[i].result.unit_id(), before[i].unit().unit_id());
   }
+  // A training result's record leaves its learner state out and names the
+  // learner file, written before it (the checkpoint does not write it again).
+  int trained = 0;
+  for (const LoggedResult& r : *log) {
+    if (!r.result.has_train()) {
+      EXPECT_EQ(r.learner_version, 0);
+      continue;
+    }
+    ++trained;
+    EXPECT_FALSE(r.result.train().has_learner());
+    ASSERT_GT(r.learner_version, 0);
+    LearnerState state;
+    EXPECT_TRUE(ReadSealedProto(absl::StrCat(JobDir(job), "/learner-",
+                                             r.learner_version, ".pb"),
+                                &state)
+                    .ok());
+    EXPECT_GT(state.ByteSizeLong(), 1000u);
+  }
+  EXPECT_GT(trained, 0);
   Restart();
   EXPECT_EQ(Status(job).state(), v1::JOB_STATE_RUNNING);
   EXPECT_EQ(Status(job).restarts(), 1);
@@ -660,6 +679,29 @@ TEST_F(HubResultLog,
   EXPECT_THAT(st.error(), HasSubstr("cannot resume"));
   EXPECT_THAT(st.error(),
               HasSubstr(absl::StrCat("'", path, "' is damaged at byte 0")));
+}
+
+TEST_F(HubResultLog, AMissingLearnerFileOfALoggedTrainingFailsTheRestore) {
+  const std::string job = Submit();
+  ASSERT_EQ(Run(job, 7).size(), 7u);
+  hub_.reset();  // drains the writer
+  auto log = ReadResultLog(JobDir(job));
+  ASSERT_TRUE(log.ok()) << log.status();
+  int64_t version = 0;
+  for (const LoggedResult& r : *log)
+    if (r.learner_version > 0) version = r.learner_version;
+  ASSERT_GT(version, 0) << "no training result among the first 7";
+  const std::string file =
+      absl::StrCat(JobDir(job), "/learner-", version, ".pb");
+  ASSERT_EQ(::unlink(file.c_str()), 0);
+  StartHub();
+  const v1::JobStatus st = Status(job);
+  EXPECT_EQ(st.state(), v1::JOB_STATE_FAILED);
+  EXPECT_THAT(st.error(), HasSubstr("cannot resume"));
+  EXPECT_THAT(st.error(),
+              HasSubstr(absl::StrCat("names learner version ", version,
+                                     ", which cannot be read")));
+  EXPECT_THAT(st.error(), HasSubstr(file));
 }
 
 TEST(HubOptionsTest, CheckpointCadenceIsCheckedNamingTheFlagAndTheRange) {

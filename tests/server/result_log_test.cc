@@ -154,7 +154,7 @@ TEST_F(JobStoreResultLog, GroupCommitWritesManyResultsWithFewerSyncs) {
   std::vector<int64_t> answered;
   int failed = 0;
   auto append = [&](int64_t seq) {
-    store.AppendResult("j1", seq, Result(10 * seq, 2).SerializeAsString(),
+    store.AppendResult("j1", seq, Result(10 * seq, 2).SerializeAsString(), 0,
                        [&, seq](absl::Status s) {
                          absl::MutexLock lock(&mu);
                          if (s.ok()) {
@@ -229,7 +229,7 @@ TEST_F(JobStoreResultLog, GroupCommitWritesManyResultsWithFewerSyncs) {
   store.Join();
   // Nothing writes after shutdown: answered at once, not lost silently.
   absl::Status late;
-  store.AppendResult("j1", 603, "", [&](absl::Status s) { late = s; });
+  store.AppendResult("j1", 603, "", 0, [&](absl::Status s) { late = s; });
   EXPECT_EQ(late.code(), absl::StatusCode::kUnavailable);
 }
 
@@ -247,7 +247,7 @@ TEST_F(JobStoreResultLog, ARecordBehindAFailingWriteIsAnsweredAtOnce) {
   store.SaveMeta("j1", meta);
   absl::Notification first, second;
   absl::Status s1, s2;
-  store.AppendResult("j1", 1, Result(10, 1).SerializeAsString(),
+  store.AppendResult("j1", 1, Result(10, 1).SerializeAsString(), 0,
                      [&](absl::Status s) {
                        s1 = s;
                        first.Notify();
@@ -258,7 +258,7 @@ TEST_F(JobStoreResultLog, ARecordBehindAFailingWriteIsAnsweredAtOnce) {
   EXPECT_THAT(std::string(s1.message()),
               HasSubstr("the result is accepted but not durable: "));
   EXPECT_THAT(std::string(s1.message()), HasSubstr("Not a directory"));
-  store.AppendResult("j1", 2, Result(20, 1).SerializeAsString(),
+  store.AppendResult("j1", 2, Result(20, 1).SerializeAsString(), 0,
                      [&](absl::Status s) {
                        s2 = s;
                        second.Notify();

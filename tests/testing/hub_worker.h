@@ -5,6 +5,7 @@
 #define SCOE_TESTS_TESTING_HUB_WORKER_H_
 
 #include <string>
+#include <utility>
 
 #include "absl/status/statusor.h"
 #include "common/runner/unit_runner.h"
@@ -36,7 +37,9 @@ inline absl::StatusOr<v1::CompleteUnitResponse> RunAndComplete(
     if (!e.ok()) return e.status();
     *req.mutable_result()->mutable_eval() = *e;
   }
-  return hub.CompleteUnit(req);
+  // Moved in, as the callback service hands it over (Hub::StartComplete): a
+  // training result's learner state goes to its learner file, not the log.
+  return hub.CompleteUnit(std::move(req));
 }
 
 }  // namespace scoe::testing
