@@ -259,9 +259,12 @@ class Hub final {
   absl::StatusOr<LeaseRequest> CheckLease(const v1::LeaseUnitRequest& req);
   // One pass over the running jobs, round-robin, one job lock at a time:
   // true once units are leased into `answer`; else false, with one line per
-  // job whose numerics refused the worker in `refusals`.
+  // job whose numerics refused the worker in `refusals`, and `*news` set
+  // (when given) if one of them is new to the worker: a long poll answers
+  // it at once rather than at the end of its wait.
   bool LeasePass(const LeaseRequest& r, LeaseAnswer* answer,
-                 std::vector<std::string>* refusals) ABSL_LOCKS_EXCLUDED(mu_);
+                 std::vector<std::string>* refusals, bool* news = nullptr)
+      ABSL_LOCKS_EXCLUDED(mu_);
   // The answer without a unit: the refusals of the last pass.
   void AnswerEmpty(const LeaseRequest& r,
                    const std::vector<std::string>& refusals,

@@ -113,7 +113,7 @@ absl::StatusOr<Hub::LeaseRequest> Hub::CheckLease(
 }
 
 bool Hub::LeasePass(const LeaseRequest& r, LeaseAnswer* answer,
-                    std::vector<std::string>* refusals) {
+                    std::vector<std::string>* refusals, bool* news) {
   const v1::LeaseUnitRequest& req = r.req;
   const LeaseTable::WorkerInfo& me = r.me;
   const v1::Role role = me.role;
@@ -147,6 +147,7 @@ bool Hub::LeasePass(const LeaseRequest& r, LeaseAnswer* answer,
       if (leases_.FirstRefusal(req.worker_id(), admission.refusal)) {
         Log("scoe-server", "worker %s (%s): %s", req.worker_id(), me.name,
             admission.refusal);
+        if (news != nullptr) *news = true;
       }
       refused[index] = std::move(admission.refusal);
       return false;
@@ -206,6 +207,7 @@ absl::Status Hub::Lease(const v1::LeaseUnitRequest& req, LeaseAnswer* answer) {
   absl::StatusOr<LeaseRequest> r = CheckLease(req);
   if (!r.ok()) return r.status();
   std::vector<std::string> refusals;
+  bool news = false;
   while (true) {
     // Read before the pass: a unit queued after it moves the epoch, and the
     // wait below then returns at once.
@@ -214,8 +216,9 @@ absl::Status Hub::Lease(const v1::LeaseUnitRequest& req, LeaseAnswer* answer) {
       absl::MutexLock lock(&work_mu_);
       epoch = work_epoch_;
     }
-    if (LeasePass(*r, answer, &refusals)) return absl::OkStatus();
-    if (shutdown_ || clock_->Now() >= r->give_up) break;
+    if (LeasePass(*r, answer, &refusals, &news)) return absl::OkStatus();
+    // A refusal the worker has not been told yet is answered now.
+    if (news || shutdown_ || clock_->Now() >= r->give_up) break;
     absl::MutexLock lock(&work_mu_);
     while (work_epoch_ == epoch && !shutdown_ && clock_->Now() < r->give_up) {
       clock_->WaitWithDeadline(&work_mu_, &work_cv_, r->give_up);
@@ -238,13 +241,16 @@ int64_t Hub::StartLease(const v1::LeaseUnitRequest& req, LeaseAnswer* answer,
     epoch = work_epoch_;
   }
   std::vector<std::string> refusals;
-  if (LeasePass(*r, answer, &refusals)) {
+  bool news = false;
+  if (LeasePass(*r, answer, &refusals, &news)) {
     done(absl::OkStatus());
     return 0;
   }
   {
     absl::MutexLock lock(&work_mu_);
-    if (!shutdown_ && poller_running_ && clock_->Now() < r->give_up) {
+    // A refusal this worker has not been told yet is answered now, not at
+    // the end of its wait: the worker says why it is not served at once.
+    if (!news && !shutdown_ && poller_running_ && clock_->Now() < r->give_up) {
       const int64_t ticket = next_ticket_++;
       waiters_.emplace(ticket, Waiter{ticket, *std::move(r), answer,
                                       std::move(done), epoch});
@@ -313,7 +319,13 @@ void Hub::PollLoop() {
       auto d = dry.find(kind);
       const bool skip = d != dry.end() && d->second == epoch;
       if (!skip) {
-        if (LeasePass(w.r, w.answer, &refusals)) {
+        bool news = false;
+        if (LeasePass(w.r, w.answer, &refusals, &news)) {
+          w.done(absl::OkStatus());
+          continue;
+        }
+        if (news) {  // told at once, not at the end of its wait
+          AnswerEmpty(w.r, refusals, w.answer);
           w.done(absl::OkStatus());
           continue;
         }

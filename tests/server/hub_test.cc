@@ -836,6 +836,35 @@ TEST_F(HubLongPoll, AWaitingPollEndsEmptyWhenItsWaitRunsOut) {
   EXPECT_EQ(answers_.load(), 1);
 }
 
+// A worker refused by a job's numerics is told why at once, on the fake
+// clock (not at the end of its 10 s wait); once told, its next poll waits.
+TEST_F(HubLongPoll, ANewRefusalIsAnsweredAtOnceAndThenThePollWaits) {
+  UseFakeClock();
+  const std::string job = Submit();
+  Register(v1::ROLE_LEARNER, "fp-a");  // no connected learner has fp-b
+  const std::string rogue = Register(v1::ROLE_EVALUATOR, "fp-b");
+  EXPECT_EQ(Start(rogue, 10000), 0) << "waited although refused";
+  ASSERT_TRUE(Answered());
+  ASSERT_TRUE(status_.ok()) << status_;
+  EXPECT_FALSE(answer_.response().has_unit());
+  ASSERT_EQ(answer_.response().refusals_size(), 1);
+  EXPECT_THAT(answer_.response().refusals(0), HasSubstr(job));
+
+  LeaseAnswer again;
+  absl::Notification answered;
+  v1::LeaseUnitRequest req;
+  req.set_worker_id(rogue);
+  req.set_wait_ms(10000);
+  EXPECT_NE(
+      hub_->StartLease(req, &again, [&](absl::Status) { answered.Notify(); }),
+      0);
+  absl::SleepFor(absl::Milliseconds(20));
+  EXPECT_FALSE(answered.HasBeenNotified()) << "a refusal it knows, at once";
+  ASSERT_TRUE(clock_.Advance(absl::Milliseconds(10000)));
+  ASSERT_TRUE(answered.WaitForNotificationWithTimeout(absl::Seconds(60)));
+  EXPECT_EQ(again.response().refusals_size(), 1);
+}
+
 TEST_F(HubLongPoll, ACancelledPollIsAnsweredOnceWithCancelled) {
   UseFakeClock();
   const std::string eval = Register(v1::ROLE_EVALUATOR, "fp");
