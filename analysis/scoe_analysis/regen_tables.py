@@ -23,7 +23,9 @@ import shlex
 import subprocess
 import sys
 
-BLOCK = re.compile(r"^<!-- table(?: (\d+) of)?: (.*?) -->\n(.*?)\n<!-- /table -->$",
+# A marked block; its content may be empty (a block written before its
+# command has anything to print).
+BLOCK = re.compile(r"^<!-- table(?: (\d+) of)?: (.*?) -->\n(?:(.*?)\n)??<!-- /table -->$",
                    re.S | re.M)
 BY_HAND = re.compile(r"^<!-- table by hand: (.*?) -->\n(.*?)\n<!-- /table -->$", re.S | re.M)
 
@@ -62,10 +64,10 @@ def regenerate(text, directory):
 
     def replace(m):
         n, cmd = int(m.group(1) or 0), m.group(2)
+        head = m.group(0)[:m.group(0).index(" -->\n") + 5]
         key = " ".join(cmd.split())
         if key not in outputs:
             outputs[key] = run_command(directory, cmd)
-        head = m.group(0)[:m.start(3) - m.start(0)]
         return f"{head}{table_of(outputs[key], n)}\n<!-- /table -->"
 
     return BLOCK.sub(replace, text)

@@ -29,7 +29,7 @@ CHECKED = sorted(glob.glob(os.path.join(SOURCE, "experiments", "*", "README.md")
 def blocks(path):
     with open(path) as f:
         text = f.read()
-    return [(int(m.group(1) or 0), " ".join(m.group(2).split()), m.group(3))
+    return [(int(m.group(1) or 0), " ".join(m.group(2).split()), m.group(3) or "")
             for m in BLOCK.finditer(text)]
 
 
@@ -76,6 +76,21 @@ def test_regen_tables_rewrites_a_block_with_its_commands_output(tmp_path):
     assert block.startswith("| agent |") and "sfl, seed 1" in block
     assert text.startswith("Before.\n\n<!-- table 1 of:") and text.endswith("\n\nAfter.\n")
     assert main([str(md)]) == 0 and md.read_text() == text  # a second run: unchanged
+
+
+def test_regen_tables_fills_empty_blocks_one_by_one(tmp_path):
+    # Blocks written before their command prints anything: each is filled
+    # with its own table, none swallows the next.
+    md = tmp_path / "README.md"
+    cmd = f"certify_table sfl={SFL}"
+    md.write_text(f"<!-- table 1 of: {cmd} -->\n<!-- /table -->\n\nBetween.\n\n"
+                  f"<!-- table: {cmd} -->\n<!-- /table -->\n")
+    assert main([str(md)]) == 0
+    text = md.read_text()
+    got = [(int(m.group(1) or 0), m.group(3)) for m in BLOCK.finditer(text)]
+    out = run_command(str(tmp_path), cmd)
+    assert got == [(1, table_of(out, 1)), (0, out)]
+    assert "\n\nBetween.\n\n" in text
 
 
 def test_regen_tables_leaves_the_file_as_it_was_when_a_command_fails(tmp_path, capsys):
