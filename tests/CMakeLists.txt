@@ -18,6 +18,7 @@ scoe_test(domain_test SOURCES
 scoe_test(learner_test SOURCES
   learner/dqn_test.cc learner/dqn_golden_test.cc learner/dqn_options_test.cc
   learner/loop_rule_test.cc learner/munchausen_test.cc
+  learner/qr_dqn_test.cc
   LIBS scoe_runner)
 # The planner as a teacher, the sealed split and behaviour cloning.
 scoe_test(imitation_test SOURCES imitation/expert_test.cc

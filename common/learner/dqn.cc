@@ -52,30 +52,45 @@ absl::Status ValidateNetwork(const DqnConfig& resolved,
 nn::NetworkConfig LearnerNetworkConfig(const DqnConfig& config,
                                        const FactoryLayout& layout) {
   nn::NetworkConfig n = ToNetworkConfig(config.network(), layout);
-  if (config.dueling()) n.outputs = kNumActions + 1;
+  n.outputs = (config.dueling() ? kNumActions + 1 : kNumActions) *
+              HeadQuantiles(config);
   return n;
 }
 
 void ExportParams(const DqnConfig& config, absl::Span<const float> online,
                   google::protobuf::RepeatedField<float>* out) {
-  if (!config.dueling()) {
+  const int quantiles = HeadQuantiles(config);
+  if (!config.dueling() && quantiles == 1) {
     ToRepeated(online, out);
     return;
   }
-  // The output block ends the vector: kernel [units][n + 1] then bias
-  // [n + 1], each row [A_0 .. A_{n-1}, V]. Rows of the kernel and the bias
-  // fold alike: W'[j][a] = V_j + (A_ja - mean_a A_ja).
-  const int n = kNumActions, in = n + 1;
+  // The output block ends the vector: kernel [units][outputs] then bias
+  // [outputs], each row [quantile][A_0 .. A_{n-1}, V] (V with dueling).
+  // Rows of the kernel and the bias fold alike: per quantile
+  // W'[j][a] = V_j + (A_ja - mean_a A_ja), then the mean over quantiles.
+  const int n = kNumActions, per = config.dueling() ? n + 1 : n;
   const int units = config.network().dense_units();
-  const size_t head = static_cast<size_t>(units + 1) * in;
+  const int rows = units + 1;
+  const size_t head = static_cast<size_t>(rows) * per * quantiles;
   ABSL_RAW_CHECK(online.size() > head, "ExportParams: too few parameters");
   const size_t body = online.size() - head;
-  const size_t folded = static_cast<size_t>(units + 1) * n;
+  const size_t folded = static_cast<size_t>(rows) * n;
   out->Resize(static_cast<int>(body + folded), 0.0f);
   float* dst = out->mutable_data();
   std::memcpy(dst, online.data(), body * sizeof(float));
-  DuelingQ(online.subspan(body, head), units + 1, n,
-           absl::MakeSpan(dst + body, folded));
+  const absl::Span<float> folded_head(dst + body, folded);
+  if (quantiles == 1) {
+    DuelingQ(online.subspan(body, head), rows, n, folded_head);
+    return;
+  }
+  absl::Span<const float> theta = online.subspan(body, head);
+  std::vector<float> aggregated;
+  if (config.dueling()) {
+    aggregated.resize(static_cast<size_t>(rows) * quantiles * n);
+    DuelingQ(theta, rows * quantiles, n, absl::MakeSpan(aggregated));
+    theta = aggregated;
+  }
+  QuantileMeans(theta, rows, quantiles, n, folded_head);
 }
 
 DqnLearner::DqnLearner(const DqnConfig& config, const FactoryLayout& layout)
@@ -85,7 +100,9 @@ DqnLearner::DqnLearner(const DqnConfig& config, const FactoryLayout& layout)
       target_(online_),
       adam_(online_.num_params(), AdamFor(config)),
       replay_(config.replay_capacity(), config.prioritized_replay()),
-      head_outputs_(config.dueling() ? kNumActions + 1 : kNumActions),
+      quantiles_(HeadQuantiles(config)),
+      head_outputs_((config.dueling() ? kNumActions + 1 : kNumActions) *
+                    quantiles_),
       loop_rule_(GetLoopRule(config)) {
   const int in = online_.input_size();
   const int b = config.batch_size();
@@ -95,7 +112,8 @@ DqnLearner::DqnLearner(const DqnConfig& config, const FactoryLayout& layout)
   batch_next_.resize(static_cast<size_t>(in) * b);
   q_.resize(head_outputs_ * b);
   q_next_.resize(head_outputs_ * b);
-  grad_.resize(kNumActions * b);
+  const int q_values = kNumActions * quantiles_;  // per sample, after dueling
+  grad_.resize(q_values * b);
   targets_.resize(b);
   batch_actions_.resize(b);
   bootstrap_.resize(b);
@@ -105,10 +123,17 @@ DqnLearner::DqnLearner(const DqnConfig& config, const FactoryLayout& layout)
     if (config.dueling()) q_cur_target_agg_.resize(kNumActions * b);
   }
   if (config.dueling()) {
-    q_agg_.resize(kNumActions * b);
-    q_next_agg_.resize(kNumActions * b);
-    q_next_online_agg_.resize(kNumActions * b);
+    q1_agg_.resize(q_values);
+    q_agg_.resize(q_values * b);
+    q_next_agg_.resize(q_values * b);
+    q_next_online_agg_.resize(q_values * b);
     grad_q_.resize(head_outputs_ * b);
+  }
+  if (quantiles_ > 1) {
+    q1_mean_.resize(kNumActions);
+    q_next_mean_.resize(kNumActions * b);
+    next_actions_.resize(b);
+    quantile_targets_.resize(static_cast<size_t>(quantiles_) * b);
   }
   if (config.prioritized_replay()) {
     batch_slots_.resize(b);
@@ -244,9 +269,12 @@ int DqnLearner::Act(const Factory& factory, const FactoryState& s,
   if (*explored) return Explore();
   factory.WriteObservation(s, obs_.data());
   online_.Forward(obs_, 1, absl::MakeSpan(q1_));
-  if (!config_.dueling()) return ArgMax(q1_.data(), kNumActions);
-  float q[kNumActions];
-  DuelingQ(q1_, 1, kNumActions, absl::MakeSpan(q, kNumActions));
+  const float* q = QFrom(q1_, 1, q1_agg_);
+  if (quantiles_ > 1) {
+    QuantileMeans(absl::MakeConstSpan(q, kNumActions * quantiles_), 1,
+                  quantiles_, kNumActions, absl::MakeSpan(q1_mean_));
+    q = q1_mean_.data();
+  }
   return ArgMax(q, kNumActions);
 }
 
@@ -257,7 +285,7 @@ int DqnLearner::Explore() {
 const float* DqnLearner::QFrom(const std::vector<float>& raw, int batch,
                                std::vector<float>& agg) const {
   if (!config_.dueling()) return raw.data();
-  DuelingQ(raw, batch, kNumActions, absl::MakeSpan(agg));
+  DuelingQ(raw, batch * quantiles_, kNumActions, absl::MakeSpan(agg));
   return agg.data();
 }
 
@@ -328,6 +356,22 @@ float DqnLearner::TrainStep() {
                       kNumActions, batch_actions_, targets_, bootstrap_,
                       config_.munchausen_alpha(), config_.munchausen_tau(),
                       config_.munchausen_clip(), absl::MakeSpan(targets_));
+  } else if (quantiles_ > 1) {
+    // a* = argmax of the quantile means: the target network's, or the
+    // online network's with double DQN.
+    const float* qo = config_.double_dqn()
+                          ? QFrom(q_next_online_, b, q_next_online_agg_)
+                          : qn;
+    const size_t n = static_cast<size_t>(b) * quantiles_ * kNumActions;
+    QuantileMeans(absl::MakeConstSpan(qo, n), b, quantiles_, kNumActions,
+                  absl::MakeSpan(q_next_mean_));
+    for (int i = 0; i < b; ++i) {
+      next_actions_[i] =
+          ArgMax(q_next_mean_.data() + i * kNumActions, kNumActions);
+    }
+    QuantileTargets(absl::MakeConstSpan(qn, n), b, quantiles_, kNumActions,
+                    next_actions_, targets_, bootstrap_,
+                    absl::MakeSpan(quantile_targets_));
   } else {
     const float* qo = config_.double_dqn()
                           ? QFrom(q_next_online_, b, q_next_online_agg_)
@@ -338,21 +382,32 @@ float DqnLearner::TrainStep() {
       targets_[i] += bootstrap_[i] * q[a];
     }
   }
-  const bool plain_mse = config_.huber_delta() == 0 && !prioritized;
+  const bool plain_mse =
+      config_.huber_delta() == 0 && !prioritized && quantiles_ == 1;
   const float* qcur = QFrom(q_, b, q_agg_);
-  const absl::Span<const float> qspan(qcur,
-                                      static_cast<size_t>(b) * kNumActions);
-  const float loss =
-      plain_mse
-          ? nn::SelectedActionMse(qspan, b, kNumActions, batch_actions_,
-                                  targets_, absl::MakeSpan(grad_))
-          : TdLoss(qspan, b, kNumActions, batch_actions_, targets_,
-                   prioritized ? absl::Span<const float>(weights_)
-                               : absl::Span<const float>(),
-                   config_.huber_delta(), absl::MakeSpan(grad_),
-                   prioritized ? absl::MakeSpan(abs_td_) : absl::Span<float>());
+  const absl::Span<const float> qspan(
+      qcur, static_cast<size_t>(b) * quantiles_ * kNumActions);
+  const absl::Span<const float> weights =
+      prioritized ? absl::Span<const float>(weights_)
+                  : absl::Span<const float>();
+  // Prioritized replay's |TD error|; with QR-DQN each sample's loss.
+  const absl::Span<float> abs_td =
+      prioritized ? absl::MakeSpan(abs_td_) : absl::Span<float>();
+  float loss;
+  if (quantiles_ > 1) {
+    loss = QuantileHuberLoss(
+        qspan, b, quantiles_, kNumActions, batch_actions_, quantile_targets_,
+        weights, config_.quantile_huber_kappa(), absl::MakeSpan(grad_), abs_td);
+  } else if (plain_mse) {
+    loss = nn::SelectedActionMse(qspan, b, kNumActions, batch_actions_,
+                                 targets_, absl::MakeSpan(grad_));
+  } else {
+    loss = TdLoss(qspan, b, kNumActions, batch_actions_, targets_, weights,
+                  config_.huber_delta(), absl::MakeSpan(grad_), abs_td);
+  }
   if (config_.dueling()) {
-    DuelingBackward(grad_, b, kNumActions, absl::MakeSpan(grad_q_));
+    DuelingBackward(grad_, b * quantiles_, kNumActions,
+                    absl::MakeSpan(grad_q_));
     online_.Backward(grad_q_, b);
   } else {
     online_.Backward(grad_, b);

@@ -2,8 +2,8 @@
 // epsilon-greedy exploration, a replay buffer of compact states, and the
 // sample-efficiency options of DqnConfig (Double DQN, Huber loss, reward
 // scaling, n-step returns, a dueling head, prioritized replay, gradient
-// clipping, soft target updates, Munchausen-DQN targets) and the loop rule
-// against greedy cycles, each off by default. Its whole
+// clipping, soft target updates, Munchausen-DQN targets, a QR-DQN quantile
+// head) and the loop rule against greedy cycles, each off by default. Its whole
 // state saves to and restores from a `LearnerState` message; a restored learner
 // continues bit-identically to one that never stopped. Not thread-safe.
 #ifndef SCOE_COMMON_LEARNER_DQN_H_
@@ -62,7 +62,8 @@ class DqnLearner {
 
   void SaveState(LearnerState* out) const;
   // The online weights as a model; `version` is stamped into it. A dueling
-  // head is folded into an ordinary output layer (ExportParams).
+  // or quantile head is folded into an ordinary output layer of 6 Q-values
+  // (ExportParams).
   Model ExportModel() const;
 
   const DqnConfig& config() const { return config_; }
@@ -90,7 +91,8 @@ class DqnLearner {
   float TrainStep();
   // n-step: stores pending_[from..] as one transition.
   void Emit(size_t from, bool terminal);
-  // Q-values (batch x actions) from the network's outputs: the outputs
+  // Q-values (batch x actions), or with QR-DQN quantile values (batch x
+  // quantiles x actions), from the network's outputs: the outputs
   // themselves, or the dueling aggregation written into `agg`.
   const float* QFrom(const std::vector<float>& raw, int batch,
                      std::vector<float>& agg) const;
@@ -106,7 +108,9 @@ class DqnLearner {
   int64_t gradient_steps_ = 0;
   int64_t episodes_ = 0;
   int64_t model_version_ = 0;
-  const int head_outputs_;  // network outputs: actions, + 1 if dueling
+  const int quantiles_;     // per action: 1, or DqnConfig.quantiles
+  const int head_outputs_;  // network outputs: (actions, + 1 if dueling)
+                            // x quantiles_
 
   std::unique_ptr<BackgroundTask> background_;
 
@@ -123,8 +127,9 @@ class DqnLearner {
   std::vector<float> loop_rewards_;
 
   // Workspaces, allocated once.
-  std::vector<float> obs_;  // one observation
-  std::vector<float> q1_;   // its Q-values
+  std::vector<float> obs_;               // one observation
+  std::vector<float> q1_;                // its network outputs
+  std::vector<float> q1_agg_, q1_mean_;  // dueling, QR-DQN: of q1_
   std::vector<float> batch_obs_;
   std::vector<float> batch_next_;
   std::vector<float> q_;
@@ -138,6 +143,11 @@ class DqnLearner {
   // Munchausen: the target network's Q of the current states (and its
   // dueling aggregation).
   std::vector<float> q_cur_target_, q_cur_target_agg_;
+  // QR-DQN: the Q-values (quantile means) that pick the next actions, those
+  // actions, and the target quantiles (batch x quantiles).
+  std::vector<float> q_next_mean_;
+  std::vector<int> next_actions_;
+  std::vector<float> quantile_targets_;
   std::vector<float> grad_q_;     // dueling: d(loss)/dQ before the head
   std::vector<int> batch_slots_;  // prioritized: the sampled slots
   std::vector<float> weights_;    // prioritized: IS weights
@@ -146,13 +156,16 @@ class DqnLearner {
 };
 
 // The network a learner with `config` (resolved) trains on `layout`: the
-// model's network, with one more output (V) for a dueling head.
+// model's network, with one more output (V) for a dueling head, and all of
+// it per quantile for QR-DQN (outputs [quantile][A_0 .. A_5 (, V)]).
 nn::NetworkConfig LearnerNetworkConfig(const DqnConfig& config,
                                        const FactoryLayout& layout);
 
 // The model parameters of a learner's online parameters: the same vector,
-// or with a dueling head folded into a plain output layer of `actions`
-// Q-values (q_a = V + A_a - mean A is linear in the hidden layer).
+// or with a dueling or quantile head folded into a plain output layer of 6
+// Q-values (q_a = V + A_a - mean A and q_a = mean_i theta_i(a) are linear in
+// the hidden layer: a dueling head folds per quantile, then each action's
+// weights and bias are the mean of its quantile rows).
 void ExportParams(const DqnConfig& config, absl::Span<const float> online,
                   google::protobuf::RepeatedField<float>* out);
 

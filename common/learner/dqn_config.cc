@@ -179,6 +179,34 @@ absl::StatusOr<DqnConfig> ResolveDqnConfig(const DqnConfig& in) {
       }
     }
   }
+  // QR-DQN: as munchausen, off (unset or 0) adds no byte.
+  if (c.has_quantiles() && c.quantiles() == 0) c.clear_quantiles();
+  if (c.has_quantiles()) {
+    if (!c.has_quantile_huber_kappa()) c.set_quantile_huber_kappa(1.0f);
+    if (c.quantiles() < 2 || c.quantiles() > kMaxQuantiles) {
+      check.Add(absl::InvalidArgumentError(absl::StrCat(
+          "dqn.quantiles: ", c.quantiles(), " is out of range (allowed 2 to ",
+          kMaxQuantiles, ", or 0 for off)")));
+    }
+    check.Range("quantile_huber_kappa", c.quantile_huber_kappa(), 0, 1e6);
+    if (c.munchausen()) {
+      check.Add(absl::InvalidArgumentError(
+          "dqn.quantiles: does not combine with munchausen (allowed: "
+          "munchausen false; its soft bootstrap is defined on Q-values, not "
+          "on quantiles)"));
+    }
+    if (c.huber_delta() != 0) {
+      check.Add(absl::InvalidArgumentError(absl::StrFormat(
+          "dqn.quantiles: needs huber_delta 0 (huber_delta is %g; allowed: "
+          "0, since quantile_huber_kappa is the quantile loss's threshold)",
+          c.huber_delta())));
+    }
+  } else if (c.has_quantile_huber_kappa()) {
+    check.Add(absl::InvalidArgumentError(absl::StrCat(
+        "dqn.quantile_huber_kappa: set while quantiles is off (allowed: only "
+        "with quantiles 2 to ",
+        kMaxQuantiles, ")")));
+  }
   if (!check.status().ok()) return check.status();
   return c;
 }

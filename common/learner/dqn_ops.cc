@@ -172,4 +172,108 @@ void MunchausenTargets(absl::Span<const float> q_cur,
   }
 }
 
+double QuantileMidpoint(int i, int quantiles) {
+  return (2.0 * i + 1.0) / (2.0 * quantiles);
+}
+
+void QuantileMeans(absl::Span<const float> theta, int rows, int quantiles,
+                   int actions, absl::Span<float> means) {
+  const size_t per_row = static_cast<size_t>(quantiles) * actions;
+  ABSL_RAW_CHECK(theta.size() >= static_cast<size_t>(rows) * per_row &&
+                     means.size() >= static_cast<size_t>(rows) * actions,
+                 "QuantileMeans: span too small");
+  for (int r = 0; r < rows; ++r) {
+    const float* t = theta.data() + r * per_row;
+    for (int a = 0; a < actions; ++a) {
+      double sum = 0;
+      for (int i = 0; i < quantiles; ++i) sum += t[i * actions + a];
+      means[static_cast<size_t>(r) * actions + a] =
+          static_cast<float>(sum / quantiles);
+    }
+  }
+}
+
+void QuantileTargets(absl::Span<const float> q_next, int batch, int quantiles,
+                     int actions, absl::Span<const int> next_actions,
+                     absl::Span<const float> rewards,
+                     absl::Span<const float> bootstrap,
+                     absl::Span<float> targets) {
+  const size_t per_row = static_cast<size_t>(quantiles) * actions;
+  ABSL_RAW_CHECK(q_next.size() >= static_cast<size_t>(batch) * per_row &&
+                     next_actions.size() >= static_cast<size_t>(batch) &&
+                     rewards.size() >= static_cast<size_t>(batch) &&
+                     bootstrap.size() >= static_cast<size_t>(batch) &&
+                     targets.size() >= static_cast<size_t>(batch) * quantiles,
+                 "QuantileTargets: span too small");
+  for (int b = 0; b < batch; ++b) {
+    const int a = next_actions[b];
+    ABSL_RAW_CHECK(a >= 0 && a < actions, "QuantileTargets: bad action");
+    const float* q = q_next.data() + b * per_row;
+    float* y = targets.data() + static_cast<size_t>(b) * quantiles;
+    for (int j = 0; j < quantiles; ++j) {
+      y[j] = bootstrap[b] == 0 ? rewards[b]
+                               : rewards[b] + bootstrap[b] * q[j * actions + a];
+    }
+  }
+}
+
+float QuantileHuberLoss(absl::Span<const float> theta, int batch, int quantiles,
+                        int actions, absl::Span<const int> chosen,
+                        absl::Span<const float> targets,
+                        absl::Span<const float> weights, float kappa,
+                        absl::Span<float> grad, absl::Span<float> sample_loss) {
+  ABSL_RAW_CHECK(batch >= 1 && quantiles >= 1 && actions >= 1,
+                 "QuantileHuberLoss: empty batch");
+  const size_t per_row = static_cast<size_t>(quantiles) * actions;
+  const size_t n = static_cast<size_t>(batch) * per_row;
+  ABSL_RAW_CHECK(
+      theta.size() == n && grad.size() == n &&
+          chosen.size() == static_cast<size_t>(batch) &&
+          targets.size() == static_cast<size_t>(batch) * quantiles &&
+          (weights.empty() || weights.size() == static_cast<size_t>(batch)) &&
+          (sample_loss.empty() ||
+           sample_loss.size() == static_cast<size_t>(batch)),
+      "QuantileHuberLoss: span sizes do not match batch, quantiles, actions");
+  ABSL_RAW_CHECK(kappa >= 0, "QuantileHuberLoss: negative kappa");
+  std::fill(grad.begin(), grad.end(), 0.0f);
+  const double k = kappa;
+  double total = 0;
+  for (int b = 0; b < batch; ++b) {
+    const int a = chosen[b];
+    ABSL_RAW_CHECK(a >= 0 && a < actions, "QuantileHuberLoss: bad action");
+    const float* y = targets.data() + static_cast<size_t>(b) * quantiles;
+    const double w = weights.empty() ? 1.0 : weights[b];
+    double l_b = 0;
+    for (int i = 0; i < quantiles; ++i) {
+      const size_t at = b * per_row + static_cast<size_t>(i) * actions + a;
+      const double tau = QuantileMidpoint(i, quantiles);
+      double l_i = 0, dl_du = 0;  // sums over j
+      for (int j = 0; j < quantiles; ++j) {
+        const double u = static_cast<double>(y[j]) - theta[at];
+        const double au = std::fabs(u);
+        const double asym = u < 0 ? 1.0 - tau : tau;  // |tau - 1{u < 0}|
+        double l, g;                                  // L(u), L'(u)
+        if (k == 0) {
+          l = au;
+          g = u > 0 ? 1.0 : (u < 0 ? -1.0 : 0.0);
+        } else if (au <= k) {
+          l = 0.5 * u * u;
+          g = u;
+        } else {
+          l = k * (au - 0.5 * k);
+          g = u > 0 ? k : -k;
+        }
+        l_i += asym * l;
+        dl_du += asym * g;
+      }
+      l_b += l_i / quantiles;
+      // u = y - theta: d/dtheta = -d/du.
+      grad[at] = static_cast<float>(-w * dl_du / quantiles / batch);
+    }
+    if (!sample_loss.empty()) sample_loss[b] = static_cast<float>(l_b);
+    total += w * l_b;
+  }
+  return static_cast<float>(total / batch);
+}
+
 }  // namespace scoe

@@ -1,8 +1,9 @@
 // The DQN learner's small numeric pieces, each testable on its own against a
 // hand computation: the TD loss (squared or Huber, optionally weighted), the
 // dueling head's aggregation and its adjoint, gradient-norm clipping, Polyak
-// averaging, the n-step return and the Munchausen-DQN target. Fixed summation
-// orders throughout, so the results do not depend on the machine.
+// averaging, the n-step return, the Munchausen-DQN target and QR-DQN's
+// quantile targets and quantile Huber loss. Fixed summation orders
+// throughout, so the results do not depend on the machine.
 #ifndef SCOE_COMMON_LEARNER_DQN_OPS_H_
 #define SCOE_COMMON_LEARNER_DQN_OPS_H_
 
@@ -64,6 +65,42 @@ void MunchausenTargets(absl::Span<const float> q_cur,
                        absl::Span<const float> rewards,
                        absl::Span<const float> bootstrap, double alpha,
                        double tau, double clip_min, absl::Span<float> targets);
+
+// QR-DQN (Dabney et al. 2018; DqnConfig.quantiles). Quantile values are
+// laid out [row][quantile i][action a], i = 0..quantiles-1 for the
+// midpoints tau_i = (2i + 1) / (2 * quantiles).
+double QuantileMidpoint(int i, int quantiles);
+
+// means[r][a] = sum_i theta[r][i][a] / quantiles, summed in i order in
+// double, then rounded to float: each action's Q-value.
+void QuantileMeans(absl::Span<const float> theta, int rows, int quantiles,
+                   int actions, absl::Span<float> means);
+
+// The target quantiles per sample b (batch x quantiles):
+//   targets[b][j] = rewards[b] + bootstrap[b] * q_next[b][j][next_actions[b]]
+// in float, or rewards[b] alone when bootstrap[b] is 0 (after success).
+// q_next is batch x quantiles x actions.
+void QuantileTargets(absl::Span<const float> q_next, int batch, int quantiles,
+                     int actions, absl::Span<const int> next_actions,
+                     absl::Span<const float> rewards,
+                     absl::Span<const float> bootstrap,
+                     absl::Span<float> targets);
+
+// The quantile Huber loss of the chosen actions' quantiles theta[b][i][a_b]
+// (theta batch x quantiles x actions) against targets[b][j] (batch x
+// quantiles), with u_ij = targets[b][j] - theta[b][i][a_b]:
+//   l_b = sum_i (1/N) sum_j |tau_i - 1{u_ij < 0}| L(u_ij),
+//   L(u) = u^2 / 2 for |u| <= kappa, kappa (|u| - kappa / 2) beyond, and
+//   L(u) = |u| when kappa is 0 (the plain quantile loss);
+//   loss = mean_b w_b l_b, `weights` empty meaning all ones.
+// Writes grad = d(loss)/d(theta) (zero except at the chosen actions) and,
+// if not empty, sample_loss[b] = l_b. Sums in double in b, i, j order.
+// Returns the loss.
+float QuantileHuberLoss(absl::Span<const float> theta, int batch, int quantiles,
+                        int actions, absl::Span<const int> chosen,
+                        absl::Span<const float> targets,
+                        absl::Span<const float> weights, float kappa,
+                        absl::Span<float> grad, absl::Span<float> sample_loss);
 
 }  // namespace scoe
 

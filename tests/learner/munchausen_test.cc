@@ -238,26 +238,12 @@ TEST(MunchausenLearnerTest, CombinedOptionsRestoreAndParallelAreBitIdentical) {
   c.set_reward_scale(0.01f);
   c.set_target_tau(0.01f);
   c.set_grad_clip_norm(1.0f);
-  auto straight = MustCreate(c, l, 3);
-  auto parallel = MustCreate(c, l, 3);
-  parallel->set_parallel(true);
-  for (int i = 0; i < 8; ++i) {
-    straight->TrainEpisode(scenarios[i]);
-    parallel->TrainEpisode(scenarios[i]);
-  }
-  LearnerState saved;
-  straight->SaveState(&saved);
-  auto restored = DqnLearner::FromState(saved);
-  ASSERT_TRUE(restored.ok()) << restored.status();
-  for (int i = 8; i < 16; ++i) {
-    straight->TrainEpisode(scenarios[i]);
-    parallel->TrainEpisode(scenarios[i]);
-    (*restored)->TrainEpisode(scenarios[i]);
-  }
-  ASSERT_GT(straight->gradient_steps(), 0);
-  const std::string want = straight->ExportModel().SerializeAsString();
-  EXPECT_EQ((*restored)->ExportModel().SerializeAsString(), want);
-  EXPECT_EQ(parallel->ExportModel().SerializeAsString(), want);
+  const ::scoe::testing::ThreeWays runs =
+      ::scoe::testing::TrainThreeWays(c, l, scenarios, 3);
+  ASSERT_GT(runs.gradient_steps, 0);
+  const std::string& want = runs.straight_model;
+  EXPECT_EQ(runs.restored_model, want);
+  EXPECT_EQ(runs.parallel_model, want);
 
   DqnConfig off = c;
   off.clear_munchausen();

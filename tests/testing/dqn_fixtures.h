@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <memory>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -109,8 +110,57 @@ inline std::vector<Scenario> Scenarios(const FactoryLayout& l, int n,
   return out;
 }
 
-// A saved learner's online and target networks (no dueling head) and the
-// observations of one transition's state and next state.
+// One learner of a config trained three ways on the same scenarios: straight
+// through, on two cores (set_parallel), and restored (through the wire
+// format) from the straight one's state after the first half. The final
+// learner states and models, serialized, and the state at half-way.
+struct ThreeWays {
+  std::string straight_state, restored_state, parallel_state;
+  std::string straight_model, restored_model, parallel_model;
+  LearnerState midway;
+  int64_t gradient_steps = 0;  // of the straight learner
+};
+inline ThreeWays TrainThreeWays(const DqnConfig& c, const FactoryLayout& l,
+                                const std::vector<Scenario>& scenarios,
+                                uint64_t seed) {
+  auto straight = MustCreate(c, l, seed);
+  auto parallel = MustCreate(c, l, seed);
+  parallel->set_parallel(true);
+  const size_t half = scenarios.size() / 2;
+  for (size_t i = 0; i < half; ++i) {
+    straight->TrainEpisode(scenarios[i]);
+    parallel->TrainEpisode(scenarios[i]);
+  }
+  ThreeWays out;
+  straight->SaveState(&out.midway);
+  LearnerState wire;
+  if (!wire.ParseFromString(out.midway.SerializeAsString())) {
+    std::fprintf(stderr, "TrainThreeWays: the state does not parse\n");
+    std::abort();
+  }
+  auto restored = MustOk(DqnLearner::FromState(wire), "FromState");
+  for (size_t i = half; i < scenarios.size(); ++i) {
+    straight->TrainEpisode(scenarios[i]);
+    parallel->TrainEpisode(scenarios[i]);
+    restored->TrainEpisode(scenarios[i]);
+  }
+  LearnerState state;
+  straight->SaveState(&state);
+  out.straight_state = state.SerializeAsString();
+  restored->SaveState(&state);
+  out.restored_state = state.SerializeAsString();
+  parallel->SaveState(&state);
+  out.parallel_state = state.SerializeAsString();
+  out.straight_model = straight->ExportModel().SerializeAsString();
+  out.restored_model = restored->ExportModel().SerializeAsString();
+  out.parallel_model = parallel->ExportModel().SerializeAsString();
+  out.gradient_steps = straight->gradient_steps();
+  return out;
+}
+
+// A saved learner's online and target networks (its whole head: a dueling
+// head's V, QR-DQN's quantiles) and the observations of one transition's
+// state and next state.
 struct HandStep {
   nn::Network online;
   nn::Network target;
@@ -118,10 +168,14 @@ struct HandStep {
 };
 inline HandStep HandStepOf(const LearnerState& before, const FactoryLayout& l,
                            const Transition& t) {
-  Model m;
-  *m.mutable_network() = before.config().network();
-  *m.mutable_params() = before.online();
-  nn::Network online = MustOk(NetworkFromModel(m, l), "NetworkFromModel");
+  nn::Network online(LearnerNetworkConfig(before.config(), l));
+  if (static_cast<size_t>(before.online_size()) != online.params().size() ||
+      before.target_size() != before.online_size()) {
+    std::fprintf(stderr, "HandStepOf: the state's sizes do not match\n");
+    std::abort();
+  }
+  std::memcpy(online.params().data(), before.online().data(),
+              sizeof(float) * online.num_params());
   nn::Network target = online;
   std::memcpy(target.params().data(), before.target().data(),
               sizeof(float) * target.num_params());
@@ -135,15 +189,11 @@ inline HandStep HandStepOf(const LearnerState& before, const FactoryLayout& l,
 }
 
 // The online parameters after one Adam step from `before`'s moments on the
-// squared error of Q(obs, action) against `y`.
-inline std::vector<float> AdamStepByHand(const LearnerState& before,
-                                         HandStep& h, int action, float y) {
-  std::vector<float> q(kNumActions), grad(kNumActions);
-  h.online.Forward(h.obs, 1, absl::MakeSpan(q));
-  const std::vector<int> actions = {action};
-  const std::vector<float> targets = {y};
-  nn::SelectedActionMse(q, 1, kNumActions, actions, targets,
-                        absl::MakeSpan(grad));
+// loss whose gradient with respect to the network's outputs on `h.obs` is
+// `grad` (h.online must have run its forward pass on h.obs last).
+inline std::vector<float> AdamStepWithGrad(const LearnerState& before,
+                                           HandStep& h,
+                                           absl::Span<const float> grad) {
   h.online.Backward(grad, 1);
   nn::AdamConfig ac;
   ac.learning_rate = before.config().learning_rate();
@@ -156,6 +206,19 @@ inline std::vector<float> AdamStepByHand(const LearnerState& before,
   adam.set_step(before.adam_step());
   adam.Step(h.online.params(), h.online.grads());
   return std::vector<float>(h.online.params().begin(), h.online.params().end());
+}
+
+// The online parameters after one Adam step from `before`'s moments on the
+// squared error of Q(obs, action) against `y`.
+inline std::vector<float> AdamStepByHand(const LearnerState& before,
+                                         HandStep& h, int action, float y) {
+  std::vector<float> q(kNumActions), grad(kNumActions);
+  h.online.Forward(h.obs, 1, absl::MakeSpan(q));
+  const std::vector<int> actions = {action};
+  const std::vector<float> targets = {y};
+  nn::SelectedActionMse(q, 1, kNumActions, actions, targets,
+                        absl::MakeSpan(grad));
+  return AdamStepWithGrad(before, h, grad);
 }
 
 }  // namespace scoe::testing
