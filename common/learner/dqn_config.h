@@ -41,9 +41,9 @@ LoopRule GetLoopRule(const DqnConfig& config);
 // DqnConfig.quantiles (QR-DQN) allows 2 to this many.
 inline constexpr int kMaxQuantiles = 200;
 // The quantiles per action of a resolved config's network head: 1 (plain
-// Q-values) when QR-DQN is off.
+// Q-values) when QR-DQN is off (also for an unresolved 0).
 inline int HeadQuantiles(const DqnConfig& config) {
-  return config.has_quantiles() ? config.quantiles() : 1;
+  return config.quantiles() > 1 ? config.quantiles() : 1;
 }
 
 // epsilon after `actions` actions (SPEC: 0.1^(t/40000), then 0.1).
