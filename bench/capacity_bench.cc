@@ -32,6 +32,9 @@
 //                       [--server-cpus C,C..] [--repeats R]
 // --quick: 16 evaluators, 2 jobs, units of 100, 1 repeat (the ctest).
 // --matrix: 16, 64 and 256 evaluators x 1, 8 and 32 jobs.
+// --connect-first: every evaluator registers before any leases (a fleet
+// already connected when the work comes; without it the evaluators
+// connect, register and lease all at once, with the first units).
 //                       [--mu M] [--generations G]
 // Defaults: 64 evaluators, 8 jobs, units of 500, 1,000 test scenarios, a
 // population of 500 for 10 generations, the
@@ -297,7 +300,7 @@ struct Measured {
 // submitted at once, to the end; then every job's results against `ref`.
 Measured RunCell(const JobSpec& spec, const Recording& rec,
                  const Reference& ref, int evaluators, int jobs, int cpus,
-                 const std::string& dir) {
+                 bool connect_first, const std::string& dir) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   const bench::ServerProcess server = bench::StartServer(dir, {}, cpus);
@@ -342,6 +345,7 @@ Measured RunCell(const JobSpec& spec, const Recording& rec,
   fleet_options.address = server.addr;
   fleet_options.evaluators = evaluators;
   fleet_options.max_scenarios = 1000;
+  fleet_options.connect_first = connect_first;
   fleet_options.answerer = [&rec](int) {
     return std::make_unique<FromRecording>(rec);
   };
@@ -462,6 +466,7 @@ int Main(int argc, char** argv) {
   std::vector<int> evaluators = {64}, jobs = {8}, cpus = {0};
   int unit_size = 500, test_count = 1000, mu = 500, generations = 10,
       repeats = 3;
+  bool connect_first = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--quick") {
@@ -472,6 +477,10 @@ int Main(int argc, char** argv) {
       mu = 50;
       generations = 2;
       repeats = 1;
+      continue;
+    }
+    if (a == "--connect-first") {
+      connect_first = true;
       continue;
     }
     if (a == "--matrix") {
@@ -499,7 +508,8 @@ int Main(int argc, char** argv) {
       repeats = IntFlag(a, v, 1, 100);
     } else {
       Die(absl::StrCat("unknown flag ", a,
-                       " (--quick, --matrix, --evaluators, --jobs, "
+                       " (--quick, --matrix, --connect-first, --evaluators, "
+                       "--jobs, "
                        "--server-cpus, --unit-size, --test-count, --mu, "
                        "--generations, --repeats)"));
     }
@@ -543,8 +553,11 @@ int Main(int argc, char** argv) {
       spec.ga().generations(), test_count, unit_size,
       static_cast<long>(rec.eval_units), static_cast<long>(rec.episodes),
       static_cast<long>(rec.train_units), Since(r0));
-  std::printf("load average: %s; %d CPUs; median of %d\n",
-              bench::LoadAverage().c_str(), ncpu, repeats);
+  std::printf("load average: %s; %d CPUs; median of %d%s\n",
+              bench::LoadAverage().c_str(), ncpu, repeats,
+              connect_first ? "; the fleet connects and registers before its "
+                              "first lease"
+                            : "");
   std::printf(
       "%5s %4s %4s | %9s %9s %8s %8s | %8s %6s %9s | %8s %9s | %13s %13s | "
       "%6s %4s %6s\n",
@@ -556,7 +569,7 @@ int Main(int argc, char** argv) {
       for (int e : evaluators) {
         std::vector<Measured> runs;
         for (int r = 0; r < repeats; ++r) {
-          runs.push_back(RunCell(spec, rec, ref, e, j, c,
+          runs.push_back(RunCell(spec, rec, ref, e, j, c, connect_first,
                                  absl::StrCat(tmp.path(), "/run")));
         }
         auto med = [&](auto field) {

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <set>
+#include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "common/nn/numerics.h"
@@ -100,9 +101,26 @@ void SimFleet::Evaluate(int index) {
       fleet->links_.erase(link);
     }
   } unlink{this, &server};
+  // Retried as scoe-worker retries it (a connection refused while hundreds
+  // of evaluators connect at once), at most 5 times.
   auto me =
       server.Register(v1::ROLE_EVALUATOR, absl::StrCat(o_.name_prefix, index),
                       nn::NumericsFingerprint());
+  for (int tries = 1;
+       tries < 5 && !me.ok() && worker::Retryable(me.status()) && !stop_.load();
+       ++tries) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100 * tries));
+    me =
+        server.Register(v1::ROLE_EVALUATOR, absl::StrCat(o_.name_prefix, index),
+                        nn::NumericsFingerprint());
+  }
+  if (o_.connect_first) {
+    std::unique_lock<std::mutex> lock(mu_);
+    if (++registered_ == o_.evaluators) all_registered_.notify_all();
+    all_registered_.wait_for(lock, std::chrono::seconds(60), [this]() {
+      return registered_ >= o_.evaluators || stop_.load();
+    });
+  }
   if (!me.ok())
     return Fail(index, absl::StrCat("register: ", me.status().message()));
   std::unique_ptr<Answerer> answerer = o_.answerer(index);

@@ -14,6 +14,7 @@
 #define SCOE_TESTS_TESTING_SIM_FLEET_H_
 
 #include <atomic>
+#include <condition_variable>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -80,6 +81,11 @@ struct SimFleetOptions {
   // The fleet's first `abandon` leased units are never run nor handed in
   // (their leases must expire). Default 0.
   int abandon = 0;
+  // Every evaluator registers, then waits (up to 60 s) until all have
+  // registered before its first lease: a fleet that is connected when work
+  // comes, rather than hundreds of connections and registrations arriving
+  // with the first leases. Default false.
+  bool connect_first = false;
   // The Answerer of evaluator i. Required.
   std::function<std::unique_ptr<Answerer>(int)> answerer;
 };
@@ -135,6 +141,9 @@ class SimFleet {
   // The evaluators' links to the server, for Finish to cancel their long
   // polls. Guarded by mu_.
   std::set<worker::ServerLink*> links_;
+  // Evaluators that have registered (or failed to), for connect_first.
+  int registered_ = 0;  // guarded by mu_
+  std::condition_variable all_registered_;
   std::vector<std::thread> threads_;
 };
 
