@@ -247,9 +247,7 @@ TEST(MunchausenLearnerTest, CombinedOptionsRestoreAndParallelAreBitIdentical) {
 
   DqnConfig off = c;
   off.clear_munchausen();
-  auto plain = MustCreate(off, l, 3);
-  for (const Scenario& s : scenarios) plain->TrainEpisode(s);
-  EXPECT_NE(plain->ExportModel().SerializeAsString(), want);
+  EXPECT_NE(::scoe::testing::TrainedModel(off, l, scenarios, 3), want);
 }
 
 // --- configuration ----------------------------------------------------------

@@ -344,9 +344,7 @@ TEST(QrLearnerTest, CombinedOptionsRestoreAndParallelAreBitIdentical) {
 
   DqnConfig off = c;
   off.clear_quantiles();
-  auto plain = MustCreate(off, l, 3);
-  for (const Scenario& s : scenarios) plain->TrainEpisode(s);
-  EXPECT_NE(plain->ExportModel().SerializeAsString(), want);
+  EXPECT_NE(::scoe::testing::TrainedModel(off, l, scenarios, 3), want);
 }
 
 // --- configuration ----------------------------------------------------------

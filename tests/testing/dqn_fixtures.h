@@ -158,6 +158,17 @@ inline ThreeWays TrainThreeWays(const DqnConfig& c, const FactoryLayout& l,
   return out;
 }
 
+// The model a learner of `c` exports after one episode on each of
+// `scenarios`, serialised: what an option's test compares against the same
+// learner without the option.
+inline std::string TrainedModel(const DqnConfig& c, const FactoryLayout& l,
+                                const std::vector<Scenario>& scenarios,
+                                uint64_t seed) {
+  auto learner = MustCreate(c, l, seed);
+  for (const Scenario& s : scenarios) learner->TrainEpisode(s);
+  return learner->ExportModel().SerializeAsString();
+}
+
 // A saved learner's online and target networks (its whole head: a dueling
 // head's V, QR-DQN's quantiles) and the observations of one transition's
 // state and next state.
