@@ -74,7 +74,12 @@ while true; do
       seed=$(sed -n 's/^seed=\([0-9]*\).*/\1/p' <<<"$label")
       dest="$res/$(arm_of "$label" "${name_of[$id]}")/seed=$seed"
       [ -s "$dest/certify.json" ] && continue
-      "$scoe" certify --model "$dir/model.pb" --hardest "$dir/hardest.csv" \
+      # A random-mode job's hardest.csv is its header alone: nothing to check.
+      hardest=()
+      if [ "$(wc -l <"$dir/hardest.csv")" -gt 1 ]; then
+        hardest=(--hardest "$dir/hardest.csv")
+      fi
+      "$scoe" certify --model "$dir/model.pb" "${hardest[@]}" \
         --threads 1 --json >"$dir/certify.json.part"
       mv "$dir/certify.json.part" "$dir/certify.json"
       mkdir -p "$dest"
