@@ -1,5 +1,6 @@
 #include "tests/testing/sim_fleet.h"
 
+#include <algorithm>
 #include <chrono>
 #include <set>
 #include <thread>
@@ -101,15 +102,17 @@ void SimFleet::Evaluate(int index) {
       fleet->links_.erase(link);
     }
   } unlink{this, &server};
-  // Retried as scoe-worker retries it (a connection refused while hundreds
-  // of evaluators connect at once), at most 5 times.
+  // Retried as scoe-worker retries it (a connection refused while many
+  // evaluators connect at once). The waits outlast gRPC's first reconnect
+  // backoff (about 1 s), within which a retry would fail at once with the
+  // same error: 0.25, 0.5, 1, 2 and 2 s.
   auto me =
       server.Register(v1::ROLE_EVALUATOR, absl::StrCat(o_.name_prefix, index),
                       nn::NumericsFingerprint());
-  for (int tries = 1;
-       tries < 5 && !me.ok() && worker::Retryable(me.status()) && !stop_.load();
-       ++tries) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(100 * tries));
+  for (int wait_ms = 250, tries = 1;
+       tries < 6 && !me.ok() && worker::Retryable(me.status()) && !stop_.load();
+       ++tries, wait_ms = std::min(2 * wait_ms, 2000)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(wait_ms));
     me =
         server.Register(v1::ROLE_EVALUATOR, absl::StrCat(o_.name_prefix, index),
                         nn::NumericsFingerprint());
